@@ -1,0 +1,334 @@
+//! The scenario file exactly as it is on disk: serde only, unknown keys rejected.
+//!
+//! Every key carries its unit in its name; `scenarios/nominal.toml` documents
+//! each value and its source.
+
+use serde::Deserialize;
+
+/// The top level of a scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name of the scenario.
+    pub name: String,
+    /// One-line description.
+    #[serde(default)]
+    pub description: String,
+    /// Run-wide settings.
+    pub simulation: SimulationFile,
+    /// Spacecraft mass properties.
+    pub spacecraft: SpacecraftFile,
+    /// Test-mass properties (both TMs alike).
+    pub test_masses: TestMassFile,
+    /// Opening angle and housing positions.
+    pub geometry: GeometryFile,
+    /// Loop bandwidths.
+    pub control: ControlFile,
+    /// Sensing and actuation noise.
+    pub noise: NoiseFile,
+    /// TM-to-housing stiffness.
+    pub stiffness: StiffnessFile,
+    /// Actuation cross-talk into the sensitive axes.
+    pub crosstalk: CrosstalkFile,
+    /// Requirement curves the results are compared against.
+    pub requirements: RequirementsFile,
+    /// Parameters of the paper's experiments.
+    pub experiments: ExperimentsFile,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationFile {
+    /// DFACS (and simulation) sample rate.
+    pub dfacs_rate_hz: f64,
+    /// Default length of a time-domain run.
+    pub duration_s: f64,
+    /// Master seed of every random stream.
+    pub seed: u64,
+    /// Below this frequency every red noise spectrum is flattened.
+    pub noise_low_freq_limit_hz: f64,
+}
+
+/// `[spacecraft]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpacecraftFile {
+    /// Total mass.
+    pub mass_kg: f64,
+    /// Inertia tensor about the centre of mass, B axes (rows).
+    pub inertia_kg_m2: [[f64; 3]; 3],
+}
+
+/// `[test_masses]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestMassFile {
+    /// Mass of each TM.
+    pub mass_kg: f64,
+    /// Side of the cubic TM; the inertia is `m side^2 / 6` about each axis.
+    pub side_m: f64,
+}
+
+/// `[geometry]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeometryFile {
+    /// MOSA opening angle phi_m.
+    pub opening_angle_deg: f64,
+    /// Housing 1 centre in B, from the S/C centre of mass.
+    pub housing1_from_com_m: [f64; 3],
+    /// Housing 2 centre in B, from the S/C centre of mass.
+    pub housing2_from_com_m: [f64; 3],
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlFile {
+    /// Crossover of the drag-free loops (x1, x2, z).
+    pub drag_free_bandwidth_hz: f64,
+    /// Crossover of the attitude loops (Theta, H, Phi).
+    pub attitude_bandwidth_hz: f64,
+    /// Crossover of the suspension loops (y1, y2, z differential, six TM angles).
+    pub suspension_bandwidth_hz: f64,
+    /// Computation delay of the controllers, in DFACS samples (0 or 1).
+    #[serde(default)]
+    pub computation_delay_samples: u32,
+}
+
+/// `[noise]`: every sensing and actuation noise of the loop.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseFile {
+    /// Test-mass interferometer.
+    pub ifo: IfoNoiseFile,
+    /// Capacitive sensing.
+    pub grs: GrsNoiseFile,
+    /// Long-arm differential wavefront sensing.
+    pub ldws: LdwsNoiseFile,
+    /// Micro-thrusters.
+    pub thrust: ThrustNoiseFile,
+    /// Electrostatic suspension actuation.
+    pub suspension: SuspensionNoiseFile,
+    /// Stray acceleration of each TM along every axis.
+    pub tm_acceleration: TmAccelerationFile,
+}
+
+/// `[noise.ifo]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IfoNoiseFile {
+    /// Longitudinal floor, x1 and x2.
+    pub x_floor_m_per_sqrt_hz: f64,
+    /// Longitudinal corner.
+    pub x_corner_hz: f64,
+    /// Longitudinal slope: ASD ~ f^-slope below the corner.
+    pub x_slope: f64,
+    /// Angular (eta, phi) floor.
+    pub angle_floor_rad_per_sqrt_hz: f64,
+    /// Angular corner.
+    pub angle_corner_hz: f64,
+    /// Angular slope.
+    pub angle_slope: f64,
+}
+
+/// `[noise.grs]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrsNoiseFile {
+    /// Floors along x, y, z (both TMs).
+    pub position_floor_m_per_sqrt_hz: [f64; 3],
+    /// Floors about theta, eta, phi (both TMs).
+    pub angle_floor_rad_per_sqrt_hz: [f64; 3],
+    /// Corner of every GRS channel.
+    pub corner_hz: f64,
+    /// Slope of every GRS channel.
+    pub slope: f64,
+}
+
+/// `[noise.ldws]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LdwsNoiseFile {
+    /// Floor of each raw LDWS angle (eta1, phi1, eta2, phi2).
+    pub angle_floor_rad_per_sqrt_hz: f64,
+    /// Corner.
+    pub corner_hz: f64,
+    /// Slope.
+    pub slope: f64,
+}
+
+/// `[noise.thrust]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThrustNoiseFile {
+    /// Force floors along X, Y, Z.
+    pub force_floor_n_per_sqrt_hz: [f64; 3],
+    /// Torque floors about X, Y, Z.
+    pub torque_floor_n_m_per_sqrt_hz: [f64; 3],
+    /// Corner of every thrust channel.
+    pub corner_hz: f64,
+    /// Slope of every thrust channel.
+    pub slope: f64,
+    /// Factor on the force floors in the "degraded stability" case.
+    pub degraded_force_factor: f64,
+    /// Factor on the torque floors in the "degraded stability" case.
+    pub degraded_torque_factor: f64,
+}
+
+/// `[noise.suspension]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuspensionNoiseFile {
+    /// Force floors along y and z (both TMs).
+    pub force_floor_n_per_sqrt_hz: [f64; 2],
+    /// Torque floors about x, y, z (both TMs).
+    pub torque_floor_n_m_per_sqrt_hz: [f64; 3],
+    /// Corner of every suspension channel.
+    pub corner_hz: f64,
+    /// Slope of every suspension channel.
+    pub slope: f64,
+}
+
+/// `[noise.tm_acceleration]` (also the TM acceleration requirement):
+/// `floor * sqrt(1 + (f_low/f)^2) * sqrt(1 + (f/f_high)^4)`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TmAccelerationFile {
+    /// Floor.
+    pub floor_m_per_s2_per_sqrt_hz: f64,
+    /// Low-frequency corner (1/f rise of the ASD below it).
+    pub low_corner_hz: f64,
+    /// High-frequency corner (f^2 rise of the ASD above it).
+    pub high_corner_hz: f64,
+}
+
+/// `[stiffness]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessFile {
+    /// Whether stiffness couples the TMs to their housings.
+    pub enabled: bool,
+    /// TM1.
+    pub tm1: TmStiffnessFile,
+    /// TM2.
+    pub tm2: TmStiffnessFile,
+}
+
+/// `[stiffness.tmK]`: give the diagonal, or the full 6 x 6 matrix.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TmStiffnessFile {
+    /// Diagonal (x, y, z, theta, eta, phi).
+    #[serde(default)]
+    pub diagonal_per_s2: Option<[f64; 6]>,
+    /// Full matrix (rows x, y, z, theta, eta, phi), instead of the diagonal.
+    #[serde(default)]
+    pub matrix_per_s2: Option<[[f64; 6]; 6]>,
+}
+
+/// `[crosstalk]`: a commanded force or torque on axis j leaks into a force
+/// along x of `C_xj * F_j` (forces) or `C_xj * N_j / (1 m)` (torques).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrosstalkFile {
+    /// Whether cross-talk is applied.
+    pub enabled: bool,
+    /// From F_y.
+    pub c_xy: f64,
+    /// From F_z.
+    pub c_xz: f64,
+    /// From N_x (theta).
+    pub c_xtheta_m_per_rad: f64,
+    /// From N_y (eta).
+    pub c_xeta_m_per_rad: f64,
+    /// From N_z (phi).
+    pub c_xphi_m_per_rad: f64,
+}
+
+/// `[requirements]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RequirementsFile {
+    /// S/C-to-TM longitudinal jitter (flat).
+    pub jitter_longitudinal_m_per_sqrt_hz: f64,
+    /// S/C-to-TM angular jitter floor.
+    pub jitter_angular_rad_per_sqrt_hz: f64,
+    /// Corner of the angular jitter curve: `floor * sqrt(1 + (f_c/f)^4)`.
+    pub jitter_angular_corner_hz: f64,
+}
+
+/// `[experiments]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentsFile {
+    /// Sines of force on the S/C along X, Y, Z.
+    pub force_injection: ForceInjectionFile,
+    /// Sines of torque on the S/C about X, Y, Z.
+    pub torque_injection: TorqueInjectionFile,
+    /// Sines of attitude guidance about X, Y, Z.
+    pub guidance: GuidanceFile,
+    /// A sine of force on TM1 along x1 for the acceleration estimator.
+    pub estimator: EstimatorRunFile,
+    /// Plant opening angles for the fixed-60-deg approximation study.
+    pub opening_angle: OpeningAngleFile,
+}
+
+/// `[experiments.force_injection]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceInjectionFile {
+    /// Amplitude of each sine.
+    pub amplitude_n: f64,
+    /// Frequency of the sine along X, Y, Z.
+    pub freq_hz: [f64; 3],
+    /// Length of the run.
+    pub duration_s: f64,
+}
+
+/// `[experiments.torque_injection]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorqueInjectionFile {
+    /// Amplitude of each sine.
+    pub amplitude_n_m: f64,
+    /// Frequency of the sine about X, Y, Z.
+    pub freq_hz: [f64; 3],
+    /// Length of the run.
+    pub duration_s: f64,
+}
+
+/// `[experiments.guidance]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuidanceFile {
+    /// Amplitude of each sine.
+    pub amplitude_rad: f64,
+    /// Frequency of the sine about X, Y, Z.
+    pub freq_hz: [f64; 3],
+    /// Length of the run.
+    pub duration_s: f64,
+}
+
+/// `[experiments.estimator]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorRunFile {
+    /// Amplitude of the force on TM1 along x1.
+    pub force_amplitude_n: f64,
+    /// Its frequency.
+    pub freq_hz: f64,
+    /// Length of the run.
+    pub duration_s: f64,
+}
+
+/// `[experiments.opening_angle]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpeningAngleFile {
+    /// Opening angle the scheme is built for.
+    pub scheme_angle_deg: f64,
+    /// Plant opening angles to test it on.
+    pub plant_angles_deg: Vec<f64>,
+}

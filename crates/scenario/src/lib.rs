@@ -1,0 +1,333 @@
+//! Scenario files of dfacs: TOML on disk ([`ScenarioFile`], serde only,
+//! unknown keys rejected) checked once into a [`Scenario`] of validated
+//! physical parameters in SI units that every experiment reads.
+//!
+//! Every error names the file, the key path (and line where it can) and
+//! what was expected:
+//!
+//! ```
+//! let text = dfacs_scenario::NOMINAL_TOML.replace(
+//!     "opening_angle_deg = 60.0",
+//!     "opening_angle_deg = 160.0",
+//! );
+//! let err = dfacs_scenario::Scenario::from_toml("x.toml", &text).unwrap_err();
+//! assert!(err.to_string().starts_with("x.toml: geometry.opening_angle_deg = 160"));
+//! assert!(err.to_string().contains("expected 50..70 deg"));
+//! ```
+//!
+//! The nominal LISA scenario is embedded ([`NOMINAL_TOML`],
+//! [`Scenario::nominal`]); `scenarios/lpf.toml` carries LISA Pathfinder mass
+//! properties.
+
+pub mod file;
+mod validate;
+
+use std::fmt;
+use std::path::Path;
+
+use dfacs_geometry::Geometry;
+use nalgebra::{Matrix3, Matrix6};
+
+pub use file::ScenarioFile;
+
+/// The embedded nominal scenario (`scenarios/nominal.toml`).
+pub const NOMINAL_TOML: &str = include_str!("../../../scenarios/nominal.toml");
+
+/// Name under which the embedded nominal scenario reports errors.
+pub const NOMINAL_SOURCE: &str = "<embedded scenarios/nominal.toml>";
+
+/// A scenario file that could not be read, parsed or validated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {}{message}", describe(key.as_deref(), *line))]
+pub struct ScenarioError {
+    /// The file, as given.
+    pub file: String,
+    /// Dotted key path (`geometry.opening_angle_deg`, `noise.grs.position_floor_m_per_sqrt_hz[2]`),
+    /// `None` for a syntax error outside any key.
+    pub key: Option<String>,
+    /// 1-based line in the file, where known.
+    pub line: Option<usize>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+fn describe(key: Option<&str>, line: Option<usize>) -> String {
+    match (key, line) {
+        (Some(k), Some(l)) => format!("{k} (line {l}): "),
+        (Some(k), None) => format!("{k}: "),
+        (None, Some(l)) => format!("line {l}: "),
+        (None, None) => String::new(),
+    }
+}
+
+/// Amplitude spectral density `floor * sqrt(1 + (corner_hz/f)^(2 slope))`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseShape {
+    /// High-frequency floor, in the channel's unit per sqrt(Hz).
+    pub floor: f64,
+    /// Corner below which the ASD rises as f^-slope.
+    pub corner_hz: f64,
+    /// 0 (white), 0.5, 1 or 2.
+    pub slope: f64,
+}
+
+impl NoiseShape {
+    /// The ASD at `freq_hz`.
+    pub fn asd(&self, freq_hz: f64) -> f64 {
+        self.floor * (1.0 + (self.corner_hz / freq_hz).powf(2.0 * self.slope)).sqrt()
+    }
+
+    /// The same shape with its floor multiplied by `factor`.
+    pub fn scaled(&self, factor: f64) -> NoiseShape {
+        NoiseShape {
+            floor: self.floor * factor,
+            ..*self
+        }
+    }
+}
+
+/// The LISA-style acceleration shape
+/// `floor * sqrt(1 + (low_corner/f)^2) * sqrt(1 + (f/high_corner)^4)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AccelerationShape {
+    /// Floor, m s^-2 / sqrt(Hz).
+    pub floor_m_per_s2_per_sqrt_hz: f64,
+    /// Low corner.
+    pub low_corner_hz: f64,
+    /// High corner.
+    pub high_corner_hz: f64,
+}
+
+impl AccelerationShape {
+    /// The ASD at `freq_hz`.
+    pub fn asd(&self, freq_hz: f64) -> f64 {
+        self.floor_m_per_s2_per_sqrt_hz
+            * (1.0 + (self.low_corner_hz / freq_hz).powi(2)).sqrt()
+            * (1.0 + (freq_hz / self.high_corner_hz).powi(4)).sqrt()
+    }
+}
+
+/// Run-wide settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simulation {
+    /// DFACS sample rate.
+    pub dfacs_rate_hz: f64,
+    /// Its period, `1 / dfacs_rate_hz`.
+    pub dt_s: f64,
+    /// Default run length.
+    pub duration_s: f64,
+    /// Master seed.
+    pub seed: u64,
+    /// Red noise spectra are flat below this frequency.
+    pub noise_low_freq_limit_hz: f64,
+}
+
+/// Mass properties of a rigid body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MassProperties {
+    /// Mass.
+    pub mass_kg: f64,
+    /// Inertia tensor about the centre of mass (B axes for the S/C, housing axes for a TM).
+    pub inertia_kg_m2: Matrix3<f64>,
+}
+
+/// Loop bandwidths and controller settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Control {
+    /// Drag-free crossover.
+    pub drag_free_bandwidth_hz: f64,
+    /// Attitude crossover.
+    pub attitude_bandwidth_hz: f64,
+    /// Suspension crossover.
+    pub suspension_bandwidth_hz: f64,
+    /// Controller computation delay in samples (0 or 1).
+    pub computation_delay_samples: u32,
+}
+
+/// Every sensing and actuation noise; TM-indexed arrays hold the same shapes
+/// for both TMs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Noise {
+    /// IFO x1, x2.
+    pub ifo_x: NoiseShape,
+    /// IFO eta and phi of each TM.
+    pub ifo_angle: NoiseShape,
+    /// GRS x, y, z, theta, eta, phi of each TM.
+    pub grs: [NoiseShape; 6],
+    /// Each raw LDWS angle.
+    pub ldws: NoiseShape,
+    /// Thrust forces along X, Y, Z (nominal, not degraded).
+    pub thrust_force: [NoiseShape; 3],
+    /// Thrust torques about X, Y, Z (nominal).
+    pub thrust_torque: [NoiseShape; 3],
+    /// "Degraded stability" factor on thrust forces.
+    pub degraded_force_factor: f64,
+    /// "Degraded stability" factor on thrust torques.
+    pub degraded_torque_factor: f64,
+    /// Suspension forces along y, z of each TM.
+    pub suspension_force: [NoiseShape; 2],
+    /// Suspension torques about x, y, z of each TM.
+    pub suspension_torque: [NoiseShape; 3],
+    /// Stray acceleration of each TM (per axis).
+    pub tm_acceleration: AccelerationShape,
+}
+
+/// TM-to-housing stiffness: the force on TM k is `-m_k * omega_k * r_k`
+/// (torque `-I_k * omega_k * attitude_k`), so a positive diagonal entry is a
+/// restoring spring and a negative one destabilising.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stiffness {
+    /// Whether the coupling is applied.
+    pub enabled: bool,
+    /// `omega_k` (s^-2) over (x, y, z, theta, eta, phi), one per TM.
+    pub per_s2: [Matrix6<f64>; 2],
+}
+
+/// Actuation cross-talk into each TM's x axis (see [`file::CrosstalkFile`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Crosstalk {
+    /// Whether the coupling is applied.
+    pub enabled: bool,
+    /// C_xy.
+    pub c_xy: f64,
+    /// C_xz.
+    pub c_xz: f64,
+    /// C_xtheta, m/rad.
+    pub c_xtheta_m_per_rad: f64,
+    /// C_xeta, m/rad.
+    pub c_xeta_m_per_rad: f64,
+    /// C_xphi, m/rad.
+    pub c_xphi_m_per_rad: f64,
+}
+
+/// Requirement curves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Requirements {
+    /// TM acceleration noise requirement (same shape as the stray acceleration default).
+    pub tm_acceleration: AccelerationShape,
+    /// S/C-to-TM longitudinal jitter.
+    pub jitter_longitudinal_m_per_sqrt_hz: f64,
+    /// S/C-to-TM angular jitter floor.
+    pub jitter_angular_rad_per_sqrt_hz: f64,
+    /// Angular jitter corner.
+    pub jitter_angular_corner_hz: f64,
+}
+
+impl Requirements {
+    /// Angular jitter requirement `floor * sqrt(1 + (f_c/f)^4)` at `freq_hz`.
+    pub fn jitter_angular_asd(&self, freq_hz: f64) -> f64 {
+        self.jitter_angular_rad_per_sqrt_hz
+            * (1.0 + (self.jitter_angular_corner_hz / freq_hz).powi(4)).sqrt()
+    }
+}
+
+/// A set of simultaneous sine injections on three axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SineInjection {
+    /// Amplitude (N, N m or rad).
+    pub amplitude: f64,
+    /// Frequency on each axis.
+    pub freq_hz: [f64; 3],
+    /// Length of the run.
+    pub duration_s: f64,
+}
+
+/// Parameters of the paper's experiments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Experiments {
+    /// E1: forces on the S/C (amplitude in N).
+    pub force_injection: SineInjection,
+    /// E2: torques on the S/C (amplitude in N m).
+    pub torque_injection: SineInjection,
+    /// E3: attitude guidance (amplitude in rad).
+    pub guidance: SineInjection,
+    /// E7: force amplitude on TM1 along x1.
+    pub estimator_force_amplitude_n: f64,
+    /// E7: its frequency.
+    pub estimator_freq_hz: f64,
+    /// E7: run length.
+    pub estimator_duration_s: f64,
+    /// E8: the scheme's design angle.
+    pub scheme_angle_deg: f64,
+    /// E8: plant angles.
+    pub plant_angles_deg: Vec<f64>,
+}
+
+/// A validated scenario: every physical parameter of a run, in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Where it came from (a path, or [`NOMINAL_SOURCE`]).
+    pub source: String,
+    /// The file's text, verbatim (for hashing and attaching to logs).
+    pub text: String,
+    /// Short name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Run-wide settings.
+    pub simulation: Simulation,
+    /// Spacecraft mass properties (B axes).
+    pub spacecraft: MassProperties,
+    /// Test-mass mass properties (housing axes), same for both TMs.
+    pub test_mass: MassProperties,
+    /// Opening angle and housing positions.
+    pub geometry: Geometry,
+    /// Controller settings.
+    pub control: Control,
+    /// Noise of every channel.
+    pub noise: Noise,
+    /// Stiffness coupling.
+    pub stiffness: Stiffness,
+    /// Cross-talk coupling.
+    pub crosstalk: Crosstalk,
+    /// Requirement curves.
+    pub requirements: Requirements,
+    /// Experiment parameters.
+    pub experiments: Experiments,
+}
+
+impl Scenario {
+    /// The embedded nominal scenario.
+    pub fn nominal() -> Scenario {
+        Scenario::from_toml(NOMINAL_SOURCE, NOMINAL_TOML)
+            .expect("the embedded nominal scenario is valid (tested)")
+    }
+
+    /// Parses and validates `text`, reporting errors against `source`.
+    pub fn from_toml(source: &str, text: &str) -> Result<Scenario, ScenarioError> {
+        let raw = validate::parse(source, text)?;
+        validate::validate(source, text, raw)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: source.clone(),
+            key: None,
+            line: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Scenario::from_toml(&source, &text)
+    }
+
+    /// The file if one is given, else the embedded nominal scenario.
+    pub fn load_or_nominal(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
+        match path {
+            Some(p) => Scenario::load(p),
+            None => Ok(Scenario::nominal()),
+        }
+    }
+
+    /// The GRS y noise floors of TM1 and TM2 (the estimator's weights).
+    pub fn grs_y_noise_floors(&self) -> [f64; 2] {
+        let y = self.noise.grs[1].floor;
+        [y, y]
+    }
+}
+
+impl fmt::Display for Scenario {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ({})", self.name, self.source)
+    }
+}

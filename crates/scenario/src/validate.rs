@@ -1,0 +1,684 @@
+//! Parsing (TOML -> [`ScenarioFile`]) and validation ([`ScenarioFile`] -> [`Scenario`]).
+
+use dfacs_geometry::Geometry;
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+use crate::file::{ScenarioFile, TmStiffnessFile};
+use crate::*;
+
+/// Parses `text` into the raw file structure, with key paths in errors.
+pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioError> {
+    let error = |key: Option<String>, span: Option<std::ops::Range<usize>>, message: String| {
+        ScenarioError {
+            file: source.to_string(),
+            line: span.map(|s| line_of(text, s.start)),
+            key,
+            message,
+        }
+    };
+    let deserializer = toml::Deserializer::parse(text).map_err(|e| {
+        error(
+            None,
+            e.span(),
+            format!("invalid TOML: {}", first_line(e.message())),
+        )
+    })?;
+    serde_path_to_error::deserialize(deserializer).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let message = first_line(inner.message()).to_string();
+        let mut key = (path != ".").then_some(path);
+        let message = if let Some(field) = backticked(&message, "missing field `") {
+            key = Some(join_key(key.as_deref(), field));
+            "missing key: expected a value".to_string()
+        } else if let Some(field) = backticked(&message, "unknown field `") {
+            let expected = message
+                .split_once(", expected ")
+                .map(|(_, rest)| format!(": expected {rest}"))
+                .unwrap_or_default();
+            if !key.as_deref().is_some_and(|k| k.ends_with(field)) {
+                key = Some(join_key(key.as_deref(), field));
+            }
+            format!("unknown key{expected}")
+        } else {
+            message
+        };
+        let line = inner
+            .span()
+            .map(|s| line_of(text, s.start))
+            .or_else(|| key.as_deref().and_then(|k| find_line(text, k)));
+        ScenarioError {
+            file: source.to_string(),
+            key,
+            line,
+            message,
+        }
+    })
+}
+
+fn first_line(message: &str) -> &str {
+    message.lines().next().unwrap_or(message).trim()
+}
+
+fn backticked<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
+    let rest = message.strip_prefix(prefix)?;
+    rest.split('`').next()
+}
+
+fn join_key(parent: Option<&str>, leaf: &str) -> String {
+    match parent {
+        Some(p) if !p.is_empty() => format!("{p}.{leaf}"),
+        _ => leaf.to_string(),
+    }
+}
+
+/// 1-based line of byte offset `offset`.
+fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The line where the (non-inline) key `key` is set, if it can be found.
+fn find_line(text: &str, key: &str) -> Option<usize> {
+    let key = key.split('[').next().unwrap_or(key);
+    let (table, leaf) = key.rsplit_once('.').unwrap_or(("", key));
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if let Some(header) = line.strip_prefix('[').and_then(|l| l.split(']').next()) {
+            current = header.trim().to_string();
+        } else if let Some((k, _)) = line.split_once('=') {
+            if current == table && k.trim() == leaf {
+                return Some(i + 1);
+            }
+        }
+    }
+    None
+}
+
+/// Builds errors that name the file, key and line.
+struct Checker<'a> {
+    source: &'a str,
+    text: &'a str,
+}
+
+type Check<T> = Result<T, ScenarioError>;
+
+impl Checker<'_> {
+    fn error(&self, key: &str, message: String) -> ScenarioError {
+        ScenarioError {
+            file: self.source.to_string(),
+            key: Some(key.to_string()),
+            line: find_line(self.text, key),
+            message,
+        }
+    }
+
+    fn fail<T>(&self, key: &str, value: f64, expected: &str) -> Check<T> {
+        Err(self
+            .error(key, format!("{value}: expected {expected}"))
+            .with_value_in_key())
+    }
+
+    /// A finite value in `[lo, hi]`.
+    fn range(&self, key: &str, value: f64, lo: f64, hi: f64, expected: &str) -> Check<f64> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(value)
+        } else {
+            self.fail(key, value, expected)
+        }
+    }
+
+    fn positive(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            self.fail(key, value, &format!("a positive finite value in {unit}"))
+        }
+    }
+
+    fn non_negative(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(value)
+        } else {
+            self.fail(
+                key,
+                value,
+                &format!("a non-negative finite value in {unit}"),
+            )
+        }
+    }
+
+    fn finite(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            self.fail(key, value, &format!("a finite value in {unit}"))
+        }
+    }
+
+    fn slope(&self, key: &str, value: f64) -> Check<f64> {
+        if [0.0, 0.5, 1.0, 2.0].contains(&value) {
+            Ok(value)
+        } else {
+            self.fail(
+                key,
+                value,
+                "one of 0 (white), 0.5 (1/sqrt(f)), 1 (1/f), 2 (1/f^2)",
+            )
+        }
+    }
+
+    /// A frequency in (0, Nyquist).
+    fn frequency(&self, key: &str, value: f64, nyquist_hz: f64) -> Check<f64> {
+        if value.is_finite() && value > 0.0 && value < nyquist_hz {
+            Ok(value)
+        } else {
+            self.fail(
+                key,
+                value,
+                &format!("a frequency in Hz between 0 and the Nyquist frequency {nyquist_hz} Hz"),
+            )
+        }
+    }
+
+    fn shape(
+        &self,
+        prefix: &str,
+        floor: (&str, f64),
+        corner: (&str, f64),
+        slope: (&str, f64),
+        unit: &str,
+    ) -> Check<NoiseShape> {
+        Ok(NoiseShape {
+            floor: self.non_negative(&format!("{prefix}.{}", floor.0), floor.1, unit)?,
+            corner_hz: self.positive(&format!("{prefix}.{}", corner.0), corner.1, "Hz")?,
+            slope: self.slope(&format!("{prefix}.{}", slope.0), slope.1)?,
+        })
+    }
+}
+
+impl ScenarioError {
+    /// Moves a leading `value: ` of the message into the key (`key = value: expected ...`).
+    fn with_value_in_key(mut self) -> Self {
+        if let (Some(key), Some((value, rest))) = (self.key.as_mut(), self.message.split_once(": "))
+        {
+            key.push_str(&format!(" = {value}"));
+            self.message = rest.to_string();
+        }
+        self
+    }
+}
+
+fn indexed(key: &str, i: usize) -> String {
+    format!("{key}[{i}]")
+}
+
+pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Scenario> {
+    let c = Checker { source, text };
+
+    let sim = &raw.simulation;
+    let rate = c.range(
+        "simulation.dfacs_rate_hz",
+        sim.dfacs_rate_hz,
+        0.01,
+        1000.0,
+        "a rate between 0.01 and 1000 Hz",
+    )?;
+    let nyquist = 0.5 * rate;
+    let simulation = Simulation {
+        dfacs_rate_hz: rate,
+        dt_s: 1.0 / rate,
+        duration_s: c.range(
+            "simulation.duration_s",
+            sim.duration_s,
+            1.0 / rate,
+            1e9,
+            "a duration in s of at least one sample",
+        )?,
+        seed: sim.seed,
+        noise_low_freq_limit_hz: c.frequency(
+            "simulation.noise_low_freq_limit_hz",
+            sim.noise_low_freq_limit_hz,
+            nyquist,
+        )?,
+    };
+
+    let sc = &raw.spacecraft;
+    let spacecraft = MassProperties {
+        mass_kg: c.positive("spacecraft.mass_kg", sc.mass_kg, "kg")?,
+        inertia_kg_m2: inertia(&c, "spacecraft.inertia_kg_m2", &sc.inertia_kg_m2)?,
+    };
+
+    let tm = &raw.test_masses;
+    let tm_mass = c.positive("test_masses.mass_kg", tm.mass_kg, "kg")?;
+    let side = c.range(
+        "test_masses.side_m",
+        tm.side_m,
+        1e-3,
+        1.0,
+        "a cube side between 0.001 and 1 m",
+    )?;
+    let test_mass = MassProperties {
+        mass_kg: tm_mass,
+        inertia_kg_m2: Matrix3::identity() * (tm_mass * side * side / 6.0),
+    };
+
+    let g = &raw.geometry;
+    let angle = c.range(
+        "geometry.opening_angle_deg",
+        g.opening_angle_deg,
+        50.0,
+        70.0,
+        "50..70 deg",
+    )?;
+    let housing = |key: &str, r: &[f64; 3]| -> Check<Vector3<f64>> {
+        for (i, v) in r.iter().enumerate() {
+            c.range(
+                &indexed(key, i),
+                *v,
+                -10.0,
+                10.0,
+                "a coordinate between -10 and 10 m",
+            )?;
+        }
+        Ok(Vector3::from(*r))
+    };
+    let h1 = housing("geometry.housing1_from_com_m", &g.housing1_from_com_m)?;
+    let h2 = housing("geometry.housing2_from_com_m", &g.housing2_from_com_m)?;
+    if (h2 - h1).norm() < 1e-3 {
+        return Err(c.error(
+            "geometry.housing2_from_com_m",
+            "the two housings coincide: expected them at least 1 mm apart".into(),
+        ));
+    }
+    let geometry = Geometry::new(angle.to_radians(), h1, h2)
+        .map_err(|e| c.error("geometry", e.to_string()))?;
+
+    let ctl = &raw.control;
+    let control = Control {
+        drag_free_bandwidth_hz: c.positive(
+            "control.drag_free_bandwidth_hz",
+            ctl.drag_free_bandwidth_hz,
+            "Hz",
+        )?,
+        attitude_bandwidth_hz: c.positive(
+            "control.attitude_bandwidth_hz",
+            ctl.attitude_bandwidth_hz,
+            "Hz",
+        )?,
+        suspension_bandwidth_hz: c.positive(
+            "control.suspension_bandwidth_hz",
+            ctl.suspension_bandwidth_hz,
+            "Hz",
+        )?,
+        computation_delay_samples: if ctl.computation_delay_samples <= 1 {
+            ctl.computation_delay_samples
+        } else {
+            return c.fail(
+                "control.computation_delay_samples",
+                ctl.computation_delay_samples as f64,
+                "0 or 1 samples",
+            );
+        },
+    };
+
+    let n = &raw.noise;
+    let ifo = &n.ifo;
+    let grs = &n.grs;
+    let grs_corner = c.positive("noise.grs.corner_hz", grs.corner_hz, "Hz")?;
+    let grs_slope = c.slope("noise.grs.slope", grs.slope)?;
+    let mut grs_shapes = [NoiseShape {
+        floor: 0.0,
+        corner_hz: grs_corner,
+        slope: grs_slope,
+    }; 6];
+    for i in 0..3 {
+        grs_shapes[i].floor = c.non_negative(
+            &indexed("noise.grs.position_floor_m_per_sqrt_hz", i),
+            grs.position_floor_m_per_sqrt_hz[i],
+            "m/sqrt(Hz)",
+        )?;
+        grs_shapes[i + 3].floor = c.non_negative(
+            &indexed("noise.grs.angle_floor_rad_per_sqrt_hz", i),
+            grs.angle_floor_rad_per_sqrt_hz[i],
+            "rad/sqrt(Hz)",
+        )?;
+    }
+    let th = &n.thrust;
+    let th_corner = c.positive("noise.thrust.corner_hz", th.corner_hz, "Hz")?;
+    let th_slope = c.slope("noise.thrust.slope", th.slope)?;
+    let mut thrust_force = [NoiseShape {
+        floor: 0.0,
+        corner_hz: th_corner,
+        slope: th_slope,
+    }; 3];
+    let mut thrust_torque = thrust_force;
+    for i in 0..3 {
+        thrust_force[i].floor = c.non_negative(
+            &indexed("noise.thrust.force_floor_n_per_sqrt_hz", i),
+            th.force_floor_n_per_sqrt_hz[i],
+            "N/sqrt(Hz)",
+        )?;
+        thrust_torque[i].floor = c.non_negative(
+            &indexed("noise.thrust.torque_floor_n_m_per_sqrt_hz", i),
+            th.torque_floor_n_m_per_sqrt_hz[i],
+            "N m/sqrt(Hz)",
+        )?;
+    }
+    let su = &n.suspension;
+    let su_corner = c.positive("noise.suspension.corner_hz", su.corner_hz, "Hz")?;
+    let su_slope = c.slope("noise.suspension.slope", su.slope)?;
+    let mut suspension_force = [NoiseShape {
+        floor: 0.0,
+        corner_hz: su_corner,
+        slope: su_slope,
+    }; 2];
+    let mut suspension_torque = [NoiseShape {
+        floor: 0.0,
+        corner_hz: su_corner,
+        slope: su_slope,
+    }; 3];
+    for (i, shape) in suspension_force.iter_mut().enumerate() {
+        shape.floor = c.non_negative(
+            &indexed("noise.suspension.force_floor_n_per_sqrt_hz", i),
+            su.force_floor_n_per_sqrt_hz[i],
+            "N/sqrt(Hz)",
+        )?;
+    }
+    for (i, shape) in suspension_torque.iter_mut().enumerate() {
+        shape.floor = c.non_negative(
+            &indexed("noise.suspension.torque_floor_n_m_per_sqrt_hz", i),
+            su.torque_floor_n_m_per_sqrt_hz[i],
+            "N m/sqrt(Hz)",
+        )?;
+    }
+    let tm_acceleration = acceleration_shape(&c, "noise.tm_acceleration", &n.tm_acceleration)?;
+    let noise = Noise {
+        ifo_x: c.shape(
+            "noise.ifo",
+            ("x_floor_m_per_sqrt_hz", ifo.x_floor_m_per_sqrt_hz),
+            ("x_corner_hz", ifo.x_corner_hz),
+            ("x_slope", ifo.x_slope),
+            "m/sqrt(Hz)",
+        )?,
+        ifo_angle: c.shape(
+            "noise.ifo",
+            (
+                "angle_floor_rad_per_sqrt_hz",
+                ifo.angle_floor_rad_per_sqrt_hz,
+            ),
+            ("angle_corner_hz", ifo.angle_corner_hz),
+            ("angle_slope", ifo.angle_slope),
+            "rad/sqrt(Hz)",
+        )?,
+        grs: grs_shapes,
+        ldws: c.shape(
+            "noise.ldws",
+            (
+                "angle_floor_rad_per_sqrt_hz",
+                n.ldws.angle_floor_rad_per_sqrt_hz,
+            ),
+            ("corner_hz", n.ldws.corner_hz),
+            ("slope", n.ldws.slope),
+            "rad/sqrt(Hz)",
+        )?,
+        thrust_force,
+        thrust_torque,
+        degraded_force_factor: c.range(
+            "noise.thrust.degraded_force_factor",
+            th.degraded_force_factor,
+            0.0,
+            1e3,
+            "a factor between 0 and 1000",
+        )?,
+        degraded_torque_factor: c.range(
+            "noise.thrust.degraded_torque_factor",
+            th.degraded_torque_factor,
+            0.0,
+            1e3,
+            "a factor between 0 and 1000",
+        )?,
+        suspension_force,
+        suspension_torque,
+        tm_acceleration,
+    };
+
+    let st = &raw.stiffness;
+    let stiffness = Stiffness {
+        enabled: st.enabled,
+        per_s2: [
+            stiffness_matrix(&c, "stiffness.tm1", &st.tm1)?,
+            stiffness_matrix(&c, "stiffness.tm2", &st.tm2)?,
+        ],
+    };
+
+    let ct = &raw.crosstalk;
+    let coefficient = |key: &str, v: f64| {
+        c.range(
+            &format!("crosstalk.{key}"),
+            v,
+            -1.0,
+            1.0,
+            "a coefficient between -1 and 1",
+        )
+    };
+    let crosstalk = Crosstalk {
+        enabled: ct.enabled,
+        c_xy: coefficient("c_xy", ct.c_xy)?,
+        c_xz: coefficient("c_xz", ct.c_xz)?,
+        c_xtheta_m_per_rad: coefficient("c_xtheta_m_per_rad", ct.c_xtheta_m_per_rad)?,
+        c_xeta_m_per_rad: coefficient("c_xeta_m_per_rad", ct.c_xeta_m_per_rad)?,
+        c_xphi_m_per_rad: coefficient("c_xphi_m_per_rad", ct.c_xphi_m_per_rad)?,
+    };
+
+    let rq = &raw.requirements;
+    let requirements = Requirements {
+        tm_acceleration,
+        jitter_longitudinal_m_per_sqrt_hz: c.positive(
+            "requirements.jitter_longitudinal_m_per_sqrt_hz",
+            rq.jitter_longitudinal_m_per_sqrt_hz,
+            "m/sqrt(Hz)",
+        )?,
+        jitter_angular_rad_per_sqrt_hz: c.positive(
+            "requirements.jitter_angular_rad_per_sqrt_hz",
+            rq.jitter_angular_rad_per_sqrt_hz,
+            "rad/sqrt(Hz)",
+        )?,
+        jitter_angular_corner_hz: c.positive(
+            "requirements.jitter_angular_corner_hz",
+            rq.jitter_angular_corner_hz,
+            "Hz",
+        )?,
+    };
+
+    let ex = &raw.experiments;
+    let sines = |prefix: &str,
+                 amplitude: (&str, f64, &str),
+                 freq_hz: &[f64; 3],
+                 duration_s: f64|
+     -> Check<SineInjection> {
+        let mut freqs = [0.0; 3];
+        for (i, f) in freq_hz.iter().enumerate() {
+            freqs[i] = c.frequency(&indexed(&format!("{prefix}.freq_hz"), i), *f, nyquist)?;
+        }
+        Ok(SineInjection {
+            amplitude: c.non_negative(
+                &format!("{prefix}.{}", amplitude.0),
+                amplitude.1,
+                amplitude.2,
+            )?,
+            freq_hz: freqs,
+            duration_s: c.positive(&format!("{prefix}.duration_s"), duration_s, "s")?,
+        })
+    };
+    let fi = &ex.force_injection;
+    let ti = &ex.torque_injection;
+    let gu = &ex.guidance;
+    let es = &ex.estimator;
+    let oa = &ex.opening_angle;
+    let mut plant_angles_deg = Vec::with_capacity(oa.plant_angles_deg.len());
+    for (i, a) in oa.plant_angles_deg.iter().enumerate() {
+        plant_angles_deg.push(c.range(
+            &indexed("experiments.opening_angle.plant_angles_deg", i),
+            *a,
+            50.0,
+            70.0,
+            "50..70 deg",
+        )?);
+    }
+    let experiments = Experiments {
+        force_injection: sines(
+            "experiments.force_injection",
+            ("amplitude_n", fi.amplitude_n, "N"),
+            &fi.freq_hz,
+            fi.duration_s,
+        )?,
+        torque_injection: sines(
+            "experiments.torque_injection",
+            ("amplitude_n_m", ti.amplitude_n_m, "N m"),
+            &ti.freq_hz,
+            ti.duration_s,
+        )?,
+        guidance: sines(
+            "experiments.guidance",
+            ("amplitude_rad", gu.amplitude_rad, "rad"),
+            &gu.freq_hz,
+            gu.duration_s,
+        )?,
+        estimator_force_amplitude_n: c.non_negative(
+            "experiments.estimator.force_amplitude_n",
+            es.force_amplitude_n,
+            "N",
+        )?,
+        estimator_freq_hz: c.frequency("experiments.estimator.freq_hz", es.freq_hz, nyquist)?,
+        estimator_duration_s: c.positive("experiments.estimator.duration_s", es.duration_s, "s")?,
+        scheme_angle_deg: c.range(
+            "experiments.opening_angle.scheme_angle_deg",
+            oa.scheme_angle_deg,
+            50.0,
+            70.0,
+            "50..70 deg",
+        )?,
+        plant_angles_deg,
+    };
+
+    let name = raw.name.trim();
+    if name.is_empty() {
+        return Err(c.error("name", "empty: expected a short scenario name".into()));
+    }
+
+    Ok(Scenario {
+        source: source.to_string(),
+        text: text.to_string(),
+        name: name.to_string(),
+        description: raw.description,
+        simulation,
+        spacecraft,
+        test_mass,
+        geometry,
+        control,
+        noise,
+        stiffness,
+        crosstalk,
+        requirements,
+        experiments,
+    })
+}
+
+fn acceleration_shape(
+    c: &Checker,
+    prefix: &str,
+    f: &crate::file::TmAccelerationFile,
+) -> Check<AccelerationShape> {
+    let low = c.positive(&format!("{prefix}.low_corner_hz"), f.low_corner_hz, "Hz")?;
+    let high = c.positive(&format!("{prefix}.high_corner_hz"), f.high_corner_hz, "Hz")?;
+    if high <= low {
+        return c.fail(
+            &format!("{prefix}.high_corner_hz"),
+            high,
+            &format!("a corner above low_corner_hz = {low} Hz"),
+        );
+    }
+    Ok(AccelerationShape {
+        floor_m_per_s2_per_sqrt_hz: c.non_negative(
+            &format!("{prefix}.floor_m_per_s2_per_sqrt_hz"),
+            f.floor_m_per_s2_per_sqrt_hz,
+            "m s^-2/sqrt(Hz)",
+        )?,
+        low_corner_hz: low,
+        high_corner_hz: high,
+    })
+}
+
+/// A symmetric positive-definite inertia tensor.
+fn inertia(c: &Checker, key: &str, rows: &[[f64; 3]; 3]) -> Check<Matrix3<f64>> {
+    for (i, row) in rows.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            c.finite(&format!("{key}[{i}][{j}]"), *v, "kg m^2")?;
+        }
+    }
+    let m = Matrix3::from_fn(|i, j| rows[i][j]);
+    if (m - m.transpose()).amax() > 1e-9 * m.amax() {
+        return Err(c.error(
+            key,
+            "not symmetric: expected a symmetric inertia tensor".into(),
+        ));
+    }
+    let eigen = m.symmetric_eigenvalues();
+    if eigen.iter().any(|&l| l <= 0.0) {
+        return Err(c.error(
+            key,
+            format!(
+                "eigenvalues {:?}: expected a positive-definite inertia tensor",
+                eigen.as_slice()
+            ),
+        ));
+    }
+    Ok(m)
+}
+
+fn stiffness_matrix(c: &Checker, key: &str, f: &TmStiffnessFile) -> Check<Matrix6<f64>> {
+    let limit = 1e-2;
+    let expected = "a stiffness between -0.01 and 0.01 s^-2";
+    match (&f.diagonal_per_s2, &f.matrix_per_s2) {
+        (Some(_), Some(_)) => Err(c.error(
+            key,
+            "both diagonal_per_s2 and matrix_per_s2 are given: expected one of them".into(),
+        )),
+        (None, None) => Err(c.error(
+            key,
+            "missing key: expected diagonal_per_s2 or matrix_per_s2".into(),
+        )),
+        (Some(d), None) => {
+            for (i, v) in d.iter().enumerate() {
+                c.range(
+                    &indexed(&format!("{key}.diagonal_per_s2"), i),
+                    *v,
+                    -limit,
+                    limit,
+                    expected,
+                )?;
+            }
+            Ok(Matrix6::from_diagonal(&d.to_owned().into()))
+        }
+        (None, Some(m)) => {
+            for (i, row) in m.iter().enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    c.range(
+                        &format!("{key}.matrix_per_s2[{i}][{j}]"),
+                        *v,
+                        -limit,
+                        limit,
+                        expected,
+                    )?;
+                }
+            }
+            Ok(Matrix6::from_fn(|i, j| m[i][j]))
+        }
+    }
+}

@@ -1,0 +1,246 @@
+//! Every scenario shipped in `scenarios/` parses and validates, and every kind
+//! of bad file gets a message that names the file, the key and what was expected.
+
+use std::path::PathBuf;
+
+use dfacs_scenario::{Scenario, ScenarioError, NOMINAL_TOML};
+use proptest::prelude::*;
+
+fn scenarios_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn nominal_with(from: &str, to: &str) -> Result<Scenario, ScenarioError> {
+    assert!(
+        NOMINAL_TOML.contains(from),
+        "test setup: `{from}` not in nominal.toml"
+    );
+    Scenario::from_toml("bad.toml", &NOMINAL_TOML.replacen(from, to, 1))
+}
+
+#[test]
+fn every_shipped_scenario_is_valid() {
+    let mut count = 0;
+    for entry in std::fs::read_dir(scenarios_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(!s.name.is_empty());
+            count += 1;
+        }
+    }
+    assert!(
+        count >= 2,
+        "expected nominal.toml and lpf.toml, found {count} files"
+    );
+}
+
+#[test]
+fn nominal_holds_the_paper_and_lisa_values() {
+    let s = Scenario::nominal();
+    assert_eq!(s.simulation.dt_s, 0.1);
+    assert!((s.geometry.opening_angle_deg() - 60.0).abs() < 1e-12);
+    assert_eq!(s.test_mass.mass_kg, 1.928);
+    // Cube inertia m s^2 / 6.
+    assert!((s.test_mass.inertia_kg_m2[(0, 0)] - 1.928 * 0.046f64.powi(2) / 6.0).abs() < 1e-15);
+    assert_eq!(s.noise.thrust_force[2].floor, 3.6e-7);
+    assert_eq!(s.noise.grs[2].floor, 3.0e-9);
+    assert_eq!(s.noise.grs[2].slope, 0.5);
+    assert_eq!(s.noise.ldws.floor, 0.2e-9);
+    assert_eq!(s.control.suspension_bandwidth_hz, 1.5e-3);
+    // LISA acceleration requirement at 1 mHz: 3e-15 * sqrt(1.16) * sqrt(1 + (1/8)^4).
+    let expected = 3e-15 * (1.0f64 + 0.16).sqrt() * (1.0 + 0.125f64.powi(4)).sqrt();
+    assert!((s.requirements.tm_acceleration.asd(1e-3) - expected).abs() < 1e-30);
+    // Every lever component is exercised.
+    assert!(s.geometry.lever_m().iter().all(|v| v.abs() > 1e-3));
+    assert!(!s.stiffness.enabled && !s.crosstalk.enabled);
+}
+
+#[test]
+fn lpf_scenario_has_pathfinder_mass_properties() {
+    let s = Scenario::load(&scenarios_dir().join("lpf.toml")).unwrap();
+    assert_eq!(s.spacecraft.mass_kg, 422.7);
+    assert_eq!(
+        s.spacecraft.inertia_kg_m2.diagonal().as_slice(),
+        &[202.5, 209.7, 191.7]
+    );
+    assert!((s.geometry.lever_m().norm() - 0.376).abs() < 1e-3);
+}
+
+fn message(r: Result<Scenario, ScenarioError>) -> String {
+    r.expect_err("expected the scenario to be rejected")
+        .to_string()
+}
+
+#[test]
+fn out_of_range_value_names_key_value_and_range() {
+    let m = message(nominal_with(
+        "opening_angle_deg = 60.0",
+        "opening_angle_deg = 75.0",
+    ));
+    assert!(
+        m.starts_with("bad.toml: geometry.opening_angle_deg = 75"),
+        "{m}"
+    );
+    assert!(m.contains("(line "), "{m}");
+    assert!(m.contains("expected 50..70 deg"), "{m}");
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_path() {
+    let m = message(nominal_with(
+        "[geometry]\n",
+        "[geometry]\nopening_angel_deg = 60.0\n",
+    ));
+    assert!(m.contains("geometry.opening_angel_deg"), "{m}");
+    assert!(m.contains("unknown key"), "{m}");
+    assert!(m.contains("opening_angle_deg"), "expected keys listed: {m}");
+}
+
+#[test]
+fn wrong_type_names_key_and_expected_type() {
+    let m = message(nominal_with(
+        "dfacs_rate_hz = 10.0",
+        "dfacs_rate_hz = \"fast\"",
+    ));
+    assert!(m.contains("simulation.dfacs_rate_hz"), "{m}");
+    assert!(m.contains("(line "), "{m}");
+    assert!(
+        m.contains("expected f64") || m.contains("expected a"),
+        "{m}"
+    );
+}
+
+#[test]
+fn wrong_array_element_names_its_index() {
+    let m = message(nominal_with(
+        "[1.8e-9, 1.8e-9, 3.0e-9]",
+        "[1.8e-9, 1.8e-9, -3.0e-9]",
+    ));
+    assert!(
+        m.contains("noise.grs.position_floor_m_per_sqrt_hz[2] = -0.000000003"),
+        "{m}"
+    );
+    let m = message(nominal_with("[1.8e-9, 1.8e-9, 3.0e-9]", "[1.8e-9, 1.8e-9]"));
+    assert!(m.contains("noise.grs.position_floor_m_per_sqrt_hz"), "{m}");
+}
+
+#[test]
+fn missing_key_is_named() {
+    let m = message(nominal_with("side_m = 0.046", "# side removed"));
+    assert!(m.contains("test_masses.side_m"), "{m}");
+    assert!(m.contains("missing key"), "{m}");
+}
+
+#[test]
+fn syntax_error_names_line() {
+    let line = NOMINAL_TOML
+        .lines()
+        .position(|l| l.starts_with("seed = 1"))
+        .unwrap()
+        + 1;
+    let m = message(nominal_with("seed = 1", "seed = = 1"));
+    assert!(
+        m.starts_with(&format!("bad.toml: line {line}: invalid TOML")),
+        "{m}"
+    );
+}
+
+#[test]
+fn unsupported_slope_and_bad_inertia_are_rejected() {
+    let m = message(nominal_with("x_slope = 2.0", "x_slope = 1.5"));
+    assert!(
+        m.contains("noise.ifo.x_slope = 1.5") && m.contains("one of 0"),
+        "{m}"
+    );
+    let m = message(nominal_with("[1020.0, 3.0, -5.0]", "[-1020.0, 3.0, -5.0]"));
+    assert!(
+        m.contains("spacecraft.inertia_kg_m2") && m.contains("positive-definite"),
+        "{m}"
+    );
+}
+
+#[test]
+fn unreadable_file_names_the_path() {
+    let m = message(Scenario::load(std::path::Path::new(
+        "/nonexistent/dir/x.toml",
+    )));
+    assert!(m.starts_with("/nonexistent/dir/x.toml: "), "{m}");
+}
+
+/// One random mutation of the nominal text.
+fn mutate(text: &str, kind: u8, a: usize, b: usize) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let n = lines.len();
+    match kind % 5 {
+        // Delete a line.
+        0 => lines
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != a % n)
+            .map(|(_, l)| *l)
+            .collect::<Vec<_>>()
+            .join("\n"),
+        // Swap the values of two `key = value` lines.
+        1 => {
+            let assigns: Vec<usize> = (0..n)
+                .filter(|&i| lines[i].contains(" = ") && !lines[i].trim_start().starts_with('#'))
+                .collect();
+            let (i, j) = (assigns[a % assigns.len()], assigns[b % assigns.len()]);
+            let value = |l: &str| l.split_once(" = ").map(|(_, v)| v.to_string()).unwrap();
+            let key = |l: &str| l.split_once(" = ").map(|(k, _)| k.to_string()).unwrap();
+            let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+            out[i] = format!("{} = {}", key(lines[i]), value(lines[j]));
+            out[j] = format!("{} = {}", key(lines[j]), value(lines[i]));
+            out.join("\n")
+        }
+        // Replace a value with a string, a boolean or an out-of-range number.
+        2 => {
+            let bad = ["\"text\"", "true", "-1.0e30", "[]", "nan"][b % 5];
+            lines
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    if i == a % n {
+                        if let Some((k, _)) = l.split_once(" = ") {
+                            return format!("{k} = {bad}");
+                        }
+                    }
+                    l.to_string()
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+        }
+        // Truncate anywhere (on a char boundary).
+        3 => {
+            let mut cut = a % (text.len() + 1);
+            while !text.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            text[..cut].to_string()
+        }
+        // Duplicate a line.
+        _ => {
+            let mut out: Vec<&str> = lines.clone();
+            out.insert(a % n, lines[b % n]);
+            out.join("\n")
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_scenarios_never_panic_and_errors_are_located(kind in 0u8..5, a in 0usize..20000, b in 0usize..20000) {
+        let text = mutate(NOMINAL_TOML, kind, a, b);
+        match Scenario::from_toml("mutated.toml", &text) {
+            Ok(s) => prop_assert!(s.simulation.dt_s > 0.0),
+            Err(e) => {
+                prop_assert_eq!(&e.file, "mutated.toml");
+                prop_assert!(e.key.is_some() || e.line.is_some(), "error names neither key nor line: {}", e);
+                prop_assert!(e.to_string().starts_with("mutated.toml: "));
+            }
+        }
+    }
+}
