@@ -1,1 +1,82 @@
-fn main() {}
+//! `dfacs`: Monte Carlo studies of the LISA drag-free and attitude control
+//! system. Each subcommand is one tool or experiment; the clap enum below is
+//! the registry.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use dfacs_geometry::Geometry;
+use dfacs_scenario::Scenario;
+
+mod estimator;
+mod format;
+mod scheme;
+
+/// Simulate and analyse the LISA DFACS closed loop from a scenario file.
+#[derive(Parser)]
+#[command(name = "dfacs", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a control scheme's 18 x 21 sensor-to-command matrix.
+    Scheme(scheme::Args),
+    /// Print the differential-acceleration estimator's weights for TM1 and TM2.
+    Estimator(estimator::Args),
+}
+
+/// Scenario selection shared by every subcommand.
+#[derive(Args, Clone, Debug)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML); the embedded nominal scenario when omitted.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Override the scenario's MOSA opening angle (deg, 50..70); housings stay put.
+    #[arg(long, value_name = "DEG")]
+    pub opening_angle_deg: Option<f64>,
+}
+
+impl ScenarioArgs {
+    /// Loads the scenario and applies the overrides.
+    pub fn load(&self) -> Result<(Scenario, Geometry)> {
+        let scenario = Scenario::load_or_nominal(self.scenario.as_deref())?;
+        let geometry = match self.opening_angle_deg {
+            None => scenario.geometry.clone(),
+            Some(deg) => {
+                if !(deg.is_finite() && (50.0..=70.0).contains(&deg)) {
+                    anyhow::bail!("--opening-angle-deg {deg}: expected 50..70 deg");
+                }
+                scenario
+                    .geometry
+                    .with_opening_angle_deg(deg)
+                    .context("--opening-angle-deg")?
+            }
+        };
+        Ok((scenario, geometry))
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Scheme(args) => scheme::run(&args),
+        Command::Estimator(args) => estimator::run(&args),
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -13,6 +13,7 @@ use crate::GeometryError;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Geometry {
     opening_angle_rad: f64,
+    opening_angle_deg: f64,
     housing_from_com_m: [Vector3<f64>; 2],
 }
 
@@ -44,8 +45,34 @@ impl Geometry {
         }
         Ok(Self {
             opening_angle_rad,
+            opening_angle_deg: opening_angle_rad.to_degrees(),
             housing_from_com_m: [housing1_from_com_m, housing2_from_com_m],
         })
+    }
+
+    /// As [`Geometry::new`] with the angle in degrees, which
+    /// [`Geometry::opening_angle_deg`] then returns exactly as given.
+    pub fn from_degrees(
+        opening_angle_deg: f64,
+        housing1_from_com_m: Vector3<f64>,
+        housing2_from_com_m: Vector3<f64>,
+    ) -> Result<Self, GeometryError> {
+        let mut g = Self::new(
+            opening_angle_deg.to_radians(),
+            housing1_from_com_m,
+            housing2_from_com_m,
+        )?;
+        g.opening_angle_deg = opening_angle_deg;
+        Ok(g)
+    }
+
+    /// The same housings with another opening angle in degrees.
+    pub fn with_opening_angle_deg(&self, opening_angle_deg: f64) -> Result<Self, GeometryError> {
+        Self::from_degrees(
+            opening_angle_deg,
+            self.housing_from_com_m[0],
+            self.housing_from_com_m[1],
+        )
     }
 
     /// Same geometry with the housings at the nominal LISA-like positions
@@ -75,7 +102,7 @@ impl Geometry {
 
     /// MOSA opening angle phi_m in degrees.
     pub fn opening_angle_deg(&self) -> f64 {
-        self.opening_angle_rad.to_degrees()
+        self.opening_angle_deg
     }
 
     /// Housing centre of `tm` in B, from the S/C centre of mass.

@@ -296,8 +296,8 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             "the two housings coincide: expected them at least 1 mm apart".into(),
         ));
     }
-    let geometry = Geometry::new(angle.to_radians(), h1, h2)
-        .map_err(|e| c.error("geometry", e.to_string()))?;
+    let geometry =
+        Geometry::from_degrees(angle, h1, h2).map_err(|e| c.error("geometry", e.to_string()))?;
 
     let ctl = &raw.control;
     let control = Control {

@@ -229,7 +229,7 @@ fn mutate(text: &str, kind: u8, a: usize, b: usize) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_scenarios_never_panic_and_errors_are_located(kind in 0u8..5, a in 0usize..20000, b in 0usize..20000) {

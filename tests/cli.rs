@@ -1,0 +1,193 @@
+//! End-to-end runs of the `dfacs` binary: the scheme and estimator tools on
+//! the embedded scenario, and clear, non-zero-exit errors for bad input.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use dfacs_geometry::{Command as Cmd, Scheme, SchemeKind, SensorChannel};
+use dfacs_scenario::{Scenario, NOMINAL_TOML};
+
+fn dfacs(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(args)
+        .output()
+        .expect("the dfacs binary runs")
+}
+
+fn stdout(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "dfacs failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+/// Writes `text` to a fresh temporary scenario file and returns its path.
+fn scenario_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dfacs-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn scheme_json_has_the_documented_shape_and_values() {
+    let out = stdout(&dfacs(&["scheme", "optimal", "--format", "json"]));
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let keys: Vec<&str> = {
+        // Key order is part of the contract: check it on the raw text.
+        let order = [
+            "scheme",
+            "opening_angle_deg",
+            "housing1_m",
+            "housing2_m",
+            "lever_m",
+            "rows",
+            "cols",
+            "matrix",
+        ];
+        let positions: Vec<usize> = order
+            .iter()
+            .map(|k| out.find(&format!("\"{k}\":")).unwrap())
+            .collect();
+        assert!(positions.windows(2).all(|w| w[0] < w[1]), "{positions:?}");
+        order.to_vec()
+    };
+    assert_eq!(doc.as_object().unwrap().len(), keys.len());
+    assert_eq!(doc["scheme"], "optimal");
+    assert_eq!(doc["opening_angle_deg"], 60.0);
+    assert_eq!(doc["rows"].as_array().unwrap().len(), 18);
+    assert_eq!(doc["cols"][0], "Theta_ldws");
+    assert_eq!(doc["cols"][20], "phi2_grs");
+    let scenario = Scenario::nominal();
+    let lever = scenario.geometry.lever_m();
+    for i in 0..3 {
+        assert_eq!(doc["lever_m"][i].as_f64().unwrap(), lever[i]);
+    }
+    let scheme = Scheme::build(SchemeKind::Optimal, &scenario.geometry);
+    for cmd in Cmd::ALL {
+        for ch in SensorChannel::ALL {
+            let v = doc["matrix"][cmd.index()][ch.index()].as_f64().unwrap();
+            assert_eq!(v, scheme.coefficient(cmd, ch), "{cmd} {ch}");
+        }
+    }
+}
+
+#[test]
+fn scheme_table_and_csv_cover_every_row() {
+    let table = stdout(&dfacs(&["scheme", "simple"]));
+    for label in Cmd::labels() {
+        assert!(
+            table.lines().any(|l| l.starts_with(label)),
+            "{label} missing:\n{table}"
+        );
+    }
+    let csv = stdout(&dfacs(&["scheme", "optimal-no-lever", "--format", "csv"]));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 19);
+    assert_eq!(lines[0].split(',').count(), 22);
+    assert!(lines[0].starts_with("command,Theta_ldws,H_ldws"));
+}
+
+#[test]
+fn opening_angle_override_changes_the_scheme() {
+    let out = stdout(&dfacs(&[
+        "scheme",
+        "optimal",
+        "--format",
+        "json",
+        "--opening-angle-deg",
+        "61",
+    ]));
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(doc["opening_angle_deg"], 61.0);
+    // F_Y row: 1 / (2 sin(30.5 deg)) on x1.
+    let expected = 0.5 / 30.5f64.to_radians().sin();
+    let got = doc["matrix"][Cmd::FY.index()][SensorChannel::X1Ifo.index()]
+        .as_f64()
+        .unwrap();
+    assert!((got - expected).abs() < 1e-14);
+    let bad = dfacs(&["scheme", "optimal", "--opening-angle-deg", "80"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("expected 50..70 deg"));
+}
+
+#[test]
+fn estimator_json_gives_the_paper_weights() {
+    let out = stdout(&dfacs(&["estimator", "--format", "json"]));
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let w = |tm: &str, ch: SensorChannel| doc[tm]["channel_weights"][ch.index()].as_f64().unwrap();
+    assert!((w("tm1", SensorChannel::X2Ifo) + 0.8).abs() < 1e-12);
+    assert!((w("tm2", SensorChannel::Y1Grs) - 2.0 * 3f64.sqrt() / 5.0).abs() < 1e-12);
+    let table = stdout(&dfacs(&["estimator"]));
+    assert!(table.contains("F_y1/m1"), "{table}");
+}
+
+fn expect_failure(args: &[&str], needles: &[&str]) {
+    let out = dfacs(args);
+    assert!(!out.status.success(), "expected a failure for {args:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    for needle in needles {
+        assert!(err.contains(needle), "`{needle}` missing from: {err}");
+    }
+    assert!(out.stdout.is_empty(), "nothing is printed on failure");
+}
+
+#[test]
+fn bad_scenarios_are_reported_with_file_key_and_expectation() {
+    let cases = [
+        (
+            "range.toml",
+            NOMINAL_TOML.replacen("opening_angle_deg = 60.0", "opening_angle_deg = 45.0", 1),
+            vec![
+                "range.toml",
+                "geometry.opening_angle_deg = 45",
+                "expected 50..70 deg",
+            ],
+        ),
+        (
+            "unknown.toml",
+            NOMINAL_TOML.replacen("[control]\n", "[control]\ngain = 3.0\n", 1),
+            vec!["unknown.toml", "control.gain", "unknown key"],
+        ),
+        (
+            "type.toml",
+            NOMINAL_TOML.replacen("mass_kg = 2000.0", "mass_kg = \"heavy\"", 1),
+            vec!["type.toml", "spacecraft.mass_kg", "(line ", "invalid type"],
+        ),
+        (
+            "syntax.toml",
+            NOMINAL_TOML.replacen("[geometry]", "[geometry", 1),
+            vec!["syntax.toml", "line ", "invalid TOML"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        assert_ne!(text, NOMINAL_TOML, "test setup for {name}");
+        let path = scenario_file(name, &text);
+        let path = path.to_str().unwrap();
+        expect_failure(&["scheme", "optimal", "--scenario", path], &needles);
+        expect_failure(&["estimator", "--scenario", path], &needles);
+    }
+    expect_failure(
+        &["scheme", "optimal", "--scenario", "/no/such/scenario.toml"],
+        &["/no/such/scenario.toml", "cannot read"],
+    );
+    expect_failure(&["scheme", "best"], &["unknown scheme `best`"]);
+}
+
+#[test]
+fn shipped_scenarios_load_through_the_cli() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let out = stdout(&dfacs(&[
+        "scheme",
+        "optimal",
+        "--format",
+        "json",
+        "--scenario",
+        dir.join("lpf.toml").to_str().unwrap(),
+    ]));
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(doc["housing1_m"][1], 0.188);
+}
