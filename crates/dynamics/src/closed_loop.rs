@@ -1,0 +1,635 @@
+//! The closed loop as one discrete state space with named inputs and outputs.
+//!
+//! Sampled-data semantics at step n (period `dt_s`): sensors read
+//! `y[n] = C x[n] + noise[n]`; the controller computes its actuation from
+//! `y[n]` (or, with a one-sample computation delay, applies the one computed
+//! at n-1); commands, noises and injections are held over `[n, n+1)` (ZOH)
+//! and the plant advances exactly.
+//!
+//! The MIMO controller is `K = [S B]^-1 K_SISO S` per group (attitude,
+//! drag-free, suspension): `S` selects the 15 control coordinates from the
+//! scheme's rows, `B` maps the 15 actuation channels to the coordinates'
+//! accelerations (from the plant model, cross-talk and stiffness excluded),
+//! and the inverse is taken block by block, so groups are not decoupled from
+//! each other (the coupling the schemes differ in is kept).
+
+use dfacs_geometry::{
+    Command, Geometry, Scheme, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
+    N_COMMANDS, N_LDWS_ANGLES, N_SENSORS,
+};
+use dfacs_scenario::Scenario;
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::control::{stabiliser, DiscreteSiso};
+use crate::discrete::zoh;
+use crate::plant::{tm_offset, Plant, N_PLANT_STATES, N_POSITIONS, N_STRAY, SC_ATTITUDE_OFFSET};
+use crate::DynamicsError;
+
+/// A loop group of the DFACS.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LoopGroup {
+    /// Theta, H, Phi on micro-thrust torques.
+    Attitude,
+    /// x1, x2, z common mode on micro-thrust forces.
+    DragFree,
+    /// y1, y2, z differential and the six TM angles on electrostatic actuation.
+    Suspension,
+}
+
+impl LoopGroup {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            LoopGroup::Attitude => "attitude",
+            LoopGroup::DragFree => "drag-free",
+            LoopGroup::Suspension => "suspension",
+        }
+    }
+}
+
+/// The 15 control coordinates, named by the command that drives them.
+pub const LOOPS: [(Command, LoopGroup); 15] = [
+    (Command::NX, LoopGroup::Attitude),
+    (Command::NY, LoopGroup::Attitude),
+    (Command::NZ, LoopGroup::Attitude),
+    (Command::FX, LoopGroup::DragFree),
+    (Command::FY, LoopGroup::DragFree),
+    (Command::FZ, LoopGroup::DragFree),
+    (Command::Fy1, LoopGroup::Suspension),
+    (Command::Fy2, LoopGroup::Suspension),
+    (Command::Fz2, LoopGroup::Suspension),
+    (Command::Nx1, LoopGroup::Suspension),
+    (Command::Ny1, LoopGroup::Suspension),
+    (Command::Nz1, LoopGroup::Suspension),
+    (Command::Nx2, LoopGroup::Suspension),
+    (Command::Ny2, LoopGroup::Suspension),
+    (Command::Nz2, LoopGroup::Suspension),
+];
+const N_LOOPS: usize = LOOPS.len();
+
+/// Sensor-noise input names: the 18 TM channels then the four raw LDWS angles.
+fn sensor_noise_channels() -> Vec<String> {
+    let mut v: Vec<String> = SensorChannel::ALL[3..]
+        .iter()
+        .map(|c| c.label().to_string())
+        .collect();
+    v.extend(
+        dfacs_geometry::LdwsAngle::ALL
+            .iter()
+            .map(|a| a.label().to_string()),
+    );
+    v
+}
+
+/// The suspension axes that carry actuation noise (x is never actuated).
+const ACTUATED_AXES: [TmAxis; 5] = [
+    TmAxis::Y,
+    TmAxis::Z,
+    TmAxis::Theta,
+    TmAxis::Eta,
+    TmAxis::Phi,
+];
+
+/// A signal linear in the closed-loop state and inputs.
+#[derive(Clone, Debug)]
+struct Lin {
+    x: DMatrix<f64>,
+    w: DMatrix<f64>,
+}
+
+impl Lin {
+    fn zeros(rows: usize, nx: usize, nw: usize) -> Lin {
+        Lin {
+            x: DMatrix::zeros(rows, nx),
+            w: DMatrix::zeros(rows, nw),
+        }
+    }
+    fn map(&self, m: &DMatrix<f64>) -> Lin {
+        Lin {
+            x: m * &self.x,
+            w: m * &self.w,
+        }
+    }
+    fn add(&self, other: &Lin) -> Lin {
+        Lin {
+            x: &self.x + &other.x,
+            w: &self.w + &other.w,
+        }
+    }
+    fn rows(&self, start: usize, n: usize) -> Lin {
+        Lin {
+            x: self.x.rows(start, n).into_owned(),
+            w: self.w.rows(start, n).into_owned(),
+        }
+    }
+}
+
+fn vstack(parts: &[&DMatrix<f64>]) -> DMatrix<f64> {
+    let cols = parts[0].ncols();
+    let rows: usize = parts.iter().map(|p| p.nrows()).sum();
+    let mut out = DMatrix::zeros(rows, cols);
+    let mut r = 0;
+    for p in parts {
+        out.view_mut((r, 0), (p.nrows(), cols)).copy_from(p);
+        r += p.nrows();
+    }
+    out
+}
+
+/// The DFACS closed loop: `x[n+1] = A x[n] + B w[n]`, `y[n] = C x[n] + D w[n]`.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    /// Sample period.
+    pub dt_s: f64,
+    /// State matrix.
+    pub a: DMatrix<f64>,
+    /// Input matrix.
+    pub b: DMatrix<f64>,
+    /// Output matrix.
+    pub c: DMatrix<f64>,
+    /// Feedthrough matrix.
+    pub d: DMatrix<f64>,
+    /// State names.
+    pub states: Vec<String>,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Loop group of each state (`None` for plant states).
+    pub state_groups: Vec<Option<LoopGroup>>,
+    /// The scheme the controller uses.
+    pub scheme: SchemeKind,
+}
+
+impl ClosedLoop {
+    /// The closed loop of `scenario` with `kind` built for the scenario's own geometry.
+    pub fn new(scenario: &Scenario, kind: SchemeKind) -> Result<ClosedLoop, DynamicsError> {
+        let scheme = Scheme::build(kind, &scenario.geometry);
+        ClosedLoop::with_scheme(scenario, &scheme, &scenario.geometry)
+    }
+
+    /// The closed loop of a plant built as `plant_geometry`, controlled by
+    /// `scheme` (whose design geometry the on-board attitude determination
+    /// also assumes). Checks stability before returning.
+    pub fn with_scheme(
+        scenario: &Scenario,
+        scheme: &Scheme,
+        plant_geometry: &Geometry,
+    ) -> Result<ClosedLoop, DynamicsError> {
+        let cl = ClosedLoop::assemble(scenario, scheme, plant_geometry)?;
+        cl.check_stability()?;
+        Ok(cl)
+    }
+
+    /// Assembles without the stability check.
+    pub fn assemble(
+        scenario: &Scenario,
+        scheme: &Scheme,
+        plant_geometry: &Geometry,
+    ) -> Result<ClosedLoop, DynamicsError> {
+        let dt = scenario.simulation.dt_s;
+        let plant = Plant::new(scenario, plant_geometry);
+        let sens = Sensitivity::new(plant_geometry, scheme.design());
+        let delay = scenario.control.computation_delay_samples == 1;
+
+        // Discrete plant.
+        let b_all = {
+            let mut b = DMatrix::zeros(N_PLANT_STATES, 2 * N_COMMANDS + N_STRAY);
+            b.columns_mut(0, N_COMMANDS).copy_from(&plant.b_command);
+            b.columns_mut(N_COMMANDS, N_COMMANDS)
+                .copy_from(&plant.b_ideal);
+            b.columns_mut(2 * N_COMMANDS, N_STRAY)
+                .copy_from(&plant.b_stray);
+            b
+        };
+        let (ad, bd) = zoh(&plant.a, &b_all, dt);
+        let bd_command = bd.columns(0, N_COMMANDS).into_owned();
+        let bd_ideal = bd.columns(N_COMMANDS, N_COMMANDS).into_owned();
+        let bd_stray = bd.columns(2 * N_COMMANDS, N_STRAY).into_owned();
+
+        // Sensors from plant positions.
+        let mut cy_pos = DMatrix::<f64>::zeros(N_SENSORS, N_POSITIONS);
+        for tm in TestMass::BOTH {
+            cy_pos
+                .view_mut((0, tm_offset(tm)), (N_SENSORS, 6))
+                .copy_from(&sens.tm_in_housing[tm.index()]);
+        }
+        cy_pos
+            .view_mut((0, SC_ATTITUDE_OFFSET), (N_SENSORS, 3))
+            .copy_from(&sens.sc_attitude_error);
+
+        // Inputs.
+        let mut inputs: Vec<String> = sensor_noise_channels()
+            .into_iter()
+            .map(|c| format!("noise_{c}"))
+            .collect();
+        let i_thrust = inputs.len();
+        for cmd in &Command::ALL[..6] {
+            inputs.push(format!("noise_thrust_{cmd}"));
+        }
+        let i_sus = inputs.len();
+        for tm in TestMass::BOTH {
+            for axis in ACTUATED_AXES {
+                inputs.push(format!("noise_sus_{}", Command::suspension(tm, axis)));
+            }
+        }
+        let i_stray = inputs.len();
+        for tm in TestMass::BOTH {
+            for axis in ["x", "y", "z"] {
+                inputs.push(format!("noise_acc_{axis}{}", tm.number()));
+            }
+        }
+        let i_inj = inputs.len();
+        for cmd in Command::ALL {
+            inputs.push(format!("inj_{cmd}"));
+        }
+        let i_guidance = inputs.len();
+        for axis in ["Theta", "H", "Phi"] {
+            inputs.push(format!("guidance_{axis}"));
+        }
+        let i_loop = inputs.len();
+        for (cmd, _) in LOOPS {
+            inputs.push(format!("loop_{cmd}"));
+        }
+        let nw = inputs.len();
+
+        // Controller.
+        let s_rows = DMatrix::from_fn(N_LOOPS, N_SENSORS, |i, j| {
+            scheme.matrix()[(LOOPS[i].0.index(), j)]
+        });
+        let mut a_act = DMatrix::<f64>::zeros(N_COMMANDS, N_LOOPS);
+        for (i, (cmd, _)) in LOOPS.iter().enumerate() {
+            a_act[(cmd.index(), i)] = 1.0;
+        }
+        // The z-suspension coordinate drives F_z2 and, as the scheme says, F_z1.
+        {
+            let z2 = scheme.row(Command::Fz2);
+            let z1 = scheme.row(Command::Fz1);
+            let ratio = z1.dot(&z2) / z2.dot(&z2);
+            if (z1 - z2 * ratio).amax() > 1e-12 * z2.amax() {
+                return Err(DynamicsError::Scheme(
+                    "the F_z1 row must be a multiple of the F_z2 row (one z-suspension coordinate)"
+                        .into(),
+                ));
+            }
+            let iz = LOOPS.iter().position(|(c, _)| *c == Command::Fz2).unwrap();
+            a_act[(Command::Fz1.index(), iz)] = ratio;
+        }
+        let sb = &s_rows * &cy_pos * plant.position_accel_per_command() * &a_act;
+        let mut decouple = DMatrix::<f64>::zeros(N_LOOPS, N_LOOPS);
+        for group in [
+            LoopGroup::Attitude,
+            LoopGroup::DragFree,
+            LoopGroup::Suspension,
+        ] {
+            let idx: Vec<usize> = (0..N_LOOPS).filter(|&i| LOOPS[i].1 == group).collect();
+            let block = DMatrix::from_fn(idx.len(), idx.len(), |r, c| sb[(idx[r], idx[c])]);
+            let inv = block.clone().try_inverse().ok_or_else(|| {
+                DynamicsError::Scheme(format!(
+                    "the {} group's S B matrix is singular: the scheme cannot actuate its coordinates",
+                    group.name()
+                ))
+            })?;
+            for (r, &ir) in idx.iter().enumerate() {
+                for (c, &ic) in idx.iter().enumerate() {
+                    decouple[(ir, ic)] = inv[(r, c)];
+                }
+            }
+        }
+        let sisos: Vec<DiscreteSiso> = LOOPS
+            .iter()
+            .map(|(_, group)| {
+                let bw = match group {
+                    LoopGroup::Attitude => scenario.control.attitude_bandwidth_hz,
+                    LoopGroup::DragFree => scenario.control.drag_free_bandwidth_hz,
+                    LoopGroup::Suspension => scenario.control.suspension_bandwidth_hz,
+                };
+                stabiliser(bw, dt)
+            })
+            .collect();
+        let nc: usize = sisos.iter().map(|s| s.poles.len()).sum();
+        let mut ac = DMatrix::<f64>::zeros(nc, nc);
+        let mut bc_e = DMatrix::<f64>::zeros(nc, N_LOOPS);
+        let mut cc_e = DMatrix::<f64>::zeros(N_LOOPS, nc);
+        let mut dc_e = DMatrix::<f64>::zeros(N_LOOPS, N_LOOPS);
+        let mut controller_states = Vec::new();
+        let mut k = 0;
+        for (i, siso) in sisos.iter().enumerate() {
+            for (j, (&p, &c)) in siso.poles.iter().zip(&siso.c).enumerate() {
+                ac[(k, k)] = p;
+                bc_e[(k, i)] = 1.0;
+                cc_e[(i, k)] = c;
+                controller_states.push((format!("ctrl_{}_{j}", LOOPS[i].0), LOOPS[i].1));
+                k += 1;
+            }
+            dc_e[(i, i)] = siso.d;
+        }
+
+        // State layout.
+        let n_delay = if delay { N_LOOPS } else { 0 };
+        let nx = N_PLANT_STATES + nc + n_delay;
+        let (o_c, o_u) = (N_PLANT_STATES, N_PLANT_STATES + nc);
+        let select = |offset: usize, n: usize| {
+            let mut l = Lin::zeros(n, nx, nw);
+            for i in 0..n {
+                l.x[(i, offset + i)] = 1.0;
+            }
+            l
+        };
+        let input = |offset: usize, n: usize| {
+            let mut l = Lin::zeros(n, nx, nw);
+            for i in 0..n {
+                l.w[(i, offset + i)] = 1.0;
+            }
+            l
+        };
+
+        // y = C_pos p + noise + guidance.
+        let positions = select(0, N_POSITIONS);
+        let mut y = positions.map(&cy_pos);
+        for (i, ch) in SensorChannel::ALL[3..].iter().enumerate() {
+            y.w[(ch.index(), i)] = 1.0;
+        }
+        for a in 0..N_LDWS_ANGLES {
+            for r in 0..N_SENSORS {
+                y.w[(r, N_SENSORS - 3 + a)] += sens.ldws_angles[(r, a)];
+            }
+        }
+        for g in 0..3 {
+            for r in 0..N_SENSORS {
+                y.w[(r, i_guidance + g)] += sens.guidance[(r, g)];
+            }
+        }
+
+        // Controller: actuation u = -M (Cc xc + Dc S y), xc+ = Ac xc + Bc S y.
+        let e = y.map(&s_rows);
+        let m_neg = -&decouple;
+        let u_act = select(o_c, nc)
+            .map(&(&m_neg * &cc_e))
+            .add(&e.map(&(&m_neg * &dc_e)));
+        let applied = if delay {
+            select(o_u, N_LOOPS)
+        } else {
+            u_act.clone()
+        }
+        .add(&input(i_loop, N_LOOPS));
+        let commands = applied.map(&a_act);
+        let mut noise_to_commands = DMatrix::<f64>::zeros(N_COMMANDS, nw);
+        for i in 0..6 {
+            noise_to_commands[(i, i_thrust + i)] = 1.0;
+        }
+        for tm in TestMass::BOTH {
+            for (j, axis) in ACTUATED_AXES.iter().enumerate() {
+                noise_to_commands[(
+                    Command::suspension(tm, *axis).index(),
+                    i_sus + 5 * tm.index() + j,
+                )] = 1.0;
+            }
+        }
+        let actuated = commands.add(&Lin {
+            x: DMatrix::zeros(N_COMMANDS, nx),
+            w: noise_to_commands,
+        });
+        let injections = input(i_inj, N_COMMANDS);
+        let stray = input(i_stray, N_STRAY);
+
+        let xp_next = select(0, N_PLANT_STATES)
+            .map(&ad)
+            .add(&actuated.map(&bd_command))
+            .add(&injections.map(&bd_ideal))
+            .add(&stray.map(&bd_stray));
+        let xc_next = select(o_c, nc).map(&ac).add(&e.map(&bc_e));
+        let mut next = vec![xp_next, xc_next];
+        if delay {
+            next.push(u_act.clone());
+        }
+        let a = vstack(&next.iter().map(|l| &l.x).collect::<Vec<_>>());
+        let b = vstack(&next.iter().map(|l| &l.w).collect::<Vec<_>>());
+
+        // Outputs.
+        let mut out: Vec<(String, Lin)> = Vec::new();
+        for ch in SensorChannel::ALL {
+            out.push((ch.label().into(), y.rows(ch.index(), 1)));
+        }
+        for (i, (cmd, _)) in LOOPS.iter().enumerate() {
+            out.push((format!("ctrl_{cmd}"), e.rows(i, 1)));
+        }
+        for cmd in Command::ALL {
+            out.push((cmd.label().into(), commands.rows(cmd.index(), 1)));
+        }
+        for tm in TestMass::BOTH {
+            for axis in TmAxis::ALL {
+                out.push((
+                    format!("tm{}_{}", tm.number(), axis.label()),
+                    positions.rows(tm_offset(tm) + axis.index(), 1),
+                ));
+            }
+        }
+        for (i, axis) in ["Theta", "H", "Phi"].iter().enumerate() {
+            out.push((
+                format!("sc_{axis}"),
+                positions.rows(SC_ATTITUDE_OFFSET + i, 1),
+            ));
+        }
+        let crosstalk = actuated.map(&plant.crosstalk);
+        let m = plant.tm_mass_kg;
+        for tm in TestMass::BOTH {
+            let k = tm.index();
+            let stiffness = positions.map(&plant.x_force_from_positions.rows(k, 1).into_owned());
+            let force = crosstalk
+                .rows(k, 1)
+                .add(&stiffness)
+                .add(&injections.rows(Command::suspension(tm, TmAxis::X).index(), 1));
+            let mut acc = force.map(&DMatrix::from_element(1, 1, 1.0 / m));
+            acc.w[(0, i_stray + 3 * k)] += 1.0;
+            out.push((format!("tm{}_acc_x", tm.number()), acc));
+        }
+        for tm in TestMass::BOTH {
+            out.push((
+                format!("xtalk_F_x{}", tm.number()),
+                crosstalk.rows(tm.index(), 1),
+            ));
+        }
+        for (i, (cmd, _)) in LOOPS.iter().enumerate() {
+            out.push((format!("act_{cmd}"), u_act.rows(i, 1)));
+        }
+        let c = vstack(&out.iter().map(|(_, l)| &l.x).collect::<Vec<_>>());
+        let d = vstack(&out.iter().map(|(_, l)| &l.w).collect::<Vec<_>>());
+
+        let mut states: Vec<String> = Vec::new();
+        let mut state_groups = Vec::new();
+        for (kind, _) in [("", 0), ("rate_", 1)] {
+            for tm in TestMass::BOTH {
+                for axis in TmAxis::ALL {
+                    states.push(format!("{kind}tm{}_{}", tm.number(), axis.label()));
+                }
+            }
+            for axis in ["Theta", "H", "Phi"] {
+                states.push(format!("{kind}sc_{axis}"));
+            }
+        }
+        state_groups.resize(N_PLANT_STATES, None);
+        for (name, group) in controller_states {
+            states.push(name);
+            state_groups.push(Some(group));
+        }
+        if delay {
+            for (cmd, group) in LOOPS {
+                states.push(format!("delay_{cmd}"));
+                state_groups.push(Some(group));
+            }
+        }
+
+        Ok(ClosedLoop {
+            dt_s: dt,
+            a,
+            b,
+            c,
+            d,
+            states,
+            inputs,
+            outputs: out.into_iter().map(|(n, _)| n).collect(),
+            state_groups,
+            scheme: scheme.kind(),
+        })
+    }
+
+    /// Index of a named input.
+    pub fn input(&self, name: &str) -> Result<usize, DynamicsError> {
+        self.inputs
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| DynamicsError::UnknownSignal {
+                kind: "input",
+                name: name.to_string(),
+            })
+    }
+
+    /// Index of a named output.
+    pub fn output(&self, name: &str) -> Result<usize, DynamicsError> {
+        self.outputs
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| DynamicsError::UnknownSignal {
+                kind: "output",
+                name: name.to_string(),
+            })
+    }
+
+    /// Eigenvalues of the state matrix.
+    pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
+        eigenvalues(&self.a)
+    }
+
+    /// The largest eigenvalue magnitude, with its eigenvalue.
+    pub fn worst_eigenvalue(&self) -> Complex<f64> {
+        self.eigenvalues()
+            .into_iter()
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .expect("the loop has states")
+    }
+
+    /// Errors unless every eigenvalue is strictly inside the unit circle
+    /// (margin 1e-10), naming the worst one and the loop group it lives in.
+    pub fn check_stability(&self) -> Result<(), DynamicsError> {
+        let worst = self.worst_eigenvalue();
+        if worst.norm() < 1.0 - 1e-10 {
+            return Ok(());
+        }
+        Err(DynamicsError::Unstable {
+            magnitude: worst.norm(),
+            freq_hz: worst.arg().abs() / (2.0 * std::f64::consts::PI * self.dt_s),
+            group: self.group_of(worst),
+            scheme: self.scheme.name(),
+        })
+    }
+
+    /// The loop group whose controller states dominate the eigenvector of `lambda`.
+    fn group_of(&self, lambda: Complex<f64>) -> String {
+        let n = self.a.nrows();
+        let shifted = DMatrix::from_fn(n, n, |i, j| {
+            Complex::new(self.a[(i, j)], 0.0)
+                - if i == j {
+                    lambda
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+        });
+        let svd = shifted.svd(false, true);
+        let Some(v_t) = svd.v_t else {
+            return "unknown".into();
+        };
+        let smallest = (0..svd.singular_values.len())
+            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+            .unwrap_or(0);
+        let v = v_t.row(smallest);
+        let mut weight = [0.0f64; 3];
+        for (i, g) in self.state_groups.iter().enumerate() {
+            if let Some(g) = g {
+                let k = match g {
+                    LoopGroup::Attitude => 0,
+                    LoopGroup::DragFree => 1,
+                    LoopGroup::Suspension => 2,
+                };
+                weight[k] += v[i].norm_sqr();
+            }
+        }
+        let best = (0..3)
+            .max_by(|&a, &b| weight[a].total_cmp(&weight[b]))
+            .unwrap();
+        ["attitude", "drag-free", "suspension"][best].to_string()
+    }
+
+    /// Complex response from each of `inputs` to each of `outputs` at `freq_hz`
+    /// (rows: outputs, columns: inputs), by a direct complex solve of
+    /// `(z I - A) X = B` with `z = exp(j 2 pi f dt)`.
+    pub fn frequency_response(
+        &self,
+        inputs: &[usize],
+        outputs: &[usize],
+        freq_hz: f64,
+    ) -> DMatrix<Complex<f64>> {
+        let n = self.a.nrows();
+        let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * freq_hz * self.dt_s);
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            let a = Complex::new(-self.a[(i, j)], 0.0);
+            if i == j {
+                a + z
+            } else {
+                a
+            }
+        });
+        let rhs = DMatrix::from_fn(n, inputs.len(), |i, j| {
+            Complex::new(self.b[(i, inputs[j])], 0.0)
+        });
+        let x = m
+            .lu()
+            .solve(&rhs)
+            .expect("z is on the unit circle and the loop is stable, so zI - A is invertible");
+        DMatrix::from_fn(outputs.len(), inputs.len(), |r, c| {
+            let mut h = Complex::new(self.d[(outputs[r], inputs[c])], 0.0);
+            for k in 0..n {
+                h += x[(k, c)] * self.c[(outputs[r], k)];
+            }
+            h
+        })
+    }
+
+    /// Output values for state `x` and inputs `w` (one realisation).
+    pub fn outputs_at(&self, x: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
+        &self.c * x + &self.d * w
+    }
+}
+
+/// Eigenvalues of a real square matrix, by faer's Hessenberg-QR
+/// eigenvalue solver (nalgebra's real Schur iteration does not converge on
+/// the closed loop, whose states mix m, rad and controller units).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let n = a.nrows();
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    m.eigenvalues()
+        .expect("the Hessenberg QR iteration converges")
+        .into_iter()
+        .map(|z| Complex::new(z.re, z.im))
+        .collect()
+}

@@ -1,0 +1,70 @@
+//! The linearised 18-degree-of-freedom LISA DFACS closed loop: the plant in
+//! relative coordinates ([`plant`]), exact ZOH discretisation
+//! ([`discrete`]), SISO stabilisers and the MIMO controller of a scheme
+//! ([`control`], [`closed_loop`]), and the closed loop as one discrete state
+//! space with named inputs and outputs, its stability and its frequency
+//! response.
+//!
+//! ```
+//! use dfacs_dynamics::ClosedLoop;
+//! use dfacs_geometry::SchemeKind;
+//! use dfacs_scenario::Scenario;
+//!
+//! let cl = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal)?;
+//! assert!(cl.worst_eigenvalue().norm() < 1.0);
+//! let (inj, fy1) = (cl.input("inj_F_X")?, cl.output("F_y1")?);
+//! // The optimal suspension does not respond to a S/C force.
+//! let h = cl.frequency_response(&[inj], &[fy1], 0.01)[(0, 0)];
+//! assert!(h.norm() < 1e-12);
+//! # Ok::<(), dfacs_dynamics::DynamicsError>(())
+//! ```
+
+pub mod closed_loop;
+pub mod control;
+pub mod discrete;
+pub mod margins;
+pub mod plant;
+pub mod stepping;
+
+pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LOOPS};
+pub use margins::{loop_margins, LoopMargins};
+pub use stepping::{InputSource, OutputSink, Recorder, Stepper};
+
+/// Errors of model assembly and analysis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// The closed loop has an eigenvalue on or outside the unit circle.
+    #[error(
+        "the {scheme} closed loop is unstable: worst eigenvalue |z| = {magnitude:.12} \
+         at {freq_hz:.4e} Hz, in the {group} loops"
+    )]
+    Unstable {
+        /// |z| of the worst eigenvalue.
+        magnitude: f64,
+        /// Its frequency, |arg z| / (2 pi dt).
+        freq_hz: f64,
+        /// The loop group whose controller states dominate its eigenvector.
+        group: String,
+        /// The scheme.
+        scheme: &'static str,
+    },
+    /// A scheme the controller cannot be built from.
+    #[error("scheme: {0}")]
+    Scheme(String),
+    /// A non-finite value appeared while stepping.
+    #[error("non-finite value in output `{output}` at step {step}")]
+    NonFinite {
+        /// The step index.
+        step: u64,
+        /// The output that went non-finite.
+        output: String,
+    },
+    /// A signal name that does not exist.
+    #[error("unknown {kind} `{name}`")]
+    UnknownSignal {
+        /// "input" or "output".
+        kind: &'static str,
+        /// The name asked for.
+        name: String,
+    },
+}
