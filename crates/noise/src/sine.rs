@@ -1,0 +1,112 @@
+//! Amplitude and phase of a sinusoid at a known frequency.
+//!
+//! Least squares on `x[n] ~ a cos(w t_n) + b sin(w t_n) (+ c)`,
+//! `t_n = n / fs`, `w = 2 pi freq`. With `A = hypot(a, b)` and
+//! `phi = atan2(-b, a)`, the fit is `A cos(w t + phi) (+ c)`.
+
+use crate::error::{positive, NoiseError};
+
+/// The result of [`fit_sinusoid`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SineFit {
+    /// Coefficient of `cos(w t)`.
+    pub cos_coeff: f64,
+    /// Coefficient of `sin(w t)`.
+    pub sin_coeff: f64,
+    /// Fitted constant (0 when the mean is not removed).
+    pub offset: f64,
+    /// Amplitude `hypot(cos_coeff, sin_coeff)`.
+    pub amplitude: f64,
+    /// Phase `phi` of `amplitude cos(w t + phi)`, rad.
+    pub phase_rad: f64,
+}
+
+/// Fit a sinusoid of frequency `freq_hz` to `x` sampled at `fs_hz`
+/// (first sample at `t = 0`), optionally with a constant offset.
+pub fn fit_sinusoid(
+    x: &[f64],
+    fs_hz: f64,
+    freq_hz: f64,
+    remove_mean: bool,
+) -> Result<SineFit, NoiseError> {
+    let fs_hz = positive("fs_hz", fs_hz)?;
+    let freq_hz = positive("freq_hz", freq_hz)?;
+    if freq_hz >= 0.5 * fs_hz {
+        return Err(NoiseError::AboveNyquist {
+            name: "freq_hz",
+            value_hz: freq_hz,
+            nyquist_hz: 0.5 * fs_hz,
+        });
+    }
+    if x.len() < 3 {
+        return Err(NoiseError::BadLength {
+            name: "series length",
+            value: x.len(),
+            expected: ">= 3".into(),
+        });
+    }
+    let dphi = std::f64::consts::TAU * freq_hz / fs_hz;
+    // Normal equations of the 2- or 3-column design matrix.
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    for (i, &v) in x.iter().enumerate() {
+        let (s, c) = (dphi * i as f64).sin_cos();
+        let row = nalgebra::Vector3::new(c, s, if remove_mean { 1.0 } else { 0.0 });
+        m += row * row.transpose();
+        r += row * v;
+    }
+    if !remove_mean {
+        m[(2, 2)] = 1.0;
+    }
+    let sol = m.lu().solve(&r).ok_or(NoiseError::BadLength {
+        name: "series length",
+        value: x.len(),
+        expected: "enough samples to separate cos and sin".into(),
+    })?;
+    let (a, b) = (sol[0], sol[1]);
+    Ok(SineFit {
+        cos_coeff: a,
+        sin_coeff: b,
+        offset: if remove_mean { sol[2] } else { 0.0 },
+        amplitude: a.hypot(b),
+        phase_rad: (-b).atan2(a),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stream::{fill_standard_normal, stream_rng};
+
+    #[test]
+    fn recovers_amplitude_and_phase_in_noise() {
+        // 1e-3 amplitude sine at 20 mHz in unit white noise, fs = 10 Hz,
+        // N = 2e5: amplitude standard error sqrt(2 / N) = 3.2e-3 ... too big
+        // for a 1e-3 sine, so use amplitude 1: relative error 0.3 % (1 sigma),
+        // the 1 % bound is > 3 sigma.
+        let (fs, f, n) = (10.0, 0.02, 200_000);
+        let (amp, phase) = (1.0, 0.7);
+        let mut x = vec![0.0; n];
+        fill_standard_normal(&mut stream_rng(5, 0, "sine_fit"), &mut x);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v += amp * (std::f64::consts::TAU * f * i as f64 / fs + phase).cos() + 3.0;
+        }
+        let fit = fit_sinusoid(&x, fs, f, true).unwrap();
+        assert!((fit.amplitude / amp - 1.0).abs() < 0.01, "{fit:?}");
+        assert!((fit.phase_rad - phase).abs() < 0.01, "{fit:?}");
+        assert!((fit.offset - 3.0).abs() < 0.02, "{fit:?}");
+    }
+
+    #[test]
+    fn exact_without_noise() {
+        let x: Vec<f64> = (0..1000)
+            .map(|i| 2.5 * (0.1 * i as f64 - 1.0).cos())
+            .collect();
+        let fs = 1.0;
+        let f = 0.1 / std::f64::consts::TAU;
+        let fit = fit_sinusoid(&x, fs, f, false).unwrap();
+        assert!((fit.amplitude - 2.5).abs() < 1e-10);
+        assert!((fit.phase_rad + 1.0).abs() < 1e-10);
+        assert!(fit_sinusoid(&x, fs, 0.6, false).is_err());
+    }
+}
