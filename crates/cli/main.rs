@@ -12,6 +12,7 @@ use dfacs_scenario::Scenario;
 
 mod estimator;
 mod format;
+mod model;
 mod scheme;
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -28,6 +29,8 @@ enum Command {
     Scheme(scheme::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
+    /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
+    Model(model::Args),
 }
 
 /// Scenario selection shared by every subcommand.
@@ -65,6 +68,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scheme(args) => scheme::run(&args),
         Command::Estimator(args) => estimator::run(&args),
+        Command::Model(args) => model::run(&args),
     }
 }
 
