@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use dfacs_geometry::{Command as Cmd, Scheme, SchemeKind, SensorChannel};
+
 use dfacs_scenario::{Scenario, NOMINAL_TOML};
 
 fn dfacs(args: &[&str]) -> Output {
@@ -190,4 +191,114 @@ fn shipped_scenarios_load_through_the_cli() {
     ]));
     let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(doc["housing1_m"][1], 0.188);
+}
+
+#[test]
+fn model_export_is_the_library_closed_loop() {
+    let path = scenario_file("model.json", "");
+    let out = dfacs(&[
+        "model",
+        "--scheme",
+        "simple",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
+    stdout(&out);
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let cl = dfacs_dynamics::ClosedLoop::new(&Scenario::nominal(), SchemeKind::Simple).unwrap();
+    assert_eq!(doc["dt_s"], 0.1);
+    let keys = ["dt_s", "a", "b", "c", "d", "states", "inputs", "outputs"];
+    assert_eq!(doc.as_object().unwrap().len(), keys.len());
+    for (name, m) in [("a", &cl.a), ("b", &cl.b), ("c", &cl.c), ("d", &cl.d)] {
+        let rows = doc[name].as_array().unwrap();
+        assert_eq!(rows.len(), m.nrows(), "{name}");
+        for (i, row) in rows.iter().enumerate() {
+            let row = row.as_array().unwrap();
+            assert_eq!(row.len(), m.ncols(), "{name}");
+            for (j, v) in row.iter().enumerate() {
+                assert_eq!(v.as_f64().unwrap(), m[(i, j)], "{name}[{i}][{j}]");
+            }
+        }
+    }
+    assert_eq!(doc["inputs"][0], "noise_x1_ifo");
+    assert!(doc["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|o| o == "N_z2"));
+    assert!(!path.with_extension("json.partial").exists());
+}
+
+#[test]
+fn noise_series_are_reproducible_and_model_asd_is_written() {
+    let a = scenario_file("a.csv", "");
+    let b = scenario_file("b.csv", "");
+    let c = scenario_file("c.csv", "");
+    let run = |out: &PathBuf, realization: &str| {
+        stdout(&dfacs(&[
+            "noise",
+            "--channel",
+            "thrust_F_Z",
+            "--duration-s",
+            "50",
+            "--seed",
+            "3",
+            "--realization",
+            realization,
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        std::fs::read(out).unwrap()
+    };
+    let (first, again, other) = (run(&a, "0"), run(&b, "0"), run(&c, "1"));
+    assert_eq!(first, again, "same seed, same bytes");
+    assert_ne!(first, other, "another realisation differs");
+    let text = String::from_utf8(first).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t_s,value");
+    assert_eq!(lines.len(), 501);
+    let asd = scenario_file("asd.csv", "");
+    stdout(&dfacs(&[
+        "noise",
+        "--channel",
+        "x1_ifo",
+        "--model-asd",
+        "--out",
+        asd.to_str().unwrap(),
+    ]));
+    let text = std::fs::read_to_string(&asd).unwrap();
+    assert!(text.starts_with("freq_hz,target_asd,exact_asd\n"));
+    // A decade above the corner the exact ASD sits on the 1 pm/sqrt(Hz) floor.
+    let row = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .find(|r| r[0] > 0.01)
+        .unwrap();
+    assert!((row[2] / 1e-12 - 1.0).abs() < 0.02, "{row:?}");
+}
+
+#[test]
+fn noise_errors_are_clear() {
+    expect_failure(
+        &["noise", "--channel", "x9_ifo", "--out", "/tmp/never.csv"],
+        &["unknown noise channel `x9_ifo`", "x1_ifo"],
+    );
+    expect_failure(
+        &[
+            "noise",
+            "--channel",
+            "x1_ifo",
+            "--duration-s",
+            "1",
+            "--out",
+            "/no/such/dir/n.csv",
+        ],
+        &["cannot create /no/such/dir/n.csv.partial"],
+    );
 }

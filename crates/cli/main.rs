@@ -13,6 +13,7 @@ use dfacs_scenario::Scenario;
 mod estimator;
 mod format;
 mod model;
+mod noise;
 mod scheme;
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -31,6 +32,8 @@ enum Command {
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
     Model(model::Args),
+    /// Write one scenario noise channel as a time series, or its model ASD.
+    Noise(noise::Args),
 }
 
 /// Scenario selection shared by every subcommand.
@@ -69,6 +72,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Scheme(args) => scheme::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
+        Command::Noise(args) => noise::run(&args),
     }
 }
 

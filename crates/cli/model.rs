@@ -1,9 +1,8 @@
 //! `dfacs model`: export the discrete closed loop for other tools.
 
-use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Scheme, SchemeKind};
 use serde::Serialize;
@@ -73,17 +72,7 @@ pub fn run(args: &Args) -> Result<()> {
     let text = crate::format::json_document(&doc)?;
     match &args.out {
         None => print!("{text}"),
-        Some(path) => {
-            let partial = path.with_extension("json.partial");
-            let mut file = std::fs::File::create(&partial)
-                .with_context(|| format!("cannot create {}", partial.display()))?;
-            file.write_all(text.as_bytes())
-                .and_then(|_| file.sync_all())
-                .with_context(|| format!("cannot write {}", partial.display()))?;
-            std::fs::rename(&partial, path).with_context(|| {
-                format!("cannot rename {} to {}", partial.display(), path.display())
-            })?;
-        }
+        Some(path) => crate::noise::write_whole(path, text.as_bytes())?,
     }
     Ok(())
 }

@@ -367,12 +367,14 @@ impl ClosedLoop {
         let u_act = select(o_c, nc)
             .map(&(&m_neg * &cc_e))
             .add(&e.map(&(&m_neg * &dc_e)));
+        // The loop-breaking perturbations enter where `act_*` is read, before
+        // the delay, so that `loop_* -> act_*` gives the loop gain with the delay.
+        let perturbed = u_act.add(&input(i_loop, N_LOOPS));
         let applied = if delay {
             select(o_u, N_LOOPS)
         } else {
-            u_act.clone()
-        }
-        .add(&input(i_loop, N_LOOPS));
+            perturbed.clone()
+        };
         let commands = applied.map(&a_act);
         let mut noise_to_commands = DMatrix::<f64>::zeros(N_COMMANDS, nw);
         for i in 0..6 {
@@ -401,7 +403,7 @@ impl ClosedLoop {
         let xc_next = select(o_c, nc).map(&ac).add(&e.map(&bc_e));
         let mut next = vec![xp_next, xc_next];
         if delay {
-            next.push(u_act.clone());
+            next.push(perturbed);
         }
         let a = vstack(&next.iter().map(|l| &l.x).collect::<Vec<_>>());
         let b = vstack(&next.iter().map(|l| &l.w).collect::<Vec<_>>());

@@ -392,3 +392,21 @@ fn non_finite_input_stops_the_run_with_step_and_output() {
         }
     );
 }
+
+#[test]
+fn noise_inputs_are_the_scenario_noise_channels_in_order() {
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    let inputs: Vec<&str> = cl
+        .inputs
+        .iter()
+        .filter_map(|n| n.strip_prefix("noise_"))
+        .collect();
+    let channels: Vec<String> = s
+        .noise
+        .channels(false)
+        .into_iter()
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(inputs, channels);
+}

@@ -69,3 +69,37 @@ fn lpf_margins() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/lpf.toml");
     check(&Scenario::load(&path).unwrap());
 }
+
+#[test]
+fn one_sample_computation_delay_keeps_the_margins() {
+    let text = dfacs_scenario::NOMINAL_TOML.replacen(
+        "computation_delay_samples = 0",
+        "computation_delay_samples = 1",
+        1,
+    );
+    let s = Scenario::from_toml("delay.toml", &text).unwrap();
+    let delayed = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    let prompt = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal).unwrap();
+    assert_eq!(
+        delayed.a.nrows(),
+        prompt.a.nrows() + 15,
+        "one delay state per actuation channel"
+    );
+    let with = loop_margins(&delayed, 1e-5, 200).unwrap();
+    let without = loop_margins(&prompt, 1e-5, 200).unwrap();
+    for (d, p) in with.iter().zip(&without) {
+        println!(
+            "delay {:>5}: PM {:.1} -> {:.1} deg",
+            d.command, p.phase_margin_deg, d.phase_margin_deg
+        );
+        // A sample of delay costs 360 f_c dt degrees of phase at crossover.
+        let expected_loss = 360.0 * d.crossover_hz * s.simulation.dt_s;
+        let loss = p.phase_margin_deg - d.phase_margin_deg;
+        assert!(
+            (loss - expected_loss).abs() < 0.2 * expected_loss + 0.05,
+            "{}: lost {loss} deg, expected {expected_loss}",
+            d.command
+        );
+        assert!(d.phase_margin_deg >= 30.0 && d.gain_margin_db >= 6.0);
+    }
+}

@@ -172,6 +172,91 @@ pub struct Noise {
     pub tm_acceleration: AccelerationShape,
 }
 
+/// One noise input of the closed loop: its name (the dynamics input is
+/// `noise_<name>`), its shape and the unit of its floor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseChannel {
+    /// Channel name: `x1_ifo`, `eta2_ldws`, `thrust_F_X`, `sus_N_z2`, `acc_x1`, ...
+    pub name: String,
+    /// Its ASD shape.
+    pub shape: NoiseShape,
+    /// Unit of the ASD: `m`, `rad`, `N`, `N m` or `m/s^2`, per sqrt(Hz).
+    pub unit: &'static str,
+}
+
+impl Noise {
+    /// Every noise input of the closed loop, in the dynamics' input order:
+    /// the 18 TM sensor channels (IFO x, eta, phi then GRS x..phi, per TM,
+    /// in scheme column order), the 4 raw LDWS angles, the 6 thrust channels,
+    /// the 10 suspension actuation channels (y, z, theta, eta, phi per TM)
+    /// and the 6 TM stray accelerations (x, y, z per TM).
+    ///
+    /// The stray acceleration realises `floor * sqrt(1 + (low_corner/f)^2)`:
+    /// the `(f/high_corner)^4` relaxation of the LISA requirement is an
+    /// allocation for other noise, not a force, and is not realised.
+    pub fn channels(&self, degraded: bool) -> Vec<NoiseChannel> {
+        let mut out = Vec::new();
+        let mut push = |name: String, shape: NoiseShape, unit: &'static str| {
+            out.push(NoiseChannel { name, shape, unit })
+        };
+        let axes = ["x", "y", "z", "theta", "eta", "phi"];
+        for k in 1..=2 {
+            push(format!("x{k}_ifo"), self.ifo_x, "m");
+            push(format!("eta{k}_ifo"), self.ifo_angle, "rad");
+            push(format!("phi{k}_ifo"), self.ifo_angle, "rad");
+        }
+        for k in 1..=2 {
+            for (i, axis) in axes.iter().enumerate() {
+                push(
+                    format!("{axis}{k}_grs"),
+                    self.grs[i],
+                    if i < 3 { "m" } else { "rad" },
+                );
+            }
+        }
+        for name in ["eta1_ldws", "phi1_ldws", "eta2_ldws", "phi2_ldws"] {
+            push(name.to_string(), self.ldws, "rad");
+        }
+        let (kf, kt) = if degraded {
+            (self.degraded_force_factor, self.degraded_torque_factor)
+        } else {
+            (1.0, 1.0)
+        };
+        for (i, axis) in ["X", "Y", "Z"].iter().enumerate() {
+            push(
+                format!("thrust_F_{axis}"),
+                self.thrust_force[i].scaled(kf),
+                "N",
+            );
+        }
+        for (i, axis) in ["X", "Y", "Z"].iter().enumerate() {
+            push(
+                format!("thrust_N_{axis}"),
+                self.thrust_torque[i].scaled(kt),
+                "N m",
+            );
+        }
+        for k in 1..=2 {
+            push(format!("sus_F_y{k}"), self.suspension_force[0], "N");
+            push(format!("sus_F_z{k}"), self.suspension_force[1], "N");
+            for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                push(format!("sus_N_{axis}{k}"), self.suspension_torque[i], "N m");
+            }
+        }
+        let acc = NoiseShape {
+            floor: self.tm_acceleration.floor_m_per_s2_per_sqrt_hz,
+            corner_hz: self.tm_acceleration.low_corner_hz,
+            slope: 1.0,
+        };
+        for k in 1..=2 {
+            for axis in ["x", "y", "z"] {
+                push(format!("acc_{axis}{k}"), acc, "m/s^2");
+            }
+        }
+        out
+    }
+}
+
 /// TM-to-housing stiffness: the force on TM k is `-m_k * omega_k * r_k`
 /// (torque `-I_k * omega_k * attitude_k`), so a positive diagonal entry is a
 /// restoring spring and a negative one destabilising.
