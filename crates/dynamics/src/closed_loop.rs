@@ -81,6 +81,16 @@ fn sensor_noise_channels() -> Vec<String> {
     v
 }
 
+/// Thrust-noise inputs: forces along X, Y, Z then torques about X, Y, Z.
+const THRUST_NOISE: [Command; 6] = [
+    Command::FX,
+    Command::FY,
+    Command::FZ,
+    Command::NX,
+    Command::NY,
+    Command::NZ,
+];
+
 /// The suspension axes that carry actuation noise (x is never actuated).
 const ACTUATED_AXES: [TmAxis; 5] = [
     TmAxis::Y,
@@ -224,7 +234,7 @@ impl ClosedLoop {
             .map(|c| format!("noise_{c}"))
             .collect();
         let i_thrust = inputs.len();
-        for cmd in &Command::ALL[..6] {
+        for cmd in THRUST_NOISE {
             inputs.push(format!("noise_thrust_{cmd}"));
         }
         let i_sus = inputs.len();
@@ -377,8 +387,8 @@ impl ClosedLoop {
         };
         let commands = applied.map(&a_act);
         let mut noise_to_commands = DMatrix::<f64>::zeros(N_COMMANDS, nw);
-        for i in 0..6 {
-            noise_to_commands[(i, i_thrust + i)] = 1.0;
+        for (i, cmd) in THRUST_NOISE.iter().enumerate() {
+            noise_to_commands[(cmd.index(), i_thrust + i)] = 1.0;
         }
         for tm in TestMass::BOTH {
             for (j, axis) in ACTUATED_AXES.iter().enumerate() {
