@@ -1,0 +1,165 @@
+//! The closed loop driven by every scenario noise source reproduces, within
+//! statistical error, the exact frequency-domain budget
+//! `S_out(f) = sum_k |H_k(e^{j 2 pi f dt})|^2 S_k(f)`, with `S_k` the exact
+//! discrete PSD each generator reports and `H_k` the closed loop's response
+//! from noise input k. This ties the noise crate, the stepping engine and
+//! the frequency response together: a sign, scale or ordering slip in any of
+//! them shows up as a decade-wide bias.
+
+use dfacs_dynamics::{ClosedLoop, OutputSink, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_noise::{stream_rng, CornerNoise, Detrend, StreamRng, Welch, WelchConfig, Window};
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+const BLOCK: usize = 4096;
+
+/// Feeds every noise input from its scenario generator, a block at a time.
+struct NoiseSource {
+    inputs: Vec<usize>,
+    sources: Vec<(CornerNoise, StreamRng)>,
+    buffers: Vec<Vec<f64>>,
+}
+
+impl NoiseSource {
+    fn new(cl: &ClosedLoop, scenario: &Scenario, seed: u64) -> Self {
+        let fs = scenario.simulation.dfacs_rate_hz;
+        let f_low = scenario.simulation.noise_low_freq_limit_hz;
+        let mut inputs = Vec::new();
+        let mut sources = Vec::new();
+        for ch in scenario.noise.channels(false) {
+            let s = ch.shape;
+            let gen = if s.slope == 0.0 {
+                CornerNoise::white(s.floor, fs)
+            } else {
+                CornerNoise::new(s.floor, s.corner_hz, s.slope, fs, f_low)
+            }
+            .unwrap();
+            inputs.push(cl.input(&format!("noise_{}", ch.name)).unwrap());
+            sources.push((gen, stream_rng(seed, 0, &ch.name)));
+        }
+        let buffers = vec![vec![0.0; BLOCK]; sources.len()];
+        NoiseSource {
+            inputs,
+            sources,
+            buffers,
+        }
+    }
+}
+
+impl dfacs_dynamics::InputSource for NoiseSource {
+    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
+        let k = step as usize % BLOCK;
+        if k == 0 {
+            for ((gen, rng), buf) in self.sources.iter_mut().zip(&mut self.buffers) {
+                gen.fill(rng, buf);
+            }
+        }
+        for (i, buf) in self.inputs.iter().zip(&self.buffers) {
+            w[(*i, 0)] = buf[k];
+        }
+    }
+}
+
+/// Keeps the selected outputs after a settling time.
+struct Series {
+    skip: u64,
+    data: Vec<Vec<f64>>,
+}
+
+impl OutputSink for Series {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+        if step >= self.skip {
+            for (i, d) in self.data.iter_mut().enumerate() {
+                d.push(y[(i, 0)]);
+            }
+        }
+    }
+}
+
+#[test]
+fn noise_driven_spectra_match_the_exact_budget() {
+    let scenario = Scenario::nominal();
+    let cl = ClosedLoop::new(&scenario, SchemeKind::Optimal).unwrap();
+    let outputs = ["F_y1", "tm1_y", "N_z2", "x1_ifo"];
+    let mut source = NoiseSource::new(&cl, &scenario, 11);
+    // 2^18 samples kept after 2e4 steps (2000 s) of settling from rest.
+    let skip = 20_000;
+    let kept = 1 << 18;
+    let mut series = Series {
+        skip,
+        data: vec![Vec::with_capacity(kept); outputs.len()],
+    };
+    Stepper::new(&cl, &outputs, 1)
+        .unwrap()
+        .run(skip + kept as u64, &mut source, &mut series)
+        .unwrap();
+
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let mut config = WelchConfig::new(Window::BlackmanHarris92, 8192);
+    config.detrend = Detrend::Linear;
+    let welch = Welch::new(config, fs).unwrap();
+    let out_idx: Vec<usize> = outputs.iter().map(|n| cl.output(n).unwrap()).collect();
+    let spectra: Vec<_> = series
+        .data
+        .iter()
+        .map(|x| welch.estimate(x).unwrap())
+        .collect();
+    let freqs = &spectra[0].freq_hz;
+    // Band: the bins the estimator marks valid (BH92: from bin 8, 9.8 mHz,
+    // clear of main-lobe leakage of the red power below) up to 0.4 x Nyquist.
+    let bins: Vec<usize> = (0..freqs.len())
+        .filter(|&k| freqs[k] >= 5e-3 && freqs[k] <= 0.4 * 0.5 * fs && spectra[0].valid[k])
+        .collect();
+    for (o, name) in outputs.iter().enumerate() {
+        let spectrum = &spectra[o];
+        let (lo, hi) = spectrum.confidence_interval(0.99);
+        let mut outside = 0usize;
+        let mut decades: Vec<(f64, f64, usize)> = Vec::new();
+        for &k in &bins {
+            let f = freqs[k];
+            let h = cl.frequency_response(&source.inputs, &[out_idx[o]], f);
+            let predicted: f64 = source
+                .sources
+                .iter()
+                .enumerate()
+                .map(|(j, (gen, _))| h[(0, j)].norm_sqr() * gen.psd(f))
+                .sum();
+            if predicted < lo[k] || predicted > hi[k] {
+                outside += 1;
+            }
+            // Decades counted from the first tested bin, so none is a sliver.
+            let decade = (f / freqs[bins[0]]).log10().floor();
+            let db = 10.0 * (spectrum.psd[k] / predicted).log10();
+            match decades.iter_mut().find(|d| d.0 == decade) {
+                Some(d) => {
+                    d.1 += db;
+                    d.2 += 1;
+                }
+                None => decades.push((decade, db, 1)),
+            }
+        }
+        // Chance: 1 % of bins expected outside the 99 % band; BH92 bins are
+        // correlated over about 2 bins, which doubles the count's variance.
+        // Allow the mean plus 4 standard deviations of that inflated binomial.
+        let n = bins.len() as f64;
+        let bound = n * 0.01 + 4.0 * (2.0 * n * 0.01 * 0.99).sqrt();
+        println!(
+            "{name}: {outside} of {} bins outside the 99 % band (bound {bound:.1})",
+            bins.len()
+        );
+        for (decade, sum, count) in &decades {
+            let mean = sum / *count as f64;
+            let start = freqs[bins[0]] * 10f64.powf(*decade);
+            println!("  decade from {start:.4} Hz: mean {mean:+.3} dB over {count} bins");
+            assert!(
+                mean.abs() < 0.5,
+                "{name}: decade from {start} Hz off by {mean} dB"
+            );
+        }
+        assert!(
+            (outside as f64) <= bound,
+            "{name}: {outside} bins outside, bound {bound}"
+        );
+    }
+}
