@@ -6,60 +6,11 @@
 //! the frequency response together: a sign, scale or ordering slip in any of
 //! them shows up as a decade-wide bias.
 
-use dfacs_dynamics::{ClosedLoop, OutputSink, Stepper};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
 use dfacs_geometry::SchemeKind;
-use dfacs_noise::{stream_rng, CornerNoise, Detrend, StreamRng, Welch, WelchConfig, Window};
+use dfacs_noise::{CornerNoise, Detrend, Welch, WelchConfig, Window};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
-
-const BLOCK: usize = 4096;
-
-/// Feeds every noise input from its scenario generator, a block at a time.
-struct NoiseSource {
-    inputs: Vec<usize>,
-    sources: Vec<(CornerNoise, StreamRng)>,
-    buffers: Vec<Vec<f64>>,
-}
-
-impl NoiseSource {
-    fn new(cl: &ClosedLoop, scenario: &Scenario, seed: u64) -> Self {
-        let fs = scenario.simulation.dfacs_rate_hz;
-        let f_low = scenario.simulation.noise_low_freq_limit_hz;
-        let mut inputs = Vec::new();
-        let mut sources = Vec::new();
-        for ch in scenario.noise.channels(false) {
-            let s = ch.shape;
-            let gen = if s.slope == 0.0 {
-                CornerNoise::white(s.floor, fs)
-            } else {
-                CornerNoise::new(s.floor, s.corner_hz, s.slope, fs, f_low)
-            }
-            .unwrap();
-            inputs.push(cl.input(&format!("noise_{}", ch.name)).unwrap());
-            sources.push((gen, stream_rng(seed, 0, &ch.name)));
-        }
-        let buffers = vec![vec![0.0; BLOCK]; sources.len()];
-        NoiseSource {
-            inputs,
-            sources,
-            buffers,
-        }
-    }
-}
-
-impl dfacs_dynamics::InputSource for NoiseSource {
-    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
-        let k = step as usize % BLOCK;
-        if k == 0 {
-            for ((gen, rng), buf) in self.sources.iter_mut().zip(&mut self.buffers) {
-                gen.fill(rng, buf);
-            }
-        }
-        for (i, buf) in self.inputs.iter().zip(&self.buffers) {
-            w[(*i, 0)] = buf[k];
-        }
-    }
-}
 
 /// Keeps the selected outputs after a settling time.
 struct Series {
@@ -82,7 +33,7 @@ fn noise_driven_spectra_match_the_exact_budget() {
     let scenario = Scenario::nominal();
     let cl = ClosedLoop::new(&scenario, SchemeKind::Optimal).unwrap();
     let outputs = ["F_y1", "tm1_y", "N_z2", "x1_ifo"];
-    let mut source = NoiseSource::new(&cl, &scenario, 11);
+    let mut source = ScenarioDrive::new(&cl, &scenario, 11, 0, 1, false).unwrap();
     // 2^18 samples kept after 2e4 steps (2000 s) of settling from rest.
     let skip = 20_000;
     let kept = 1 << 18;
@@ -106,6 +57,24 @@ fn noise_driven_spectra_match_the_exact_budget() {
         .map(|x| welch.estimate(x).unwrap())
         .collect();
     let freqs = &spectra[0].freq_hz;
+    // The exact discrete PSD of every generator, and its input index.
+    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let generators: Vec<(usize, CornerNoise)> = scenario
+        .noise
+        .channels(false)
+        .into_iter()
+        .map(|ch| {
+            let s = ch.shape;
+            let gen = if s.slope == 0.0 {
+                CornerNoise::white(s.floor, fs)
+            } else {
+                CornerNoise::new(s.floor, s.corner_hz, s.slope, fs, f_low)
+            }
+            .unwrap();
+            (cl.input(&format!("noise_{}", ch.name)).unwrap(), gen)
+        })
+        .collect();
+    let noise_inputs: Vec<usize> = generators.iter().map(|(i, _)| *i).collect();
     // Band: the bins the estimator marks valid (BH92: from bin 8, 9.8 mHz,
     // clear of main-lobe leakage of the red power below) up to 0.4 x Nyquist.
     let bins: Vec<usize> = (0..freqs.len())
@@ -118,12 +87,11 @@ fn noise_driven_spectra_match_the_exact_budget() {
         let mut decades: Vec<(f64, f64, usize)> = Vec::new();
         for &k in &bins {
             let f = freqs[k];
-            let h = cl.frequency_response(&source.inputs, &[out_idx[o]], f);
-            let predicted: f64 = source
-                .sources
+            let h = cl.frequency_response(&noise_inputs, &[out_idx[o]], f);
+            let predicted: f64 = generators
                 .iter()
                 .enumerate()
-                .map(|(j, (gen, _))| h[(0, j)].norm_sqr() * gen.psd(f))
+                .map(|(j, (_, gen))| h[(0, j)].norm_sqr() * gen.psd(f))
                 .sum();
             if predicted < lo[k] || predicted > hi[k] {
                 outside += 1;

@@ -22,11 +22,13 @@
 pub mod closed_loop;
 pub mod control;
 pub mod discrete;
+pub mod drive;
 pub mod margins;
 pub mod plant;
 pub mod stepping;
 
 pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LOOPS};
+pub use drive::{ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use stepping::{InputSource, OutputSink, Recorder, Stepper};
 
@@ -48,6 +50,9 @@ pub enum DynamicsError {
         /// The scheme.
         scheme: &'static str,
     },
+    /// A noise generator could not be built from the scenario.
+    #[error("noise: {0}")]
+    Noise(String),
     /// A scheme the controller cannot be built from.
     #[error("scheme: {0}")]
     Scheme(String),
