@@ -10,10 +10,14 @@ use clap::{Args, Parser, Subcommand};
 use dfacs_geometry::Geometry;
 use dfacs_scenario::Scenario;
 
+mod asd;
 mod estimator;
+mod experiments;
 mod format;
+mod mcap_log;
 mod model;
 mod noise;
+mod plot;
 mod scheme;
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -28,12 +32,22 @@ struct Cli {
 enum Command {
     /// Print a control scheme's 18 x 21 sensor-to-command matrix.
     Scheme(scheme::Args),
+    /// E1: sines of force on the S/C along X, Y, Z; compare the schemes' suspension commands.
+    ForceInjection(experiments::force_injection::Args),
+    /// E2: sines of torque on the S/C about X, Y, Z; compare the schemes' suspension commands.
+    TorqueInjection(experiments::torque_injection::Args),
+    /// E3: attitude-guidance sines; the suspension must still make the TMs follow.
+    Guidance(experiments::guidance::Args),
+    /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
+    ControlPerformance(experiments::control_performance::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
     Model(model::Args),
     /// Write one scenario noise channel as a time series, or its model ASD.
     Noise(noise::Args),
+    /// The ASD of any field of a dfacs MCAP log.
+    Asd(asd::Args),
 }
 
 /// Scenario selection shared by every subcommand.
@@ -70,9 +84,14 @@ impl ScenarioArgs {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scheme(args) => scheme::run(&args),
+        Command::ForceInjection(args) => experiments::force_injection::run(&args),
+        Command::TorqueInjection(args) => experiments::torque_injection::run(&args),
+        Command::Guidance(args) => experiments::guidance::run(&args),
+        Command::ControlPerformance(args) => experiments::control_performance::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Noise(args) => noise::run(&args),
+        Command::Asd(args) => asd::run(&args),
     }
 }
 

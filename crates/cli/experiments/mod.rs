@@ -1,0 +1,720 @@
+//! The paper's injection experiments (E1-E4): a common runner and one file
+//! per experiment.
+//!
+//! Each experiment runs the closed loop of every requested scheme (in
+//! parallel, one scheme per task) driven by the scenario's noise
+//! ("degraded stability" thrust noise) and sine injections, then writes in
+//! the output directory:
+//!
+//! - `<scheme>.mcap`: commands, TM positions, S/C attitude, sensors, control
+//!   errors and injections at `--log-rate-hz`;
+//! - `asd.csv`: `freq_hz` then one `<scheme>/<output>` column per analysed output;
+//! - `summary.json`: per scheme, output and injection line the least-squares
+//!   amplitude, the ASD at the line, the median ASD of the neighbouring bins
+//!   (`floor_asd`), their ratio and the analytic amplitude from the
+//!   frequency response; the band RMS over 1-100 mHz;
+//! - one SVG per analysed output (ASD, one trace per scheme), and time
+//!   series where the experiment asks for them.
+//!
+//! The noise streams depend only on (seed, channel): every scheme sees the
+//! same noise, and the files are the same bytes for any `--threads`.
+
+pub mod control_performance;
+pub mod force_injection;
+pub mod guidance;
+pub mod torque_injection;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_geometry::{Command, SchemeKind, SensorChannel, TmAxis};
+use dfacs_noise::{fit_sinusoid, Welch, WelchConfig, Window};
+use dfacs_scenario::Scenario;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use serde_json::{json, Map};
+
+use crate::mcap_log::{LogMeta, McapLog, StepRecord};
+use crate::noise::write_whole;
+use crate::plot::{asd_plot, time_plot, Trace};
+use crate::ScenarioArgs;
+
+/// Flags shared by every experiment.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CommonArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Run length (default: the experiment's `duration_s` in the scenario).
+    #[arg(long, value_name = "S")]
+    pub duration_s: Option<f64>,
+    /// Master seed (default: the scenario's simulation.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Comma-separated schemes (default: the experiment's).
+    #[arg(long, value_delimiter = ',', value_parser = parse_kind)]
+    pub schemes: Option<Vec<SchemeKind>>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Rate of the MCAP logs.
+    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
+    pub log_rate_hz: f64,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn parse_kind(s: &str) -> Result<SchemeKind, String> {
+    s.parse()
+}
+
+/// One sine injection of an experiment.
+#[derive(Clone, Debug)]
+pub struct Injection {
+    /// Closed-loop input (`inj_F_X`, `guidance_Phi`, ...).
+    pub input: String,
+    /// Axis label for the summary (`X`, `Theta`, ...).
+    pub axis: &'static str,
+    /// Amplitude in the input's unit.
+    pub amplitude: f64,
+    /// Frequency.
+    pub freq_hz: f64,
+}
+
+/// What an experiment runs and analyses.
+#[derive(Clone, Debug)]
+pub struct Spec {
+    /// Name (the subcommand).
+    pub name: &'static str,
+    /// The injections, all at once.
+    pub injections: Vec<Injection>,
+    /// Analysed outputs: (label in CSV/JSON/plots, closed-loop output, unit).
+    pub outputs: Vec<(&'static str, &'static str, &'static str)>,
+    /// Schemes run when `--schemes` is not given.
+    pub default_schemes: Vec<SchemeKind>,
+    /// Default run length.
+    pub duration_s: f64,
+    /// Outputs also plotted as time series (labels).
+    pub time_series: Vec<&'static str>,
+}
+
+/// Set by Ctrl-C; runs stop at the next chunk and finish their files as interrupted.
+fn interrupted() -> &'static Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let handler_flag = flag.clone();
+        // If a handler is already installed (tests), runs are simply not interruptible.
+        let _ = ctrlc::set_handler(move || handler_flag.store(true, Ordering::SeqCst));
+        flag
+    })
+}
+
+/// The outputs every log carries, in topic order.
+struct LogLayout {
+    commands: Vec<usize>,
+    tm: [Vec<usize>; 2],
+    spacecraft: Vec<usize>,
+    sensors: Vec<usize>,
+    control_errors: Vec<usize>,
+    /// Input indices of the injection topic (inj_* then guidance_*).
+    injection_inputs: Vec<usize>,
+}
+
+impl LogLayout {
+    /// Selected-output names (the stepper's selection) and the layout into it.
+    fn new(cl: &ClosedLoop) -> Result<(Vec<String>, LogLayout)> {
+        let mut names: Vec<String> = Vec::new();
+        let mut take = |list: Vec<String>| -> Vec<usize> {
+            let start = names.len();
+            names.extend(list);
+            (start..names.len()).collect()
+        };
+        let commands = take(Command::ALL.iter().map(|c| c.label().to_string()).collect());
+        let tm1 = take(
+            TmAxis::ALL
+                .iter()
+                .map(|a| format!("tm1_{}", a.label()))
+                .collect(),
+        );
+        let tm2 = take(
+            TmAxis::ALL
+                .iter()
+                .map(|a| format!("tm2_{}", a.label()))
+                .collect(),
+        );
+        let spacecraft = take(["sc_Theta", "sc_H", "sc_Phi"].map(String::from).to_vec());
+        let sensors = take(
+            SensorChannel::ALL
+                .iter()
+                .map(|c| c.label().to_string())
+                .collect(),
+        );
+        let control_errors = take(
+            dfacs_dynamics::LOOPS
+                .iter()
+                .map(|(c, _)| format!("ctrl_{c}"))
+                .collect(),
+        );
+        let mut injection_inputs = Vec::new();
+        for c in Command::ALL {
+            injection_inputs.push(cl.input(&format!("inj_{c}"))?);
+        }
+        for a in ["Theta", "H", "Phi"] {
+            injection_inputs.push(cl.input(&format!("guidance_{a}"))?);
+        }
+        Ok((
+            names,
+            LogLayout {
+                commands,
+                tm: [tm1, tm2],
+                spacecraft,
+                sensors,
+                control_errors,
+                injection_inputs,
+            },
+        ))
+    }
+}
+
+/// Records analysed outputs and writes the log at its rate.
+struct RunSink<'a> {
+    analysed: Vec<usize>,
+    series: Vec<Vec<f64>>,
+    log: Option<McapLog>,
+    layout: &'a LogLayout,
+    decimation: u64,
+    dt_s: f64,
+    sines: Vec<(usize, f64, f64)>,
+    scratch: Vec<Vec<f64>>,
+    error: Option<anyhow::Error>,
+}
+
+impl OutputSink for RunSink<'_> {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+        for (s, &i) in self.series.iter_mut().zip(&self.analysed) {
+            s.push(y[(i, 0)]);
+        }
+        if step % self.decimation != 0 || self.error.is_some() {
+            return;
+        }
+        let Some(log) = self.log.as_mut() else {
+            return;
+        };
+        let l = self.layout;
+        let groups = [
+            &l.commands,
+            &l.tm[0],
+            &l.tm[1],
+            &l.spacecraft,
+            &l.sensors,
+            &l.control_errors,
+        ];
+        for (buf, idx) in self.scratch.iter_mut().zip(groups) {
+            buf.clear();
+            buf.extend(idx.iter().map(|&i| y[(i, 0)]));
+        }
+        let t = step as f64 * self.dt_s;
+        let inj = &mut self.scratch[6];
+        inj.clear();
+        inj.resize(l.injection_inputs.len(), 0.0);
+        for &(input, amplitude, freq) in &self.sines {
+            if let Some(k) = l.injection_inputs.iter().position(|&i| i == input) {
+                inj[k] += amplitude * (std::f64::consts::TAU * freq * t).sin();
+            }
+        }
+        let record = StepRecord {
+            commands: &self.scratch[0],
+            tm1: &self.scratch[1],
+            tm2: &self.scratch[2],
+            spacecraft: &self.scratch[3],
+            sensors: &self.scratch[4],
+            control_errors: &self.scratch[5],
+            injections: &self.scratch[6],
+        };
+        let time_ns = (step as u128 * (self.dt_s * 1e9).round() as u128) as u64;
+        if let Err(e) = log.write_step(step, time_ns, &record) {
+            self.error = Some(e);
+        }
+    }
+}
+
+/// The result of one scheme's run.
+struct SchemeRun {
+    kind: SchemeKind,
+    series: Vec<Vec<f64>>,
+    analytic: Vec<Vec<f64>>,
+    interrupted: bool,
+}
+
+/// A stable 64-bit FNV-1a hash of the scenario text, as hex.
+pub fn scenario_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.as_bytes() {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
+}
+
+/// Creates `dir` and checks it is writable, before any simulation.
+fn prepare_out_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
+    let probe = dir.join(".dfacs-write-test");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
+}
+
+/// Overrides of an experiment's injections from its own flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct InjectionArgs {
+    /// Amplitude of every sine (default: the scenario's `[experiments.*]` value).
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Frequencies of the three sines, comma-separated (default: the scenario's).
+    #[arg(long, value_delimiter = ',', num_args = 3, value_name = "HZ,HZ,HZ")]
+    pub freq_hz: Option<Vec<f64>>,
+}
+
+impl InjectionArgs {
+    /// Three injections on `inputs`, from the scenario's sines and these overrides.
+    pub fn injections(
+        &self,
+        inputs: [(&str, &'static str); 3],
+        sines: &dfacs_scenario::SineInjection,
+        nyquist_hz: f64,
+    ) -> Result<Vec<Injection>> {
+        let amplitude = self.amplitude.unwrap_or(sines.amplitude);
+        if !(amplitude.is_finite() && amplitude >= 0.0) {
+            bail!("--amplitude {amplitude}: expected a non-negative amplitude");
+        }
+        let freqs = self
+            .freq_hz
+            .clone()
+            .unwrap_or_else(|| sines.freq_hz.to_vec());
+        inputs
+            .iter()
+            .zip(freqs)
+            .map(|(&(input, axis), freq_hz)| {
+                if !(freq_hz.is_finite() && freq_hz > 0.0 && freq_hz < nyquist_hz) {
+                    bail!(
+                        "--freq-hz {freq_hz}: expected a frequency between 0 and {nyquist_hz} Hz"
+                    );
+                }
+                Ok(Injection {
+                    input: input.to_string(),
+                    axis,
+                    amplitude,
+                    freq_hz,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The ten suspension commands, with their units.
+pub const SUSPENSION_OUTPUTS: [(&str, &str, &str); 10] = [
+    ("F_y1", "F_y1", "N"),
+    ("F_z1", "F_z1", "N"),
+    ("N_x1", "N_x1", "N m"),
+    ("N_y1", "N_y1", "N m"),
+    ("N_z1", "N_z1", "N m"),
+    ("F_y2", "F_y2", "N"),
+    ("F_z2", "F_z2", "N"),
+    ("N_x2", "N_x2", "N m"),
+    ("N_y2", "N_y2", "N m"),
+    ("N_z2", "N_z2", "N m"),
+];
+
+/// Runs an experiment end to end; `build` makes its spec from the scenario.
+pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> Result<()> {
+    let (scenario, geometry) = args.scenario.load()?;
+    let scenario = Scenario {
+        geometry,
+        ..scenario
+    };
+    let spec = build(&scenario)?;
+    let spec = &spec;
+    let duration = args.duration_s.unwrap_or(spec.duration_s);
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("--duration-s {duration}: expected a positive duration in s");
+    }
+    if !(args.log_rate_hz.is_finite() && args.log_rate_hz > 0.0) {
+        bail!(
+            "--log-rate-hz {}: expected a positive rate in Hz",
+            args.log_rate_hz
+        );
+    }
+    let schemes = args
+        .schemes
+        .clone()
+        .unwrap_or_else(|| spec.default_schemes.clone());
+    let seed = args.seed.unwrap_or(scenario.simulation.seed);
+    prepare_out_dir(&args.out)?;
+    let steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let decimation = ((fs / args.log_rate_hz).round() as u64).max(1);
+
+    // Build and check every loop before simulating anything.
+    let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
+        .iter()
+        .map(|&k| Ok((k, ClosedLoop::new(&scenario, k)?)))
+        .collect::<Result<_>>()?;
+
+    let bars = MultiProgress::with_draw_target(if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    });
+    let flag = interrupted().clone();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let meta_for = |kind: SchemeKind| LogMeta {
+        experiment: spec.name.to_string(),
+        scheme: kind.name().to_string(),
+        seed,
+        scenario_name: scenario.name.clone(),
+        scenario_hash: scenario_hash(&scenario.text),
+        dfacs_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let runs: Vec<SchemeRun> = pool.install(|| {
+        loops
+            .par_iter()
+            .map(|(kind, cl)| {
+                let bar = bars.add(ProgressBar::new(steps));
+                bar.set_style(
+                    ProgressStyle::with_template("{prefix:>17} [{bar:40}] {percent:>3}% eta {eta}")
+                        .expect("valid template")
+                        .progress_chars("=> "),
+                );
+                bar.set_prefix(kind.name());
+                let run = run_scheme(
+                    spec,
+                    &scenario,
+                    cl,
+                    *kind,
+                    seed,
+                    steps,
+                    decimation,
+                    &args.out,
+                    meta_for(*kind),
+                    &flag,
+                    &bar,
+                );
+                bar.finish_and_clear();
+                run
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    write_results(spec, &scenario, seed, duration, &runs, &args.out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_scheme(
+    spec: &Spec,
+    scenario: &Scenario,
+    cl: &ClosedLoop,
+    kind: SchemeKind,
+    seed: u64,
+    steps: u64,
+    decimation: u64,
+    out: &Path,
+    meta: LogMeta,
+    flag: &AtomicBool,
+    bar: &ProgressBar,
+) -> Result<SchemeRun> {
+    let mut drive = ScenarioDrive::new(cl, scenario, seed, 0, 1, true)?;
+    for inj in &spec.injections {
+        drive.add_sine(cl, &inj.input, inj.amplitude, inj.freq_hz)?;
+    }
+    let (names, layout) = LogLayout::new(cl)?;
+    let mut selected: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut analysed = Vec::new();
+    for (_, output, _) in &spec.outputs {
+        match selected.iter().position(|n| n == output) {
+            Some(i) => analysed.push(i),
+            None => {
+                selected.push(output);
+                analysed.push(selected.len() - 1);
+            }
+        }
+    }
+    let path = out.join(format!("{}.mcap", kind.name()));
+    let source_name = Path::new(&scenario.source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario.toml".into());
+    let log = McapLog::create(&path, &meta, &source_name, &scenario.text)?;
+    let mut sink = RunSink {
+        analysed,
+        series: vec![Vec::with_capacity(steps as usize); spec.outputs.len()],
+        log: Some(log),
+        layout: &layout,
+        decimation,
+        dt_s: scenario.simulation.dt_s,
+        sines: drive
+            .sines()
+            .iter()
+            .map(|s| (s.input, s.amplitude, s.freq_hz))
+            .collect(),
+        scratch: vec![Vec::new(); 7],
+        error: None,
+    };
+    let mut stepper = Stepper::new(cl, &selected, 1)?;
+    let chunk = 10_000;
+    let mut done = 0;
+    let mut was_interrupted = false;
+    while done < steps {
+        if flag.load(Ordering::SeqCst) {
+            was_interrupted = true;
+            break;
+        }
+        let n = chunk.min(steps - done);
+        stepper.run(n, &mut drive, &mut sink)?;
+        if let Some(e) = sink.error.take() {
+            return Err(e.context(format!("writing {}", path.display())));
+        }
+        done += n;
+        bar.set_position(done);
+    }
+    let log = sink.log.take().expect("the log is open until here");
+    if was_interrupted {
+        log.finish_interrupted()?;
+    } else {
+        log.finish()?;
+    }
+    // Analytic line amplitudes from the frequency response.
+    let inputs: Vec<usize> = spec
+        .injections
+        .iter()
+        .map(|i| cl.input(&i.input))
+        .collect::<Result<_, _>>()?;
+    let outputs: Vec<usize> = spec
+        .outputs
+        .iter()
+        .map(|(_, o, _)| cl.output(o))
+        .collect::<Result<_, _>>()?;
+    let analytic = spec
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(o, _)| {
+            spec.injections
+                .iter()
+                .enumerate()
+                .map(|(j, inj)| {
+                    let h = cl.frequency_response(&[inputs[j]], &[outputs[o]], inj.freq_hz);
+                    h[(0, 0)].norm() * inj.amplitude
+                })
+                .collect()
+        })
+        .collect();
+    Ok(SchemeRun {
+        kind,
+        series: sink.series,
+        analytic,
+        interrupted: was_interrupted,
+    })
+}
+
+/// Welch segment length: the finest resolution that keeps four
+/// non-overlapping segments (N/4 samples), provided a segment holds two
+/// periods of the lowest line (so the line falls in its own bins). A sine's
+/// peak-to-floor ratio grows as the square root of the segment length, so
+/// this is the most sensitive choice with a stable floor estimate.
+fn segment_len(samples: usize, lowest_freq_hz: f64, fs_hz: f64) -> Result<usize> {
+    let len = samples / 4;
+    let needed = 2.0 * fs_hz / lowest_freq_hz;
+    if (len as f64) < needed {
+        bail!(
+            "the run holds {samples} samples: too short to resolve the {lowest_freq_hz} Hz line \
+             (four segments of two periods need {:.0} s)",
+            4.0 * needed / fs_hz
+        );
+    }
+    Ok(len.max(16))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn write_results(
+    spec: &Spec,
+    scenario: &Scenario,
+    seed: u64,
+    duration_s: f64,
+    runs: &[SchemeRun],
+    out: &Path,
+) -> Result<()> {
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let samples = runs.iter().map(|r| r.series[0].len()).min().unwrap_or(0);
+    if samples < 64 {
+        bail!("the run is too short for spectra: {samples} samples");
+    }
+    let lowest = spec
+        .injections
+        .iter()
+        .map(|i| i.freq_hz)
+        .fold(f64::INFINITY, f64::min);
+    let welch = Welch::new(
+        WelchConfig::new(Window::Hann, segment_len(samples, lowest, fs)?),
+        fs,
+    )?;
+    let freqs = welch.freq_hz();
+    let df = freqs[1] - freqs[0];
+    let line_bins: Vec<usize> = spec
+        .injections
+        .iter()
+        .map(|i| (i.freq_hz / df).round() as usize)
+        .collect();
+
+    let mut csv = String::from("freq_hz");
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let mut schemes_json = Map::new();
+    for run in runs {
+        let mut outputs_json = Map::new();
+        for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+            let x = &run.series[o][..samples];
+            let spectrum = welch.estimate(x)?;
+            let asd = spectrum.asd();
+            let band_rms = (freqs
+                .iter()
+                .zip(&spectrum.psd)
+                .filter(|(f, _)| (1e-3..=0.1).contains(*f))
+                .map(|(_, p)| p * df)
+                .sum::<f64>())
+            .sqrt();
+            let mut lines = Vec::new();
+            for (j, inj) in spec.injections.iter().enumerate() {
+                let k = line_bins[j];
+                let fit = fit_sinusoid(x, fs, inj.freq_hz, true)?;
+                let floor_bins: Vec<f64> = (k.saturating_sub(7)..=k + 7)
+                    .filter(|&b| b < asd.len() && b > 0)
+                    .filter(|&b| line_bins.iter().all(|&l| b.abs_diff(l) > 3))
+                    .map(|b| asd[b])
+                    .collect();
+                let floor = median(floor_bins);
+                let at_line = asd.get(k).copied().unwrap_or(f64::NAN);
+                lines.push(json!({
+                    "freq_hz": inj.freq_hz,
+                    "axis": inj.axis,
+                    "input": inj.input,
+                    "injected_amplitude": inj.amplitude,
+                    "amplitude": fit.amplitude,
+                    "analytic_amplitude": run.analytic[o][j],
+                    "asd_at_line": at_line,
+                    "floor_asd": floor,
+                    "peak_to_floor": at_line / floor,
+                }));
+            }
+            outputs_json.insert(
+                label.to_string(),
+                json!({
+                    "output": spec.outputs[o].1,
+                    "unit": unit,
+                    "band_rms_1_100_mhz": band_rms,
+                    "injections": lines,
+                }),
+            );
+            csv.push_str(&format!(",{}/{}", run.kind.name(), label));
+            columns.push(asd);
+        }
+        schemes_json.insert(
+            run.kind.name().to_string(),
+            json!({ "outputs": outputs_json }),
+        );
+    }
+    csv.push('\n');
+    for (k, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!("{f:e}"));
+        for c in &columns {
+            csv.push_str(&format!(",{:e}", c[k]));
+        }
+        csv.push('\n');
+    }
+    write_whole(&out.join("asd.csv"), csv.as_bytes())?;
+
+    // Plots: one ASD per output, traces per scheme; time series if asked.
+    let n_out = spec.outputs.len();
+    for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+        let traces: Vec<Trace> = runs
+            .iter()
+            .enumerate()
+            .map(|(r, run)| Trace {
+                label: run.kind.name(),
+                x: &freqs[1..],
+                y: &columns[r * n_out + o][1..],
+            })
+            .collect();
+        asd_plot(
+            &out.join(format!("asd_{label}.svg")),
+            &format!("{}: {label}", spec.name),
+            &format!("ASD of {label} [{unit}/sqrt(Hz)]"),
+            &traces,
+        )?;
+        if spec.time_series.contains(label) {
+            let t: Vec<f64> = (0..samples).map(|n| n as f64 / fs).collect();
+            let traces: Vec<Trace> = runs
+                .iter()
+                .map(|run| Trace {
+                    label: run.kind.name(),
+                    x: &t,
+                    y: &run.series[o][..samples],
+                })
+                .collect();
+            time_plot(
+                &out.join(format!("time_{label}.svg")),
+                &format!("{}: {label}", spec.name),
+                &format!("{label} [{unit}]"),
+                &traces,
+            )?;
+        }
+    }
+
+    let interrupted = runs.iter().any(|r| r.interrupted);
+    let summary = json!({
+        "experiment": spec.name,
+        "status": if interrupted { "interrupted" } else { "complete" },
+        "seed": seed,
+        "duration_s": duration_s,
+        "samples_analysed": samples,
+        "scenario": {
+            "name": scenario.name,
+            "source": scenario.source,
+            "hash": scenario_hash(&scenario.text),
+        },
+        "welch": { "window": "hann", "segment_len": welch.config().segment_len, "resolution_hz": df },
+        "schemes": schemes_json,
+    });
+    let text = serde_json::to_string_pretty(&summary)? + "\n";
+    write_whole(&out.join("summary.json"), text.as_bytes())?;
+    if interrupted {
+        bail!(
+            "interrupted: the files in {} hold the run so far, marked interrupted",
+            out.display()
+        );
+    }
+    Ok(())
+}
