@@ -208,7 +208,7 @@ fn same_seed_gives_the_same_bytes_for_any_thread_count() {
 #[test]
 fn logs_read_back_with_every_topic_and_schema() {
     let dir = out_dir("mcap");
-    run(
+    let s = run(
         "torque-injection",
         &dir,
         &[
@@ -247,8 +247,9 @@ fn logs_read_back_with_every_topic_and_schema() {
         assert!(schema.name.starts_with("dfacs."), "{}", schema.name);
     }
     let stats = summary.stats.as_ref().unwrap();
-    // 1000 s at 2 Hz: 2000 steps logged, seven topics each.
-    assert_eq!(stats.message_count, 7 * 2000);
+    // Settling plus 1000 s at 10 Hz, logged every 5th step, seven topics each.
+    let steps = (s["settling_s"].as_f64().unwrap() / 0.1).round() as u64 + 10_000;
+    assert_eq!(stats.message_count, 7 * steps.div_ceil(5));
     let mut last = 0u64;
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let m = message.unwrap();

@@ -17,7 +17,10 @@
 //!   series where the experiment asks for them.
 //!
 //! The noise streams depend only on (seed, channel): every scheme sees the
-//! same noise, and the files are the same bytes for any `--threads`.
+//! same noise, and the files are the same bytes for any `--threads`. The
+//! loop starts at rest and the noise stationary, so each run first settles
+//! for three time constants of its slowest mode (logged, not analysed;
+//! `settling_s` in the summary), then runs `--duration-s`.
 
 pub mod control_performance;
 pub mod force_injection;
@@ -187,6 +190,7 @@ impl LogLayout {
 
 /// Records analysed outputs and writes the log at its rate.
 struct RunSink<'a> {
+    settle_steps: u64,
     analysed: Vec<usize>,
     series: Vec<Vec<f64>>,
     log: Option<McapLog>,
@@ -200,8 +204,10 @@ struct RunSink<'a> {
 
 impl OutputSink for RunSink<'_> {
     fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
-        for (s, &i) in self.series.iter_mut().zip(&self.analysed) {
-            s.push(y[(i, 0)]);
+        if step >= self.settle_steps {
+            for (s, &i) in self.series.iter_mut().zip(&self.analysed) {
+                s.push(y[(i, 0)]);
+            }
         }
         if step % self.decimation != 0 || self.error.is_some() {
             return;
@@ -362,7 +368,16 @@ pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> 
         .unwrap_or_else(|| spec.default_schemes.clone());
     let seed = args.seed.unwrap_or(scenario.simulation.seed);
     prepare_out_dir(&args.out)?;
-    let steps = (duration / scenario.simulation.dt_s).round() as u64;
+    // The loop starts at rest while the noise starts stationary: leave three
+    // time constants of the slowest (suspension integral) mode out of the
+    // analysis, simulating them on top of the requested duration.
+    let slowest_s = 1.0
+        / (std::f64::consts::TAU
+            * dfacs_dynamics::control::INTEGRAL_FRACTION
+            * scenario.control.suspension_bandwidth_hz);
+    let settle_steps = (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64;
+    let analysed_steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let steps = settle_steps + analysed_steps;
     let fs = scenario.simulation.dfacs_rate_hz;
     let decimation = ((fs / args.log_rate_hz).round() as u64).max(1);
 
@@ -407,7 +422,7 @@ pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> 
                     cl,
                     *kind,
                     seed,
-                    steps,
+                    (settle_steps, steps),
                     decimation,
                     &args.out,
                     meta_for(*kind),
@@ -419,7 +434,15 @@ pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> 
             })
             .collect::<Result<Vec<_>>>()
     })?;
-    write_results(spec, &scenario, seed, duration, &runs, &args.out)
+    let settle_s = settle_steps as f64 * scenario.simulation.dt_s;
+    write_results(
+        spec,
+        &scenario,
+        seed,
+        (duration, settle_s),
+        &runs,
+        &args.out,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -429,7 +452,7 @@ fn run_scheme(
     cl: &ClosedLoop,
     kind: SchemeKind,
     seed: u64,
-    steps: u64,
+    (settle_steps, steps): (u64, u64),
     decimation: u64,
     out: &Path,
     meta: LogMeta,
@@ -453,14 +476,19 @@ fn run_scheme(
         }
     }
     let path = out.join(format!("{}.mcap", kind.name()));
-    let source_name = Path::new(&scenario.source)
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "scenario.toml".into());
+    let source_name = if scenario.source == dfacs_scenario::NOMINAL_SOURCE {
+        "nominal.toml".to_string()
+    } else {
+        Path::new(&scenario.source)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario.toml".into())
+    };
     let log = McapLog::create(&path, &meta, &source_name, &scenario.text)?;
     let mut sink = RunSink {
+        settle_steps,
         analysed,
-        series: vec![Vec::with_capacity(steps as usize); spec.outputs.len()],
+        series: vec![Vec::with_capacity((steps - settle_steps) as usize); spec.outputs.len()],
         log: Some(log),
         layout: &layout,
         decimation,
@@ -564,7 +592,7 @@ fn write_results(
     spec: &Spec,
     scenario: &Scenario,
     seed: u64,
-    duration_s: f64,
+    (duration_s, settle_s): (f64, f64),
     runs: &[SchemeRun],
     out: &Path,
 ) -> Result<()> {
@@ -699,6 +727,7 @@ fn write_results(
         "status": if interrupted { "interrupted" } else { "complete" },
         "seed": seed,
         "duration_s": duration_s,
+        "settling_s": settle_s,
         "samples_analysed": samples,
         "scenario": {
             "name": scenario.name,
