@@ -290,3 +290,57 @@ fn unwritable_out_fails_before_simulating() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--out /proc/dfacs-cannot-write-here"), "{err}");
 }
+
+#[test]
+fn ctrl_c_finishes_the_logs_marked_interrupted() {
+    let dir = out_dir("interrupt");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args([
+            "guidance",
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--schemes",
+            "optimal",
+            "--duration-s",
+            "100000000",
+        ])
+        .spawn()
+        .unwrap();
+    // Let it start writing, then interrupt it as a terminal's Ctrl-C would.
+    let partial = dir.join("optimal.mcap.partial");
+    for _ in 0..200 {
+        if partial.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert!(!exit.success(), "an interrupted run exits non-zero");
+    let path = dir.join("optimal.mcap");
+    let bytes = std::fs::read(&path).expect("the interrupted log is finished under its name");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a valid, indexed MCAP file");
+    assert!(summary.stats.unwrap().message_count > 0);
+    let status = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .filter_map(|r| match r.unwrap() {
+            mcap::records::Record::Metadata(m) if m.name == "dfacs" => {
+                m.metadata.get("status").cloned()
+            }
+            _ => None,
+        })
+        .next();
+    assert_eq!(status.as_deref(), Some("interrupted"));
+    // The run is too short for spectra, so no summary claims to be complete.
+    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
+        assert!(text.contains("\"status\": \"interrupted\""), "{text:.300}");
+    }
+}

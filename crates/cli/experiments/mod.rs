@@ -435,14 +435,21 @@ pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> 
             .collect::<Result<Vec<_>>>()
     })?;
     let settle_s = settle_steps as f64 * scenario.simulation.dt_s;
-    write_results(
+    let written = write_results(
         spec,
         &scenario,
         seed,
         (duration, settle_s),
         &runs,
         &args.out,
-    )
+    );
+    match written {
+        Err(e) if runs.iter().any(|r| r.interrupted) => bail!(
+            "interrupted: the logs in {} hold the run so far, marked interrupted; no spectra ({e})",
+            args.out.display()
+        ),
+        other => other,
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
