@@ -131,14 +131,31 @@ fn guidance_still_moves_the_test_masses() {
         &dir,
         &["--schemes", "simple,optimal", "--log-rate-hz", "0.05"],
     );
-    // The 0.3 mHz guidance is about Z (Phi).
+    // The 0.3 mHz guidance is about Z (Phi). The TMs follow in both schemes:
+    // the analytic responses (frequency response x amplitude) are the same
+    // order, and F_y1's line, well above its floor, is measured at it.
     for output in ["F_y1", "N_z2"] {
-        let axis = "Phi";
-        let simple = line(&s, "simple", output, axis, "amplitude");
-        let optimal = line(&s, "optimal", output, axis, "amplitude");
+        let simple = line(&s, "simple", output, "Phi", "analytic_amplitude");
+        let optimal = line(&s, "optimal", output, "Phi", "analytic_amplitude");
         let ratio = optimal / simple;
-        println!("guidance 0.3 mHz {output}: optimal/simple amplitude {ratio:.3}");
-        assert!((0.1..10.0).contains(&ratio), "{output}: {ratio}");
+        println!(
+            "guidance 0.3 mHz {output}: analytic optimal {optimal:.3e}, simple {simple:.3e}, ratio {ratio:.4}; measured optimal {:.3e}",
+            line(&s, "optimal", output, "Phi", "amplitude")
+        );
+        assert!(
+            simple > 0.0 && (0.1..10.0).contains(&ratio),
+            "{output}: {ratio}"
+        );
+    }
+    for scheme in ["simple", "optimal"] {
+        let (measured, analytic) = (
+            line(&s, scheme, "F_y1", "Phi", "amplitude"),
+            line(&s, scheme, "F_y1", "Phi", "analytic_amplitude"),
+        );
+        assert!(
+            (measured / analytic - 1.0).abs() < 0.1,
+            "{scheme} F_y1: {measured} vs {analytic}"
+        );
     }
     assert!(dir.join("time_F_y1.svg").exists() && dir.join("time_N_z2.svg").exists());
 }

@@ -583,6 +583,57 @@ fn segment_len(samples: usize, lowest_freq_hz: f64, fs_hz: f64) -> Result<usize>
     Ok(len.max(16))
 }
 
+/// The ten bins nearest to `k` that are more than three bins (the Hann main
+/// lobe) from every injected line, and not DC.
+fn floor_bins(asd: &[f64], k: usize, lines: &[usize]) -> Vec<f64> {
+    let free = |b: usize| b > 0 && b < asd.len() && lines.iter().all(|&l| b.abs_diff(l) > 3);
+    let mut out = Vec::new();
+    for d in 1..asd.len() {
+        for b in [k.checked_sub(d), Some(k + d)].into_iter().flatten() {
+            if free(b) && out.len() < 10 {
+                out.push(asd[b]);
+            }
+        }
+        if out.len() >= 10 {
+            break;
+        }
+    }
+    out
+}
+
+/// Block means of `block` samples: a low-pass (first null at 1/block) and
+/// thinning for time plots.
+/// Whole blocks only; the series' mean is removed.
+fn thin_series(x: &[f64], y: &[f64], block: usize) -> (Vec<f64>, Vec<f64>) {
+    let block = block.max(1);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let offset = mean(y);
+    (
+        x.chunks_exact(block).map(mean).collect(),
+        y.chunks_exact(block).map(|c| mean(c) - offset).collect(),
+    )
+}
+
+/// A spectrum for plotting: every bin up to `keep`, then power means over
+/// log-spaced groups, about `groups` of them.
+fn thin_spectrum(f: &[f64], asd: &[f64], keep: usize, groups: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = f.len();
+    if n <= keep + groups {
+        return (f.to_vec(), asd.to_vec());
+    }
+    let (mut fx, mut ax) = (f[..keep].to_vec(), asd[..keep].to_vec());
+    let ratio = (n as f64 / keep as f64).powf(1.0 / groups as f64);
+    let mut start = keep;
+    while start < n {
+        let end = ((start as f64 * ratio).ceil() as usize).clamp(start + 1, n);
+        let power = asd[start..end].iter().map(|a| a * a).sum::<f64>() / (end - start) as f64;
+        fx.push(f[start..end].iter().sum::<f64>() / (end - start) as f64);
+        ax.push(power.sqrt());
+        start = end;
+    }
+    (fx, ax)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -645,13 +696,12 @@ fn write_results(
             for (j, inj) in spec.injections.iter().enumerate() {
                 let k = line_bins[j];
                 let fit = fit_sinusoid(x, fs, inj.freq_hz, true)?;
-                let floor_bins: Vec<f64> = (k.saturating_sub(7)..=k + 7)
-                    .filter(|&b| b < asd.len() && b > 0)
-                    .filter(|&b| line_bins.iter().all(|&l| b.abs_diff(l) > 3))
-                    .map(|b| asd[b])
-                    .collect();
-                let floor = median(floor_bins);
-                let at_line = asd.get(k).copied().unwrap_or(f64::NAN);
+                let floor = median(floor_bins(&asd, k, &line_bins));
+                // The line need not be bin-centred: its peak is the largest of
+                // the three bins around it.
+                let at_line = (k.saturating_sub(1)..=k + 1)
+                    .filter_map(|b| asd.get(b).copied())
+                    .fold(f64::NAN, f64::max);
                 lines.push(json!({
                     "freq_hz": inj.freq_hz,
                     "axis": inj.axis,
@@ -692,15 +742,19 @@ fn write_results(
     write_whole(&out.join("asd.csv"), csv.as_bytes())?;
 
     // Plots: one ASD per output, traces per scheme; time series if asked.
+    // Spectra keep every bin up to 2000 then log-spaced power means.
     let n_out = spec.outputs.len();
     for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+        let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
+            .map(|r| thin_spectrum(&freqs[1..], &columns[r * n_out + o][1..], 2000, 1000))
+            .collect();
         let traces: Vec<Trace> = runs
             .iter()
-            .enumerate()
-            .map(|(r, run)| Trace {
+            .zip(&thinned)
+            .map(|(run, (x, y))| Trace {
                 label: run.kind.name(),
-                x: &freqs[1..],
-                y: &columns[r * n_out + o][1..],
+                x,
+                y,
             })
             .collect();
         asd_plot(
@@ -710,18 +764,37 @@ fn write_results(
             &traces,
         )?;
         if spec.time_series.contains(label) {
+            // Block means over a tenth of the fastest line's period (at most
+            // 4000 points): the lines pass, the broadband noise is averaged down.
+            let highest = spec
+                .injections
+                .iter()
+                .map(|i| i.freq_hz)
+                .fold(0.0, f64::max);
+            let block = samples
+                .div_ceil(4000)
+                .max((fs / (10.0 * highest)).round() as usize);
             let t: Vec<f64> = (0..samples).map(|n| n as f64 / fs).collect();
+            let thinned: Vec<(Vec<f64>, Vec<f64>)> = runs
+                .iter()
+                .map(|run| thin_series(&t, &run.series[o][..samples], block))
+                .collect();
             let traces: Vec<Trace> = runs
                 .iter()
-                .map(|run| Trace {
+                .zip(&thinned)
+                .map(|(run, (x, y))| Trace {
                     label: run.kind.name(),
-                    x: &t,
-                    y: &run.series[o][..samples],
+                    x,
+                    y,
                 })
                 .collect();
             time_plot(
                 &out.join(format!("time_{label}.svg")),
-                &format!("{}: {label}", spec.name),
+                &format!(
+                    "{}: {label} minus its mean, means over {:.0} s (t from the end of settling)",
+                    spec.name,
+                    block as f64 / fs
+                ),
                 &format!("{label} [{unit}]"),
                 &traces,
             )?;
