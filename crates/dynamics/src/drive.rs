@@ -119,17 +119,6 @@ impl ScenarioDrive {
     pub fn sines(&self) -> &[Sine] {
         &self.sines
     }
-
-    /// The value of every sine input at `step` (input index, value).
-    pub fn sine_values(&self, step: u64) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let t = step as f64 * self.dt_s;
-        self.sines.iter().map(move |s| {
-            (
-                s.input,
-                s.amplitude * (std::f64::consts::TAU * s.freq_hz * t + s.phase_rad).sin(),
-            )
-        })
-    }
 }
 
 impl InputSource for ScenarioDrive {
