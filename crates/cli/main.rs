@@ -33,13 +33,13 @@ enum Command {
     /// Print a control scheme's 18 x 21 sensor-to-command matrix.
     Scheme(scheme::Args),
     /// E1: sines of force on the S/C along X, Y, Z; compare the schemes' suspension commands.
-    ForceInjection(experiments::force_injection::Args),
+    ForceInjection(experiments::Args),
     /// E2: sines of torque on the S/C about X, Y, Z; compare the schemes' suspension commands.
-    TorqueInjection(experiments::torque_injection::Args),
+    TorqueInjection(experiments::Args),
     /// E3: attitude-guidance sines; the suspension must still make the TMs follow.
-    Guidance(experiments::guidance::Args),
+    Guidance(experiments::Args),
     /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
-    ControlPerformance(experiments::control_performance::Args),
+    ControlPerformance(experiments::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
@@ -84,10 +84,12 @@ impl ScenarioArgs {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scheme(args) => scheme::run(&args),
-        Command::ForceInjection(args) => experiments::force_injection::run(&args),
-        Command::TorqueInjection(args) => experiments::torque_injection::run(&args),
-        Command::Guidance(args) => experiments::guidance::run(&args),
-        Command::ControlPerformance(args) => experiments::control_performance::run(&args),
+        Command::ForceInjection(args) => experiments::force_injection::EXPERIMENT.run(&args),
+        Command::TorqueInjection(args) => experiments::torque_injection::EXPERIMENT.run(&args),
+        Command::Guidance(args) => experiments::guidance::EXPERIMENT.run(&args),
+        Command::ControlPerformance(args) => {
+            experiments::control_performance::EXPERIMENT.run(&args)
+        }
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Noise(args) => noise::run(&args),

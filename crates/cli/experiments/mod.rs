@@ -282,6 +282,53 @@ fn prepare_out_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Arguments of every sine-injection experiment.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    #[command(flatten)]
+    pub injection: InjectionArgs,
+}
+
+/// A sine-injection experiment: where its sines come from in the scenario
+/// and what it analyses.
+pub struct Experiment {
+    /// Name (the subcommand).
+    pub name: &'static str,
+    /// The three injected inputs with their axis labels.
+    pub inputs: [(&'static str, &'static str); 3],
+    /// The scenario's `[experiments.*]` table of the sines.
+    pub sines: fn(&Scenario) -> &dfacs_scenario::SineInjection,
+    /// Analysed outputs: (label, closed-loop output, unit).
+    pub outputs: &'static [(&'static str, &'static str, &'static str)],
+    /// Schemes run when `--schemes` is not given.
+    pub default_schemes: &'static [SchemeKind],
+    /// Outputs also plotted as time series.
+    pub time_series: &'static [&'static str],
+}
+
+impl Experiment {
+    /// Runs the experiment with its flags.
+    pub fn run(&self, args: &Args) -> Result<()> {
+        run(&args.common, |scenario| {
+            let sines = (self.sines)(scenario);
+            Ok(Spec {
+                name: self.name,
+                injections: args.injection.injections(
+                    self.inputs,
+                    sines,
+                    0.5 * scenario.simulation.dfacs_rate_hz,
+                )?,
+                outputs: self.outputs.to_vec(),
+                default_schemes: self.default_schemes.to_vec(),
+                duration_s: sines.duration_s,
+                time_series: self.time_series.to_vec(),
+            })
+        })
+    }
+}
+
 /// Overrides of an experiment's injections from its own flags.
 #[derive(clap::Args, Debug, Clone)]
 pub struct InjectionArgs {

@@ -3,35 +3,16 @@
 //! variant leaves lever-arm lines in F_y1 and F_z2; the full optimal scheme
 //! removes them.
 
-use anyhow::Result;
 use dfacs_geometry::SchemeKind;
 
-use super::{CommonArgs, InjectionArgs, Spec, SUSPENSION_OUTPUTS};
+use super::{Experiment, SUSPENSION_OUTPUTS};
 
-/// Arguments of `dfacs torque-injection`.
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(flatten)]
-    pub common: CommonArgs,
-    #[command(flatten)]
-    pub injection: InjectionArgs,
-}
-
-/// Runs the experiment.
-pub fn run(args: &Args) -> Result<()> {
-    super::run(&args.common, |scenario| {
-        let sines = &scenario.experiments.torque_injection;
-        Ok(Spec {
-            name: "torque-injection",
-            injections: args.injection.injections(
-                [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
-                sines,
-                0.5 * scenario.simulation.dfacs_rate_hz,
-            )?,
-            outputs: SUSPENSION_OUTPUTS.to_vec(),
-            default_schemes: SchemeKind::ALL.to_vec(),
-            duration_s: sines.duration_s,
-            time_series: vec![],
-        })
-    })
-}
+/// The experiment.
+pub const EXPERIMENT: Experiment = Experiment {
+    name: "torque-injection",
+    inputs: [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
+    sines: |s| &s.experiments.torque_injection,
+    outputs: &SUSPENSION_OUTPUTS,
+    default_schemes: &SchemeKind::ALL,
+    time_series: &[],
+};
