@@ -618,13 +618,14 @@ impl ClosedLoop {
             .lu()
             .solve(&rhs)
             .expect("z is on the unit circle and the loop is stable, so zI - A is invertible");
-        DMatrix::from_fn(outputs.len(), inputs.len(), |r, c| {
-            let mut h = Complex::new(self.d[(outputs[r], inputs[c])], 0.0);
-            for k in 0..n {
-                h += x[(k, c)] * self.c[(outputs[r], k)];
-            }
-            h
-        })
+        let c = DMatrix::from_fn(outputs.len(), n, |r, k| {
+            Complex::new(self.c[(outputs[r], k)], 0.0)
+        });
+        let mut h = DMatrix::from_fn(outputs.len(), inputs.len(), |r, j| {
+            Complex::new(self.d[(outputs[r], inputs[j])], 0.0)
+        });
+        h.gemm(Complex::new(1.0, 0.0), &c, &x, Complex::new(1.0, 0.0));
+        h
     }
 
     /// Output values for state `x` and inputs `w` (one realisation).
