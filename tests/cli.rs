@@ -302,3 +302,48 @@ fn noise_errors_are_clear() {
         &["cannot create /no/such/dir/n.csv.partial"],
     );
 }
+
+#[test]
+fn budget_sums_its_sources_and_names_the_dominant_one() {
+    let dir = std::env::temp_dir().join(format!("dfacs-budget-{}", std::process::id()));
+    stdout(&dfacs(&[
+        "budget",
+        "--output",
+        "F_y1",
+        "--scheme",
+        "simple",
+        "--points",
+        "120",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    let csv = std::fs::read_to_string(dir.join("budget.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..2], &["freq_hz", "total"]);
+    assert!(header.contains(&"y1_grs") && header.contains(&"thrust_F_X"));
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let sum: f64 = v[2..].iter().map(|a| a * a).sum();
+        assert!(
+            (sum.sqrt() / v[1] - 1.0).abs() < 1e-12,
+            "total^2 = sum of squares at {} Hz",
+            v[0]
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    // Above the suspension bandwidth the simple scheme's F_y1 is GRS y1 sensing noise.
+    let decade = summary["decades"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["freq_min_hz"] == 0.1)
+        .unwrap();
+    assert_eq!(decade["dominant"], "y1_grs", "{decade}");
+    assert!(dir.join("budget.svg").exists());
+    expect_failure(
+        &["budget", "--output", "F_q9", "--out", dir.to_str().unwrap()],
+        &["unknown output `F_q9`"],
+    );
+}

@@ -63,15 +63,9 @@ fn noise_driven_spectra_match_the_exact_budget() {
         .noise
         .channels(false)
         .into_iter()
-        .map(|ch| {
-            let s = ch.shape;
-            let gen = if s.slope == 0.0 {
-                CornerNoise::white(s.floor, fs)
-            } else {
-                CornerNoise::new(s.floor, s.corner_hz, s.slope, fs, f_low)
-            }
-            .unwrap();
-            (cl.input(&format!("noise_{}", ch.name)).unwrap(), gen)
+        .filter_map(|ch| {
+            let gen = dfacs_dynamics::generator(&ch, fs, f_low).unwrap()?;
+            Some((cl.input(&format!("noise_{}", ch.name)).unwrap(), gen))
         })
         .collect();
     let noise_inputs: Vec<usize> = generators.iter().map(|(i, _)| *i).collect();

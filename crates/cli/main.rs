@@ -11,6 +11,7 @@ use dfacs_geometry::Geometry;
 use dfacs_scenario::Scenario;
 
 mod asd;
+mod budget;
 mod estimator;
 mod experiments;
 mod format;
@@ -48,6 +49,8 @@ enum Command {
     Noise(noise::Args),
     /// The ASD of any field of a dfacs MCAP log.
     Asd(asd::Args),
+    /// Exact closed-loop noise budget of any output: every source's contribution.
+    Budget(budget::Args),
 }
 
 /// Scenario selection shared by every subcommand.
@@ -94,6 +97,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Model(args) => model::run(&args),
         Command::Noise(args) => noise::run(&args),
         Command::Asd(args) => asd::run(&args),
+        Command::Budget(args) => budget::run(&args),
     }
 }
 

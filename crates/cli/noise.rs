@@ -4,8 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use dfacs_noise::{stream_rng, CornerNoise};
-use dfacs_scenario::NoiseChannel;
+use dfacs_noise::stream_rng;
 
 use crate::ScenarioArgs;
 
@@ -53,7 +52,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let fs = scenario.simulation.dfacs_rate_hz;
     let f_low = scenario.simulation.noise_low_freq_limit_hz;
-    let source = build(channel, fs, f_low)?;
+    let source = dfacs_dynamics::generator(channel, fs, f_low)?;
     let mut csv = String::new();
     if args.model_asd {
         csv.push_str("freq_hz,target_asd,exact_asd\n");
@@ -86,22 +85,6 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     write_whole(&args.out, csv.as_bytes())
-}
-
-/// The channel's generator, `None` for a channel switched off (zero floor).
-fn build(channel: &NoiseChannel, fs_hz: f64, f_low_hz: f64) -> Result<Option<CornerNoise>> {
-    if channel.shape.floor == 0.0 {
-        return Ok(None);
-    }
-    let s = channel.shape;
-    let source = if s.slope == 0.0 {
-        CornerNoise::white(s.floor, fs_hz)
-    } else {
-        CornerNoise::new(s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz)
-    };
-    Ok(Some(source.with_context(|| {
-        format!("noise channel `{}`", channel.name)
-    })?))
 }
 
 /// Writes `bytes` to `path` via `path.partial` and a rename, so no

@@ -11,6 +11,27 @@ use crate::{ClosedLoop, DynamicsError, InputSource};
 
 const BLOCK: usize = 4096;
 
+/// The generator of one scenario noise channel at `fs_hz`, flattened below
+/// `f_low_hz`; `None` for a channel switched off (zero floor).
+pub fn generator(
+    channel: &dfacs_scenario::NoiseChannel,
+    fs_hz: f64,
+    f_low_hz: f64,
+) -> Result<Option<CornerNoise>, DynamicsError> {
+    let s = channel.shape;
+    if s.floor == 0.0 {
+        return Ok(None);
+    }
+    let source = if s.slope == 0.0 {
+        CornerNoise::white(s.floor, fs_hz)
+    } else {
+        CornerNoise::new(s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz)
+    };
+    source
+        .map(Some)
+        .map_err(|e| DynamicsError::Noise(format!("channel `{}`: {e}", channel.name)))
+}
+
 /// A sine `amplitude * sin(2 pi f t + phase)` on one input.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sine {
@@ -56,16 +77,9 @@ impl ScenarioDrive {
         let f_low = scenario.simulation.noise_low_freq_limit_hz;
         let mut channels = Vec::new();
         for ch in scenario.noise.channels(degraded) {
-            let s = ch.shape;
-            if s.floor == 0.0 {
+            let Some(template) = generator(&ch, fs, f_low)? else {
                 continue;
-            }
-            let template = if s.slope == 0.0 {
-                CornerNoise::white(s.floor, fs)
-            } else {
-                CornerNoise::new(s.floor, s.corner_hz, s.slope, fs, f_low)
-            }
-            .map_err(|e| DynamicsError::Noise(format!("channel `{}`: {e}", ch.name)))?;
+            };
             let generators = (0..realizations as u64)
                 .map(|r| {
                     (

@@ -28,7 +28,7 @@ pub mod plant;
 pub mod stepping;
 
 pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LOOPS};
-pub use drive::{ScenarioDrive, Sine};
+pub use drive::{generator, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use stepping::{InputSource, OutputSink, Recorder, Stepper};
 
