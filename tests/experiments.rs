@@ -361,3 +361,32 @@ fn ctrl_c_finishes_the_logs_marked_interrupted() {
         assert!(text.contains("\"status\": \"interrupted\""), "{text:.300}");
     }
 }
+
+#[test]
+fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
+    let dir = out_dir("jitter");
+    let s = run("jitter-requirement", &dir, &[]);
+    for case in ["Z_nominal", "Z_degraded", "Phi_nominal", "Phi_degraded"] {
+        let entry = &s["at_20_mhz"][case];
+        let (budget, measured) = (
+            entry["budget_asd"].as_f64().unwrap(),
+            entry["time_domain_asd"].as_f64().unwrap(),
+        );
+        println!("jitter {case} at 20 mHz: budget {budget:.3e}, time domain {measured:.3e}, requirement {:.3e}", entry["requirement"].as_f64().unwrap());
+        // 11 bins of ~15 averages each: the mean is within 20 % of its expectation.
+        assert!(
+            (measured / budget - 1.0).abs() < 0.2,
+            "{case}: {measured} vs {budget}"
+        );
+    }
+    // Degraded thrust noise raises both jitters.
+    assert!(
+        s["at_20_mhz"]["Z_degraded"]["budget_asd"].as_f64()
+            > s["at_20_mhz"]["Z_nominal"]["budget_asd"].as_f64()
+    );
+    let cal = &s["calibration"];
+    println!("calibration: {cal}");
+    assert!(cal.get("force_factor").is_some() && cal.get("torque_factor").is_some());
+    assert!(cal["torque_factor"].as_f64().unwrap() > 1.0);
+    assert!(dir.join("jitter_Z.svg").exists() && dir.join("jitter_Phi.svg").exists());
+}

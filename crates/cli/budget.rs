@@ -50,6 +50,41 @@ fn parse_kind(s: &str) -> Result<SchemeKind, String> {
     s.parse()
 }
 
+/// Every noise source's PSD contribution to `output` at each of `freqs`:
+/// the source names and `psd[k][j]` for frequency k and source j.
+pub fn contributions(
+    cl: &ClosedLoop,
+    scenario: &dfacs_scenario::Scenario,
+    output: usize,
+    freqs: &[f64],
+    degraded: bool,
+) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let mut names = Vec::new();
+    let mut inputs = Vec::new();
+    let mut generators = Vec::new();
+    for ch in scenario.noise.channels(degraded) {
+        if let Some(gen) = dfacs_dynamics::generator(&ch, fs, f_low)? {
+            inputs.push(cl.input(&format!("noise_{}", ch.name))?);
+            names.push(ch.name);
+            generators.push(gen);
+        }
+    }
+    let psd = freqs
+        .iter()
+        .map(|&f| {
+            let h = cl.frequency_response(&inputs, &[output], f);
+            generators
+                .iter()
+                .enumerate()
+                .map(|(j, g)| h[(0, j)].norm_sqr() * g.psd(f))
+                .collect()
+        })
+        .collect();
+    Ok((names, psd))
+}
+
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let (scenario, geometry) = args.scenario.load()?;
@@ -76,31 +111,10 @@ pub fn run(args: &Args) -> Result<()> {
         )
     })?;
 
-    let mut names = Vec::new();
-    let mut inputs = Vec::new();
-    let mut generators = Vec::new();
-    for ch in scenario.noise.channels(args.degraded) {
-        if let Some(gen) = dfacs_dynamics::generator(&ch, fs, f_low)? {
-            inputs.push(cl.input(&format!("noise_{}", ch.name))?);
-            names.push(ch.name);
-            generators.push(gen);
-        }
-    }
     let freqs: Vec<f64> = (0..args.points)
         .map(|k| f_min * (f_max / f_min).powf(k as f64 / (args.points - 1) as f64))
         .collect();
-    // psd[k][j]: contribution of source j at frequency k.
-    let psd: Vec<Vec<f64>> = freqs
-        .iter()
-        .map(|&f| {
-            let h = cl.frequency_response(&inputs, &[output], f);
-            generators
-                .iter()
-                .enumerate()
-                .map(|(j, g)| h[(0, j)].norm_sqr() * g.psd(f))
-                .collect()
-        })
-        .collect();
+    let (names, psd) = contributions(&cl, &scenario, output, &freqs, args.degraded)?;
     let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
 
     // CSV: ASDs (unit/sqrt(Hz)); total^2 is the sum of the squares.

@@ -41,6 +41,8 @@ enum Command {
     Guidance(experiments::Args),
     /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
     ControlPerformance(experiments::Args),
+    /// E5: S/C jitter along Z and about Phi, nominal and degraded, against the requirement.
+    JitterRequirement(experiments::jitter_requirement::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
@@ -93,6 +95,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::ControlPerformance(args) => {
             experiments::control_performance::EXPERIMENT.run(&args)
         }
+        Command::JitterRequirement(args) => experiments::jitter_requirement::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Noise(args) => noise::run(&args),

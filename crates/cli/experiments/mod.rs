@@ -25,6 +25,7 @@
 pub mod control_performance;
 pub mod force_injection;
 pub mod guidance;
+pub mod jitter_requirement;
 pub mod torque_injection;
 
 use std::io::IsTerminal;
@@ -271,8 +272,19 @@ pub fn scenario_hash(text: &str) -> String {
     format!("fnv1a64:{h:016x}")
 }
 
+/// Steps left out of the analysis at the start of a run: the loop starts at
+/// rest while the noise starts stationary, so three time constants of the
+/// slowest (suspension integral) mode are simulated and logged first.
+pub fn settle_steps(scenario: &Scenario) -> u64 {
+    let slowest_s = 1.0
+        / (std::f64::consts::TAU
+            * dfacs_dynamics::control::INTEGRAL_FRACTION
+            * scenario.control.suspension_bandwidth_hz);
+    (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64
+}
+
 /// Creates `dir` and checks it is writable, before any simulation.
-fn prepare_out_dir(dir: &Path) -> Result<()> {
+pub fn prepare_out_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
     let probe = dir.join(".dfacs-write-test");
@@ -415,14 +427,7 @@ pub fn run(args: &CommonArgs, build: impl FnOnce(&Scenario) -> Result<Spec>) -> 
         .unwrap_or_else(|| spec.default_schemes.clone());
     let seed = args.seed.unwrap_or(scenario.simulation.seed);
     prepare_out_dir(&args.out)?;
-    // The loop starts at rest while the noise starts stationary: leave three
-    // time constants of the slowest (suspension integral) mode out of the
-    // analysis, simulating them on top of the requested duration.
-    let slowest_s = 1.0
-        / (std::f64::consts::TAU
-            * dfacs_dynamics::control::INTEGRAL_FRACTION
-            * scenario.control.suspension_bandwidth_hz);
-    let settle_steps = (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64;
+    let settle_steps = settle_steps(&scenario);
     let analysed_steps = (duration / scenario.simulation.dt_s).round() as u64;
     let steps = settle_steps + analysed_steps;
     let fs = scenario.simulation.dfacs_rate_hz;
