@@ -390,3 +390,38 @@ fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
     assert!(cal["torque_factor"].as_f64().unwrap() > 1.0);
     assert!(dir.join("jitter_Z.svg").exists() && dir.join("jitter_Phi.svg").exists());
 }
+
+#[test]
+fn opening_angle_residual_is_percent_level_linear_and_vanishes_when_rebuilt() {
+    let dir = out_dir("angle");
+    let s = run("opening-angle", &dir, &[]);
+    let residual = |angle: f64, output: &str| {
+        s["residuals"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["plant_angle_deg"] == angle && r["output"] == output)
+            .unwrap()["residual"]
+            .as_f64()
+            .unwrap()
+    };
+    for output in ["F_y1", "F_y2", "N_x1", "N_x2", "F_z2"] {
+        let (half, one) = (residual(60.5, output), residual(61.0, output));
+        println!(
+            "opening angle {output}: 0.5 deg {half:.4}, 1 deg {one:.4}, at 59 deg {:.4}",
+            residual(59.0, output)
+        );
+        assert!(
+            (one / half - 2.0).abs() < 0.1,
+            "{output}: not linear: {half} {one}"
+        );
+        assert!((0.002..0.05).contains(&one), "{output}: {one}");
+    }
+    let rebuilt = s["rebuilt_for_plant_angle"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["residual"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(rebuilt < 1e-9, "rebuilt for the true angle: {rebuilt}");
+}

@@ -43,6 +43,8 @@ enum Command {
     ControlPerformance(experiments::Args),
     /// E5: S/C jitter along Z and about Phi, nominal and degraded, against the requirement.
     JitterRequirement(experiments::jitter_requirement::Args),
+    /// E8: the 60-deg optimal scheme on plants at other opening angles: isolation residual.
+    OpeningAngle(experiments::opening_angle::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
@@ -96,6 +98,7 @@ fn run(cli: Cli) -> Result<()> {
             experiments::control_performance::EXPERIMENT.run(&args)
         }
         Command::JitterRequirement(args) => experiments::jitter_requirement::run(&args),
+        Command::OpeningAngle(args) => experiments::opening_angle::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Noise(args) => noise::run(&args),

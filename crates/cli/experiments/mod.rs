@@ -26,6 +26,7 @@ pub mod control_performance;
 pub mod force_injection;
 pub mod guidance;
 pub mod jitter_requirement;
+pub mod opening_angle;
 pub mod torque_injection;
 
 use std::io::IsTerminal;
