@@ -6,22 +6,11 @@ use dfacs_geometry::SchemeKind;
 
 use super::Experiment;
 
-/// The jitter outputs (true TM coordinates in their housings), then the
-/// suspension commands.
-const OUTPUTS: [(&str, &str, &str); 13] = [
+/// The jitter outputs: the true TM coordinates in their housings.
+const JITTER: [(&str, &str, &str); 3] = [
     ("y1", "tm1_y", "m"),
     ("theta2", "tm2_theta", "rad"),
     ("phi1", "tm1_phi", "rad"),
-    ("F_y1", "F_y1", "N"),
-    ("F_z1", "F_z1", "N"),
-    ("N_x1", "N_x1", "N m"),
-    ("N_y1", "N_y1", "N m"),
-    ("N_z1", "N_z1", "N m"),
-    ("F_y2", "F_y2", "N"),
-    ("F_z2", "F_z2", "N"),
-    ("N_x2", "N_x2", "N m"),
-    ("N_y2", "N_y2", "N m"),
-    ("N_z2", "N_z2", "N m"),
 ];
 
 /// The experiment.
@@ -29,7 +18,7 @@ pub const EXPERIMENT: Experiment = Experiment {
     name: "control-performance",
     inputs: [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
     sines: |s| &s.experiments.torque_injection,
-    outputs: &OUTPUTS,
+    extra_outputs: &JITTER,
     default_schemes: &[SchemeKind::Simple, SchemeKind::Optimal],
     time_series: &[],
 };

@@ -4,14 +4,14 @@
 
 use dfacs_geometry::SchemeKind;
 
-use super::{Experiment, SUSPENSION_OUTPUTS};
+use super::Experiment;
 
 /// The experiment.
 pub const EXPERIMENT: Experiment = Experiment {
     name: "force-injection",
     inputs: [("inj_F_X", "X"), ("inj_F_Y", "Y"), ("inj_F_Z", "Z")],
     sines: |s| &s.experiments.force_injection,
-    outputs: &SUSPENSION_OUTPUTS,
+    extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &[],
 };

@@ -4,7 +4,7 @@
 
 use dfacs_geometry::SchemeKind;
 
-use super::{Experiment, SUSPENSION_OUTPUTS};
+use super::Experiment;
 
 /// The experiment.
 pub const EXPERIMENT: Experiment = Experiment {
@@ -15,7 +15,7 @@ pub const EXPERIMENT: Experiment = Experiment {
         ("guidance_Phi", "Phi"),
     ],
     sines: |s| &s.experiments.guidance,
-    outputs: &SUSPENSION_OUTPUTS,
+    extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &["F_y1", "N_z2"],
 };

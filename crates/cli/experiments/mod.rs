@@ -313,8 +313,9 @@ pub struct Experiment {
     pub inputs: [(&'static str, &'static str); 3],
     /// The scenario's `[experiments.*]` table of the sines.
     pub sines: fn(&Scenario) -> &dfacs_scenario::SineInjection,
-    /// Analysed outputs: (label, closed-loop output, unit).
-    pub outputs: &'static [(&'static str, &'static str, &'static str)],
+    /// Outputs analysed before the ten suspension commands: (label,
+    /// closed-loop output, unit).
+    pub extra_outputs: &'static [(&'static str, &'static str, &'static str)],
     /// Schemes run when `--schemes` is not given.
     pub default_schemes: &'static [SchemeKind],
     /// Outputs also plotted as time series.
@@ -333,7 +334,12 @@ impl Experiment {
                     sines,
                     0.5 * scenario.simulation.dfacs_rate_hz,
                 )?,
-                outputs: self.outputs.to_vec(),
+                outputs: self
+                    .extra_outputs
+                    .iter()
+                    .chain(&SUSPENSION_OUTPUTS)
+                    .copied()
+                    .collect(),
                 default_schemes: self.default_schemes.to_vec(),
                 duration_s: sines.duration_s,
                 time_series: self.time_series.to_vec(),
@@ -687,6 +693,18 @@ fn thin_spectrum(f: &[f64], asd: &[f64], keep: usize, groups: usize) -> (Vec<f64
     (fx, ax)
 }
 
+/// One plot trace per scheme run, labelled with the scheme.
+fn scheme_traces<'a>(runs: &[SchemeRun], curves: &'a [(Vec<f64>, Vec<f64>)]) -> Vec<Trace<'a>> {
+    runs.iter()
+        .zip(curves)
+        .map(|(run, (x, y))| Trace {
+            label: run.kind.name(),
+            x,
+            y,
+        })
+        .collect()
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -801,15 +819,7 @@ fn write_results(
         let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
             .map(|r| thin_spectrum(&freqs[1..], &columns[r * n_out + o][1..], 2000, 1000))
             .collect();
-        let traces: Vec<Trace> = runs
-            .iter()
-            .zip(&thinned)
-            .map(|(run, (x, y))| Trace {
-                label: run.kind.name(),
-                x,
-                y,
-            })
-            .collect();
+        let traces = scheme_traces(runs, &thinned);
         asd_plot(
             &out.join(format!("asd_{label}.svg")),
             &format!("{}: {label}", spec.name),
@@ -832,15 +842,7 @@ fn write_results(
                 .iter()
                 .map(|run| thin_series(&t, &run.series[o][..samples], block))
                 .collect();
-            let traces: Vec<Trace> = runs
-                .iter()
-                .zip(&thinned)
-                .map(|(run, (x, y))| Trace {
-                    label: run.kind.name(),
-                    x,
-                    y,
-                })
-                .collect();
+            let traces = scheme_traces(runs, &thinned);
             time_plot(
                 &out.join(format!("time_{label}.svg")),
                 &format!(

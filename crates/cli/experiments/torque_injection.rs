@@ -5,14 +5,14 @@
 
 use dfacs_geometry::SchemeKind;
 
-use super::{Experiment, SUSPENSION_OUTPUTS};
+use super::Experiment;
 
 /// The experiment.
 pub const EXPERIMENT: Experiment = Experiment {
     name: "torque-injection",
     inputs: [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
     sines: |s| &s.experiments.torque_injection,
-    outputs: &SUSPENSION_OUTPUTS,
+    extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &[],
 };
