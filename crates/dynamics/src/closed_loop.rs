@@ -169,6 +169,54 @@ pub struct ClosedLoop {
     pub state_groups: Vec<Option<LoopGroup>>,
     /// The scheme the controller uses.
     pub scheme: SchemeKind,
+    /// The MIMO controller, sensors to commands, as its pieces.
+    pub controller: Controller,
+}
+
+/// The MIMO controller of a closed loop as its pieces:
+/// `commands = A_act z^-d (-M) diag(K_i(z)) S y`, with `S` the 15 scheme
+/// rows (control coordinates from the 21 sensors), `K_i` the SISO
+/// stabilisers, `M = [S B]^-1` per group and `A_act` the map from the 15
+/// actuation channels to the 18 commands (F_z1 driven by the z-suspension
+/// coordinate as the scheme says), `d` the computation delay (0 or 1).
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// Control coordinates from sensors (15 x 21).
+    pub coordinates_from_sensors: DMatrix<f64>,
+    /// `[S B]^-1`, block diagonal by group (15 x 15).
+    pub decouple: DMatrix<f64>,
+    /// One stabiliser per control coordinate, in [`LOOPS`] order.
+    pub sisos: Vec<DiscreteSiso>,
+    /// Commands from actuation channels (18 x 15).
+    pub commands_from_actuation: DMatrix<f64>,
+    /// One-sample computation delay.
+    pub delay: bool,
+    /// Sample period.
+    pub dt_s: f64,
+}
+
+impl Controller {
+    /// Complex response from the 21 sensor readings to the 18 commands at
+    /// `freq_hz` (rows: commands in [`Command::ALL`] order, columns:
+    /// sensors in [`SensorChannel::ALL`] order): the open-loop map a sensed
+    /// motion takes to the actuators.
+    pub fn response(&self, freq_hz: f64) -> DMatrix<Complex<f64>> {
+        let real = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+        let mut k = DMatrix::<Complex<f64>>::zeros(N_LOOPS, N_LOOPS);
+        let z_inv = Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * freq_hz * self.dt_s);
+        for (i, siso) in self.sisos.iter().enumerate() {
+            let delay = if self.delay {
+                z_inv
+            } else {
+                Complex::new(1.0, 0.0)
+            };
+            k[(i, i)] = -siso.response(freq_hz, self.dt_s) * delay;
+        }
+        real(&self.commands_from_actuation)
+            * real(&self.decouple)
+            * k
+            * real(&self.coordinates_from_sensors)
+    }
 }
 
 impl ClosedLoop {
@@ -503,6 +551,14 @@ impl ClosedLoop {
             outputs: out.into_iter().map(|(n, _)| n).collect(),
             state_groups,
             scheme: scheme.kind(),
+            controller: Controller {
+                coordinates_from_sensors: s_rows,
+                decouple,
+                sisos,
+                commands_from_actuation: a_act,
+                delay,
+                dt_s: dt,
+            },
         })
     }
 

@@ -27,7 +27,7 @@ pub mod margins;
 pub mod plant;
 pub mod stepping;
 
-pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LOOPS};
+pub use closed_loop::{eigenvalues, ClosedLoop, Controller, LoopGroup, LOOPS};
 pub use drive::{generator, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use stepping::{InputSource, OutputSink, Recorder, Stepper};
