@@ -425,3 +425,64 @@ fn opening_angle_residual_is_percent_level_linear_and_vanishes_when_rebuilt() {
         .fold(0.0, f64::max);
     assert!(rebuilt < 1e-9, "rebuilt for the true angle: {rebuilt}");
 }
+
+#[test]
+fn crosstalk_is_rounding_with_the_optimal_scheme() {
+    let dir = out_dir("crosstalk");
+    let s = run(
+        "crosstalk",
+        &dir,
+        &["--schemes", "simple,optimal", "--points", "120"],
+    );
+    for tm in ["tm1", "tm2"] {
+        let simple = &s["schemes"]["simple"][tm];
+        let optimal = &s["schemes"]["optimal"][tm];
+        let simple_max = simple["max_ratio_10_100_mhz"].as_f64().unwrap();
+        println!(
+            "{tm}: simple max ratio 10-100 mHz {simple_max:.4} ({}), total at 30 mHz {:.4}",
+            simple["dominant"], simple["total_ratio_at_30_mhz"]
+        );
+        assert!(
+            simple_max > 1e-3,
+            "simple must see the jitter: {simple_max}"
+        );
+        assert!(
+            optimal["dominant"].is_null(),
+            "optimal: {}",
+            optimal["dominant"]
+        );
+        // At 30 mHz, per coefficient and in total: <= 1e-6 of simple's.
+        let total = |v: &Value| v["total_ratio_at_30_mhz"].as_f64().unwrap();
+        assert!(total(optimal) <= 1e-6 * total(simple));
+        for (name, c) in simple["coefficients"].as_object().unwrap() {
+            let o = optimal["coefficients"][name]["ratio_at_30_mhz"]
+                .as_f64()
+                .unwrap();
+            let s = c["ratio_at_30_mhz"].as_f64().unwrap();
+            // Where simple's own is zero (simple never commands F_z1) the
+            // optimal one must be rounding in absolute terms.
+            let bound = if s > 0.0 { 1e-6 * s } else { 1e-12 };
+            assert!(o <= bound, "{tm} {name}: {o} vs {s}");
+        }
+        // In the closed loop the thrust-noise-driven part follows suit,
+        // while the sensing-noise part is the same in both schemes.
+        let cl = |scheme: &str, noise: &str| {
+            s["closed_loop"][scheme][tm][noise]["max_ratio_10_100_mhz"]
+                .as_f64()
+                .unwrap()
+        };
+        assert!(cl("optimal", "jitter_degraded") <= 1e-9 * cl("simple", "jitter_degraded"));
+        assert!(cl("optimal", "degraded") > 0.01);
+    }
+    let csv = std::fs::read_to_string(dir.join("open_loop.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("freq_hz,requirement,simple/tm1/C_xy,"));
+    for f in [
+        "tm1.svg",
+        "tm2.svg",
+        "tm1_closed_loop.svg",
+        "closed_loop.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+}

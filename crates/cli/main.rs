@@ -43,6 +43,8 @@ enum Command {
     ControlPerformance(experiments::Args),
     /// E5: S/C jitter along Z and about Phi, nominal and degraded, against the requirement.
     JitterRequirement(experiments::jitter_requirement::Args),
+    /// E6: actuation cross-talk into the TM x axes from S/C jitter, per coefficient and scheme.
+    Crosstalk(experiments::crosstalk::Args),
     /// E8: the 60-deg optimal scheme on plants at other opening angles: isolation residual.
     OpeningAngle(experiments::opening_angle::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
@@ -98,6 +100,7 @@ fn run(cli: Cli) -> Result<()> {
             experiments::control_performance::EXPERIMENT.run(&args)
         }
         Command::JitterRequirement(args) => experiments::jitter_requirement::run(&args),
+        Command::Crosstalk(args) => experiments::crosstalk::run(&args),
         Command::OpeningAngle(args) => experiments::opening_angle::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),

@@ -23,6 +23,7 @@
 //! `settling_s` in the summary), then runs `--duration-s`.
 
 pub mod control_performance;
+pub mod crosstalk;
 pub mod force_injection;
 pub mod guidance;
 pub mod jitter_requirement;
