@@ -479,7 +479,7 @@ pub fn run(args: &Args) -> Result<()> {
             ),
             "ASD (m/s^2/sqrt(Hz))",
             &traces,
-            Some(req_trace.clone()),
+            Some(req_trace),
         )?;
 
         let mut labels = Vec::new();
@@ -511,7 +511,7 @@ pub fn run(args: &Args) -> Result<()> {
             ),
             "ASD (m/s^2/sqrt(Hz))",
             &traces,
-            Some(req_trace.clone()),
+            Some(req_trace),
         )?;
     }
     Ok(())
