@@ -486,3 +486,41 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
 }
+
+#[test]
+fn estimator_recovers_the_injected_tm1_force() {
+    let dir = out_dir("estimator");
+    // Four periods of the 0.1 mHz line; a sparse log keeps the test light.
+    let s = run(
+        "estimator-run",
+        &dir,
+        &["--duration-s", "40000", "--log-rate-hz", "0.01"],
+    );
+    let ratio = s["amplitude_ratio"].as_f64().unwrap();
+    let limit = s["tracking_limit_hz"].as_f64().unwrap();
+    let noise = s["noise_over_requirement"].as_f64().unwrap();
+    println!(
+        "amplitude ratio {ratio:.4}, tracking limit {:.3} mHz (paper 0.6), \
+         noise / requirement {noise:.2} (paper 5-6); TM2 estimate {:.3e} vs truth {:.3e} m/s^2",
+        limit * 1e3,
+        s["tm2"]["fitted_amplitude_m_per_s2"].as_f64().unwrap(),
+        s["tm2"]["truth_fitted_amplitude_m_per_s2"]
+            .as_f64()
+            .unwrap()
+    );
+    assert!((ratio - 1.0).abs() < 0.1, "amplitude ratio {ratio}");
+    // At low frequency the second-differenced sensing noise (~f^2) falls
+    // under the true acceleration: a tracking band exists, under 0.01 Hz
+    // where GRS noise is three orders above the requirement.
+    assert!(limit > 1e-4 && limit < 1e-2, "tracking limit {limit} Hz");
+    assert!(noise > 1.0, "the estimate carries both TMs' noise: {noise}");
+    for f in [
+        "optimal.mcap",
+        "asd.csv",
+        "series.csv",
+        "asd_tm1.svg",
+        "timeseries_tm1.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+}

@@ -45,6 +45,8 @@ enum Command {
     JitterRequirement(experiments::jitter_requirement::Args),
     /// E6: actuation cross-talk into the TM x axes from S/C jitter, per coefficient and scheme.
     Crosstalk(experiments::crosstalk::Args),
+    /// E7: the differential-acceleration estimator on a run with a 0.1 pN sine on TM1.
+    EstimatorRun(experiments::estimator_run::Args),
     /// E8: the 60-deg optimal scheme on plants at other opening angles: isolation residual.
     OpeningAngle(experiments::opening_angle::Args),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
@@ -101,6 +103,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::JitterRequirement(args) => experiments::jitter_requirement::run(&args),
         Command::Crosstalk(args) => experiments::crosstalk::run(&args),
+        Command::EstimatorRun(args) => experiments::estimator_run::run(&args),
         Command::OpeningAngle(args) => experiments::opening_angle::run(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),

@@ -24,6 +24,7 @@
 
 pub mod control_performance;
 pub mod crosstalk;
+pub mod estimator_run;
 pub mod force_injection;
 pub mod guidance;
 pub mod jitter_requirement;
@@ -262,6 +263,18 @@ struct SchemeRun {
     series: Vec<Vec<f64>>,
     analytic: Vec<Vec<f64>>,
     interrupted: bool,
+}
+
+/// The file name the scenario is attached to a log under.
+pub fn scenario_file_name(scenario: &Scenario) -> String {
+    if scenario.source == dfacs_scenario::NOMINAL_SOURCE {
+        "nominal.toml".to_string()
+    } else {
+        Path::new(&scenario.source)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario.toml".into())
+    }
 }
 
 /// A stable 64-bit FNV-1a hash of the scenario text, as hex.
@@ -543,15 +556,7 @@ fn run_scheme(
         }
     }
     let path = out.join(format!("{}.mcap", kind.name()));
-    let source_name = if scenario.source == dfacs_scenario::NOMINAL_SOURCE {
-        "nominal.toml".to_string()
-    } else {
-        Path::new(&scenario.source)
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "scenario.toml".into())
-    };
-    let log = McapLog::create(&path, &meta, &source_name, &scenario.text)?;
+    let log = McapLog::create(&path, &meta, &scenario_file_name(scenario), &scenario.text)?;
     let mut sink = RunSink {
         settle_steps,
         analysed,

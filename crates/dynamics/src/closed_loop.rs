@@ -504,6 +504,21 @@ impl ClosedLoop {
             acc.w[(0, i_stray + 3 * k)] += 1.0;
             out.push((format!("tm{}_acc_x", tm.number()), acc));
         }
+        // TM k's true acceleration along y_k: every force on it (applied
+        // suspension force with its noise, stiffness, injection) over m plus
+        // the stray acceleration (the estimator's `a_yk^true`).
+        for tm in TestMass::BOTH {
+            let k = tm.index();
+            let fy = Command::suspension(tm, TmAxis::Y).index();
+            let stiffness = positions.map(&plant.y_force_from_positions.rows(k, 1).into_owned());
+            let force = actuated
+                .rows(fy, 1)
+                .add(&stiffness)
+                .add(&injections.rows(fy, 1));
+            let mut acc = force.map(&DMatrix::from_element(1, 1, 1.0 / m));
+            acc.w[(0, i_stray + 3 * k + 1)] += 1.0;
+            out.push((format!("tm{}_acc_y", tm.number()), acc));
+        }
         for tm in TestMass::BOTH {
             out.push((
                 format!("xtalk_F_x{}", tm.number()),

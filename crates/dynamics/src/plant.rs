@@ -67,6 +67,8 @@ pub struct Plant {
     pub crosstalk: DMatrix<f64>,
     /// TM x force from stiffness per unit position (2 x 15).
     pub x_force_from_positions: DMatrix<f64>,
+    /// TM y force from stiffness per unit position (2 x 15).
+    pub y_force_from_positions: DMatrix<f64>,
     /// TM masses (both TMs alike).
     pub tm_mass_kg: f64,
 }
@@ -195,13 +197,18 @@ impl Plant {
             b
         };
         let mut x_force_from_positions = DMatrix::<f64>::zeros(2, N_POSITIONS);
+        let mut y_force_from_positions = DMatrix::<f64>::zeros(2, N_POSITIONS);
         for tm in TestMass::BOTH {
             x_force_from_positions
                 .row_mut(tm.index())
                 .copy_from(&g_stiffness.row(6 + 6 * tm.index()));
+            y_force_from_positions
+                .row_mut(tm.index())
+                .copy_from(&g_stiffness.row(7 + 6 * tm.index()));
         }
         Plant {
             x_force_from_positions,
+            y_force_from_positions,
             b_command: lift(&g_command),
             b_ideal: lift(&g_ideal),
             b_stray: lift(&g_stray),

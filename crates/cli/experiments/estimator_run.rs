@@ -1,0 +1,878 @@
+//! E7 `dfacs estimator-run`: the differential-acceleration estimator on a
+//! simulated run with a 0.1 pN sine on TM1 along x1 (the scenario's
+//! `[experiments.estimator]`).
+//!
+//! The estimator of TM k (weights from `dfacs_geometry::AccelerationEstimator`,
+//! the GRS-noise-weighted least-norm combination) is computed from the
+//! sensor channels and the commanded y forces the loop produced:
+//!
+//! `est = sum_c w_c y_c'' + sum_j v_j F_j / m`
+//!
+//! with accelerations by the central second difference at the DFACS rate,
+//! `y''[n] = (y[n+1] - 2 y[n] + y[n-1]) / dt^2`. Forces, like every input,
+//! are held over a sample (ZOH), and for a held force the second difference
+//! of a double integrator is exactly the mean of the two forces around the
+//! sample, `(F[n-1] + F[n]) / 2m`: so every force-like quantity (commanded
+//! forces, true accelerations) enters as that two-sample mean, and the
+//! estimate equals the true combination plus the second-differenced
+//! sensing noise, to rounding. Every series is then low-passed by three
+//! cascaded 1 s moving averages (a 3 L - 2 tap FIR, L samples per second,
+//! response sinc^3: -0.05 % at 10 mHz, nulls at every multiple of 1 Hz) and
+//! sampled at 1 Hz for the analysis. One block mean would not do: the second
+//! difference lifts the sensing noise as f^2 up to the DFACS Nyquist, and a
+//! single moving average folds it back into the band (the aliased part
+//! grows as f; three push it to f^3, far under the in-band sensing noise).
+//!
+//! Truths the simulator knows: the TM's own acceleration along its x axis
+//! (`tm<k>_acc_x`, the injected sine plus stray and actuation terms) and the
+//! true differential acceleration the estimator measures (the paper's
+//! `Delta a_true`), `sum_c w_c (TM part of channel c)'' - sum_j v_j F_j / m`
+//! from the true TM accelerations `tm<k>_acc_x`, `tm<k>_acc_y`.
+//!
+//! Metrics (`summary.json`): `amplitude_ratio` (least-squares sine fit of
+//! the low-passed TM1 estimate at the injection frequency, corrected for
+//! the filter's gain, over the injected `F / m`),
+//! `tracking_limit_hz` (the highest frequency below which the estimate's
+//! ASD stays within a factor 2 of the true differential acceleration's;
+//! paper 0.6 mHz), `noise_over_requirement` (median of the estimate's ASD
+//! over the TM acceleration requirement below that frequency, the injection
+//! line excluded; paper 5-6). Files: `<scheme>.mcap`, `series.csv` (1 s
+//! means), `asd.csv` (LPSD breakdown), `summary.json`, `asd_tm1.svg`,
+//! `asd_tm2.svg`, `timeseries_tm1.svg` (low-passed, 3rd-order Butterworth
+//! at 2 mHz applied forward, and detrended, as the paper's figure).
+
+use std::path::Path;
+use std::sync::atomic::Ordering;
+
+use anyhow::{bail, Context, Result};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_geometry::{
+    AccelerationEstimator, Command, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
+};
+use dfacs_noise::{fit_sinusoid, lpsd, LpsdConfig, Window};
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+use serde_json::json;
+
+use super::{interrupted, prepare_out_dir, settle_steps, CommonArgs, LogLayout, RunSink};
+use crate::mcap_log::{LogMeta, McapLog};
+use crate::noise::write_whole;
+use crate::plot::{asd_plot_with_reference, time_plot, Trace};
+
+/// Arguments of `dfacs estimator-run`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// Samples averaged into one analysed sample (1 s at 10 Hz).
+const BLOCK_S: f64 = 1.0;
+/// Low-pass corner and order of the time-series plot (the paper's).
+const LOWPASS_HZ: f64 = 2e-3;
+/// Tracking tolerance: estimate ASD within this factor of the truth's.
+const TRACKING_FACTOR: f64 = 2.0;
+
+/// The linear pieces of one TM's estimator, as indices into the stepper's
+/// selected outputs.
+#[derive(Clone, Debug)]
+struct Terms {
+    /// (selected output, weight) of each sensor channel's acceleration.
+    channels: Vec<(usize, f64)>,
+    /// (selected output, weight / m) of each commanded force.
+    commands: Vec<(usize, f64)>,
+    /// (selected output, weight) of each true TM acceleration in `Delta a_true`.
+    truth_terms: Vec<(usize, f64)>,
+    /// The TM's own true acceleration along x.
+    own_acceleration: usize,
+    /// The TM's own IFO x channel (weight 1 in the estimate).
+    own_channel: usize,
+}
+
+/// The analysed series of one TM (low-passed, 1 Hz).
+#[derive(Clone, Debug, Default)]
+struct Series {
+    /// The TM's IFO x channel's acceleration alone (what the estimator cleans).
+    own_channel: Vec<f64>,
+    estimate: Vec<f64>,
+    sensor_part: Vec<f64>,
+    command_part: Vec<f64>,
+    own_acceleration: Vec<f64>,
+    differential_truth: Vec<f64>,
+}
+
+impl Series {
+    fn columns(&self) -> [(&'static str, &Vec<f64>); 6] {
+        [
+            ("ifo_x_own", &self.own_channel),
+            ("estimate", &self.estimate),
+            ("sensor_part", &self.sensor_part),
+            ("command_part", &self.command_part),
+            ("tm_acc_x_true", &self.own_acceleration),
+            ("delta_a_true", &self.differential_truth),
+        ]
+    }
+}
+
+/// Computes the estimators at the DFACS rate, low-passes and decimates them.
+struct EstimatorSink<'a> {
+    inner: Option<RunSink<'a>>,
+    terms: [Terms; 2],
+    dt_s: f64,
+    settle_steps: u64,
+    /// Samples per output sample.
+    block: usize,
+    /// Previous two output vectors (all selected outputs), oldest first.
+    history: [Vec<f64>; 2],
+    seen: u64,
+    /// The anti-alias FIR (three cascaded `block`-sample means).
+    kernel: Vec<f64>,
+    /// The last `kernel.len()` values of the six quantities of each TM.
+    recent: std::collections::VecDeque<[[f64; 6]; 2]>,
+    /// Quantities computed so far (after settling).
+    computed: u64,
+    series: [Series; 2],
+}
+
+/// The taps of three cascaded `block`-sample moving averages (sum 1).
+fn cascaded_means(block: usize) -> Vec<f64> {
+    let boxcar = vec![1.0 / block as f64; block];
+    let convolve = |a: &[f64], b: &[f64]| {
+        let mut out = vec![0.0; a.len() + b.len() - 1];
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                out[i + j] += x * y;
+            }
+        }
+        out
+    };
+    convolve(&convolve(&boxcar, &boxcar), &boxcar)
+}
+
+impl<'a> EstimatorSink<'a> {
+    fn new(
+        inner: Option<RunSink<'a>>,
+        terms: [Terms; 2],
+        dt_s: f64,
+        settle_steps: u64,
+        block: usize,
+    ) -> Self {
+        let kernel = cascaded_means(block);
+        EstimatorSink {
+            inner,
+            terms,
+            dt_s,
+            settle_steps,
+            block,
+            history: [Vec::new(), Vec::new()],
+            seen: 0,
+            recent: std::collections::VecDeque::with_capacity(kernel.len()),
+            kernel,
+            computed: 0,
+            series: Default::default(),
+        }
+    }
+
+    /// The six quantities of `terms` at the middle sample of `(prev2, prev1, now)`.
+    fn quantities(&self, t: &Terms, now: &DMatrix<f64>) -> [f64; 6] {
+        let (p2, p1) = (&self.history[0], &self.history[1]);
+        let dt2 = self.dt_s * self.dt_s;
+        let second_difference = |i: usize| (now[(i, 0)] - 2.0 * p1[i] + p2[i]) / dt2;
+        // A held quantity's value matching the second difference at n - 1.
+        let held = |i: usize| 0.5 * (p2[i] + p1[i]);
+        let sensor: f64 = t
+            .channels
+            .iter()
+            .map(|&(i, w)| w * second_difference(i))
+            .sum();
+        let command: f64 = t.commands.iter().map(|&(i, v)| v * held(i)).sum();
+        let truth: f64 = t.truth_terms.iter().map(|&(i, w)| w * held(i)).sum::<f64>() + command;
+        [
+            second_difference(t.own_channel),
+            sensor + command,
+            sensor,
+            command,
+            held(t.own_acceleration),
+            truth,
+        ]
+    }
+}
+
+impl OutputSink for EstimatorSink<'_> {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+        if let Some(inner) = self.inner.as_mut() {
+            inner.accept(step, y);
+        }
+        // Quantities at step - 1 need steps - 2, - 1 and the current one.
+        if self.seen >= 2 && step > self.settle_steps {
+            let q = [0, 1].map(|k| self.quantities(&self.terms[k], y));
+            if self.recent.len() == self.kernel.len() {
+                self.recent.pop_front();
+            }
+            self.recent.push_back(q);
+            self.computed += 1;
+            // One output per `block` inputs once the filter is full; output
+            // j is centred on input sample (j + 1.5) block - 1 after settling.
+            let full = self.recent.len() == self.kernel.len();
+            if full && (self.computed - self.kernel.len() as u64) % self.block as u64 == 0 {
+                for k in 0..2 {
+                    let mut v = [0.0; 6];
+                    for (tap, sample) in self.kernel.iter().zip(&self.recent) {
+                        for (acc, x) in v.iter_mut().zip(sample[k]) {
+                            *acc += tap * x;
+                        }
+                    }
+                    let [o, e, s, c, a, d] = v;
+                    let out = &mut self.series[k];
+                    out.own_channel.push(o);
+                    out.estimate.push(e);
+                    out.sensor_part.push(s);
+                    out.command_part.push(c);
+                    out.own_acceleration.push(a);
+                    out.differential_truth.push(d);
+                }
+            }
+        }
+        let oldest = std::mem::take(&mut self.history[0]);
+        self.history[0] = std::mem::replace(&mut self.history[1], oldest);
+        self.history[1].clear();
+        self.history[1].extend(y.column(0).iter());
+        self.seen += 1;
+    }
+}
+
+/// The estimator terms of `tm` as indices into `selected` (extended with
+/// any output it needs).
+fn terms(
+    tm: TestMass,
+    scenario: &Scenario,
+    selected: &mut Vec<String>,
+) -> Result<(Terms, AccelerationEstimator)> {
+    let est = AccelerationEstimator::build(tm, &scenario.geometry, scenario.grs_y_noise_floors())?;
+    let mut index = |name: String| -> usize {
+        match selected.iter().position(|n| *n == name) {
+            Some(i) => i,
+            None => {
+                selected.push(name);
+                selected.len() - 1
+            }
+        }
+    };
+    let sens = Sensitivity::matched(&scenario.geometry);
+    let m = scenario.test_mass.mass_kg;
+    let mut channels = Vec::new();
+    let mut truth: Vec<(String, f64)> = Vec::new();
+    for ch in SensorChannel::ALL {
+        let w = est.channel_weight(ch);
+        if w == 0.0 {
+            continue;
+        }
+        channels.push((index(ch.label().to_string()), w));
+        // The TM part of this channel: its readout of each TM's own motion.
+        for other in TestMass::BOTH {
+            let readout = sens.tm_in_housing[other.index()].row(ch.index());
+            for axis in TmAxis::ALL {
+                let g = readout[axis.index()];
+                if g == 0.0 {
+                    continue;
+                }
+                if !matches!(axis, TmAxis::X | TmAxis::Y) {
+                    bail!(
+                        "estimator channel {ch} reads TM{} {} : the true differential \
+                         acceleration only knows x and y",
+                        other.number(),
+                        axis.label()
+                    );
+                }
+                truth.push((format!("tm{}_acc_{}", other.number(), axis.label()), w * g));
+            }
+        }
+    }
+    let commands = Command::ALL
+        .iter()
+        .filter(|c| est.command_weight(**c) != 0.0)
+        .map(|c| (index(c.label().to_string()), est.command_weight(*c) / m))
+        .collect();
+    // The truth's commanded part is the same held forces the estimate
+    // subtracts, so it is added in `quantities`; here only the accelerations.
+    let truth_terms = truth.into_iter().map(|(n, w)| (index(n), w)).collect();
+    let own_acceleration = index(format!("tm{}_acc_x", tm.number()));
+    let own_channel = index(
+        SensorChannel::ifo(tm, TmAxis::X)
+            .expect("the IFO senses x")
+            .label()
+            .to_string(),
+    );
+    Ok((
+        Terms {
+            channels,
+            commands,
+            truth_terms,
+            own_acceleration,
+            own_channel,
+        },
+        est,
+    ))
+}
+
+/// The result of a run: the series of both TMs at 1 s and whether it was cut.
+struct Run {
+    series: [Series; 2],
+    interrupted: bool,
+}
+
+/// Steps the loop with the estimator sink; logs to `log` when given.
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    cl: &ClosedLoop,
+    scenario: &Scenario,
+    drive: &mut ScenarioDrive,
+    steps: u64,
+    settle: u64,
+    log: Option<(McapLog, u64)>,
+    quiet: bool,
+) -> Result<Run> {
+    let (names, layout) = LogLayout::new(cl)?;
+    let mut selected = names;
+    let (t1, _) = terms(TestMass::One, scenario, &mut selected)?;
+    let (t2, _) = terms(TestMass::Two, scenario, &mut selected)?;
+    let dt = scenario.simulation.dt_s;
+    let block = ((BLOCK_S / dt).round() as usize).max(1);
+    let inner = log.map(|(log, decimation)| RunSink {
+        settle_steps: u64::MAX,
+        analysed: Vec::new(),
+        series: Vec::new(),
+        log: Some(log),
+        layout: &layout,
+        decimation,
+        dt_s: dt,
+        sines: drive
+            .sines()
+            .iter()
+            .map(|s| (s.input, s.amplitude, s.freq_hz))
+            .collect(),
+        scratch: vec![Vec::new(); 7],
+        error: None,
+    });
+    let mut sink = EstimatorSink::new(inner, [t1, t2], dt, settle, block);
+    let names: Vec<&str> = selected.iter().map(String::as_str).collect();
+    let mut stepper = Stepper::new(cl, &names, 1)?;
+    let bar = if quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(steps)
+    };
+    let flag = interrupted().clone();
+    let (mut done, chunk) = (0, 10_000);
+    let mut was_interrupted = false;
+    while done < steps {
+        if flag.load(Ordering::SeqCst) {
+            was_interrupted = true;
+            break;
+        }
+        let n = chunk.min(steps - done);
+        stepper.run(n, drive, &mut sink)?;
+        if let Some(e) = sink.inner.as_mut().and_then(|s| s.error.take()) {
+            return Err(e.context("writing the MCAP log"));
+        }
+        done += n;
+        bar.set_position(done);
+    }
+    bar.finish_and_clear();
+    if let Some(mut inner) = sink.inner.take() {
+        let log = inner.log.take().expect("the log is open until here");
+        if was_interrupted {
+            log.finish_interrupted()?;
+        } else {
+            log.finish()?;
+        }
+    }
+    Ok(Run {
+        series: sink.series,
+        interrupted: was_interrupted,
+    })
+}
+
+/// Third-order Butterworth low-pass (bilinear, prewarped), applied forward from rest.
+fn lowpass(x: &[f64], corner_hz: f64, fs_hz: f64) -> Vec<f64> {
+    let k = (std::f64::consts::PI * corner_hz / fs_hz).tan();
+    // First-order section 1/(s+1) and biquad 1/(s^2+s+1), s = (1/k)(z-1)/(z+1).
+    let (b1, a1) = {
+        let n = k / (1.0 + k);
+        ([n, n], (k - 1.0) / (k + 1.0))
+    };
+    let (b2, a2) = {
+        let d = 1.0 + k + k * k;
+        let n = k * k / d;
+        (
+            [n, 2.0 * n, n],
+            [2.0 * (k * k - 1.0) / d, (1.0 - k + k * k) / d],
+        )
+    };
+    let mut out = Vec::with_capacity(x.len());
+    // Start at rest: a steady start on the first (noisy) sample would ring
+    // through the series.
+    let x0 = 0.0;
+    let (mut x1, mut y1) = (x0, x0);
+    let (mut u1, mut u2, mut v1, mut v2) = (x0, x0, x0, x0);
+    for &xn in x {
+        let yn = b1[0] * xn + b1[1] * x1 - a1 * y1;
+        x1 = xn;
+        y1 = yn;
+        let vn = b2[0] * yn + b2[1] * u1 + b2[2] * u2 - a2[0] * v1 - a2[1] * v2;
+        u2 = u1;
+        u1 = yn;
+        v2 = v1;
+        v1 = vn;
+        out.push(vn);
+    }
+    out
+}
+
+/// `|H|` of [`lowpass`] at `freq_hz`: `1 / sqrt(1 + (w / w_c)^6)` with the
+/// bilinear frequency warping.
+fn lowpass_gain(freq_hz: f64, corner_hz: f64, fs_hz: f64) -> f64 {
+    let w = (std::f64::consts::PI * freq_hz / fs_hz).tan()
+        / (std::f64::consts::PI * corner_hz / fs_hz).tan();
+    1.0 / (1.0 + w.powi(6)).sqrt()
+}
+
+/// `x` minus its least-squares straight line.
+fn detrend(x: &[f64]) -> Vec<f64> {
+    let n = x.len() as f64;
+    let mean_t = (n - 1.0) / 2.0;
+    let mean_x = x.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, v) in x.iter().enumerate() {
+        let t = i as f64 - mean_t;
+        sxy += t * (v - mean_x);
+        sxx += t * t;
+    }
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| v - mean_x - slope * (i as f64 - mean_t))
+        .collect()
+}
+
+/// The highest frequency `f` such that every bin below it has
+/// `est / truth <= factor` (NaN if the lowest bin already fails).
+fn tracking_limit(freqs: &[f64], est: &[f64], truth: &[f64], factor: f64) -> f64 {
+    let mut limit = f64::NAN;
+    for ((f, e), t) in freqs.iter().zip(est).zip(truth) {
+        if e / t > factor {
+            break;
+        }
+        limit = *f;
+    }
+    limit
+}
+
+/// Runs the experiment.
+pub fn run(args: &Args) -> Result<()> {
+    let c = &args.common;
+    let (scenario, geometry) = c.scenario.load()?;
+    let scenario = Scenario {
+        geometry,
+        ..scenario
+    };
+    let ex = &scenario.experiments;
+    let kind = match c.schemes.as_deref() {
+        None => SchemeKind::Optimal,
+        Some([k]) => *k,
+        Some(_) => bail!("--schemes: estimator-run runs one scheme"),
+    };
+    let duration = c.duration_s.unwrap_or(ex.estimator_duration_s);
+    let freq_hz = ex.estimator_freq_hz;
+    if !(duration.is_finite() && duration * freq_hz >= 4.0) {
+        bail!(
+            "--duration-s {duration}: expected at least four periods of the {freq_hz} Hz \
+             injection ({} s)",
+            4.0 / freq_hz
+        );
+    }
+    if !(c.log_rate_hz.is_finite() && c.log_rate_hz > 0.0) {
+        bail!(
+            "--log-rate-hz {}: expected a positive rate in Hz",
+            c.log_rate_hz
+        );
+    }
+    let seed = c.seed.unwrap_or(scenario.simulation.seed);
+    prepare_out_dir(&c.out)?;
+    let cl = ClosedLoop::new(&scenario, kind)?;
+    let dt = scenario.simulation.dt_s;
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let settle = settle_steps(&scenario);
+    let steps = settle + (duration / dt).round() as u64 + 2;
+    let mut drive = ScenarioDrive::new(&cl, &scenario, seed, 0, 1, false)?;
+    let amplitude = ex.estimator_force_amplitude_n;
+    drive.add_sine(&cl, "inj_F_x1", amplitude, freq_hz)?;
+
+    let path = c.out.join(format!("{}.mcap", kind.name()));
+    let meta = LogMeta {
+        experiment: "estimator-run".into(),
+        scheme: kind.name().into(),
+        seed,
+        scenario_name: scenario.name.clone(),
+        scenario_hash: super::scenario_hash(&scenario.text),
+        dfacs_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let log = McapLog::create(
+        &path,
+        &meta,
+        &super::scenario_file_name(&scenario),
+        &scenario.text,
+    )
+    .with_context(|| format!("creating {}", path.display()))?;
+    let decimation = ((fs / c.log_rate_hz).round() as u64).max(1);
+    let run = simulate(
+        &cl,
+        &scenario,
+        &mut drive,
+        steps,
+        settle,
+        Some((log, decimation)),
+        c.quiet,
+    )?;
+    if run.interrupted {
+        bail!(
+            "interrupted: {} holds the run so far, marked interrupted; no analysis",
+            path.display()
+        );
+    }
+    analyse(
+        &scenario, kind, seed, duration, amplitude, freq_hz, &run, &c.out,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn analyse(
+    scenario: &Scenario,
+    kind: SchemeKind,
+    seed: u64,
+    duration: f64,
+    amplitude: f64,
+    freq_hz: f64,
+    run: &Run,
+    out: &Path,
+) -> Result<()> {
+    let fs = 1.0 / BLOCK_S;
+    let m = scenario.test_mass.mass_kg;
+    let injected = amplitude / m;
+    let req = &scenario.requirements.tm_acceleration;
+
+    // Series CSV; sample j is centred 1.5 (1 s - dt) after the j-th second.
+    let centre_s = 1.5 * (BLOCK_S - scenario.simulation.dt_s);
+    let mut csv = String::from("time_s");
+    for tm in TestMass::BOTH {
+        for (name, _) in run.series[tm.index()].columns() {
+            csv.push_str(&format!(",tm{}/{name}", tm.number()));
+        }
+    }
+    csv.push('\n');
+    let n = run.series[0].estimate.len();
+    for i in 0..n {
+        csv.push_str(&format!("{:e}", i as f64 * BLOCK_S + centre_s));
+        for s in &run.series {
+            for (_, col) in s.columns() {
+                csv.push_str(&format!(",{:e}", col[i]));
+            }
+        }
+        csv.push('\n');
+    }
+    write_whole(&out.join("series.csv"), csv.as_bytes())?;
+
+    // Spectra: LPSD of every series (log-spaced, many averages at the top).
+    let mut cfg = LpsdConfig::new(Window::BlackmanHarris92);
+    cfg.jdes = 300;
+    cfg.kdes = 50;
+    let mut asd_cols: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut freqs = Vec::new();
+    let mut per_tm = Vec::new();
+    for tm in TestMass::BOTH {
+        let s = &run.series[tm.index()];
+        let mut spectra = Vec::new();
+        for (name, col) in s.columns() {
+            let mut residual_in = col.clone();
+            let label = name.to_string();
+            if name == "delta_a_true" {
+                // Also the residual estimate - truth.
+                residual_in = s
+                    .estimate
+                    .iter()
+                    .zip(&s.differential_truth)
+                    .map(|(e, t)| e - t)
+                    .collect();
+                let truth = lpsd(col, fs, &cfg)?;
+                freqs = truth.freq_hz.clone();
+                spectra.push((label, truth.asd()));
+                spectra.push(("residual".to_string(), lpsd(&residual_in, fs, &cfg)?.asd()));
+                continue;
+            }
+            spectra.push((label, lpsd(&residual_in, fs, &cfg)?.asd()));
+        }
+        for (name, asd) in &spectra {
+            asd_cols.push((format!("tm{}/{name}", tm.number()), asd.clone()));
+        }
+        per_tm.push(spectra);
+    }
+    let requirement: Vec<f64> = freqs.iter().map(|&f| req.asd(f)).collect();
+    let mut csv = String::from("freq_hz,requirement");
+    for (name, _) in &asd_cols {
+        csv.push(',');
+        csv.push_str(name);
+    }
+    csv.push('\n');
+    for (i, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!("{f:e},{:e}", requirement[i]));
+        for (_, v) in &asd_cols {
+            csv.push_str(&format!(",{:e}", v[i]));
+        }
+        csv.push('\n');
+    }
+    write_whole(&out.join("asd.csv"), csv.as_bytes())?;
+
+    // Metrics per TM.
+    let get = |spectra: &[(String, Vec<f64>)], name: &str| -> Vec<f64> {
+        spectra
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+            .expect("every series has a spectrum")
+    };
+    let mut metrics = Vec::new();
+    for tm in TestMass::BOTH {
+        let s = &run.series[tm.index()];
+        let spectra = &per_tm[tm.index()];
+        let est = get(spectra, "estimate");
+        let truth = get(spectra, "delta_a_true");
+        // Fitted on the low-passed series: the rectangular window of a plain
+        // fit leaks the second-differenced sensing noise (PSD ~ f^4 up to
+        // 0.5 Hz) onto the line.
+        let fit_lowpassed = |x: &[f64]| {
+            fit_sinusoid(&lowpass(x, LOWPASS_HZ, fs), fs, freq_hz, true)
+                .map(|f| f.amplitude / lowpass_gain(freq_hz, LOWPASS_HZ, fs))
+        };
+        let fit = fit_lowpassed(&s.estimate)?;
+        let fit_truth = fit_lowpassed(&s.differential_truth)?;
+        let limit = tracking_limit(&freqs, &est, &truth, TRACKING_FACTOR);
+        // Away from the line: bins within a factor 1.5 of it hold the sine.
+        let ratios: Vec<f64> = freqs
+            .iter()
+            .zip(&est)
+            .filter(|(f, _)| **f <= limit && (**f / freq_hz).ln().abs() > 1.5f64.ln())
+            .map(|(f, a)| a / req.asd(*f))
+            .collect();
+        metrics.push(json!({
+            "tm": tm.number(),
+            "amplitude_ratio": fit / injected,
+            "fitted_amplitude_m_per_s2": fit,
+            "truth_fitted_amplitude_m_per_s2": fit_truth,
+            "tracking_limit_hz": limit,
+            "noise_over_requirement": super::median(ratios.clone()),
+            "noise_over_requirement_bins": ratios.len(),
+        }));
+    }
+    let summary = json!({
+        "experiment": "estimator-run",
+        "status": "complete",
+        "scheme": kind.name(),
+        "seed": seed,
+        "duration_s": duration,
+        "scenario": { "name": scenario.name, "source": scenario.source, "hash": super::scenario_hash(&scenario.text) },
+        "injection": {
+            "input": "inj_F_x1",
+            "amplitude_n": amplitude,
+            "freq_hz": freq_hz,
+            "acceleration_m_per_s2": injected,
+        },
+        "amplitude_ratio": metrics[0]["amplitude_ratio"],
+        "tracking_limit_hz": metrics[0]["tracking_limit_hz"],
+        "noise_over_requirement": metrics[0]["noise_over_requirement"],
+        "tm1": metrics[0],
+        "tm2": metrics[1],
+        "differentiation": "central second difference at the DFACS rate, held quantities as two-sample means; three cascaded 1 s moving averages, sampled at 1 Hz",
+        "spectra": "LPSD, Blackman-Harris 92 dB, Jdes 300, Kdes 50",
+        "paper": { "tracking_limit_hz": 6e-4, "noise_over_requirement": "5-6" },
+    });
+    write_whole(
+        &out.join("summary.json"),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+
+    // Plots.
+    for tm in TestMass::BOTH {
+        let spectra = &per_tm[tm.index()];
+        let traces: Vec<Trace> = spectra
+            .iter()
+            .map(|(name, y)| Trace {
+                label: name,
+                x: &freqs,
+                y,
+            })
+            .collect();
+        asd_plot_with_reference(
+            &out.join(format!("asd_tm{}.svg", tm.number())),
+            &format!(
+                "TM{}: differential-acceleration estimator, {} scheme",
+                tm.number(),
+                kind.name()
+            ),
+            "ASD (m/s^2/sqrt(Hz))",
+            &traces,
+            Some(Trace {
+                label: "TM acceleration requirement",
+                x: &freqs,
+                y: &requirement,
+            }),
+        )?;
+    }
+    let s = &run.series[0];
+    let t: Vec<f64> = (0..s.estimate.len())
+        .map(|i| i as f64 * BLOCK_S + centre_s)
+        .collect();
+    let prepare = |x: &[f64]| detrend(&lowpass(x, LOWPASS_HZ, fs));
+    let (e, d, a) = (
+        prepare(&s.estimate),
+        prepare(&s.differential_truth),
+        prepare(&s.own_acceleration),
+    );
+    // Every 10th point: the low-passed series are smooth on that scale.
+    let thin = |x: &[f64]| x.iter().step_by(10).copied().collect::<Vec<f64>>();
+    let (t, e, d, a) = (thin(&t), thin(&e), thin(&d), thin(&a));
+    time_plot(
+        &out.join("timeseries_tm1.svg"),
+        "TM1 estimator vs truth (low-passed 2 mHz, order 3; detrended)",
+        "Acceleration (m/s^2)",
+        &[
+            Trace {
+                label: "estimate",
+                x: &t,
+                y: &e,
+            },
+            Trace {
+                label: "delta_a_true",
+                x: &t,
+                y: &d,
+            },
+            Trace {
+                label: "tm1_acc_x true",
+                x: &t,
+                y: &a,
+            },
+        ],
+    )?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs `seconds` of `scenario` (no settling) and returns the series.
+    fn series(
+        scenario: &Scenario,
+        kind: SchemeKind,
+        drive: &mut ScenarioDrive,
+        seconds: f64,
+    ) -> Run {
+        let cl = ClosedLoop::new(scenario, kind).unwrap();
+        let steps = (seconds / scenario.simulation.dt_s) as u64;
+        simulate(&cl, scenario, drive, steps, 0, None, true).unwrap()
+    }
+
+    fn max_abs(x: &[f64]) -> f64 {
+        x.iter().fold(0.0, |m, v| m.max(v.abs()))
+    }
+
+    #[test]
+    fn noiseless_sc_injection_leaves_the_estimate_at_rounding() {
+        let scenario = Scenario::nominal();
+        for kind in [SchemeKind::Simple, SchemeKind::Optimal] {
+            let cl = ClosedLoop::new(&scenario, kind).unwrap();
+            let mut drive = ScenarioDrive::noiseless(&cl, 1);
+            for (input, amp, f) in [
+                ("inj_F_X", 1e-6, 0.01),
+                ("inj_F_Y", 1e-6, 0.02),
+                ("inj_F_Z", 1e-6, 0.03),
+                ("inj_N_X", 1e-6, 0.01),
+                ("inj_N_Y", 1e-6, 0.02),
+                ("inj_N_Z", 1e-6, 0.03),
+            ] {
+                drive.add_sine(&cl, input, amp, f).unwrap();
+            }
+            let run = series(&scenario, kind, &mut drive, 2000.0);
+            for s in &run.series {
+                // The S/C motion each channel sees, e.g. the own IFO x.
+                let scale = max_abs(&s.own_channel);
+                assert!(
+                    scale > 1e-14,
+                    "{kind:?}: the channels must see the S/C: {scale}"
+                );
+                let est = max_abs(&s.estimate);
+                println!("{kind:?}: |estimate| {est:e} vs |x_ifo''| {scale:e}");
+                assert!(
+                    est <= 1e-9 * scale,
+                    "{kind:?}: estimate {est:e} vs terms {scale:e}"
+                );
+                assert!(max_abs(&s.differential_truth) <= 1e-9 * scale);
+            }
+        }
+    }
+
+    #[test]
+    fn without_sensing_noise_the_estimate_is_the_true_differential_acceleration() {
+        let mut scenario = Scenario::nominal();
+        let n = &mut scenario.noise;
+        for shape in [&mut n.ifo_x, &mut n.ifo_angle, &mut n.ldws]
+            .into_iter()
+            .chain(n.grs.iter_mut())
+        {
+            // Negligible but nonzero: the estimator weights need GRS levels.
+            shape.floor = 1e-30;
+        }
+        let cl = ClosedLoop::new(&scenario, SchemeKind::Simple).unwrap();
+        let mut drive = ScenarioDrive::new(&cl, &scenario, 7, 0, 1, true).unwrap();
+        drive.add_sine(&cl, "inj_F_x1", 1e-13, 1e-3).unwrap();
+        let run = series(&scenario, SchemeKind::Simple, &mut drive, 3000.0);
+        for s in &run.series {
+            let scale = max_abs(&s.differential_truth);
+            assert!(scale > 1e-15);
+            let err = s
+                .estimate
+                .iter()
+                .zip(&s.differential_truth)
+                .fold(0.0, |m, (e, t)| f64::max(m, (e - t).abs()));
+            println!("|estimate - truth| {err:e} vs |truth| {scale:e}");
+            assert!(err <= 1e-8 * scale, "error {err:e} vs truth {scale:e}");
+        }
+    }
+
+    #[test]
+    fn lowpass_passes_dc_and_cuts_above_its_corner() {
+        let fs = 1.0;
+        let dc = lowpass(&vec![2.0; 5000], 2e-3, fs);
+        assert!((dc[4999] - 2.0).abs() < 1e-9);
+        let f = 0.05;
+        let x: Vec<f64> = (0..20000)
+            .map(|i| (std::f64::consts::TAU * f * i as f64).sin())
+            .collect();
+        let y = lowpass(&x, 2e-3, fs);
+        // |H| = 1/sqrt(1 + (f/fc)^6) ~ (fc/f)^3 = 6.4e-5 (bilinear: a little less).
+        let tail = max_abs(&y[10000..]);
+        let gain = lowpass_gain(f, 2e-3, fs);
+        // The largest sample of 20 per period is within cos(pi/20) of the peak.
+        assert!((tail / gain - 1.0).abs() < 4e-3, "{tail:e} vs {gain:e}");
+        assert!(gain < 1e-4 && gain > 1e-5);
+    }
+
+    #[test]
+    fn tracking_limit_is_the_last_bin_within_the_factor() {
+        let f = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(
+            tracking_limit(&f, &[1.0, 1.5, 2.5, 1.0], &[1.0; 4], 2.0),
+            2.0
+        );
+        assert!(tracking_limit(&f, &[3.0; 4], &[1.0; 4], 2.0).is_nan());
+    }
+}
