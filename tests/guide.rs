@@ -1,0 +1,470 @@
+//! Keeps GUIDE.md honest about the scenario format and the subcommands.
+//!
+//! The scenario reference in GUIDE.md is every Markdown table row between
+//! `<!-- scenario-reference:begin -->` and `<!-- scenario-reference:end -->`,
+//! each of the form
+//!
+//! ```text
+//! | `full.key.path` | unit | type | default | allowed | meaning |
+//! ```
+//!
+//! with the full dotted key path (arrays of tables flattened as
+//! `section.key`, like tables) and a type written `string`, `integer`,
+//! `float`, `bool`, optionally with array dimensions: `float[3]`,
+//! `float[3][3]`, `float[]` (any length). Header and `---` rows are skipped.
+//! The tests check, against the real parser (`dfacs_scenario::ScenarioFile`,
+//! serde with `deny_unknown_fields`, so an unknown key is an error):
+//!
+//! 1. every key path of `scenarios/nominal.toml` and `scenarios/lpf.toml` has
+//!    a row;
+//! 2. every row's key is accepted by the parser: the nominal file with every
+//!    listed key added that it lacks (its value copied from a shipped
+//!    scenario that has it, else made up from the row's type) must
+//!    deserialise; a row naming a key the parser does not know, or with a
+//!    type it does not take, fails;
+//! 3. the type column matches every shipped value, and "required" in the
+//!    default column is right: removing a required key from the nominal file
+//!    makes it fail to deserialise, removing any other one does not;
+//! 4. every subcommand listed by `dfacs --help` has a GUIDE.md heading that
+//!    names it as `` `dfacs <subcommand>` ``;
+//! 5. every in-page link of GUIDE.md (`](#anchor)`) names one of its headings.
+//!
+//! Nothing is simulated: the whole file runs in well under a second.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::Command;
+
+use dfacs_scenario::ScenarioFile;
+use toml::{Table, Value};
+
+const BEGIN: &str = "<!-- scenario-reference:begin -->";
+const END: &str = "<!-- scenario-reference:end -->";
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn guide() -> String {
+    std::fs::read_to_string(root().join("GUIDE.md")).expect("GUIDE.md at the repository root")
+}
+
+/// One row of the scenario reference.
+#[derive(Debug)]
+struct Row {
+    key: String,
+    ty: String,
+    default: String,
+    line: usize,
+}
+
+/// The rows between the markers, in order.
+fn reference_rows(guide: &str) -> Vec<Row> {
+    let begin = guide.find(BEGIN).expect("GUIDE.md has the begin marker");
+    let end = guide.find(END).expect("GUIDE.md has the end marker");
+    assert!(begin < end, "the begin marker comes before the end marker");
+    let first_line = guide[..begin].lines().count();
+    let mut rows = Vec::new();
+    for (i, line) in guide[begin..end].lines().enumerate() {
+        let line = line.trim();
+        if !line.starts_with('|') {
+            continue;
+        }
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        let at = first_line + i;
+        assert_eq!(
+            cells.len(),
+            6,
+            "GUIDE.md line {at}: a reference row has 6 cells (key, unit, type, default, allowed, meaning): {line}"
+        );
+        if cells[0] == "key" || cells[0].starts_with("---") {
+            continue;
+        }
+        let key = cells[0]
+            .strip_prefix('`')
+            .and_then(|k| k.strip_suffix('`'))
+            .unwrap_or_else(|| panic!("GUIDE.md line {at}: the key is not in backticks: {line}"));
+        rows.push(Row {
+            key: key.to_string(),
+            ty: cells[2].to_string(),
+            default: cells[3].to_string(),
+            line: at,
+        });
+    }
+    assert!(!rows.is_empty(), "no reference rows between the markers");
+    rows
+}
+
+fn load(name: &str) -> Table {
+    let path = root().join("scenarios").join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    text.parse::<Table>()
+        .unwrap_or_else(|e| panic!("{path:?}: not TOML: {e}"))
+}
+
+/// Every `scenarios/*.toml`, by file name.
+fn shipped() -> BTreeMap<String, Table> {
+    let mut out = BTreeMap::new();
+    for entry in std::fs::read_dir(root().join("scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            out.insert(name.clone(), load(&name));
+        }
+    }
+    out
+}
+
+/// Is `v` an array of tables (a `[[section]]`)?
+fn is_table_array(v: &Value) -> bool {
+    matches!(v, Value::Array(a) if !a.is_empty() && a.iter().all(Value::is_table))
+}
+
+/// Every leaf key path with its values (one per array-of-tables element).
+fn flatten(prefix: &str, table: &Table, out: &mut BTreeMap<String, Vec<Value>>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(t) => flatten(&path, t, out),
+            Value::Array(a) if is_table_array(v) => {
+                for t in a {
+                    flatten(&path, t.as_table().unwrap(), out);
+                }
+            }
+            _ => out.entry(path).or_default().push(v.clone()),
+        }
+    }
+}
+
+fn keys_of(table: &Table) -> BTreeMap<String, Vec<Value>> {
+    let mut out = BTreeMap::new();
+    flatten("", table, &mut out);
+    out
+}
+
+/// Deserialises `table` as the raw scenario file (no range checks).
+fn parse(table: &Table) -> Result<(), String> {
+    let text = toml::to_string(table).map_err(|e| e.to_string())?;
+    toml::from_str::<ScenarioFile>(&text)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// Does `v` have type `ty` (`float[3][3]`, `string`, ...)?
+fn has_type(v: &Value, ty: &str) -> bool {
+    if let Some(inner) = ty.strip_suffix(']') {
+        let (element, len) = inner
+            .rsplit_once('[')
+            .expect("a type `base[n]` or `base[]`");
+        let Value::Array(a) = v else { return false };
+        let len_ok = len.is_empty() || len.parse::<usize>().ok() == Some(a.len());
+        return len_ok && a.iter().all(|x| has_type(x, element));
+    }
+    match ty {
+        "float" => v.is_float() || v.is_integer(),
+        "integer" => v.is_integer(),
+        "bool" => v.is_bool(),
+        "string" => v.is_str(),
+        other => panic!("unknown type `{other}` in the reference"),
+    }
+}
+
+/// A value of type `ty`.
+fn example(ty: &str) -> Value {
+    if let Some(inner) = ty.strip_suffix(']') {
+        let (element, len) = inner
+            .rsplit_once('[')
+            .expect("a type `base[n]` or `base[]`");
+        let n = if len.is_empty() {
+            1
+        } else {
+            len.parse().unwrap()
+        };
+        return Value::Array(vec![example(element); n]);
+    }
+    match ty {
+        "float" => Value::Float(1.0),
+        "integer" => Value::Integer(0),
+        "bool" => Value::Boolean(false),
+        "string" => Value::String("x".into()),
+        other => panic!("unknown type `{other}` in the reference"),
+    }
+}
+
+/// Does a `[[...]]` array of tables sit at `path` in any shipped scenario?
+fn table_array_somewhere(path: &[&str], scenarios: &BTreeMap<String, Table>) -> bool {
+    fn find(table: &Table, path: &[&str]) -> bool {
+        let Some(v) = table.get(path[0]) else {
+            return false;
+        };
+        if path.len() == 1 {
+            return is_table_array(v);
+        }
+        match v {
+            Value::Table(t) => find(t, &path[1..]),
+            Value::Array(a) => a
+                .iter()
+                .filter_map(Value::as_table)
+                .any(|t| find(t, &path[1..])),
+            _ => false,
+        }
+    }
+    scenarios.values().any(|t| find(t, path))
+}
+
+/// Sets `key` (dotted) to `value` in `table` unless it is there, creating
+/// the tables (or, where a shipped scenario has one, arrays of tables) on
+/// the way.
+fn insert(table: &mut Table, key: &str, value: Value, scenarios: &BTreeMap<String, Table>) {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut current = table;
+    for i in 0..parts.len() - 1 {
+        let part = parts[i];
+        if !current.contains_key(part) {
+            let fresh = if table_array_somewhere(&parts[..=i], scenarios) {
+                Value::Array(vec![Value::Table(Table::new())])
+            } else {
+                Value::Table(Table::new())
+            };
+            current.insert(part.to_string(), fresh);
+        }
+        current = match current.get_mut(part).unwrap() {
+            Value::Table(t) => t,
+            Value::Array(a) => match a.first_mut() {
+                Some(Value::Table(t)) => t,
+                _ => panic!("`{key}`: `{part}` is an array but not of tables"),
+            },
+            _ => panic!("`{key}`: `{part}` is a value, not a table"),
+        };
+    }
+    current
+        .entry(parts[parts.len() - 1].to_string())
+        .or_insert(value);
+}
+
+/// Removes `key` (dotted) from `table`, from every element of an array of
+/// tables on the way; whether anything was removed.
+fn remove(table: &mut Table, parts: &[&str]) -> bool {
+    if parts.len() == 1 {
+        return table.remove(parts[0]).is_some();
+    }
+    match table.get_mut(parts[0]) {
+        Some(Value::Table(t)) => remove(t, &parts[1..]),
+        Some(Value::Array(a)) => a
+            .iter_mut()
+            .filter_map(Value::as_table_mut)
+            .fold(false, |any, t| remove(t, &parts[1..]) | any),
+        _ => false,
+    }
+}
+
+#[test]
+fn every_shipped_key_is_in_the_reference() {
+    let rows = reference_rows(&guide());
+    let listed: Vec<&str> = rows.iter().map(|r| r.key.as_str()).collect();
+    let mut missing = Vec::new();
+    for file in ["nominal.toml", "lpf.toml"] {
+        for key in keys_of(&load(file)).keys() {
+            if !listed.contains(&key.as_str()) {
+                missing.push(format!("{file}: {key}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "keys of the shipped scenarios missing from GUIDE.md's scenario reference:\n  {}",
+        missing.join("\n  ")
+    );
+    let mut seen = std::collections::BTreeSet::new();
+    for r in &rows {
+        assert!(
+            seen.insert(&r.key),
+            "GUIDE.md line {}: `{}` is listed twice",
+            r.line,
+            r.key
+        );
+    }
+}
+
+#[test]
+fn every_reference_key_is_accepted_by_the_parser() {
+    let rows = reference_rows(&guide());
+    let scenarios = shipped();
+    let nominal = load("nominal.toml");
+    parse(&nominal).expect("the nominal scenario parses");
+    let mut known: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    for t in scenarios.values() {
+        for (k, v) in keys_of(t) {
+            known.entry(k).or_default().extend(v);
+        }
+    }
+    let mut doc = nominal.clone();
+    let mut added = Vec::new();
+    for r in &rows {
+        let value = match known.get(&r.key) {
+            Some(values) => values[0].clone(),
+            None => {
+                added.push(r.key.as_str());
+                example(&r.ty)
+            }
+        };
+        insert(&mut doc, &r.key, value, &scenarios);
+    }
+    if let Err(e) = parse(&doc) {
+        panic!(
+            "the nominal scenario with every key of GUIDE.md's reference does not parse \
+             (keys in no shipped scenario, set from their type: {added:?}):\n{e}"
+        );
+    }
+    // The check above can fail: a made-up key is rejected.
+    let mut bogus = nominal.clone();
+    insert(
+        &mut bogus,
+        "geometry.not_a_key_m",
+        Value::Float(1.0),
+        &scenarios,
+    );
+    assert!(parse(&bogus).is_err(), "unknown keys must be rejected");
+}
+
+#[test]
+fn reference_types_and_required_marks_are_right() {
+    let rows = reference_rows(&guide());
+    let scenarios = shipped();
+    let nominal = load("nominal.toml");
+    let mut wrong = Vec::new();
+    for r in &rows {
+        for (file, t) in &scenarios {
+            for v in keys_of(t).get(&r.key).into_iter().flatten() {
+                if !has_type(v, &r.ty) {
+                    wrong.push(format!(
+                        "line {}: `{}` is `{}` in GUIDE.md but {file} has {v}",
+                        r.line, r.key, r.ty
+                    ));
+                }
+            }
+        }
+        let mut without = nominal.clone();
+        let parts: Vec<&str> = r.key.split('.').collect();
+        if !remove(&mut without, &parts) {
+            continue; // not in the nominal file: nothing to remove
+        }
+        let required = r.default.starts_with("required");
+        match (required, parse(&without)) {
+            (true, Ok(())) => wrong.push(format!(
+                "line {}: `{}` is marked required but the file parses without it",
+                r.line, r.key
+            )),
+            (false, Err(e)) => wrong.push(format!(
+                "line {}: `{}` has default `{}` but the file fails without it: {e}",
+                r.line, r.key, r.default
+            )),
+            _ => {}
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "GUIDE.md's scenario reference:\n  {}",
+        wrong.join("\n  ")
+    );
+}
+
+/// The subcommand names of `dfacs --help` (without `help`).
+fn subcommands() -> Vec<String> {
+    let out = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .arg("--help")
+        .output()
+        .expect("the dfacs binary runs");
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let commands = text
+        .split_once("Commands:")
+        .expect("`dfacs --help` has a Commands section")
+        .1;
+    let names: Vec<String> = commands
+        .lines()
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|n| *n != "help")
+        .map(String::from)
+        .collect();
+    assert!(names.len() >= 10, "too few subcommands parsed: {names:?}");
+    names
+}
+
+#[test]
+fn every_subcommand_has_a_section() {
+    let guide = guide();
+    let headings: Vec<&str> = guide.lines().filter(|l| l.starts_with('#')).collect();
+    let missing: Vec<String> = subcommands()
+        .into_iter()
+        .filter(|name| {
+            let tag = format!("`dfacs {name}");
+            !headings.iter().any(|h| {
+                h.match_indices(&tag).any(|(i, _)| {
+                    matches!(h[i + tag.len()..].chars().next(), Some('`') | Some(' '))
+                })
+            })
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "subcommands of `dfacs --help` without a GUIDE.md heading naming `dfacs <name>`: {missing:?}"
+    );
+}
+
+#[test]
+fn guide_links_resolve_to_headings() {
+    // In-page links `](#anchor)` must name a heading (GitHub's anchor rule:
+    // lower case, spaces to dashes, punctuation other than - and _ dropped).
+    let guide = guide();
+    let anchors: Vec<String> = guide
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .map(|h| {
+            h.trim_start_matches('#')
+                .trim()
+                .to_lowercase()
+                .chars()
+                .filter_map(|c| match c {
+                    ' ' => Some('-'),
+                    c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect();
+    let mut broken = Vec::new();
+    for (i, _) in guide.match_indices("](#") {
+        let rest = &guide[i + 3..];
+        let anchor = &rest[..rest.find(')').unwrap()];
+        if !anchors.iter().any(|a| a == anchor) {
+            broken.push(anchor.to_string());
+        }
+    }
+    assert!(broken.is_empty(), "broken in-page links: {broken:?}");
+}
+
+#[test]
+fn arrays_of_tables_flatten_as_section_key() {
+    let table: Table = "[a]\nx = 1\n[[a.b]]\ny = [1, 2]\n[[a.b]]\ny = [3]\nz = true\n"
+        .parse()
+        .unwrap();
+    let keys: Vec<String> = keys_of(&table).into_keys().collect();
+    assert_eq!(keys, ["a.b.y", "a.b.z", "a.x"]);
+    let mut without = table.clone();
+    assert!(remove(&mut without, &["a", "b", "y"]));
+    assert_eq!(
+        keys_of(&without).into_keys().collect::<Vec<_>>(),
+        ["a.b.z", "a.x"]
+    );
+    let shipped = BTreeMap::from([("t.toml".to_string(), table)]);
+    let mut fresh = Table::new();
+    insert(&mut fresh, "a.b.w", Value::Float(1.0), &shipped);
+    assert!(is_table_array(&fresh["a"]["b"]), "{fresh}");
+}
