@@ -369,7 +369,7 @@ pub struct InjectionArgs {
     #[arg(long)]
     pub amplitude: Option<f64>,
     /// Frequencies of the three sines, comma-separated (default: the scenario's).
-    #[arg(long, value_delimiter = ',', num_args = 3, value_name = "HZ,HZ,HZ")]
+    #[arg(long, value_delimiter = ',', num_args = 1..=3, value_name = "HZ,HZ,HZ")]
     pub freq_hz: Option<Vec<f64>>,
 }
 
@@ -389,6 +389,12 @@ impl InjectionArgs {
             .freq_hz
             .clone()
             .unwrap_or_else(|| sines.freq_hz.to_vec());
+        if freqs.len() != 3 {
+            bail!(
+                "--freq-hz: expected three frequencies, one per axis (e.g. 0.01,0.02,0.03), got {}",
+                freqs.len()
+            );
+        }
         inputs
             .iter()
             .zip(freqs)
