@@ -410,3 +410,39 @@ fn noise_inputs_are_the_scenario_noise_channels_in_order() {
         .collect();
     assert_eq!(inputs, channels);
 }
+
+#[test]
+fn opening_angle_residual_in_time_domain_matches_the_frequency_response() {
+    // E8 checked once in the time domain: the 60-deg optimal scheme on a
+    // 61-deg plant, against the simple scheme on the same plant, F_y1's
+    // response to E1's Y force sine.
+    let s = Scenario::nominal();
+    let design = s.geometry.clone();
+    let plant = design.with_opening_angle_deg(61.0).unwrap();
+    let f = 0.02;
+    let response = |kind: SchemeKind| {
+        let scheme = dfacs_geometry::Scheme::build(kind, &design);
+        let cl = ClosedLoop::with_scheme(&s, &scheme, &plant).unwrap();
+        let rec = run_sines(&cl, &["inj_F_Y"], &[f], 1e-6, &["F_y1"], 200_000);
+        let y = rec.series(0, 0);
+        let measured = sine_fit(&y[y.len() - 50_000..], f, cl.dt_s).norm();
+        let h = cl.frequency_response(
+            &[cl.input("inj_F_Y").unwrap()],
+            &[cl.output("F_y1").unwrap()],
+            f,
+        );
+        (measured, h[(0, 0)].norm() * 1e-6)
+    };
+    let (opt_t, opt_f) = response(SchemeKind::Optimal);
+    let (sim_t, sim_f) = response(SchemeKind::Simple);
+    let (residual_t, residual_f) = (opt_t / sim_t, opt_f / sim_f);
+    println!("F_y1 residual at 61 deg: time domain {residual_t:.6e}, frequency response {residual_f:.6e}");
+    assert!(
+        residual_f > 1e-4,
+        "a 1 deg error must leave a residual: {residual_f}"
+    );
+    assert!(
+        (residual_t / residual_f - 1.0).abs() < 1e-6,
+        "time domain {residual_t} vs frequency response {residual_f}"
+    );
+}
