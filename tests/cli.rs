@@ -347,3 +347,69 @@ fn budget_sums_its_sources_and_names_the_dominant_one() {
         &["unknown output `F_q9`"],
     );
 }
+
+#[test]
+fn reproduce_quick_writes_both_reports_with_every_claim() {
+    let dir = std::env::temp_dir().join(format!("dfacs-reproduce-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args([
+            "reproduce",
+            "--quick",
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for label in ["E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8"] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {label} |")))
+            .unwrap_or_else(|| panic!("no {label} row in report.md"));
+        assert!(
+            ["**holds**", "**partly**", "**does not hold**"]
+                .iter()
+                .any(|v| row.ends_with(&format!("{v} |"))),
+            "{row}"
+        );
+        assert!(html.contains(&format!("<td>{label}</td>")));
+    }
+    // E4 (both schemes see the same noise) and E8 (frequency domain) do not
+    // depend on the run length.
+    for (label, verdict) in [("E4", "holds"), ("E8", "holds")] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {label} |")))
+            .unwrap();
+        assert!(row.ends_with(&format!("**{verdict}** |")), "{row}");
+    }
+    // Figures inline, one per SVG written.
+    let svgs: usize = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|d| {
+            std::fs::read_dir(d.path())
+                .unwrap()
+                .filter(|f| {
+                    f.as_ref()
+                        .unwrap()
+                        .path()
+                        .extension()
+                        .is_some_and(|x| x == "svg")
+                })
+                .count()
+        })
+        .sum();
+    assert!(svgs > 20);
+    assert_eq!(html.matches("<figure><svg").count(), svgs);
+    assert!(!html.contains("<?xml"));
+}

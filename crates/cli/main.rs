@@ -19,6 +19,7 @@ mod mcap_log;
 mod model;
 mod noise;
 mod plot;
+mod reproduce;
 mod scheme;
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -31,6 +32,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Every paper experiment (E1-E8) on the embedded scenario, then report.md and report.html.
+    Reproduce(reproduce::Args),
     /// Print a control scheme's 18 x 21 sensor-to-command matrix.
     Scheme(scheme::Args),
     /// E1: sines of force on the S/C along X, Y, Z; compare the schemes' suspension commands.
@@ -94,6 +97,7 @@ impl ScenarioArgs {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Scheme(args) => scheme::run(&args),
         Command::ForceInjection(args) => experiments::force_injection::EXPERIMENT.run(&args),
         Command::TorqueInjection(args) => experiments::torque_injection::EXPERIMENT.run(&args),

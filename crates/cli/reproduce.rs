@@ -1,0 +1,631 @@
+//! `dfacs reproduce`: every experiment of the paper (E1-E8) on the embedded
+//! scenario, then `report.md` and `report.html` (SVGs inline): one row per
+//! claim with the paper's statement, the figure measured here and a
+//! verdict, then the figures.
+//!
+//! A verdict is `holds` when every check of the claim passes, `partly` when
+//! some do, `does not hold` when none does; the checks and their thresholds
+//! are printed under the table, so a reader can disagree with a threshold
+//! and still use the numbers. `--quick` shortens every run (for tests and a
+//! first look; the figures are then noisier and the verdicts indicative).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde_json::Value;
+
+use crate::experiments::{self, CommonArgs, InjectionArgs};
+use crate::noise::write_whole;
+use crate::ScenarioArgs;
+
+/// Arguments of `dfacs reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory: one sub-directory per experiment, the reports at the top.
+    #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Short runs (a tenth of the durations or less): a smoke test, not the paper's figures.
+    #[arg(long)]
+    pub quick: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// One experiment of the report.
+struct Step {
+    /// Sub-directory and subcommand.
+    name: &'static str,
+    /// The paper's experiment number.
+    label: &'static str,
+    /// Analysed duration in `--quick` mode (None: the experiment's own).
+    quick_duration_s: Option<f64>,
+}
+
+const STEPS: [Step; 8] = [
+    Step {
+        name: "force-injection",
+        label: "E1",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "torque-injection",
+        label: "E2",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "guidance",
+        label: "E3",
+        quick_duration_s: Some(80_000.0),
+    },
+    Step {
+        name: "control-performance",
+        label: "E4",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "jitter-requirement",
+        label: "E5",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "crosstalk",
+        label: "E6",
+        quick_duration_s: None,
+    },
+    Step {
+        name: "estimator-run",
+        label: "E7",
+        quick_duration_s: Some(40_000.0),
+    },
+    Step {
+        name: "opening-angle",
+        label: "E8",
+        quick_duration_s: None,
+    },
+];
+
+fn common(args: &Args, step: &Step) -> CommonArgs {
+    CommonArgs {
+        scenario: ScenarioArgs {
+            scenario: None,
+            opening_angle_deg: None,
+        },
+        out: args.out.join(step.name),
+        duration_s: if args.quick {
+            step.quick_duration_s
+        } else {
+            None
+        },
+        seed: None,
+        schemes: None,
+        threads: args.threads,
+        log_rate_hz: if args.quick { 0.01 } else { 1.0 },
+        quiet: args.quiet,
+    }
+}
+
+fn run_step(args: &Args, step: &Step) -> Result<()> {
+    let common = common(args, step);
+    let sines = |common| experiments::Args {
+        common,
+        injection: InjectionArgs {
+            amplitude: None,
+            freq_hz: None,
+        },
+    };
+    match step.name {
+        "force-injection" => experiments::force_injection::EXPERIMENT.run(&sines(common)),
+        "torque-injection" => experiments::torque_injection::EXPERIMENT.run(&sines(common)),
+        "guidance" => experiments::guidance::EXPERIMENT.run(&sines(common)),
+        "control-performance" => experiments::control_performance::EXPERIMENT.run(&sines(common)),
+        "jitter-requirement" => {
+            experiments::jitter_requirement::run(&experiments::jitter_requirement::Args { common })
+        }
+        "crosstalk" => experiments::crosstalk::run(&experiments::crosstalk::Args {
+            common,
+            points: 400,
+        }),
+        "estimator-run" => {
+            experiments::estimator_run::run(&experiments::estimator_run::Args { common })
+        }
+        "opening-angle" => {
+            experiments::opening_angle::run(&experiments::opening_angle::Args { common })
+        }
+        other => unreachable!("unknown step {other}"),
+    }
+}
+
+/// A claim of the paper, its measured figure and the checks behind the verdict.
+struct Claim {
+    label: &'static str,
+    experiment: &'static str,
+    paper: &'static str,
+    measured: String,
+    checks: Vec<(String, bool)>,
+}
+
+impl Claim {
+    fn verdict(&self) -> &'static str {
+        let passed = self.checks.iter().filter(|(_, ok)| *ok).count();
+        if passed == self.checks.len() {
+            "holds"
+        } else if passed > 0 {
+            "partly"
+        } else {
+            "does not hold"
+        }
+    }
+}
+
+fn read_summary(dir: &Path) -> Result<Value> {
+    let path = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// The injection lines of one output of one scheme in an E1-E4 summary.
+fn lines<'a>(s: &'a Value, scheme: &str, output: &str) -> Vec<&'a Value> {
+    s["schemes"][scheme]["outputs"][output]["injections"]
+        .as_array()
+        .map(|a| a.iter().collect())
+        .unwrap_or_default()
+}
+
+/// Largest peak-to-floor over `outputs` and every line of `scheme`.
+fn max_peak(s: &Value, scheme: &str, outputs: &[&str]) -> f64 {
+    outputs
+        .iter()
+        .flat_map(|o| lines(s, scheme, o))
+        .map(|l| num(&l["peak_to_floor"]))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// Peak-to-floor of `output` at the line on `axis`.
+fn peak_at(s: &Value, scheme: &str, output: &str, axis: &str) -> f64 {
+    lines(s, scheme, output)
+        .into_iter()
+        .find(|l| l["axis"] == axis)
+        .map(|l| num(&l["peak_to_floor"]))
+        .unwrap_or(f64::NAN)
+}
+
+const SUSPENSION: [&str; 10] = [
+    "F_y1", "F_z1", "N_x1", "N_y1", "N_z1", "F_y2", "F_z2", "N_x2", "N_y2", "N_z2",
+];
+/// A line is visible above this peak-to-floor ratio, gone below `GONE`.
+const VISIBLE: f64 = 3.0;
+const GONE: f64 = 2.0;
+
+fn band_rms(s: &Value, scheme: &str, output: &str) -> f64 {
+    num(&s["schemes"][scheme]["outputs"][output]["band_rms_1_100_mhz"])
+}
+
+fn e1(s: &Value) -> Claim {
+    let simple: Vec<f64> = ["X", "Y", "Z"]
+        .iter()
+        .map(|a| {
+            SUSPENSION
+                .iter()
+                .map(|o| peak_at(s, "simple", o, a))
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let nl = max_peak(s, "optimal-no-lever", &SUSPENSION);
+    let rms = |scheme, o| band_rms(s, scheme, o);
+    Claim {
+        label: "E1",
+        experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
+        paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone, 1-100 mHz level lower",
+        measured: format!(
+            "simple peak/floor per axis {:.1}/{:.1}/{:.1}; optimal max {opt:.2}, no-lever max {nl:.2}; \
+             band RMS F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal)",
+            simple[0], simple[1], simple[2],
+            rms("simple", "F_y1"), rms("optimal", "F_y1"),
+            rms("simple", "F_z2"), rms("optimal", "F_z2"),
+        ),
+        checks: vec![
+            (format!("simple: every line >= {VISIBLE} x floor in some suspension command"), simple.iter().all(|v| *v >= VISIBLE)),
+            (format!("optimal and no-lever: every line < {GONE} x floor"), opt < GONE && nl < GONE),
+            ("optimal: 1-100 mHz RMS of F_y1 and F_z2 below simple's".into(), rms("optimal", "F_y1") < rms("simple", "F_y1") && rms("optimal", "F_z2") < rms("simple", "F_z2")),
+        ],
+    }
+}
+
+fn e2(s: &Value) -> Claim {
+    let nl = max_peak(s, "optimal-no-lever", &["F_y1", "F_z2"]);
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
+    let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
+    Claim {
+        label: "E2",
+        experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
+        paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines",
+        measured: format!(
+            "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}"
+        ),
+        checks: vec![
+            (format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"), nl >= VISIBLE),
+            (format!("optimal: every line < {GONE} x floor"), opt < GONE),
+            (format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"), simple_ang >= VISIBLE && opt_ang < GONE),
+        ],
+    }
+}
+
+fn e3(s: &Value) -> Claim {
+    let line = |scheme: &str, output: &str| -> (f64, f64, f64) {
+        lines(s, scheme, output)
+            .into_iter()
+            .find(|l| l["axis"] == "Phi")
+            .map(|l| {
+                (
+                    num(&l["amplitude"]),
+                    num(&l["analytic_amplitude"]),
+                    num(&l["peak_to_floor"]),
+                )
+            })
+            .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
+    };
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["F_y1", "N_z2"] {
+        for scheme in ["simple", "optimal"] {
+            let (amp, analytic, peak) = line(scheme, output);
+            parts.push(format!(
+                "{output} {scheme} {amp:.2e} (analytic {analytic:.2e}, peak/floor {peak:.1})"
+            ));
+            // A line buried in the floor fits to the noise's projection, not
+            // to the analytic amplitude: agreement means it is resolved.
+            checks.push((
+                format!(
+                    "{output} {scheme}: the fitted 0.3 mHz amplitude within 20 % of |H| x 1 nrad"
+                ),
+                ((amp / analytic) - 1.0).abs() < 0.2,
+            ));
+        }
+    }
+    Claim {
+        label: "E3",
+        experiment: "attitude guidance (1 nrad about X/Y/Z at 0.1/0.2/0.3 mHz)",
+        paper: "the suspension still responds (F_y1, N_z2 oscillate at 0.3 mHz): the TMs follow the S/C",
+        measured: parts.join("; "),
+        checks,
+    }
+}
+
+fn e4(dir: &Path) -> Result<Claim> {
+    let path = dir.join("asd.csv");
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap_or_default().split(',').collect();
+    let data: Vec<Vec<f64>> = rows
+        .map(|r| {
+            r.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["y1", "theta2", "phi1"] {
+        let (Some(o), Some(si)) = (
+            col(&format!("optimal/{output}")),
+            col(&format!("simple/{output}")),
+        ) else {
+            checks.push((format!("{output}: both schemes' spectra present"), false));
+            continue;
+        };
+        let mut ratios: Vec<f64> = data
+            .iter()
+            .filter(|r| (1e-3..=1.0).contains(&r[0]))
+            .map(|r| r[o] / r[si])
+            .filter(|v| v.is_finite())
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
+        parts.push(format!("{output} median optimal/simple {median:.3}"));
+        checks.push((
+            format!("{output}: median optimal/simple ASD ratio over 1 mHz-1 Hz within 10 % of 1"),
+            (median - 1.0).abs() < 0.1,
+        ));
+    }
+    Ok(Claim {
+        label: "E4",
+        experiment: "control performance (TM-to-S/C jitter y1, theta2, phi1)",
+        paper: "the simple and optimal schemes' jitter spectra match",
+        measured: parts.join("; "),
+        checks,
+    })
+}
+
+fn e5(s: &Value) -> Claim {
+    let cal = &s["calibration"];
+    let (f, t) = (num(&cal["force_factor"]), num(&cal["torque_factor"]));
+    let near = |v: f64, paper: f64| v.is_finite() && v / paper < 1.5 && paper / v < 1.5;
+    let z = num(&s["at_20_mhz"]["Z_nominal"]["budget_asd"]);
+    Claim {
+        label: "E5",
+        experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
+        paper: "the degraded case (thrust noise x4.5 forces, x2.5 torques) meets the jitter requirement at ~20 mHz",
+        measured: format!(
+            "factors bringing the jitter to the stand-in curve at 20 mHz: forces {}, torques {t:.1}; nominal Z jitter at 20 mHz {z:.2e} m/sqrt(Hz) (curve 2e-9)",
+            if f.is_finite() { format!("{f:.2}") } else { "none (non-thrust noise alone exceeds the curve)".into() }
+        ),
+        checks: vec![
+            ("force factor within x1.5 of 4.5".into(), near(f, 4.5)),
+            ("torque factor within x1.5 of 2.5".into(), near(t, 2.5)),
+        ],
+    }
+}
+
+fn e6(s: &Value) -> Claim {
+    let tm = |scheme: &str, k: &str| &s["schemes"][scheme][k];
+    let mut parts = Vec::new();
+    let mut suppressed = true;
+    let mut near_paper = true;
+    for k in ["tm1", "tm2"] {
+        let simple = tm("simple", k);
+        let opt = tm("optimal", k);
+        let at30 = num(&simple["total_ratio_at_30_mhz"]);
+        parts.push(format!(
+            "{k}: simple max {:.1} % over 10-100 mHz ({}), {:.1} % at 30 mHz; optimal max {:.1e}",
+            100.0 * num(&simple["max_ratio_10_100_mhz"]),
+            simple["dominant"].as_str().unwrap_or("-"),
+            100.0 * at30,
+            num(&opt["max_ratio_10_100_mhz"]),
+        ));
+        suppressed &= num(&opt["total_ratio_at_30_mhz"]) <= 1e-6 * at30;
+        near_paper &= at30 > 0.05 && at30 < 0.2;
+    }
+    let dominant_ok = ["tm1", "tm2"].iter().all(|k| {
+        matches!(
+            tm("simple", k)["dominant"].as_str(),
+            Some("C_xz") | Some("C_xphi")
+        )
+    });
+    Claim {
+        label: "E6",
+        experiment: "cross-talk budget (paper coefficients, S/C jitter at the requirement curves)",
+        paper: "simple: up to ~10 % of the TM acceleration budget near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
+        measured: parts.join("; "),
+        checks: vec![
+            ("optimal <= 1e-6 of simple at 30 mHz".into(), suppressed),
+            ("simple at 30 mHz between 5 % and 20 % of the requirement".into(), near_paper),
+            ("simple dominated by C_xz or C_xphi".into(), dominant_ok),
+        ],
+    }
+}
+
+fn e7(s: &Value) -> Claim {
+    let ratio = num(&s["amplitude_ratio"]);
+    let limit = num(&s["tracking_limit_hz"]);
+    let noise = num(&s["noise_over_requirement"]);
+    Claim {
+        label: "E7",
+        experiment: "acceleration estimator (0.1 pN sine on TM1 at 0.1 mHz)",
+        paper: "the estimator recovers the sine and matches the true differential acceleration below 0.6 mHz, where its noise is 5-6 x the requirement; GRS then LDWS sensing noise dominate above",
+        measured: format!(
+            "amplitude ratio {ratio:.3}; tracking limit {:.2} mHz; noise / requirement {noise:.1}",
+            limit * 1e3
+        ),
+        checks: vec![
+            ("amplitude within 10 %".into(), (ratio - 1.0).abs() < 0.1),
+            ("tracking limit within x1.5 of 0.6 mHz".into(), limit / 6e-4 < 1.5 && 6e-4 / limit < 1.5),
+            ("noise / requirement between 4 and 7".into(), (4.0..=7.0).contains(&noise)),
+        ],
+    }
+}
+
+fn e8(s: &Value) -> Claim {
+    let worst = |key: &str, angles: &[f64]| {
+        s[key]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter(|r| {
+                        angles
+                            .iter()
+                            .any(|x| (num(&r["plant_angle_deg"]) - x).abs() < 1e-9)
+                    })
+                    .map(|r| num(&r["residual"]))
+                    .fold(0.0, f64::max)
+            })
+            .unwrap_or(f64::NAN)
+    };
+    let one_deg = worst("residuals", &[59.0, 61.0]);
+    let half_deg = worst("residuals", &[59.5, 60.5]);
+    let rebuilt = worst("rebuilt_for_plant_angle", &[59.0, 59.5, 60.5, 61.0]);
+    Claim {
+        label: "E8",
+        experiment: "opening angle (60-deg scheme on 59-61 deg plants)",
+        paper: "about 2 % residual: 98 % rejection of S/C jitter",
+        measured: format!(
+            "worst residual {:.2} % at +/-1 deg, {:.2} % at +/-0.5 deg; rebuilt scheme {rebuilt:.1e}",
+            100.0 * one_deg,
+            100.0 * half_deg
+        ),
+        checks: vec![
+            ("worst residual at +/-1 deg between 1 % and 4 %".into(), one_deg > 0.01 && one_deg < 0.04),
+            ("linear: half the angle error, half the residual (10 %)".into(), (half_deg / one_deg - 0.5).abs() < 0.05),
+            ("rebuilt for the true angle: <= 1e-9".into(), rebuilt <= 1e-9),
+        ],
+    }
+}
+
+fn claims(out: &Path) -> Result<Vec<Claim>> {
+    let s = |name: &str| read_summary(&out.join(name));
+    Ok(vec![
+        e1(&s("force-injection")?),
+        e2(&s("torque-injection")?),
+        e3(&s("guidance")?),
+        e4(&out.join("control-performance"))?,
+        e5(&s("jitter-requirement")?),
+        e6(&s("crosstalk")?),
+        e7(&s("estimator-run")?),
+        e8(&s("opening-angle")?),
+    ])
+}
+
+/// The SVG files of one experiment directory, sorted.
+fn figures(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn write_reports(
+    out: &Path,
+    claims: &[Claim],
+    timings: &[(String, f64)],
+    quick: bool,
+) -> Result<()> {
+    let mut md = String::from("# dfacs reproduce: the paper's claims on the embedded scenario\n\n");
+    if quick {
+        md.push_str("**Quick mode**: short runs; figures are noisier and verdicts indicative.\n\n");
+    }
+    md.push_str(
+        "| | experiment | paper | measured here | verdict |\n| --- | --- | --- | --- | --- |\n",
+    );
+    for c in claims {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | **{}** |\n",
+            c.label,
+            c.experiment,
+            c.paper,
+            c.measured.replace('|', "/"),
+            c.verdict()
+        ));
+    }
+    md.push_str("\n## Checks behind the verdicts\n\n");
+    for c in claims {
+        md.push_str(&format!("- {}:", c.label));
+        for (text, ok) in &c.checks {
+            md.push_str(&format!(" [{}] {text};", if *ok { "x" } else { " " }));
+        }
+        md.push('\n');
+    }
+    md.push_str("\n## Run times\n\n");
+    for (name, s) in timings {
+        md.push_str(&format!("- {name}: {s:.1} s\n"));
+    }
+    md.push_str("\n## Figures\n\n");
+    let mut html = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>dfacs reproduce</title>\n\
+         <style>body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse}\
+         td,th{border:1px solid #999;padding:4px;vertical-align:top}figure{display:inline-block;margin:4px}</style>\n\
+         </head><body>\n<h1>dfacs reproduce: the paper's claims on the embedded scenario</h1>\n",
+    );
+    if quick {
+        html.push_str(
+            "<p><b>Quick mode</b>: short runs; figures are noisier and verdicts indicative.</p>\n",
+        );
+    }
+    html.push_str("<table><tr><th></th><th>experiment</th><th>paper</th><th>measured here</th><th>verdict</th></tr>\n");
+    for c in claims {
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td></tr>\n",
+            c.label,
+            escape(c.experiment),
+            escape(c.paper),
+            escape(&c.measured),
+            c.verdict()
+        ));
+    }
+    html.push_str("</table>\n<h2>Checks behind the verdicts</h2>\n<ul>\n");
+    for c in claims {
+        let checks: Vec<String> = c
+            .checks
+            .iter()
+            .map(|(t, ok)| {
+                format!(
+                    "{} {}",
+                    if *ok { "&#10003;" } else { "&#10007;" },
+                    escape(t)
+                )
+            })
+            .collect();
+        html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));
+    }
+    html.push_str("</ul>\n<h2>Figures</h2>\n");
+    for step in &STEPS {
+        let dir = out.join(step.name);
+        let svgs = figures(&dir)?;
+        if svgs.is_empty() {
+            continue;
+        }
+        md.push_str(&format!("### {} {}\n\n", step.label, step.name));
+        html.push_str(&format!("<h3>{} {}</h3>\n", step.label, step.name));
+        for svg in svgs {
+            let rel = format!(
+                "{}/{}",
+                step.name,
+                svg.file_name().unwrap_or_default().to_string_lossy()
+            );
+            md.push_str(&format!("![{rel}]({rel})\n"));
+            let text = std::fs::read_to_string(&svg)
+                .with_context(|| format!("reading {}", svg.display()))?;
+            let body = match text.find("<svg") {
+                Some(i) => &text[i..],
+                None => text.as_str(),
+            };
+            html.push_str(&format!(
+                "<figure>{body}<figcaption>{}</figcaption></figure>\n",
+                escape(&rel)
+            ));
+        }
+        md.push('\n');
+    }
+    html.push_str("</body></html>\n");
+    write_whole(&out.join("report.md"), md.as_bytes())?;
+    write_whole(&out.join("report.html"), html.as_bytes())
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    experiments::prepare_out_dir(&args.out)?;
+    let mut timings = Vec::new();
+    let start = Instant::now();
+    for step in &STEPS {
+        let t = Instant::now();
+        if !args.quiet {
+            eprintln!("{} {} ...", step.label, step.name);
+        }
+        run_step(args, step).with_context(|| format!("{} {}", step.label, step.name))?;
+        timings.push((
+            format!("{} {}", step.label, step.name),
+            t.elapsed().as_secs_f64(),
+        ));
+    }
+    timings.push(("total".into(), start.elapsed().as_secs_f64()));
+    let claims = claims(&args.out)?;
+    write_reports(&args.out, &claims, &timings, args.quick)?;
+    for c in &claims {
+        println!("{} {:<14} {}", c.label, c.verdict(), c.measured);
+    }
+    println!("report: {}", args.out.join("report.html").display());
+    Ok(())
+}
