@@ -1,11 +1,14 @@
 //! E6 `dfacs crosstalk`: actuation cross-talk into the sensitive x axes.
 //!
 //! A commanded suspension force or torque on axis j of TM k leaks into a
-//! force along x_k: `F_xk = C_xj * F_jk` for j = y, z (C dimensionless) and
-//! `F_xk = C_xj * N_jk / (1 m)` for j = theta, eta, phi (C quoted in m/rad
-//! as the paper does; numerically the force in N is C times the torque in
-//! N m). The scenario's `[crosstalk]` table holds the coefficients (paper:
-//! C_xy = C_xz = C_xtheta = C_xeta = 1e-3, C_xphi = 5e-3).
+//! force along x_k: `F_xk = C_xj * F_jk` for j = y, z (C dimensionless); for
+//! j = theta, eta, phi the paper quotes C in m/rad, read by default as
+//! `F_xk = C_xj * N_jk / (1 m)` (`crosstalk.angular_convention =
+//! "force_per_torque"`) or as an acceleration per commanded angular
+//! acceleration, `a_xk = C_xj * N_jk / I_j`
+//! (`"acceleration_per_angular_acceleration"`, m/I = 2835 times larger for
+//! the LISA TM). The scenario's `[crosstalk]` table holds the coefficients
+//! (paper: C_xy = C_xz = C_xtheta = C_xeta = 1e-3, C_xphi = 5e-3).
 //!
 //! Two computations, per scheme, per TM and per coefficient, as a
 //! contribution to the TM acceleration along x (ASD, m s^-2/sqrt(Hz)) and
@@ -87,6 +90,20 @@ fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
     }
 }
 
+/// The x force per unit command of `axis`, under the scenario's convention.
+fn x_force_per_command(scenario: &Scenario, axis: TmAxis) -> f64 {
+    let i = axis.index();
+    let tm = &scenario.test_mass;
+    let inertia = if i >= 3 {
+        tm.inertia_kg_m2[(i - 3, i - 3)]
+    } else {
+        1.0
+    };
+    scenario
+        .crosstalk
+        .x_force_per_command(i, tm.mass_kg, inertia)
+}
+
 /// The scenario with cross-talk on and only `axis`'s coefficient nonzero.
 fn only(scenario: &Scenario, axis: TmAxis) -> Scenario {
     let mut s = scenario.clone();
@@ -148,7 +165,7 @@ pub fn open_loop(scenario: &Scenario, kind: SchemeKind, freqs: &[f64]) -> Result
             let mut coherent = [Complex::new(0.0, 0.0); 6];
             for (c, (_, axis)) in COEFFICIENTS.iter().enumerate() {
                 let row = Command::suspension(tm, *axis).index();
-                let gain = coefficient(scenario, *axis) / m;
+                let gain = x_force_per_command(scenario, *axis) / m;
                 let mut power = 0.0;
                 for j in 0..6 {
                     let a = t[(row, j)] * gain;
@@ -429,7 +446,11 @@ pub fn run(args: &Args) -> Result<()> {
             "C_xtheta_m_per_rad": ct.c_xtheta_m_per_rad,
             "C_xeta_m_per_rad": ct.c_xeta_m_per_rad,
             "C_xphi_m_per_rad": ct.c_xphi_m_per_rad,
-            "convention": "F_x = C F_j (j = y, z); F_x = C N_j / (1 m) (j = theta, eta, phi)",
+            "angular_convention": match ct.angular_convention {
+                dfacs_scenario::AngularCrosstalk::ForcePerTorque => "force_per_torque: F_x = C N_j / (1 m)",
+                dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration => "acceleration_per_angular_acceleration: a_x = C N_j / I_j",
+            },
+            "convention": "F_x = C F_j for j = y, z",
         },
         "jitter_input": "S/C translation X, Y, Z at requirements.jitter_longitudinal, rotation at requirements.jitter_angular, uncorrelated; TMs inertial",
         "band_hz": [BAND_HZ.0, BAND_HZ.1],

@@ -24,7 +24,8 @@
 //! (the S/C turns at about 2e-7 rad/s) and are neglected. Stiffness adds
 //! `[F_k; N_k] += -diag(m, m, m, J) Omega_k [r_k; att_k]`; actuation
 //! cross-talk adds to `F_k,x` the fraction `C_xj` of the actually applied
-//! (commanded plus noise) suspension force or torque `j` (torques over 1 m).
+//! (commanded plus noise) suspension force or torque `j` (torques as the
+//! scenario's `crosstalk.angular_convention` says).
 
 use dfacs_geometry::{skew, Command, Geometry, TestMass, N_COMMANDS};
 use dfacs_scenario::Scenario;
@@ -149,16 +150,18 @@ impl Plant {
         let ct = &scenario.crosstalk;
         let mut crosstalk = DMatrix::<f64>::zeros(2, N_COMMANDS);
         if ct.enabled {
+            let tm_inertia = scenario.test_mass.inertia_kg_m2;
             for tm in TestMass::BOTH {
                 use dfacs_geometry::TmAxis as X;
-                for (axis, c) in [
-                    (X::Y, ct.c_xy),
-                    (X::Z, ct.c_xz),
-                    (X::Theta, ct.c_xtheta_m_per_rad),
-                    (X::Eta, ct.c_xeta_m_per_rad),
-                    (X::Phi, ct.c_xphi_m_per_rad),
-                ] {
-                    crosstalk[(tm.index(), Command::suspension(tm, axis).index())] = c;
+                for axis in [X::Y, X::Z, X::Theta, X::Eta, X::Phi] {
+                    let i = axis.index();
+                    let inertia = if i >= 3 {
+                        tm_inertia[(i - 3, i - 3)]
+                    } else {
+                        1.0
+                    };
+                    crosstalk[(tm.index(), Command::suspension(tm, axis).index())] =
+                        ct.x_force_per_command(i, scenario.test_mass.mass_kg, inertia);
                 }
             }
         }

@@ -86,3 +86,40 @@ fn optimal_suspension_rows_are_blind_to_sensed_sc_motion() {
         }
     }
 }
+
+#[test]
+fn angular_crosstalk_convention_scales_torque_terms_by_mass_over_inertia() {
+    use dfacs_dynamics::plant::Plant;
+    let mut s = Scenario::nominal();
+    s.crosstalk.enabled = true;
+    let per_torque = Plant::new(&s, &s.geometry);
+    s.crosstalk.angular_convention =
+        dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration;
+    let per_acceleration = Plant::new(&s, &s.geometry);
+    let m = s.test_mass.mass_kg;
+    for (k, tm) in dfacs_geometry::TestMass::BOTH.iter().enumerate() {
+        for (axis, c, inertia) in [
+            (dfacs_geometry::TmAxis::Y, s.crosstalk.c_xy, None),
+            (
+                dfacs_geometry::TmAxis::Phi,
+                s.crosstalk.c_xphi_m_per_rad,
+                Some(2),
+            ),
+            (
+                dfacs_geometry::TmAxis::Theta,
+                s.crosstalk.c_xtheta_m_per_rad,
+                Some(0),
+            ),
+        ] {
+            let j = Command::suspension(*tm, axis).index();
+            assert_eq!(per_torque.crosstalk[(k, j)], c);
+            let expected = match inertia {
+                None => c,
+                Some(i) => c * m / s.test_mass.inertia_kg_m2[(i, i)],
+            };
+            assert!(
+                (per_acceleration.crosstalk[(k, j)] - expected).abs() <= 1e-15 * expected.abs()
+            );
+        }
+    }
+}

@@ -228,13 +228,29 @@ pub struct TmStiffnessFile {
     pub matrix_per_s2: Option<[[f64; 6]; 6]>,
 }
 
+/// How an angular cross-talk coefficient quoted in m/rad is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AngularCrosstalk {
+    /// A force along x of `C * N / (1 m)`: the torque's number, in newtons.
+    #[default]
+    ForcePerTorque,
+    /// An acceleration along x of `C` times the commanded angular
+    /// acceleration `N / I` (m s^-2 per rad s^-2 = m/rad): a force `m C N / I`.
+    AccelerationPerAngularAcceleration,
+}
+
 /// `[crosstalk]`: a commanded force or torque on axis j leaks into a force
-/// along x of `C_xj * F_j` (forces) or `C_xj * N_j / (1 m)` (torques).
+/// along x of `C_xj * F_j` (forces) or, for torques, as
+/// `angular_convention` says.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CrosstalkFile {
     /// Whether cross-talk is applied.
     pub enabled: bool,
+    /// Reading of the m/rad coefficients (default `force_per_torque`).
+    #[serde(default)]
+    pub angular_convention: AngularCrosstalk,
     /// From F_y.
     pub c_xy: f64,
     /// From F_z.

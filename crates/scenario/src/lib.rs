@@ -28,7 +28,7 @@ use std::path::Path;
 use dfacs_geometry::Geometry;
 use nalgebra::{Matrix3, Matrix6};
 
-pub use file::ScenarioFile;
+pub use file::{AngularCrosstalk, ScenarioFile};
 
 /// The embedded nominal scenario (`scenarios/nominal.toml`).
 pub const NOMINAL_TOML: &str = include_str!("../../../scenarios/nominal.toml");
@@ -273,6 +273,8 @@ pub struct Stiffness {
 pub struct Crosstalk {
     /// Whether the coupling is applied.
     pub enabled: bool,
+    /// Reading of the m/rad (torque) coefficients.
+    pub angular_convention: file::AngularCrosstalk,
     /// C_xy.
     pub c_xy: f64,
     /// C_xz.
@@ -283,6 +285,28 @@ pub struct Crosstalk {
     pub c_xeta_m_per_rad: f64,
     /// C_xphi, m/rad.
     pub c_xphi_m_per_rad: f64,
+}
+
+impl Crosstalk {
+    /// The x force (N) per unit command on `axis` (0..5 = x, y, z, theta,
+    /// eta, phi: N per N for forces, N per N m for torques) of a TM with
+    /// mass `mass_kg` and inertia `inertia_kg_m2` about that axis.
+    pub fn x_force_per_command(&self, axis: usize, mass_kg: f64, inertia_kg_m2: f64) -> f64 {
+        let angular = |c: f64| match self.angular_convention {
+            file::AngularCrosstalk::ForcePerTorque => c,
+            file::AngularCrosstalk::AccelerationPerAngularAcceleration => {
+                c * mass_kg / inertia_kg_m2
+            }
+        };
+        match axis {
+            1 => self.c_xy,
+            2 => self.c_xz,
+            3 => angular(self.c_xtheta_m_per_rad),
+            4 => angular(self.c_xeta_m_per_rad),
+            5 => angular(self.c_xphi_m_per_rad),
+            _ => 0.0,
+        }
+    }
 }
 
 /// Requirement curves.

@@ -469,6 +469,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     };
     let crosstalk = Crosstalk {
         enabled: ct.enabled,
+        angular_convention: ct.angular_convention,
         c_xy: coefficient("c_xy", ct.c_xy)?,
         c_xz: coefficient("c_xz", ct.c_xz)?,
         c_xtheta_m_per_rad: coefficient("c_xtheta_m_per_rad", ct.c_xtheta_m_per_rad)?,
