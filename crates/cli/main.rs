@@ -44,7 +44,7 @@ enum Command {
     Guidance(experiments::Args),
     /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
     ControlPerformance(experiments::Args),
-    /// E5: S/C jitter along Z and about Phi, nominal and degraded, against the requirement.
+    /// E5: TM1-to-S/C jitter along z1 and about phi1, nominal and degraded thrust noise, against the requirement.
     JitterRequirement(experiments::jitter_requirement::Args),
     /// E6: actuation cross-talk into the TM x axes from S/C jitter, per coefficient and scheme.
     Crosstalk(experiments::crosstalk::Args),
