@@ -169,6 +169,150 @@ pub struct ClosedLoop {
     pub state_groups: Vec<Option<LoopGroup>>,
     /// The scheme the controller uses.
     pub scheme: SchemeKind,
+    /// The same loop as a chain of sparse factors, for structured stepping
+    /// (`None` for a loop known only by its dense matrices).
+    pub structure: Option<LoopStructure>,
+}
+
+/// The closed loop as a chain of intermediate signals, the factors the
+/// dense `a, b, c, d` are products of.
+///
+/// Columns of every matrix index the extended vector
+/// `z = [x; w; s_1; ...; s_k]` (state, inputs, then every stage's signal in
+/// order); stage `j` reads only `x`, `w` and stages before it. Composing
+/// the chain ([`LoopStructure::compose`]) gives the dense matrices to
+/// rounding. The factors are sparse (sensor maps, per-loop SISO filters,
+/// per-group decoupling blocks, the ZOH plant), so stepping them costs far
+/// fewer operations than the dense product, whose state-feedback block
+/// has rank 15 but no zeros.
+#[derive(Clone, Debug)]
+pub struct LoopStructure {
+    /// Number of states.
+    pub n_states: usize,
+    /// Number of inputs.
+    pub n_inputs: usize,
+    /// Intermediate signals in evaluation order: name and coefficients
+    /// (rows x length of `z` up to the end of this stage, exclusive).
+    pub stages: Vec<(String, DMatrix<f64>)>,
+    /// Next state, `n_states x len(z)`.
+    pub next_state: DMatrix<f64>,
+    /// Every output of the loop, in [`ClosedLoop::outputs`] order, `n_outputs x len(z)`.
+    pub outputs: DMatrix<f64>,
+}
+
+impl LoopStructure {
+    /// Length of the extended vector `z`.
+    pub fn len_z(&self) -> usize {
+        self.n_states + self.n_inputs + self.stages.iter().map(|(_, m)| m.nrows()).sum::<usize>()
+    }
+
+    /// The dense `(a, b, c, d)` the chain stands for, by substituting every
+    /// stage into its consumers.
+    pub fn compose(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (nx, nw) = (self.n_states, self.n_inputs);
+        // Row i of `lin` is z_i as a function of [x; w].
+        let mut lin = DMatrix::<f64>::zeros(self.len_z(), nx + nw);
+        for i in 0..nx + nw {
+            lin[(i, i)] = 1.0;
+        }
+        let mut at = nx + nw;
+        for (_, m) in &self.stages {
+            let rows = m * lin.rows(0, m.ncols());
+            lin.rows_mut(at, m.nrows()).copy_from(&rows);
+            at += m.nrows();
+        }
+        let next = &self.next_state * &lin;
+        let out = &self.outputs * &lin;
+        (
+            next.columns(0, nx).into_owned(),
+            next.columns(nx, nw).into_owned(),
+            out.columns(0, nx).into_owned(),
+            out.columns(nx, nw).into_owned(),
+        )
+    }
+}
+
+/// Builds a [`LoopStructure`]: stages as sums of blocks placed at column
+/// offsets of `z`.
+struct Chain {
+    n_states: usize,
+    n_inputs: usize,
+    stages: Vec<(String, usize, Vec<(usize, DMatrix<f64>)>)>,
+    len: usize,
+}
+
+impl Chain {
+    fn new(n_states: usize, n_inputs: usize) -> Chain {
+        Chain {
+            n_states,
+            n_inputs,
+            stages: Vec::new(),
+            len: n_states + n_inputs,
+        }
+    }
+
+    /// Appends a stage of `rows` signals; returns its offset in `z`.
+    fn stage(&mut self, name: &str, rows: usize, blocks: Vec<(usize, DMatrix<f64>)>) -> usize {
+        let at = self.len;
+        for (off, m) in &blocks {
+            assert!(
+                m.nrows() == rows && off + m.ncols() <= at,
+                "stage `{name}` reads ahead"
+            );
+        }
+        self.stages.push((name.to_string(), rows, blocks));
+        self.len += rows;
+        at
+    }
+
+    fn place(rows: usize, cols: usize, blocks: &[(usize, DMatrix<f64>)]) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(rows, cols);
+        for (off, b) in blocks {
+            let mut v = m.view_mut((0, *off), (rows, b.ncols()));
+            v += b;
+        }
+        m
+    }
+
+    fn finish(
+        self,
+        next_state: Vec<(usize, DMatrix<f64>)>,
+        outputs: Vec<Vec<(usize, DMatrix<f64>)>>,
+    ) -> LoopStructure {
+        let mut width = self.n_states + self.n_inputs;
+        let stages = self
+            .stages
+            .into_iter()
+            .map(|(name, rows, blocks)| {
+                let m = Chain::place(rows, width, &blocks);
+                width += rows;
+                (name, m)
+            })
+            .collect();
+        let next_state = Chain::place(self.n_states, self.len, &next_state);
+        let mut out = DMatrix::zeros(outputs.len(), self.len);
+        for (i, blocks) in outputs.iter().enumerate() {
+            out.row_mut(i).copy_from(&Chain::place(1, self.len, blocks));
+        }
+        LoopStructure {
+            n_states: self.n_states,
+            n_inputs: self.n_inputs,
+            stages,
+            next_state,
+            outputs: out,
+        }
+    }
+}
+
+fn eye(n: usize) -> DMatrix<f64> {
+    DMatrix::identity(n, n)
+}
+
+/// Row `i` of the identity of size `n` scaled by `v` (a 1 x n block).
+fn unit_row(n: usize, i: usize, v: f64) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(1, n);
+    m[(0, i)] = v;
+    m
 }
 
 impl ClosedLoop {
@@ -400,7 +544,7 @@ impl ClosedLoop {
         }
         let actuated = commands.add(&Lin {
             x: DMatrix::zeros(N_COMMANDS, nx),
-            w: noise_to_commands,
+            w: noise_to_commands.clone(),
         });
         let injections = input(i_inj, N_COMMANDS);
         let stray = input(i_stray, N_STRAY);
@@ -492,7 +636,111 @@ impl ClosedLoop {
             }
         }
 
+        // The same loop as a chain of factors (see `LoopStructure`).
+        let structure = {
+            let w0 = nx;
+            let mut ch = Chain::new(nx, nw);
+            let o_y = ch.stage(
+                "sensors",
+                N_SENSORS,
+                vec![(0, cy_pos.clone()), (w0, y.w.clone())],
+            );
+            let o_e = ch.stage("ctrl", N_LOOPS, vec![(o_y, s_rows.clone())]);
+            let o_v = ch.stage(
+                "siso",
+                N_LOOPS,
+                vec![(o_c, cc_e.clone()), (o_e, dc_e.clone())],
+            );
+            let o_act = ch.stage("act", N_LOOPS, vec![(o_v, m_neg.clone())]);
+            let o_pert = ch.stage(
+                "perturbed",
+                N_LOOPS,
+                vec![(o_act, eye(N_LOOPS)), (w0 + i_loop, eye(N_LOOPS))],
+            );
+            let o_applied = if delay { o_u } else { o_pert };
+            let o_cmd = ch.stage("commands", N_COMMANDS, vec![(o_applied, a_act.clone())]);
+            let o_actuated = ch.stage(
+                "actuated",
+                N_COMMANDS,
+                vec![(o_cmd, eye(N_COMMANDS)), (w0, noise_to_commands.clone())],
+            );
+            let mut next = vec![
+                (
+                    0,
+                    vstack(&[&ad, &DMatrix::zeros(nx - N_PLANT_STATES, N_PLANT_STATES)]),
+                ),
+                (
+                    o_actuated,
+                    vstack(&[
+                        &bd_command,
+                        &DMatrix::zeros(nx - N_PLANT_STATES, N_COMMANDS),
+                    ]),
+                ),
+                (
+                    w0 + i_inj,
+                    vstack(&[&bd_ideal, &DMatrix::zeros(nx - N_PLANT_STATES, N_COMMANDS)]),
+                ),
+                (
+                    w0 + i_stray,
+                    vstack(&[&bd_stray, &DMatrix::zeros(nx - N_PLANT_STATES, N_STRAY)]),
+                ),
+            ];
+            let mut rows_c = DMatrix::zeros(nx, nc);
+            rows_c.rows_mut(o_c, nc).copy_from(&ac);
+            next.push((o_c, rows_c));
+            let mut rows_e = DMatrix::zeros(nx, N_LOOPS);
+            rows_e.rows_mut(o_c, nc).copy_from(&bc_e);
+            next.push((o_e, rows_e));
+            if delay {
+                let mut rows_d = DMatrix::zeros(nx, N_LOOPS);
+                rows_d.rows_mut(o_u, N_LOOPS).copy_from(&eye(N_LOOPS));
+                next.push((o_pert, rows_d));
+            }
+            let mut outs: Vec<Vec<(usize, DMatrix<f64>)>> = Vec::new();
+            for chn in SensorChannel::ALL {
+                outs.push(vec![(o_y, unit_row(N_SENSORS, chn.index(), 1.0))]);
+            }
+            for i in 0..N_LOOPS {
+                outs.push(vec![(o_e, unit_row(N_LOOPS, i, 1.0))]);
+            }
+            for cmd in Command::ALL {
+                outs.push(vec![(o_cmd, unit_row(N_COMMANDS, cmd.index(), 1.0))]);
+            }
+            for tm in TestMass::BOTH {
+                for axis in TmAxis::ALL {
+                    outs.push(vec![(0, unit_row(nx, tm_offset(tm) + axis.index(), 1.0))]);
+                }
+            }
+            for i in 0..3 {
+                outs.push(vec![(0, unit_row(nx, SC_ATTITUDE_OFFSET + i, 1.0))]);
+            }
+            for tm in TestMass::BOTH {
+                let k = tm.index();
+                let inv_m = 1.0 / m;
+                outs.push(vec![
+                    (o_actuated, plant.crosstalk.rows(k, 1) * inv_m),
+                    (0, plant.x_force_from_positions.rows(k, 1) * inv_m),
+                    (
+                        w0 + i_inj + Command::suspension(tm, TmAxis::X).index(),
+                        DMatrix::from_element(1, 1, inv_m),
+                    ),
+                    (w0 + i_stray + 3 * k, DMatrix::from_element(1, 1, 1.0)),
+                ]);
+            }
+            for tm in TestMass::BOTH {
+                outs.push(vec![(
+                    o_actuated,
+                    plant.crosstalk.rows(tm.index(), 1).into_owned(),
+                )]);
+            }
+            for i in 0..N_LOOPS {
+                outs.push(vec![(o_act, unit_row(N_LOOPS, i, 1.0))]);
+            }
+            ch.finish(next, outs)
+        };
+
         Ok(ClosedLoop {
+            structure: Some(structure),
             dt_s: dt,
             a,
             b,

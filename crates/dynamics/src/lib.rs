@@ -25,12 +25,14 @@ pub mod discrete;
 pub mod drive;
 pub mod margins;
 pub mod plant;
+pub mod program;
 pub mod stepping;
 
-pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LOOPS};
+pub use closed_loop::{eigenvalues, ClosedLoop, LoopGroup, LoopStructure, LOOPS};
 pub use drive::{generator, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
-pub use stepping::{InputSource, OutputSink, Recorder, Stepper};
+pub use program::Program;
+pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, Stepper};
 
 /// Errors of model assembly and analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

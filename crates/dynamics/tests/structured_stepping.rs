@@ -1,0 +1,198 @@
+//! The structured (compiled sparse-chain) stepper against the dense one:
+//! the factor chain composes to the dense matrices, the two engines agree
+//! to rounding over 10^4 noise-driven steps, and a batch of eight
+//! realisations is bit-for-bit eight single runs.
+
+use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, ScenarioDrive, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+const OUTPUTS: [&str; 8] = [
+    "x1_ifo",
+    "F_y1",
+    "N_z2",
+    "tm1_acc_x",
+    "sc_Theta",
+    "ctrl_F_X",
+    "act_N_Z",
+    "xtalk_F_x1",
+];
+
+/// Keeps every output matrix.
+#[derive(Default)]
+struct Keep(Vec<DMatrix<f64>>);
+
+impl OutputSink for Keep {
+    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) {
+        self.0.push(y.clone());
+    }
+}
+
+fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).amax() / b.amax().max(f64::MIN_POSITIVE)
+}
+
+#[test]
+fn factor_chain_composes_to_the_dense_matrices() {
+    let s = Scenario::nominal();
+    for kind in SchemeKind::ALL {
+        for delay in [false, true] {
+            let mut s = s.clone();
+            s.control.computation_delay_samples = u32::from(delay);
+            let cl = ClosedLoop::new(&s, kind).unwrap();
+            let (a, b, c, d) = cl.structure.as_ref().unwrap().compose();
+            for (name, x, y) in [
+                ("a", &a, &cl.a),
+                ("b", &b, &cl.b),
+                ("c", &c, &cl.c),
+                ("d", &d, &cl.d),
+            ] {
+                let e = rel(x, y);
+                assert!(e < 1e-13, "{kind} delay {delay}: {name} differs by {e:.2e}");
+                // Row by row too, so small rows are checked at their own scale.
+                for i in 0..y.nrows() {
+                    let (rx, ry) = (x.row(i).into_owned(), y.row(i).into_owned());
+                    if ry.amax() > 0.0 {
+                        let e = (&rx - &ry).amax() / ry.amax();
+                        assert!(e < 1e-12, "{kind} delay {delay}: {name} row {i}: {e:.2e}");
+                    } else {
+                        assert_eq!(rx.amax(), 0.0, "{kind}: {name} row {i} should be zero");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Relative state difference `|x_a - x_b| / |x_b|` per realisation, worst.
+fn state_difference(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (0..b.ncols())
+        .map(|j| (a.column(j) - b.column(j)).norm() / b.column(j).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The structured engine against the dense one over 10^4 noise-driven
+/// steps. The loop itself amplifies rounding (slow integrators, state
+/// components spanning many decades): two *dense* runs whose matrices
+/// differ only by the rounding of how they were multiplied out (the
+/// assembled `a, b, c, d` against the composed factor chain) drift apart
+/// to ~2e-11 of the state norm over 10^4 steps. The structured engine is
+/// held to ten times that floor, measured in the same run, and to 1e-9;
+/// at 10^3 steps, before the drift builds up, to 1e-12.
+#[test]
+fn structured_matches_dense_over_ten_thousand_noisy_steps() {
+    let s = Scenario::nominal();
+    for kind in [SchemeKind::Optimal, SchemeKind::Simple] {
+        let cl = ClosedLoop::new(&s, kind).unwrap();
+        let mut composed = cl.clone();
+        let (a, b, c, d) = cl.structure.as_ref().unwrap().compose();
+        (composed.a, composed.b, composed.c, composed.d) = (a, b, c, d);
+        let r = 2;
+        let mut structured = Stepper::new(&cl, &OUTPUTS, r).unwrap();
+        let mut dense = DenseStepper::new(&cl, &OUTPUTS, r).unwrap();
+        let mut dense_composed = DenseStepper::new(&composed, &OUTPUTS, r).unwrap();
+        let drive = || {
+            let mut d = ScenarioDrive::new(&cl, &s, 5, 0, r, true).unwrap();
+            d.add_sine(&cl, "inj_F_X", 1e-6, 0.01).unwrap();
+            d
+        };
+        let (mut drive_s, mut drive_d, mut drive_c) = (drive(), drive(), drive());
+        let (mut worst, mut floor) = (0.0_f64, 0.0_f64);
+        for block in 0..10 {
+            let (mut ys, mut yd) = (Keep::default(), Keep::default());
+            structured.run(1000, &mut drive_s, &mut ys).unwrap();
+            dense.run(1000, &mut drive_d, &mut yd).unwrap();
+            dense_composed
+                .run(1000, &mut drive_c, &mut Keep::default())
+                .unwrap();
+            let e = state_difference(structured.state(), dense.state());
+            if block == 0 {
+                assert!(e <= 1e-12, "{kind}: {e:.2e} after 1000 steps");
+            }
+            worst = worst.max(e);
+            floor = floor.max(state_difference(dense_composed.state(), dense.state()));
+            // Outputs agree at their own scale too (1e-7: the optimal
+            // suspension commands are small differences of large terms).
+            for (a, b) in ys.0.iter().zip(&yd.0) {
+                for i in 0..a.nrows() {
+                    let scale = b.row(i).amax();
+                    let e = (a.row(i) - b.row(i)).amax();
+                    assert!(
+                        e <= 1e-7 * scale,
+                        "{kind} {}: {e:.2e} of {scale:.2e}",
+                        OUTPUTS[i]
+                    );
+                }
+            }
+        }
+        println!(
+            "{kind}: structured vs dense {worst:.2e}, dense vs dense (composed matrices) {floor:.2e}"
+        );
+        assert!(
+            worst <= 1e-9 && worst <= 10.0 * floor.max(1e-13),
+            "{kind}: {worst:.2e} (floor {floor:.2e})"
+        );
+    }
+}
+
+#[test]
+fn batch_of_eight_with_noise_is_bit_for_bit_eight_single_runs() {
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    let (steps, batch) = (3000, 8);
+    let mut drive = ScenarioDrive::new(&cl, &s, 9, 0, batch, true).unwrap();
+    drive.add_sine(&cl, "guidance_H", 1e-7, 1e-3).unwrap();
+    let mut all = Keep::default();
+    let mut stepper = Stepper::new(&cl, &OUTPUTS, batch).unwrap();
+    // Two runs, so the carried-over state is exercised too.
+    stepper.run(steps / 2, &mut drive, &mut all).unwrap();
+    stepper
+        .run(steps - steps / 2, &mut drive, &mut all)
+        .unwrap();
+    for r in 0..batch {
+        let mut one = ScenarioDrive::new(&cl, &s, 9, r as u64, 1, true).unwrap();
+        one.add_sine(&cl, "guidance_H", 1e-7, 1e-3).unwrap();
+        let mut single = Keep::default();
+        Stepper::new(&cl, &OUTPUTS, 1)
+            .unwrap()
+            .run(steps, &mut one, &mut single)
+            .unwrap();
+        for (k, (a, b)) in all.0.iter().zip(&single.0).enumerate() {
+            for i in 0..OUTPUTS.len() {
+                assert_eq!(
+                    a[(i, r)].to_bits(),
+                    b[(i, 0)].to_bits(),
+                    "realisation {r}, step {k}, {}",
+                    OUTPUTS[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn declared_inputs_drop_the_rest() {
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    let input = cl.input("inj_F_y1").unwrap();
+    let other = cl.input("inj_F_X").unwrap();
+    let mut source = |step: u64, w: &mut DMatrix<f64>| {
+        w[(input, 0)] = 1e-9 * (0.01 * step as f64).sin();
+        w[(other, 0)] = 1.0;
+    };
+    let mut only = Stepper::with_inputs(&cl, &OUTPUTS, &["inj_F_y1"], 1).unwrap();
+    let mut ys = Keep::default();
+    only.run(500, &mut source, &mut ys).unwrap();
+    let mut clean = |step: u64, w: &mut DMatrix<f64>| {
+        w[(input, 0)] = 1e-9 * (0.01 * step as f64).sin();
+    };
+    let mut all = Stepper::new(&cl, &OUTPUTS, 1).unwrap();
+    let mut ya = Keep::default();
+    all.run(500, &mut clean, &mut ya).unwrap();
+    for (a, b) in ys.0.iter().zip(&ya.0) {
+        assert!(rel(a, b) < 1e-12);
+    }
+    let p = only.program().unwrap();
+    assert_eq!(p.active_inputs(), &[input]);
+}
