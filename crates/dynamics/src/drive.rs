@@ -2,6 +2,11 @@
 //! generator (one pinned stream per seed, realisation and channel), plus
 //! sine injections. Generators run beside the loop, a block of samples at a
 //! time; realisation `first + r` fills column `r`.
+//!
+//! A block is generated channel by channel: each realisation's stream draws
+//! its white samples, then the channel's filter runs over all realisations
+//! at once ([`CornerNoise::filter_lanes`], realisations contiguous), which
+//! is bit-for-bit each realisation's own [`CornerNoise::fill`].
 
 use dfacs_noise::{stream_rng, CornerNoise, StreamRng};
 use dfacs_scenario::Scenario;
@@ -9,7 +14,9 @@ use nalgebra::DMatrix;
 
 use crate::{ClosedLoop, DynamicsError, InputSource};
 
-const BLOCK: usize = 4096;
+/// Steps per generated block (small, so a block of every channel and
+/// realisation stays in cache).
+const BLOCK: usize = 64;
 
 /// The generator of one scenario noise channel at `fs_hz`, flattened below
 /// `f_low_hz`; `None` for a channel switched off (zero floor).
@@ -47,10 +54,45 @@ pub struct Sine {
 
 struct Channel {
     input: usize,
-    /// One generator and stream per realisation.
-    generators: Vec<(CornerNoise, StreamRng)>,
-    /// `BLOCK` samples per realisation, realisation-major.
+    /// The channel's source (its filter; the per-realisation states are
+    /// in `states`).
+    template: CornerNoise,
+    /// One stream per realisation.
+    rngs: Vec<StreamRng>,
+    /// Filter states, `order x R`, realisations contiguous (`None` until
+    /// the first block draws them from the stationary distribution).
+    states: Option<Vec<f64>>,
+    /// `BLOCK x R` samples, realisations contiguous.
     buffer: Vec<f64>,
+}
+
+impl Channel {
+    /// Generates the next block: each stream draws its white samples (after
+    /// its stationary start, the first time), then one filter pass over
+    /// every realisation.
+    fn generate(&mut self) {
+        let r = self.rngs.len();
+        let states = self.states.get_or_insert_with(|| {
+            let order = self.template.state().len();
+            let mut st = vec![0.0; order * r];
+            for (j, rng) in self.rngs.iter_mut().enumerate() {
+                let mut one = self.template.clone();
+                one.start_stationary(rng);
+                for (i, &v) in one.state().iter().enumerate() {
+                    st[i * r + j] = v;
+                }
+            }
+            st
+        });
+        let mut white = [0.0; BLOCK];
+        for (j, rng) in self.rngs.iter_mut().enumerate() {
+            rng.fill_normal(&mut white);
+            for (k, &v) in white.iter().enumerate() {
+                self.buffer[k * r + j] = v;
+            }
+        }
+        self.template.filter_lanes(states, r, &mut self.buffer);
+    }
 }
 
 /// The input source of a run: scenario noise and sine injections.
@@ -80,17 +122,14 @@ impl ScenarioDrive {
             let Some(template) = generator(&ch, fs, f_low)? else {
                 continue;
             };
-            let generators = (0..realizations as u64)
-                .map(|r| {
-                    (
-                        template.clone(),
-                        stream_rng(seed, first_realization + r, &ch.name),
-                    )
-                })
+            let rngs = (0..realizations as u64)
+                .map(|r| stream_rng(seed, first_realization + r, &ch.name))
                 .collect();
             channels.push(Channel {
                 input: cl.input(&format!("noise_{}", ch.name))?,
-                generators,
+                template,
+                rngs,
+                states: None,
                 buffer: vec![0.0; BLOCK * realizations],
             });
         }
@@ -135,25 +174,66 @@ impl ScenarioDrive {
     }
 }
 
+impl ScenarioDrive {
+    /// Generates the next block of every channel when `step` starts one.
+    fn advance(&mut self, step: u64) -> usize {
+        let k = step as usize % BLOCK;
+        if k == 0 {
+            self.channels.iter_mut().for_each(Channel::generate);
+        }
+        k
+    }
+
+    fn sine_value(&self, s: &Sine, step: u64) -> f64 {
+        let t = step as f64 * self.dt_s;
+        s.amplitude * (std::f64::consts::TAU * s.freq_hz * t + s.phase_rad).sin()
+    }
+}
+
 impl InputSource for ScenarioDrive {
     fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
-        let k = step as usize % BLOCK;
-        for ch in &mut self.channels {
-            if k == 0 {
-                for (r, (gen, rng)) in ch.generators.iter_mut().enumerate() {
-                    gen.fill(rng, &mut ch.buffer[r * BLOCK..(r + 1) * BLOCK]);
-                }
-            }
-            for r in 0..self.realizations {
-                w[(ch.input, r)] = ch.buffer[r * BLOCK + k];
+        let k = self.advance(step);
+        let r = self.realizations;
+        for ch in &self.channels {
+            for j in 0..r {
+                w[(ch.input, j)] = ch.buffer[k * r + j];
             }
         }
-        let t = step as f64 * self.dt_s;
         for s in &self.sines {
-            let v = s.amplitude * (std::f64::consts::TAU * s.freq_hz * t + s.phase_rad).sin();
-            for r in 0..self.realizations {
-                w[(s.input, r)] += v;
+            let v = self.sine_value(s, step);
+            for j in 0..r {
+                w[(s.input, j)] += v;
             }
         }
+    }
+
+    fn active_inputs(&self) -> Option<Vec<usize>> {
+        let mut v: Vec<usize> = self
+            .channels
+            .iter()
+            .map(|c| c.input)
+            .chain(self.sines.iter().map(|s| s.input))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        Some(v)
+    }
+
+    fn fill_rows(&mut self, step: u64, inputs: &[usize], w: &mut [f64]) -> bool {
+        let k = self.advance(step);
+        let r = self.realizations;
+        w.fill(0.0);
+        for ch in &self.channels {
+            if let Ok(slot) = inputs.binary_search(&ch.input) {
+                w[slot * r..(slot + 1) * r].copy_from_slice(&ch.buffer[k * r..(k + 1) * r]);
+            }
+        }
+        for s in &self.sines {
+            if let Ok(slot) = inputs.binary_search(&s.input) {
+                let v = self.sine_value(s, step);
+                w[slot * r..(slot + 1) * r].iter_mut().for_each(|x| *x += v);
+            }
+        }
+        true
     }
 }

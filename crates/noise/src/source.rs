@@ -235,6 +235,38 @@ impl Kernel {
         }
     }
 
+    /// [`Kernel::step`] for `lanes` independent filters side by side:
+    /// `x` is `order x lanes` and `buf` `steps x lanes`, lanes contiguous,
+    /// filtered in place. Each lane runs exactly the arithmetic of `step`.
+    fn run_lanes(&self, x: &mut [f64], lanes: usize, buf: &mut [f64]) {
+        match self {
+            Kernel::White { d } => buf.iter_mut().for_each(|v| *v *= d),
+            Kernel::Cascade { p, c, g } => {
+                for row in buf.chunks_exact_mut(lanes) {
+                    for ((xi, &pi), &ci) in x.chunks_exact_mut(lanes).zip(p).zip(c) {
+                        for (s, xr) in row.iter_mut().zip(xi.iter_mut()) {
+                            let out = *s + ci * *xr;
+                            *xr = pi * *xr + *s;
+                            *s = out;
+                        }
+                    }
+                    row.iter_mut().for_each(|s| *s *= g);
+                }
+            }
+            Kernel::DoublePole { p, c1, c2, d } => {
+                let (x1, x2) = x.split_at_mut(lanes);
+                for row in buf.chunks_exact_mut(lanes) {
+                    for ((v, a), b) in row.iter_mut().zip(x1.iter_mut()).zip(x2.iter_mut()) {
+                        let w = *v;
+                        *v = c1 * *a + c2 * *b + d * w;
+                        *b = p * *b + *a;
+                        *a = p * *a + w;
+                    }
+                }
+            }
+        }
+    }
+
     /// Replace each input sample `w` in `buf` by the filter output.
     #[inline]
     fn run(&self, x: &mut [f64], buf: &mut [f64]) {
@@ -557,6 +589,30 @@ impl CornerNoise {
             self.start_stationary(rng);
         }
         self.kernel.generate(&mut self.state, rng, out);
+    }
+
+    /// Filter `white` (`steps x lanes`, lanes contiguous: sample `k` of
+    /// lane `l` at `k * lanes + l`) in place through `lanes` independent
+    /// copies of this source's filter, whose states are `states`
+    /// (`order x lanes`, lanes contiguous; see [`CornerNoise::state`]).
+    /// Each lane's output is bit-for-bit what [`CornerNoise::filter_in_place`]
+    /// gives a source in that state: the same operations in the same order,
+    /// only interleaved with the other lanes.
+    ///
+    /// # Panics
+    /// If the lengths are not multiples of `lanes` or `states` is not
+    /// `order * lanes` long.
+    pub fn filter_lanes(&self, states: &mut [f64], lanes: usize, white: &mut [f64]) {
+        assert!(
+            lanes > 0 && white.len() % lanes == 0,
+            "white is steps x lanes"
+        );
+        assert_eq!(
+            states.len(),
+            self.state.len() * lanes,
+            "states is order x lanes"
+        );
+        self.kernel.run_lanes(states, lanes, white);
     }
 
     /// Filter a caller-supplied block of unit-variance white samples in place
