@@ -4,14 +4,24 @@
 //! nominal optimal closed loop (n = 60 states, m = 80 inputs, p = 12
 //! selected outputs):
 //!
-//! * `stepper/R`: [`Stepper::run`] (two `gemm`s for the state, two for
-//!   the outputs, all R realisations at once);
+//! * `dense_stepper/R`: [`DenseStepper::run`] (two `gemm`s for the state,
+//!   two for the outputs, all R realisations at once; this was `stepper/R`
+//!   before the structured engine);
 //! * `gemv_baseline/R`: the same arithmetic as four `gemv`s per
 //!   realisation, on the same matrices, with the same inputs and sink;
-//! * `stepper_noise/R`: the stepper fed by [`ScenarioDrive`]: all 44
-//!   scenario noise channels generated per realisation (degraded thrust).
+//! * `dense_stepper_noise/R`: the dense stepper fed by [`ScenarioDrive`]:
+//!   all 44 scenario noise channels generated per realisation (degraded
+//!   thrust; this was `stepper_noise/R`);
+//! * `stepper/R`: the structured [`Stepper`] (compiled sparse factor
+//!   chain, realisations in lanes) with the four driven inputs declared;
+//! * `stepper_all_inputs/R`: the same with all 80 inputs stepped (a
+//!   source that does not declare its inputs);
+//! * `stepper_noise/R`: the structured stepper fed by [`ScenarioDrive`]
+//!   (which declares its 44 noise inputs), noise generation included;
+//! * `noise_only/R`: the [`ScenarioDrive`] alone filling the 44 inputs
+//!   (what `stepper_noise` spends on noise).
 //!
-//! Both run the dense equivalent of
+//! All run the dense equivalent of
 //! `2 n (n + m) + 2 p (n + m)` flops per realisation-step (printed at
 //! start): GFLOP/s = that count / (ns per element).
 //!
@@ -26,7 +36,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, DenseStepper, InputSource, OutputSink, ScenarioDrive, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -171,10 +181,58 @@ fn step(c: &mut Criterion) {
     for r in REALIZATIONS {
         g.throughput(Throughput::Elements(r as u64 * STEPS));
 
-        let mut stepper = Stepper::new(&cl, &OUTPUTS, r).expect("outputs exist");
+        let mut dense = DenseStepper::new(&cl, &OUTPUTS, r).expect("outputs exist");
+        let mut source = drive(&cl);
+        let mut sink = SumSink::default();
+        g.bench_with_input(BenchmarkId::new("dense_stepper", r), &r, |bch, _| {
+            bch.iter(|| {
+                dense
+                    .run(STEPS, &mut source, &mut sink)
+                    .expect("bounded inputs stay finite");
+                black_box(sink.0)
+            })
+        });
+
+        let mut dense = DenseStepper::new(&cl, &OUTPUTS, r).expect("outputs exist");
+        let mut noise = ScenarioDrive::new(&cl, &scenario, 1, 0, r, true)
+            .expect("the nominal noise channels are valid");
+        let mut sink = SumSink::default();
+        g.bench_with_input(BenchmarkId::new("dense_stepper_noise", r), &r, |bch, _| {
+            bch.iter(|| {
+                dense
+                    .run(STEPS, &mut noise, &mut sink)
+                    .expect("stationary noise stays finite");
+                black_box(sink.0)
+            })
+        });
+
+        let driven: Vec<&str> = DRIVES.iter().map(|d| d.0).collect();
+        let mut stepper = Stepper::with_inputs(&cl, &OUTPUTS, &driven, r).expect("outputs exist");
         let mut source = drive(&cl);
         let mut sink = SumSink::default();
         g.bench_with_input(BenchmarkId::new("stepper", r), &r, |bch, _| {
+            bch.iter(|| {
+                stepper
+                    .run(STEPS, &mut source, &mut sink)
+                    .expect("bounded inputs stay finite");
+                black_box(sink.0)
+            })
+        });
+        if let Some(p) = stepper.program() {
+            if r == 1 {
+                eprintln!(
+                    "stepper: {} slots, {} signal rows, {} terms (multiply-adds) per realisation-step",
+                    p.n_slots(),
+                    p.n_signal_rows(),
+                    p.n_terms()
+                );
+            }
+        }
+
+        let mut stepper = Stepper::new(&cl, &OUTPUTS, r).expect("outputs exist");
+        let mut source = drive(&cl);
+        let mut sink = SumSink::default();
+        g.bench_with_input(BenchmarkId::new("stepper_all_inputs", r), &r, |bch, _| {
             bch.iter(|| {
                 stepper
                     .run(STEPS, &mut source, &mut sink)
@@ -193,6 +251,33 @@ fn step(c: &mut Criterion) {
                     .run(STEPS, &mut noise, &mut sink)
                     .expect("stationary noise stays finite");
                 black_box(sink.0)
+            })
+        });
+        if let Some(p) = stepper.program() {
+            if r == 1 {
+                eprintln!(
+                    "stepper_noise: {} active inputs, {} slots, {} terms per realisation-step",
+                    p.active_inputs().len(),
+                    p.n_slots(),
+                    p.n_terms()
+                );
+            }
+        }
+
+        let mut noise = ScenarioDrive::new(&cl, &scenario, 1, 0, r, true)
+            .expect("the nominal noise channels are valid");
+        let inputs = noise
+            .active_inputs()
+            .expect("the drive declares its inputs");
+        let mut rows = vec![0.0; inputs.len() * r];
+        let mut step = 0u64;
+        g.bench_with_input(BenchmarkId::new("noise_only", r), &r, |bch, _| {
+            bch.iter(|| {
+                for _ in 0..STEPS {
+                    noise.fill_rows(step, &inputs, &mut rows);
+                    step += 1;
+                }
+                black_box(rows[0])
             })
         });
 
