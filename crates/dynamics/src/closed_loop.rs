@@ -232,12 +232,15 @@ impl LoopStructure {
     }
 }
 
+/// A sum of blocks, each placed at a column offset of `z`.
+type Placed = Vec<(usize, DMatrix<f64>)>;
+
 /// Builds a [`LoopStructure`]: stages as sums of blocks placed at column
 /// offsets of `z`.
 struct Chain {
     n_states: usize,
     n_inputs: usize,
-    stages: Vec<(String, usize, Vec<(usize, DMatrix<f64>)>)>,
+    stages: Vec<(String, usize, Placed)>,
     len: usize,
 }
 
@@ -252,7 +255,7 @@ impl Chain {
     }
 
     /// Appends a stage of `rows` signals; returns its offset in `z`.
-    fn stage(&mut self, name: &str, rows: usize, blocks: Vec<(usize, DMatrix<f64>)>) -> usize {
+    fn stage(&mut self, name: &str, rows: usize, blocks: Placed) -> usize {
         let at = self.len;
         for (off, m) in &blocks {
             assert!(
@@ -274,11 +277,7 @@ impl Chain {
         m
     }
 
-    fn finish(
-        self,
-        next_state: Vec<(usize, DMatrix<f64>)>,
-        outputs: Vec<Vec<(usize, DMatrix<f64>)>>,
-    ) -> LoopStructure {
+    fn finish(self, next_state: Placed, outputs: Vec<Placed>) -> LoopStructure {
         let mut width = self.n_states + self.n_inputs;
         let stages = self
             .stages
@@ -696,7 +695,7 @@ impl ClosedLoop {
                 rows_d.rows_mut(o_u, N_LOOPS).copy_from(&eye(N_LOOPS));
                 next.push((o_pert, rows_d));
             }
-            let mut outs: Vec<Vec<(usize, DMatrix<f64>)>> = Vec::new();
+            let mut outs: Vec<Placed> = Vec::new();
             for chn in SensorChannel::ALL {
                 outs.push(vec![(o_y, unit_row(N_SENSORS, chn.index(), 1.0))]);
             }

@@ -288,27 +288,38 @@ impl Program {
         }
     }
 
-    /// `sum_k coef_k v[src_k]`, in term order, lane by lane.
+    /// `sum_k coef_k v[src_k]` lane by lane, as four partial sums (term
+    /// `k` into sum `k mod 4`, each in term order) combined as
+    /// `(s0 + s1) + (s2 + s3)`: four independent addition chains, so even
+    /// one lane is not bound by the addition latency. The order is fixed
+    /// by the program alone, never by `L`.
     #[inline(always)]
     fn dot<const L: usize>(&self, row: &Row, v: &[[f64; L]]) -> [f64; L] {
         let (start, end) = (row.start as usize, row.end as usize);
-        let mut acc = [0.0; L];
-        if start == end {
-            return acc;
-        }
         let src = &self.src[start..end];
         let coef = &self.coef[start..end];
-        let (c0, s0) = (coef[0], &v[src[0] as usize]);
-        for l in 0..L {
-            acc[l] = c0 * s0[l];
-        }
-        for (&s, &c) in src[1..].iter().zip(&coef[1..]) {
-            let x = &v[s as usize];
-            for l in 0..L {
-                acc[l] += c * x[l];
+        let mut acc = [[0.0; L]; 4];
+        let mut quads = src.chunks_exact(4).zip(coef.chunks_exact(4));
+        for (s4, c4) in &mut quads {
+            for j in 0..4 {
+                let (c, x) = (c4[j], &v[s4[j] as usize]);
+                for l in 0..L {
+                    acc[j][l] += c * x[l];
+                }
             }
         }
-        acc
+        let tail = src.len() - src.len() % 4;
+        for (j, (&s, &c)) in src[tail..].iter().zip(&coef[tail..]).enumerate() {
+            let x = &v[s as usize];
+            for l in 0..L {
+                acc[j][l] += c * x[l];
+            }
+        }
+        let mut out = [0.0; L];
+        for l in 0..L {
+            out[l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
+        }
+        out
     }
 }
 

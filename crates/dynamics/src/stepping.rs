@@ -157,7 +157,9 @@ impl<const L: usize> Blocks<L> {
             let lanes = L.min(r - b * L);
             for k in 0..na {
                 let src = &w_rows[k * r + b * L..k * r + b * L + lanes];
-                v[nx + k][..lanes].copy_from_slice(src);
+                for (d, &x) in v[nx + k].iter_mut().zip(src) {
+                    *d = x;
+                }
             }
             p.eval(v, &mut self.y, &mut self.next);
             v[..nx].copy_from_slice(&self.next);

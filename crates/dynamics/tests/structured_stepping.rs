@@ -115,14 +115,10 @@ fn structured_matches_dense_over_ten_thousand_noisy_steps() {
             // Outputs agree at their own scale too (1e-7: the optimal
             // suspension commands are small differences of large terms).
             for (a, b) in ys.0.iter().zip(&yd.0) {
-                for i in 0..a.nrows() {
+                for (i, name) in OUTPUTS.iter().enumerate() {
                     let scale = b.row(i).amax();
                     let e = (a.row(i) - b.row(i)).amax();
-                    assert!(
-                        e <= 1e-7 * scale,
-                        "{kind} {}: {e:.2e} of {scale:.2e}",
-                        OUTPUTS[i]
-                    );
+                    assert!(e <= 1e-7 * scale, "{kind} {name}: {e:.2e} of {scale:.2e}");
                 }
             }
         }
@@ -159,12 +155,11 @@ fn batch_of_eight_with_noise_is_bit_for_bit_eight_single_runs() {
             .run(steps, &mut one, &mut single)
             .unwrap();
         for (k, (a, b)) in all.0.iter().zip(&single.0).enumerate() {
-            for i in 0..OUTPUTS.len() {
+            for (i, name) in OUTPUTS.iter().enumerate() {
                 assert_eq!(
                     a[(i, r)].to_bits(),
                     b[(i, 0)].to_bits(),
-                    "realisation {r}, step {k}, {}",
-                    OUTPUTS[i]
+                    "realisation {r}, step {k}, {name}"
                 );
             }
         }

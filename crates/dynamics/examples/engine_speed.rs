@@ -1,0 +1,68 @@
+//! Times the structured stepper alone (inputs left as they are, no sink
+//! work), ns per realisation-step, for a few realisation counts.
+use std::time::Instant;
+
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+struct Quiet(Vec<usize>);
+impl InputSource for Quiet {
+    fn fill(&mut self, _: u64, _: &mut DMatrix<f64>) {}
+    fn active_inputs(&self) -> Option<Vec<usize>> {
+        Some(self.0.clone())
+    }
+    fn fill_rows(&mut self, _: u64, _: &[usize], _: &mut [f64]) -> bool {
+        true
+    }
+}
+struct Nothing;
+impl OutputSink for Nothing {
+    fn accept(&mut self, _: u64, y: &DMatrix<f64>) {
+        std::hint::black_box(y);
+    }
+}
+
+fn main() {
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    let outputs = [
+        "x1_ifo",
+        "x2_ifo",
+        "eta1_ifo",
+        "phi1_ifo",
+        "F_y1",
+        "F_z1",
+        "F_y2",
+        "F_z2",
+        "tm1_acc_x",
+        "tm2_acc_x",
+        "sc_Theta",
+        "sc_Phi",
+    ];
+    let noise = ScenarioDrive::new(&cl, &s, 1, 0, 1, true).unwrap();
+    let active = noise.active_inputs().unwrap();
+    for r in [1usize, 8, 32, 128] {
+        let mut st = Stepper::new(&cl, &outputs, r).unwrap();
+        let steps = 200_000 / r as u64 + 1000;
+        let mut best = f64::MAX;
+        for _ in 0..5 {
+            let t = Instant::now();
+            st.run(steps, &mut Quiet(active.clone()), &mut Nothing)
+                .unwrap();
+            best = best.min(t.elapsed().as_secs_f64() * 1e9 / (steps as f64 * r as f64));
+        }
+        let mut drive = ScenarioDrive::new(&cl, &s, 1, 0, r, true).unwrap();
+        let mut rows = vec![0.0; active.len() * r];
+        let mut nbest = f64::MAX;
+        for k in 0..5 {
+            let t = Instant::now();
+            for i in 0..steps {
+                drive.fill_rows(k * steps + i, &active, &mut rows);
+            }
+            nbest = nbest.min(t.elapsed().as_secs_f64() * 1e9 / (steps as f64 * r as f64));
+        }
+        println!("R = {r}: engine {best:.1} ns, noise {nbest:.1} ns per realisation-step");
+    }
+}
