@@ -52,26 +52,51 @@ pub struct Sine {
     pub phase_rad: f64,
 }
 
+/// Below this many realisations a channel filters each realisation on
+/// its own (the scalar kernels keep the filter state in registers); from
+/// it up, all realisations at once in vector lanes. Both give the same bits.
+const LANES_FROM: usize = 4;
+
 struct Channel {
     input: usize,
     /// The channel's source (its filter; the per-realisation states are
-    /// in `states`).
+    /// in `states` or `singles`).
     template: CornerNoise,
     /// One stream per realisation.
     rngs: Vec<StreamRng>,
     /// Filter states, `order x R`, realisations contiguous (`None` until
     /// the first block draws them from the stationary distribution).
     states: Option<Vec<f64>>,
+    /// Below [`LANES_FROM`] realisations: one started source each.
+    singles: Vec<CornerNoise>,
     /// `BLOCK x R` samples, realisations contiguous.
     buffer: Vec<f64>,
 }
 
 impl Channel {
     /// Generates the next block: each stream draws its white samples (after
-    /// its stationary start, the first time), then one filter pass over
-    /// every realisation.
+    /// its stationary start, the first time), then the filter runs over
+    /// them, one realisation at a time or all at once.
     fn generate(&mut self) {
         let r = self.rngs.len();
+        let mut white = [0.0; BLOCK];
+        if r < LANES_FROM {
+            if self.singles.is_empty() {
+                for rng in &mut self.rngs {
+                    let mut one = self.template.clone();
+                    one.start_stationary(rng);
+                    self.singles.push(one);
+                }
+            }
+            for (j, (rng, one)) in self.rngs.iter_mut().zip(&mut self.singles).enumerate() {
+                rng.fill_normal(&mut white);
+                one.filter_in_place(&mut white);
+                for (k, &v) in white.iter().enumerate() {
+                    self.buffer[k * r + j] = v;
+                }
+            }
+            return;
+        }
         let states = self.states.get_or_insert_with(|| {
             let order = self.template.state().len();
             let mut st = vec![0.0; order * r];
@@ -84,7 +109,6 @@ impl Channel {
             }
             st
         });
-        let mut white = [0.0; BLOCK];
         for (j, rng) in self.rngs.iter_mut().enumerate() {
             rng.fill_normal(&mut white);
             for (k, &v) in white.iter().enumerate() {
@@ -98,6 +122,8 @@ impl Channel {
 /// The input source of a run: scenario noise and sine injections.
 pub struct ScenarioDrive {
     channels: Vec<Channel>,
+    /// The `inputs` of the last `fill_rows` and each channel's slot in it.
+    slots: (Vec<usize>, Vec<Option<usize>>),
     sines: Vec<Sine>,
     dt_s: f64,
     realizations: usize,
@@ -130,11 +156,13 @@ impl ScenarioDrive {
                 template,
                 rngs,
                 states: None,
+                singles: Vec::new(),
                 buffer: vec![0.0; BLOCK * realizations],
             });
         }
         Ok(Self {
             channels,
+            slots: (Vec::new(), Vec::new()),
             sines: Vec::new(),
             dt_s: scenario.simulation.dt_s,
             realizations,
@@ -145,6 +173,7 @@ impl ScenarioDrive {
     pub fn noiseless(cl: &ClosedLoop, realizations: usize) -> Self {
         Self {
             channels: Vec::new(),
+            slots: (Vec::new(), Vec::new()),
             sines: Vec::new(),
             dt_s: cl.dt_s,
             realizations,
@@ -222,14 +251,28 @@ impl InputSource for ScenarioDrive {
     fn fill_rows(&mut self, step: u64, inputs: &[usize], w: &mut [f64]) -> bool {
         let k = self.advance(step);
         let r = self.realizations;
+        if self.slots.0 != inputs {
+            let slots = self
+                .channels
+                .iter()
+                .map(|ch| inputs.iter().position(|&i| i == ch.input))
+                .collect();
+            self.slots = (inputs.to_vec(), slots);
+        }
         w.fill(0.0);
-        for ch in &self.channels {
-            if let Ok(slot) = inputs.binary_search(&ch.input) {
-                w[slot * r..(slot + 1) * r].copy_from_slice(&ch.buffer[k * r..(k + 1) * r]);
+        for (ch, slot) in self.channels.iter().zip(&self.slots.1) {
+            if let Some(slot) = *slot {
+                let (dst, src) = (
+                    &mut w[slot * r..(slot + 1) * r],
+                    &ch.buffer[k * r..(k + 1) * r],
+                );
+                for (d, &x) in dst.iter_mut().zip(src) {
+                    *d = x;
+                }
             }
         }
         for s in &self.sines {
-            if let Ok(slot) = inputs.binary_search(&s.input) {
+            if let Some(slot) = inputs.iter().position(|&i| i == s.input) {
                 let v = self.sine_value(s, step);
                 w[slot * r..(slot + 1) * r].iter_mut().for_each(|x| *x += v);
             }

@@ -235,9 +235,25 @@ impl Kernel {
         }
     }
 
+    /// [`Kernel::run_lanes`] compiled for AVX-512F: wider vectors, the
+    /// same IEEE multiplications and additions (no FMA), the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn run_lanes_avx512(&self, x: &mut [f64], lanes: usize, buf: &mut [f64]) {
+        self.run_lanes(x, lanes, buf);
+    }
+
+    /// [`Kernel::run_lanes`] compiled for AVX (no FMA), the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn run_lanes_avx(&self, x: &mut [f64], lanes: usize, buf: &mut [f64]) {
+        self.run_lanes(x, lanes, buf);
+    }
+
     /// [`Kernel::step`] for `lanes` independent filters side by side:
     /// `x` is `order x lanes` and `buf` `steps x lanes`, lanes contiguous,
     /// filtered in place. Each lane runs exactly the arithmetic of `step`.
+    #[inline(always)]
     fn run_lanes(&self, x: &mut [f64], lanes: usize, buf: &mut [f64]) {
         match self {
             Kernel::White { d } => buf.iter_mut().for_each(|v| *v *= d),
@@ -612,6 +628,19 @@ impl CornerNoise {
             self.state.len() * lanes,
             "states is order x lanes"
         );
+        #[cfg(target_arch = "x86_64")]
+        if lanes >= 4 {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                unsafe { self.kernel.run_lanes_avx512(states, lanes, white) };
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU supports AVX (checked just above).
+                unsafe { self.kernel.run_lanes_avx(states, lanes, white) };
+                return;
+            }
+        }
         self.kernel.run_lanes(states, lanes, white);
     }
 

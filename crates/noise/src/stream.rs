@@ -126,7 +126,7 @@ pub fn stream_rng(seed: u64, realization: u64, name: &str) -> StreamRng {
 /// Number of ziggurat layers.
 const LAYERS: usize = 256;
 /// Start of the tail (right edge of the base layer) for 256 layers.
-const ZIG_R: f64 = 3.654_152_885_361_008_8;
+const ZIG_R: f64 = 3.654_152_885_361_009;
 /// Area of every layer (base layer including the tail), for 256 layers.
 const ZIG_V: f64 = 0.004_928_673_233_99;
 
@@ -175,34 +175,85 @@ fn open_unit(bits: u64) -> f64 {
 }
 
 /// One sample from the ziggurat: layer from the low 8 bits, abscissa from
-/// the top 53; outside the fast path, the tail (Marsaglia 1964) or the
+/// the top 52; outside the fast path, the tail (Marsaglia 1964) or the
 /// wedge test, each drawing further words from `next`.
 #[inline(always)]
 fn ziggurat_sample(z: &Ziggurat, mut next: impl FnMut() -> u64) -> f64 {
     loop {
         let bits = next();
-        let i = (bits & 0xff) as usize;
-        let x = signed_unit(bits) * z.x[i];
-        if x.abs() < z.x[i + 1] {
-            return x;
-        }
-        if i == 0 {
-            // Tail beyond r: exponential proposals accepted with
-            // probability exp(-t^2 / 2), the normal tail conditioned on |x| > r.
-            loop {
-                let t = -open_unit(next()).ln() / ZIG_R;
-                let y = -open_unit(next()).ln();
-                if 2.0 * y >= t * t {
-                    return if x > 0.0 { ZIG_R + t } else { -(ZIG_R + t) };
-                }
-            }
-        }
-        // Wedge: accept under the density between the layer's heights.
-        let u = open_unit(next());
-        if z.f[i] + u * (z.f[i + 1] - z.f[i]) < density(x) {
+        if let Some(x) = ziggurat_word(z, bits, &mut next) {
             return x;
         }
     }
+}
+
+/// The ziggurat's verdict on one word `bits`: the fast path, else the
+/// tail or the wedge test (drawing further words from `next`); `None` if
+/// the wedge test rejects and the sampler must start again.
+#[inline(always)]
+fn ziggurat_word(z: &Ziggurat, bits: u64, next: &mut impl FnMut() -> u64) -> Option<f64> {
+    let i = (bits & 0xff) as usize;
+    let x = signed_unit(bits) * z.x[i];
+    if x.abs() < z.x[i + 1] {
+        return Some(x);
+    }
+    if i == 0 {
+        // Tail beyond r: exponential proposals accepted with
+        // probability exp(-t^2 / 2), the normal tail conditioned on |x| > r.
+        loop {
+            let t = -open_unit(next()).ln() / ZIG_R;
+            let y = -open_unit(next()).ln();
+            if 2.0 * y >= t * t {
+                return Some(if x > 0.0 { ZIG_R + t } else { -(ZIG_R + t) });
+            }
+        }
+    }
+    // Wedge: accept under the density between the layer's heights.
+    let u = open_unit(next());
+    if z.f[i] + u * (z.f[i + 1] - z.f[i]) < density(x) {
+        Some(x)
+    } else {
+        None
+    }
+}
+
+/// Words per block of [`StreamRng::fill_normal`].
+const WORDS: usize = 64;
+
+/// The next `n <= WORDS` words after `state` and their fast-path
+/// candidates: `x[j]` is word `j`'s abscissa, `ok[j]` whether the fast
+/// path accepts it.
+#[inline(always)]
+fn candidates(
+    z: &Ziggurat,
+    (state, gamma, n): (u64, u64, usize),
+    words: &mut [u64; WORDS],
+    x: &mut [f64; WORDS],
+    ok: &mut [bool; WORDS],
+) {
+    for j in 0..n.min(WORDS) {
+        let w = mix64(state.wrapping_add(gamma.wrapping_mul(j as u64 + 1)));
+        words[j] = w;
+        let i = (w & 0xff) as usize;
+        let v = signed_unit(w) * z.x[i];
+        x[j] = v;
+        ok[j] = v.abs() < z.x[i + 1];
+    }
+}
+
+/// [`candidates`] compiled for AVX-512 (64-bit multiplies, conversions
+/// and gathers in vectors). Integer arithmetic is exact and the one
+/// floating-point multiplication is IEEE, so the results are the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn candidates_avx512(
+    z: &Ziggurat,
+    key: (u64, u64, usize),
+    words: &mut [u64; WORDS],
+    x: &mut [f64; WORDS],
+    ok: &mut [bool; WORDS],
+) {
+    candidates(z, key, words, x, ok);
 }
 
 /// Draw one standard normal sample (256-layer ziggurat over `rng`'s
@@ -222,11 +273,62 @@ pub fn fill_standard_normal<R: Rng + ?Sized>(rng: &mut R, out: &mut [f64]) {
 }
 
 impl StreamRng {
-    /// [`fill_standard_normal`] for this generator, inlined.
+    /// [`fill_standard_normal`] for this generator (the same numbers),
+    /// faster: the words of a block and their fast-path candidates are
+    /// computed first, as independent vector operations (the generator is
+    /// a counter, so word `k` ahead is `mix(state + k gamma)`), then the
+    /// sequential sampler walks them, taking the rare slow path's extra
+    /// words from the same sequence.
     pub fn fill_normal(&mut self, out: &mut [f64]) {
         let z = ziggurat();
-        for v in out.iter_mut() {
-            *v = ziggurat_sample(z, || self.next_bits());
+        let mut words = [0u64; WORDS];
+        let mut x = [0.0; WORDS];
+        let mut ok = [false; WORDS];
+        #[cfg(target_arch = "x86_64")]
+        let wide = std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq");
+        let mut done = 0;
+        while done < out.len() {
+            let n = (out.len() - done).min(WORDS);
+            let key = (self.state, self.gamma, n);
+            #[cfg(target_arch = "x86_64")]
+            if wide {
+                // SAFETY: the CPU supports AVX-512F and DQ (checked above).
+                unsafe { candidates_avx512(z, key, &mut words, &mut x, &mut ok) };
+            } else {
+                candidates(z, key, &mut words, &mut x, &mut ok);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            candidates(z, key, &mut words, &mut x, &mut ok);
+            // Words consumed from this block (may run past its end).
+            let mut used = 0usize;
+            while used < n && done < out.len() {
+                // The run of accepted candidates, copied at once.
+                let end = ok[used..n].iter().position(|&o| !o).map_or(n, |p| used + p);
+                let take = (end - used).min(out.len() - done);
+                out[done..done + take].copy_from_slice(&x[used..used + take]);
+                done += take;
+                used += take;
+                if used == n || done == out.len() {
+                    break;
+                }
+                let (state, gamma) = (self.state, self.gamma);
+                let mut m = used as u64 + 1;
+                let mut next = || {
+                    m += 1;
+                    mix64(state.wrapping_add(gamma.wrapping_mul(m)))
+                };
+                let v = match ziggurat_word(z, words[used], &mut next) {
+                    Some(v) => v,
+                    None => ziggurat_sample(z, &mut next),
+                };
+                out[done] = v;
+                done += 1;
+                used = m as usize;
+            }
+            self.state = self
+                .state
+                .wrapping_add(self.gamma.wrapping_mul(used as u64));
         }
     }
 }

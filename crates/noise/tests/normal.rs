@@ -77,7 +77,7 @@ fn tail_fractions_match_the_normal_tails() {
         2.0,
         3.0,
         3.5,
-        3.654_152_885_361_008_8,
+        3.654_152_885_361_009,
         3.8,
         4.0,
         4.5,
@@ -119,4 +119,23 @@ fn kolmogorov_smirnov_against_the_normal_cdf() {
             d * n.sqrt()
         );
     }
+}
+
+#[test]
+fn block_draws_continue_the_stream_exactly() {
+    // Odd lengths, so blocks end mid-way and slow paths straddle them.
+    let mut rng = stream_rng(4, 2, "y");
+    let mut pieces = Vec::new();
+    for len in [1, 63, 64, 65, 7, 1000, 129] {
+        let mut v = vec![0.0; len];
+        rng.fill_normal(&mut v);
+        pieces.extend(v);
+    }
+    let mut one = stream_rng(4, 2, "y");
+    let single: Vec<f64> = (0..pieces.len())
+        .map(|_| standard_normal(&mut one))
+        .collect();
+    assert_eq!(pieces, single);
+    // And the generator is left where the sequential sampler leaves it.
+    assert_eq!(rng, one);
 }
