@@ -112,6 +112,10 @@ def compare(steps: int) -> int:
     print(f"ratio dlsim / dfacs R=1:  {dlsim_us / r1_us:8.1f}")
     print(f"ratio dlsim / dfacs R={r_many}: {dlsim_us / rm_us:8.1f}")
     print(f"ratio dfacs R=1 / R={r_many}:  {r1_us / rm_us:8.2f}")
+    if "dense_r1_us_per_realisation_step" in timing:
+        d1, dm = timing["dense_r1_us_per_realisation_step"], timing["dense_r_many_us_per_realisation_step"]
+        print(f"dense stepper R=1: {d1:9.3f}, R={r_many}: {dm:9.3f} us/realisation-step "
+              f"(ratios to dlsim {dlsim_us / d1:.1f}, {dlsim_us / dm:.1f})")
     ok = bool(rel[worst] <= TOLERANCE)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1

@@ -9,7 +9,10 @@
 //! * `outputs.f64`: `N x p` little-endian f64, row-major, the selected
 //!   outputs `y[n] = C x[n] + D w[n]`, `x[n+1] = A x[n] + B w[n]`, `x[0] = 0`;
 //! * `peer.json`: shapes, names, `dt_s` and the timings (median of `RUNS`
-//!   runs at R = 1 and at R = 32 with every realisation fed the same inputs).
+//!   runs at R = 1 and at R = 32 with every realisation fed the same inputs)
+//!   of the structured [`Stepper`] stepping the inputs that are nonzero here
+//!   (noise and sines; the loop breakers stay zero), and of the
+//!   [`DenseStepper`] for reference.
 //!
 //! `scripts/peer_dlsim.py` runs this and compares.
 //!
@@ -22,7 +25,7 @@ use std::fs;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use dfacs_dynamics::{ClosedLoop, OutputSink, Stepper};
+use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -128,15 +131,25 @@ impl OutputSink for Capture {
     }
 }
 
+/// The inputs `make_inputs` sets nonzero.
+fn driven_inputs(cl: &ClosedLoop) -> Vec<&str> {
+    cl.inputs
+        .iter()
+        .map(String::as_str)
+        .filter(|n| n.starts_with("noise_") || SINES.iter().any(|s| s.0 == *n))
+        .collect()
+}
+
 /// One run of `steps` steps at `realizations` realisations (every column
-/// fed row `step` of `u`): its wall time and captured outputs.
+/// fed row `step` of `u`): its wall time and captured outputs, with the
+/// structured stepper or (`dense`) the dense one.
 fn run_once(
     cl: &ClosedLoop,
     u: &DMatrix<f64>,
     realizations: usize,
+    dense: bool,
 ) -> Result<(f64, Capture), Box<dyn Error>> {
     let steps = u.nrows();
-    let mut stepper = Stepper::new(cl, &OUTPUTS, realizations)?;
     let mut sink = Capture {
         rows: vec![0.0; steps * OUTPUTS.len()],
         sum: 0.0,
@@ -147,8 +160,16 @@ fn run_once(
             col.tr_copy_from(&row);
         }
     };
-    let start = Instant::now();
-    stepper.run(steps as u64, &mut source, &mut sink)?;
+    let start;
+    if dense {
+        let mut stepper = DenseStepper::new(cl, &OUTPUTS, realizations)?;
+        start = Instant::now();
+        stepper.run(steps as u64, &mut source, &mut sink)?;
+    } else {
+        let mut stepper = Stepper::with_inputs(cl, &OUTPUTS, &driven_inputs(cl), realizations)?;
+        start = Instant::now();
+        stepper.run(steps as u64, &mut source, &mut sink)?;
+    }
     let elapsed_s = start.elapsed().as_secs_f64();
     std::hint::black_box(sink.sum);
     Ok((elapsed_s, sink))
@@ -184,7 +205,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut times_1 = Vec::new();
     let mut capture = None;
     for _ in 0..RUNS {
-        let (t, c) = run_once(&cl, &u, 1)?;
+        let (t, c) = run_once(&cl, &u, 1, false)?;
         times_1.push(t);
         capture = Some(c);
     }
@@ -193,12 +214,21 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut times_many = Vec::new();
     let mut max_diff_many = 0.0_f64;
     for _ in 0..RUNS {
-        let (t, c) = run_once(&cl, &u, R_MANY)?;
+        let (t, c) = run_once(&cl, &u, R_MANY, false)?;
         times_many.push(t);
         for (a, b) in c.rows.iter().zip(&capture.rows) {
             max_diff_many = max_diff_many.max((a - b).abs());
         }
     }
+
+    let mut dense_1 = Vec::new();
+    let mut dense_many = Vec::new();
+    for _ in 0..RUNS {
+        dense_1.push(run_once(&cl, &u, 1, true)?.0);
+        dense_many.push(run_once(&cl, &u, R_MANY, true)?.0);
+    }
+    let dense_us_1 = 1e6 * median(dense_1) / steps as f64;
+    let dense_us_many = 1e6 * median(dense_many) / (steps * R_MANY) as f64;
 
     let t1_s = median(times_1.clone());
     let tm_s = median(times_many.clone());
@@ -229,6 +259,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             "r_many_median_s": tm_s,
             "r_many_us_per_realisation_step": us_per_step_many,
             "r_many_max_abs_diff_from_r1": max_diff_many,
+            "dense_r1_us_per_realisation_step": dense_us_1,
+            "dense_r_many_us_per_realisation_step": dense_us_many,
         },
     });
     fs::write(
@@ -237,7 +269,8 @@ fn main() -> Result<(), Box<dyn Error>> {
     )?;
     eprintln!(
         "peer_step: {steps} steps; R=1 {us_per_step_1:.3} us/step, R={R_MANY} \
-         {us_per_step_many:.3} us/realisation-step; wrote {}",
+         {us_per_step_many:.3} us/realisation-step (dense {dense_us_1:.3}, \
+         {dense_us_many:.3}); wrote {}",
         dir.display()
     );
     Ok(())
