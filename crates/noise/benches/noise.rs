@@ -1,7 +1,10 @@
 //! Noise generation and spectral estimation throughput.
 //!
 //! Per channel-sample costs are criterion "elements"; the bare Gaussian
-//! draw (`gaussian/fill`) is the in-run baseline every source includes.
+//! draw (`gaussian/fill`, one draw at a time through `rand::Rng`) is the
+//! in-run baseline every source includes; `gaussian/fill_normal` is the
+//! block sampler of [`StreamRng`](dfacs_noise::StreamRng) (the same
+//! numbers) and `gaussian/u64` the bare generator.
 
 use std::hint::black_box;
 
@@ -40,6 +43,23 @@ fn generation(c: &mut Criterion) {
         b.iter(|| {
             fill_standard_normal(&mut rng, &mut buf);
             black_box(&buf);
+        })
+    });
+    let mut rng_block = stream_rng(1, 0, "bench");
+    g.bench_function("gaussian/fill_normal", |b| {
+        b.iter(|| {
+            rng_block.fill_normal(&mut buf);
+            black_box(&buf);
+        })
+    });
+    let mut rng_bits = stream_rng(1, 0, "bench");
+    g.bench_function("gaussian/u64", |b| {
+        b.iter(|| {
+            let mut acc = 0u64;
+            for _ in 0..BLOCK {
+                acc ^= rng_bits.next_bits();
+            }
+            black_box(acc)
         })
     });
     for (name, src) in sources() {
