@@ -25,6 +25,10 @@ impl OutputSink for Nothing {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "--orders") {
+        orders();
+        return;
+    }
     let s = Scenario::nominal();
     let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
     let outputs = [
@@ -65,4 +69,20 @@ fn main() {
         }
         println!("R = {r}: engine {best:.1} ns, noise {nbest:.1} ns per realisation-step");
     }
+}
+
+/// Filter order of every scenario noise channel (printed with `--orders`).
+#[allow(dead_code)]
+fn orders() {
+    let s = Scenario::nominal();
+    let fs = s.simulation.dfacs_rate_hz;
+    let f_low = s.simulation.noise_low_freq_limit_hz;
+    let mut total = 0;
+    for ch in s.noise.channels(true) {
+        if let Some(g) = dfacs_dynamics::generator(&ch, fs, f_low).unwrap() {
+            total += g.state().len();
+            print!("{}:{} ", ch.name, g.state().len());
+        }
+    }
+    println!("\ntotal order {total}");
 }
