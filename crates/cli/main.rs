@@ -17,6 +17,7 @@ mod experiments;
 mod format;
 mod mcap_log;
 mod model;
+mod montecarlo;
 mod noise;
 mod plot;
 mod scheme;
@@ -55,6 +56,10 @@ enum Command {
     Asd(asd::Args),
     /// Exact closed-loop noise budget of any output: every source's contribution.
     Budget(budget::Args),
+    /// Monte Carlo campaign over the scenario's `[montecarlo]` dispersions.
+    Montecarlo(montecarlo::Args),
+    /// Merge `dfacs montecarlo --shard` directories into one campaign.
+    Merge(montecarlo::MergeArgs),
 }
 
 /// Scenario selection shared by every subcommand.
@@ -104,6 +109,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Noise(args) => noise::run(&args),
         Command::Asd(args) => asd::run(&args),
         Command::Budget(args) => budget::run(&args),
+        Command::Montecarlo(args) => montecarlo::run(&args),
+        Command::Merge(args) => montecarlo::merge(&args),
     }
 }
 

@@ -112,7 +112,7 @@ pub struct Spec {
 }
 
 /// Set by Ctrl-C; runs stop at the next chunk and finish their files as interrupted.
-fn interrupted() -> &'static Arc<AtomicBool> {
+pub(crate) fn interrupted() -> &'static Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));

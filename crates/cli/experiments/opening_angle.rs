@@ -23,7 +23,7 @@ pub struct Args {
 }
 
 /// Worst `|H(scheme)| / |H(simple)|` of `output` over the injections.
-fn residual(
+pub(crate) fn residual(
     scheme: &ClosedLoop,
     simple: &ClosedLoop,
     output: &str,

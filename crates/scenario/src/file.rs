@@ -34,6 +34,9 @@ pub struct ScenarioFile {
     pub requirements: RequirementsFile,
     /// Parameters of the paper's experiments.
     pub experiments: ExperimentsFile,
+    /// A Monte Carlo campaign over this scenario (optional).
+    #[serde(default)]
+    pub montecarlo: Option<crate::montecarlo::MonteCarloFile>,
 }
 
 /// `[simulation]`.

@@ -20,6 +20,7 @@
 //! properties.
 
 pub mod file;
+pub mod montecarlo;
 mod validate;
 
 use std::fmt;
@@ -369,6 +370,8 @@ pub struct Scenario {
     pub requirements: Requirements,
     /// Experiment parameters.
     pub experiments: Experiments,
+    /// The file's `[montecarlo]` campaign, if it has one.
+    pub montecarlo: Option<montecarlo::Campaign>,
 }
 
 impl Scenario {

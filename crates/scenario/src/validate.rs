@@ -83,7 +83,7 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 /// The line where the (non-inline) key `key` is set, if it can be found.
-fn find_line(text: &str, key: &str) -> Option<usize> {
+pub(crate) fn find_line(text: &str, key: &str) -> Option<usize> {
     let key = key.split('[').next().unwrap_or(key);
     let (table, leaf) = key.rsplit_once('.').unwrap_or(("", key));
     let mut current = String::new();
@@ -572,7 +572,8 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         return Err(c.error("name", "empty: expected a short scenario name".into()));
     }
 
-    Ok(Scenario {
+    let campaign = raw.montecarlo.clone();
+    let mut scenario = Scenario {
         source: source.to_string(),
         text: text.to_string(),
         name: name.to_string(),
@@ -587,7 +588,14 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         crosstalk,
         requirements,
         experiments,
-    })
+        montecarlo: None,
+    };
+    if let Some(mc) = campaign {
+        scenario.montecarlo = Some(crate::montecarlo::Campaign::validate(
+            source, text, &mc, &scenario,
+        )?);
+    }
+    Ok(scenario)
 }
 
 fn acceleration_shape(

@@ -1,0 +1,377 @@
+//! Per-realisation work of a campaign: the metric sets.
+//!
+//! Each [`Work`] variant names its metrics ([`Work::metric_names`]) and says
+//! whether it is evaluated from the exact frequency response of one
+//! realisation ([`Domain::Frequency`], [`Work::evaluate`]) or from a noise
+//! run of the batched time-domain engine ([`Domain::Time`],
+//! [`run_time_domain`]). Adding a metric set (e.g. the E6 cross-talk
+//! ratios) is one more variant: its name in [`Work::parse`], its metric
+//! names and a branch of [`Work::evaluate`].
+
+use anyhow::{anyhow, Result};
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, Stepper};
+use dfacs_geometry::{Scheme, SchemeKind};
+use dfacs_noise::{Welch, WelchConfig, Window};
+use dfacs_scenario::montecarlo::Campaign;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+use crate::experiments::SUSPENSION_OUTPUTS;
+
+/// Where a metric set is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Domain {
+    /// From the closed-loop frequency response, one realisation at a time.
+    Frequency,
+    /// From a noise run of the batched time-domain engine.
+    Time,
+}
+
+/// A per-realisation metric set (`montecarlo.work` in the scenario).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// `budget_rms`: band RMS of each of `montecarlo.outputs` from the exact
+    /// noise budget (trapezoid over `frequency_points` log-spaced
+    /// frequencies of the band). Metrics `budget_rms:<output>`.
+    BudgetRms,
+    /// `isolation_residual`: E8's isolation residual of the optimal scheme
+    /// built for `experiments.opening_angle.scheme_angle_deg` on the
+    /// realisation's plant, the largest over the ten suspension outputs and
+    /// the E1/E2 S/C force and torque sines of `|H_optimal| / |H_simple|`.
+    /// Metric `isolation_residual`.
+    IsolationResidual,
+    /// `noise_rms`: a noise run (settling, then `duration_s`) of the batched
+    /// engine; band RMS of each of `montecarlo.outputs` from a streaming
+    /// Welch estimate (`segment_len`, Hann, half overlap), and each output's
+    /// ASD for `asd_bands.csv`. Metrics `noise_rms:<output>`.
+    NoiseRms,
+}
+
+impl Work {
+    /// Every work name, for error messages.
+    pub const NAMES: &'static [&'static str] = &["budget_rms", "isolation_residual", "noise_rms"];
+
+    /// The work called `name` in the scenario.
+    pub fn parse(name: &str) -> Option<Work> {
+        match name {
+            "budget_rms" => Some(Work::BudgetRms),
+            "isolation_residual" => Some(Work::IsolationResidual),
+            "noise_rms" => Some(Work::NoiseRms),
+            _ => None,
+        }
+    }
+
+    /// Where it is evaluated.
+    pub fn domain(self) -> Domain {
+        match self {
+            Work::BudgetRms | Work::IsolationResidual => Domain::Frequency,
+            Work::NoiseRms => Domain::Time,
+        }
+    }
+
+    /// Its metric names (the `metric:<name>` columns).
+    pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
+        match self {
+            Work::BudgetRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("budget_rms:{o}"))
+                .collect(),
+            Work::IsolationResidual => vec!["isolation_residual".into()],
+            Work::NoiseRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("noise_rms:{o}"))
+                .collect(),
+        }
+    }
+
+    /// Evaluates a frequency-domain metric set on one realisation whose
+    /// closed loop (`scheme` built for the scenario's geometry) is `cl`.
+    pub fn evaluate(
+        self,
+        campaign: &Campaign,
+        scenario: &Scenario,
+        cl: &ClosedLoop,
+    ) -> Result<Vec<f64>> {
+        match self {
+            Work::BudgetRms => {
+                let [lo, hi] = campaign.band_hz;
+                let n = campaign.frequency_points;
+                let freqs: Vec<f64> = (0..n)
+                    .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+                    .collect();
+                campaign
+                    .outputs
+                    .iter()
+                    .map(|o| {
+                        let (_, psd) = crate::budget::contributions(
+                            cl,
+                            scenario,
+                            cl.output(o)?,
+                            &freqs,
+                            campaign.degraded,
+                        )?;
+                        let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
+                        let power: f64 = (1..n)
+                            .map(|k| 0.5 * (total[k] + total[k - 1]) * (freqs[k] - freqs[k - 1]))
+                            .sum();
+                        Ok(power.sqrt())
+                    })
+                    .collect()
+            }
+            Work::IsolationResidual => {
+                let ex = &scenario.experiments;
+                let design = scenario
+                    .geometry
+                    .with_opening_angle_deg(ex.scheme_angle_deg)?;
+                let plant = &scenario.geometry;
+                let optimal = Scheme::build(SchemeKind::Optimal, &design);
+                let simple = Scheme::build(SchemeKind::Simple, &design);
+                let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
+                let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
+                let mut injections: Vec<(String, f64)> = Vec::new();
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.force_injection.freq_hz) {
+                    injections.push((format!("inj_F_{axis}"), f));
+                }
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.torque_injection.freq_hz) {
+                    injections.push((format!("inj_N_{axis}"), f));
+                }
+                let mut worst: f64 = 0.0;
+                for (_, output, _) in SUSPENSION_OUTPUTS {
+                    worst = worst.max(crate::experiments::opening_angle::residual(
+                        &cl_opt,
+                        &cl_sim,
+                        output,
+                        &injections,
+                    )?);
+                }
+                Ok(vec![worst])
+            }
+            Work::NoiseRms => Err(anyhow!("noise_rms is a time-domain work")),
+        }
+    }
+}
+
+/// Settings of the time-domain work shared by every realisation.
+#[derive(Clone, Debug)]
+pub struct TimeSettings {
+    /// Outputs analysed.
+    pub outputs: Vec<String>,
+    /// Band of the RMS, Hz.
+    pub band_hz: [f64; 2],
+    /// Welch segment length.
+    pub segment_len: usize,
+    /// Analysed steps.
+    pub steps: u64,
+    /// Settling time (`None`: three slowest time constants of each loop).
+    pub settle_s: Option<f64>,
+    /// "Degraded stability" thrust noise.
+    pub degraded: bool,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Bin edges of the coarse ASD grid, as Welch-bin index ranges.
+    pub coarse: Vec<(usize, usize)>,
+}
+
+impl TimeSettings {
+    /// Settings from the campaign; `dt_s` and `fs_hz` of the base scenario.
+    pub fn new(campaign: &Campaign, fs_hz: f64) -> TimeSettings {
+        let l = campaign.segment_len;
+        TimeSettings {
+            outputs: campaign.outputs.clone(),
+            band_hz: campaign.band_hz,
+            segment_len: l,
+            steps: (campaign.duration_s * fs_hz).round() as u64,
+            settle_s: campaign.settle_s,
+            degraded: campaign.degraded,
+            seed: campaign.seed,
+            coarse: coarse_grid(l),
+        }
+    }
+
+    /// Frequencies of the coarse ASD grid: the mean of each group's bins.
+    pub fn coarse_freqs(&self, fs_hz: f64) -> Vec<f64> {
+        let df = fs_hz / self.segment_len as f64;
+        self.coarse
+            .iter()
+            .map(|&(a, b)| 0.5 * (a + b - 1) as f64 * df)
+            .collect()
+    }
+}
+
+/// Groups of Welch bins `1 ..= L/2` about ten per decade: bin ranges
+/// `[a, b)`, the first groups single bins.
+fn coarse_grid(segment_len: usize) -> Vec<(usize, usize)> {
+    let last = segment_len / 2 + 1;
+    let mut out = Vec::new();
+    let mut a = 1usize;
+    while a < last {
+        let b = ((a as f64 * 10f64.powf(0.1)).ceil() as usize)
+            .max(a + 1)
+            .min(last);
+        out.push((a, b));
+        a = b;
+    }
+    out
+}
+
+/// What a time-domain run gives one realisation: band RMS per output and
+/// the coarse-grid ASD per output.
+pub struct TimeResult {
+    /// `noise_rms:<output>` values.
+    pub rms: Vec<f64>,
+    /// Coarse ASD per output.
+    pub asd: Vec<Vec<f64>>,
+}
+
+/// One realisation's noise, filled into its column of the batch.
+struct BatchDrive {
+    drives: Vec<ScenarioDrive>,
+    column: DMatrix<f64>,
+}
+
+impl InputSource for BatchDrive {
+    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
+        for (r, d) in self.drives.iter_mut().enumerate() {
+            self.column.fill(0.0);
+            d.fill(step, &mut self.column);
+            w.column_mut(r).copy_from(&self.column.column(0));
+        }
+    }
+}
+
+/// Streaming Welch of every (output, realisation): a ring of one segment
+/// and the running sum of segment periodograms; no series is kept.
+struct WelchSink {
+    welch: Welch,
+    settle: u64,
+    shift: usize,
+    len: usize,
+    /// `rings[o * R + r]`.
+    rings: Vec<Vec<f64>>,
+    sums: Vec<Vec<f64>>,
+    seg: Vec<f64>,
+    samples: usize,
+    segments: usize,
+    error: Option<anyhow::Error>,
+}
+
+impl OutputSink for WelchSink {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+        if step < self.settle || self.error.is_some() {
+            return;
+        }
+        let r_count = y.ncols();
+        let pos = self.samples % self.len;
+        for o in 0..y.nrows() {
+            for r in 0..r_count {
+                self.rings[o * r_count + r][pos] = y[(o, r)];
+            }
+        }
+        self.samples += 1;
+        if self.samples >= self.len && (self.samples - self.len) % self.shift == 0 {
+            let start = self.samples % self.len;
+            for (ring, sum) in self.rings.iter().zip(self.sums.iter_mut()) {
+                self.seg[..self.len - start].copy_from_slice(&ring[start..]);
+                self.seg[self.len - start..].copy_from_slice(&ring[..start]);
+                match self.welch.estimate(&self.seg) {
+                    Ok(s) => {
+                        for (a, p) in sum.iter_mut().zip(&s.psd) {
+                            *a += p;
+                        }
+                    }
+                    Err(e) => self.error = Some(e.into()),
+                }
+            }
+            self.segments += 1;
+        }
+    }
+}
+
+/// Runs the noise of `members` (realisation index and scenario, all with
+/// the closed loop `cl`) together through the batched engine.
+pub fn run_time_domain(
+    settings: &TimeSettings,
+    cl: &ClosedLoop,
+    members: &[(u64, &Scenario)],
+) -> Result<Vec<TimeResult>> {
+    let first = members[0].1;
+    let fs = first.simulation.dfacs_rate_hz;
+    let settle = match settings.settle_s {
+        Some(s) => (s * fs).round() as u64,
+        None => crate::experiments::settle_steps(first),
+    };
+    let l = settings.segment_len;
+    let config = WelchConfig::new(Window::Hann, l);
+    let welch = Welch::new(config, fs)?;
+    let shift = l - config.overlap_len;
+    let r_count = members.len();
+    let n_out = settings.outputs.len();
+    let mut drives = Vec::with_capacity(r_count);
+    for &(index, scenario) in members {
+        drives.push(ScenarioDrive::new(
+            cl,
+            scenario,
+            settings.seed,
+            index,
+            1,
+            settings.degraded,
+        )?);
+    }
+    let mut source = BatchDrive {
+        drives,
+        column: DMatrix::zeros(cl.b.ncols(), 1),
+    };
+    let mut sink = WelchSink {
+        welch,
+        settle,
+        shift,
+        len: l,
+        rings: vec![vec![0.0; l]; n_out * r_count],
+        sums: vec![vec![0.0; l / 2 + 1]; n_out * r_count],
+        seg: vec![0.0; l],
+        samples: 0,
+        segments: 0,
+        error: None,
+    };
+    let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
+    let mut stepper = Stepper::new(cl, &names, r_count)?;
+    stepper.run(settle + settings.steps, &mut source, &mut sink)?;
+    if let Some(e) = sink.error {
+        return Err(e);
+    }
+    let k = sink.segments.max(1) as f64;
+    let df = fs / l as f64;
+    let [lo, hi] = settings.band_hz;
+    Ok((0..r_count)
+        .map(|r| {
+            let psd = |o: usize| -> Vec<f64> {
+                sink.sums[o * r_count + r].iter().map(|s| s / k).collect()
+            };
+            let mut rms = Vec::with_capacity(n_out);
+            let mut asd = Vec::with_capacity(n_out);
+            for o in 0..n_out {
+                let p = psd(o);
+                let power: f64 = p
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| {
+                        let f = *i as f64 * df;
+                        f >= lo && f <= hi
+                    })
+                    .map(|(_, v)| v * df)
+                    .sum();
+                rms.push(power.sqrt());
+                asd.push(
+                    settings
+                        .coarse
+                        .iter()
+                        .map(|&(a, b)| (p[a..b].iter().sum::<f64>() / (b - a) as f64).sqrt())
+                        .collect(),
+                );
+            }
+            TimeResult { rms, asd }
+        })
+        .collect())
+}
