@@ -42,7 +42,8 @@ pub enum Work {
     IsolationResidual,
     /// `noise_rms`: a noise run (settling, then `duration_s`) of the batched
     /// engine; band RMS of each of `montecarlo.outputs` from a streaming
-    /// Welch estimate (`segment_len`, Hann, half overlap), and each output's
+    /// Welch estimate (`segment_len`, Hann, half overlap; each bin's value
+    /// taken over its width, integrated over exactly the band), and each output's
     /// ASD for `asd_bands.csv`. Metrics `noise_rms:<output>`.
     NoiseRms,
 }
@@ -353,14 +354,16 @@ pub fn run_time_domain(
             let mut asd = Vec::with_capacity(n_out);
             for o in 0..n_out {
                 let p = psd(o);
+                // The estimate is constant over each bin's width: integrate
+                // it over exactly [lo, hi].
                 let power: f64 = p
                     .iter()
                     .enumerate()
-                    .filter(|(i, _)| {
-                        let f = *i as f64 * df;
-                        f >= lo && f <= hi
+                    .map(|(i, v)| {
+                        let f = i as f64 * df;
+                        let overlap = (hi.min(f + 0.5 * df) - lo.max(f - 0.5 * df)).max(0.0);
+                        v * overlap
                     })
-                    .map(|(_, v)| v * df)
                     .sum();
                 rms.push(power.sqrt());
                 asd.push(

@@ -1,0 +1,404 @@
+//! End-to-end Monte Carlo campaigns of the `dfacs` binary: reproducibility
+//! across threads, shards, `--only` and resume; dispersions that are applied
+//! and change their metric; unstable and invalid draws recorded as
+//! failures; frequency- and time-domain band RMS agreeing; bad dispersions
+//! rejected at load time. Interruption is simulated with the hidden
+//! `--stop-after K` flag, which raises the same flag as Ctrl-C once K
+//! realisations are done.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use dfacs_scenario::NOMINAL_TOML;
+
+fn dfacs(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(args)
+        .output()
+        .expect("the dfacs binary runs")
+}
+
+fn ok(out: Output) -> Output {
+    assert!(
+        out.status.success(),
+        "dfacs failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dfacs-mc-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The nominal scenario plus `campaign`, written to `dir/name`.
+fn campaign_file(dir: &Path, name: &str, campaign: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{NOMINAL_TOML}\n{campaign}")).unwrap();
+    path
+}
+
+fn run_campaign(scenario: &Path, n: usize, out: &Path, extra: &[&str]) -> Output {
+    let n = n.to_string();
+    let mut args = vec![
+        "montecarlo",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--realizations",
+        &n,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    dfacs(&args)
+}
+
+fn read(dir: &Path, file: &str) -> String {
+    std::fs::read_to_string(dir.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// Rows of realizations.csv as (header -> value) lookups.
+fn rows(dir: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = read(dir, "realizations.csv");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let n = header.len();
+    let rows = lines
+        .map(|l| l.splitn(n, ',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn column(dir: &Path, name: &str) -> Vec<Option<f64>> {
+    let (header, rows) = rows(dir);
+    let k = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    rows.iter().map(|r| r[k].parse().ok()).collect()
+}
+
+const BATCHED: &str = r#"
+[montecarlo]
+seed = 11
+work = ["budget_rms", "noise_rms"]
+outputs = ["tm1_x"]
+band_hz = [0.05, 1.0]
+frequency_points = 16
+duration_s = 300.0
+settle_s = 30.0
+segment_len = 256
+batch = 3
+
+[[montecarlo.dispersion]]
+path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
+distribution = "log_uniform"
+low = 1.0e-7
+high = 4.0e-7
+
+[[montecarlo.dispersion]]
+path = "noise.grs.position_floor_m_per_sqrt_hz[1]"
+distribution = "fixed"
+value = 2.0e-9
+"#;
+
+#[test]
+fn threads_shards_only_and_resume_give_the_same_files() {
+    let dir = temp_dir("repro");
+    let s = campaign_file(&dir, "batched.toml", BATCHED);
+    let n = 7;
+    let one = dir.join("t1");
+    ok(run_campaign(&s, n, &one, &["--threads", "1"]));
+    let two = dir.join("t2");
+    ok(run_campaign(&s, n, &two, &["--threads", "2"]));
+    let shards: Vec<PathBuf> = (0..3)
+        .map(|k| {
+            let d = dir.join(format!("shard{k}"));
+            ok(run_campaign(&s, n, &d, &["--shard", &format!("{k}/3")]));
+            d
+        })
+        .collect();
+    let merged = dir.join("merged");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|d| d.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    ok(dfacs(&args));
+    let resumed = dir.join("resumed");
+    ok(run_campaign(
+        &s,
+        n,
+        &resumed,
+        &["--threads", "1", "--stop-after", "2"],
+    ));
+    assert!(read(&resumed, "summary.json").contains("\"partial\": true"));
+    assert!(rows(&resumed).1.len() < n);
+    ok(dfacs(&[
+        "montecarlo",
+        "--resume",
+        resumed.to_str().unwrap(),
+        "--quiet",
+    ]));
+    for file in [
+        "realizations.csv",
+        "summary.json",
+        "asd_bands.csv",
+        "asd_records.csv",
+    ] {
+        let reference = read(&one, file);
+        for other in [&two, &merged, &resumed] {
+            assert_eq!(
+                reference,
+                read(other, file),
+                "{file} of {}",
+                other.display()
+            );
+        }
+    }
+    assert!(read(&one, "summary.json").contains("\"partial\": false"));
+    assert_eq!(rows(&one).1.len(), n);
+    // --only replays one row exactly.
+    let only = ok(dfacs(&[
+        "montecarlo",
+        "--scenario",
+        s.to_str().unwrap(),
+        "--realizations",
+        "7",
+        "--only",
+        "5",
+    ]));
+    let printed = String::from_utf8(only.stdout).unwrap();
+    let row5 = read(&one, "realizations.csv")
+        .lines()
+        .find(|l| l.starts_with("5,"))
+        .unwrap()
+        .to_string();
+    assert_eq!(printed.lines().last().unwrap(), row5);
+    // The dispersed noise level is visible and applied: its column varies,
+    // the fixed one does not.
+    let floors = column(&one, "param:noise.thrust.force_floor_n_per_sqrt_hz[0]");
+    assert!(floors
+        .iter()
+        .all(|v| (1.0e-7..4.0e-7).contains(&v.unwrap())));
+    assert_ne!(floors[0], floors[1]);
+    assert!(
+        column(&one, "param:noise.grs.position_floor_m_per_sqrt_hz[1]")
+            .iter()
+            .all(|v| *v == Some(2.0e-9))
+    );
+    let bands = read(&one, "asd_bands.csv");
+    assert!(bands.starts_with("freq_hz,tm1_x:p5,tm1_x:p25,tm1_x:p50,tm1_x:p75,tm1_x:p95\n"));
+    assert!(one.join("asd_bands_tm1_x.svg").exists());
+    assert!(one.join("hist_noise_rms_tm1_x.svg").exists());
+}
+
+fn isolation(dist: &str) -> String {
+    format!(
+        r#"
+[montecarlo]
+seed = 4
+work = ["isolation_residual"]
+
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+{dist}
+"#
+    )
+}
+
+#[test]
+fn opening_angle_dispersion_widens_the_isolation_residual() {
+    let dir = temp_dir("isolation");
+    let fixed = campaign_file(
+        &dir,
+        "fixed.toml",
+        &isolation("distribution = \"fixed\"\nvalue = 60.0"),
+    );
+    let spread = campaign_file(
+        &dir,
+        "spread.toml",
+        &isolation("distribution = \"uniform\"\nlow = 59.0\nhigh = 61.0"),
+    );
+    ok(run_campaign(&fixed, 4, &dir.join("fixed"), &[]));
+    ok(run_campaign(&spread, 4, &dir.join("spread"), &[]));
+    let angles = column(&dir.join("spread"), "param:geometry.opening_angle_deg");
+    assert!(angles
+        .iter()
+        .all(|a| (59.0..=61.0).contains(&a.unwrap()) && (a.unwrap() - 60.0).abs() > 1e-6));
+    let at_60 = column(&dir.join("fixed"), "metric:isolation_residual");
+    let spread = column(&dir.join("spread"), "metric:isolation_residual");
+    assert!(at_60.iter().all(|r| r.unwrap() < 1e-9), "{at_60:?}");
+    // About 2 % per degree (paper): every dispersed plant shows it.
+    assert!(spread.iter().all(|r| r.unwrap() > 1e-4), "{spread:?}");
+    assert!(spread.iter().any(|r| r.unwrap() > 5e-3), "{spread:?}");
+}
+
+#[test]
+fn unstable_and_invalid_draws_are_failures_and_the_campaign_goes_on() {
+    let dir = temp_dir("failures");
+    let s = campaign_file(
+        &dir,
+        "unstable.toml",
+        r#"
+[montecarlo]
+seed = 3
+work = ["budget_rms"]
+outputs = ["tm1_x"]
+frequency_points = 8
+
+[[montecarlo.dispersion]]
+path = "control.drag_free_bandwidth_hz"
+distribution = "uniform"
+low = 0.2
+high = 6.0
+
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+distribution = "uniform"
+low = 56.0
+high = 72.0
+"#,
+    );
+    let out = dir.join("out");
+    ok(run_campaign(&s, 10, &out, &[]));
+    let (header, rows) = rows(&out);
+    assert_eq!(header.last().unwrap(), "reason");
+    let failed: Vec<&Vec<String>> = rows.iter().filter(|r| r[1] == "failed").collect();
+    let unstable = failed
+        .iter()
+        .filter(|r| r.last().unwrap().contains("unstable"))
+        .count();
+    let invalid = failed
+        .iter()
+        .filter(|r| {
+            let reason = r.last().unwrap();
+            reason.contains("invalid scenario") && reason.contains("geometry.opening_angle_deg")
+        })
+        .count();
+    assert!(unstable >= 1 && invalid >= 1, "{rows:?}");
+    assert!(rows.iter().any(|r| r[1] == "ok"), "{rows:?}");
+    for r in &failed {
+        assert_eq!(r[4], "", "no metric for a failure");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
+    assert_eq!(summary["failed"], failed.len());
+    assert_eq!(summary["partial"], false);
+}
+
+#[test]
+fn frequency_and_time_domain_band_rms_agree() {
+    let dir = temp_dir("agree");
+    let s = campaign_file(
+        &dir,
+        "agree.toml",
+        r#"
+[montecarlo]
+seed = 8
+work = ["budget_rms", "noise_rms"]
+outputs = ["tm1_x"]
+band_hz = [0.02, 1.0]
+frequency_points = 60
+duration_s = 1500.0
+settle_s = 200.0
+segment_len = 512
+batch = 4
+"#,
+    );
+    let out = dir.join("out");
+    ok(run_campaign(&s, 4, &out, &[]));
+    let exact = column(&out, "metric:budget_rms:tm1_x");
+    let measured = column(&out, "metric:noise_rms:tm1_x");
+    let mean = measured.iter().map(|v| v.unwrap()).sum::<f64>() / 4.0;
+    // ~60 segments x ~100 bins per realisation: the band power's sampling
+    // error is about 1 %, the mean of four about 0.5 %; allow 4 % in RMS.
+    let ratio = mean / exact[0].unwrap();
+    assert!((ratio - 1.0).abs() < 0.04, "time/frequency = {ratio}");
+    for m in &measured {
+        assert!((m.unwrap() / exact[0].unwrap() - 1.0).abs() < 0.1);
+    }
+}
+
+#[test]
+fn bad_dispersions_name_the_file_and_key() {
+    let dir = temp_dir("bad");
+    let cases = [
+        (
+            "path = \"crosstalk.C_xz\"\ndistribution = \"fixed\"\nvalue = 1.0",
+            "montecarlo.dispersion[0].path",
+            "no such key",
+        ),
+        (
+            "path = \"crosstalk.enabled\"\ndistribution = \"fixed\"\nvalue = 1.0",
+            "montecarlo.dispersion[0].path",
+            "not a number",
+        ),
+        (
+            "path = \"noise.grs.position_floor_m_per_sqrt_hz[3]\"\ndistribution = \"fixed\"\nvalue = 1.0",
+            "montecarlo.dispersion[0].path",
+            "no such key",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"uniform\"\nlow = 2.0\nhigh = 1.0",
+            "montecarlo.dispersion[0].high",
+            "expected above low",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"normal\"\nmean = 0.0\nsigma = 0.0",
+            "montecarlo.dispersion[0].sigma",
+            "positive standard deviation",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"log_uniform\"\nlow = -1.0\nhigh = 1.0",
+            "montecarlo.dispersion[0].low",
+            "positive lower bound",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"truncated_normal\"\nmean = 0.0\nsigma = 1.0\nlow = 1.0\nhigh = 1.0",
+            "montecarlo.dispersion[0].high",
+            "truncation interval",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"gaussian\"",
+            "montecarlo.dispersion[0].distribution",
+            "expected one of fixed, uniform",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"uniform\"\nlow = 0.0",
+            "montecarlo.dispersion[0].high",
+            "missing key",
+        ),
+        (
+            "path = \"crosstalk.c_xz\"\ndistribution = \"fixed\"\nvalue = 1.0\nspread = 2.0",
+            "montecarlo.dispersion[0].spread",
+            "unknown key",
+        ),
+    ];
+    for (k, (entry, key, expected)) in cases.iter().enumerate() {
+        let name = format!("bad{k}.toml");
+        let s = campaign_file(
+            &dir,
+            &name,
+            &format!(
+                "[montecarlo]\nwork = [\"budget_rms\"]\noutputs = [\"tm1_x\"]\n\n\
+                 [[montecarlo.dispersion]]\n{entry}\n"
+            ),
+        );
+        let out = run_campaign(&s, 2, &dir.join("out"), &[]);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&name) && err.contains(key) && err.contains(expected),
+            "case {k}: {err}"
+        );
+    }
+    let s = campaign_file(&dir, "badwork.toml", "[montecarlo]\nwork = [\"jitter\"]\n");
+    let err =
+        String::from_utf8_lossy(&run_campaign(&s, 2, &dir.join("out"), &[]).stderr).to_string();
+    assert!(
+        err.contains("badwork.toml") && err.contains("montecarlo.work[0]"),
+        "{err}"
+    );
+}
