@@ -743,3 +743,108 @@ impl Campaign {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every numeric leaf of `value` with its dotted path.
+    fn leaves(prefix: &str, value: &toml::Value, out: &mut Vec<(String, f64)>) {
+        match value {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let p = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(&p, v, out);
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    leaves(&format!("{prefix}[{i}]"), v, out);
+                }
+            }
+            toml::Value::Float(f) => out.push((prefix.to_string(), *f)),
+            toml::Value::Integer(i) => out.push((prefix.to_string(), *i as f64)),
+            _ => {}
+        }
+    }
+
+    #[test]
+    fn every_numeric_key_of_the_nominal_file_reads_back() {
+        let table: toml::Value = crate::NOMINAL_TOML.parse::<toml::Table>().unwrap().into();
+        let mut all = Vec::new();
+        leaves("", &table, &mut all);
+        assert!(all.len() > 60);
+        let s = Scenario::nominal();
+        for (path, v) in all {
+            let back = read_back(&s, &path).unwrap_or_else(|| panic!("{path}"));
+            assert!(
+                (back - v).abs() <= 1e-12 * v.abs(),
+                "{path}: file {v}, read back {back}"
+            );
+        }
+    }
+
+    fn campaign(dispersions: &str) -> Result<Scenario, ScenarioError> {
+        let text = format!(
+            "{}\n[montecarlo]\nseed = 1\nwork = [\"budget_rms\"]\n{dispersions}",
+            crate::NOMINAL_TOML
+        );
+        Scenario::from_toml("mc.toml", &text)
+    }
+
+    #[test]
+    fn applied_values_reach_the_validated_scenario() {
+        let s = campaign(
+            "[[montecarlo.dispersion]]\npath = \"geometry.housing2_from_com_m[1]\"\n\
+             distribution = \"uniform\"\nlow = -0.3\nhigh = -0.2\n\
+             [[montecarlo.dispersion]]\npath = \"control.computation_delay_samples\"\n\
+             distribution = \"fixed\"\nvalue = 0.8\n",
+        )
+        .unwrap();
+        let c = s.montecarlo.as_ref().unwrap();
+        assert!(c.dispersions[1].integer);
+        let applied = c.apply(&[-0.27, 0.8]).unwrap();
+        assert!(applied.montecarlo.is_none());
+        assert_eq!(
+            read_back(&applied, "geometry.housing2_from_com_m[1]"),
+            Some(-0.27)
+        );
+        assert_eq!(applied.control.computation_delay_samples, 1);
+        // A draw outside the key's range is that key's validation error.
+        let err = c.apply(&[-20.0, 0.0]).unwrap_err();
+        assert_eq!(err.file, "mc.toml");
+        assert!(err
+            .key
+            .unwrap()
+            .starts_with("geometry.housing2_from_com_m[1]"));
+    }
+
+    #[test]
+    fn distributions_sample_inside_their_support() {
+        let mut u = 0.0;
+        let mut uniform = || {
+            u = (u + 0.37) % 1.0;
+            u
+        };
+        let mut normal = || 3.0;
+        let t = Distribution::TruncatedNormal {
+            mean: 0.0,
+            sigma: 1.0,
+            low: -1.0,
+            high: 1.0,
+        };
+        assert_eq!(t.sample(&mut uniform, &mut normal), None);
+        let l = Distribution::LogUniform {
+            low: 1e-3,
+            high: 1e-1,
+        };
+        for _ in 0..10 {
+            let v = l.sample(&mut uniform, &mut normal).unwrap();
+            assert!((1e-3..1e-1).contains(&v));
+        }
+    }
+}
