@@ -117,6 +117,7 @@ struct Plan {
     kind: SchemeKind,
     header: Header,
     time: Option<TimeSettings>,
+    cache: work::GeneratorCache,
 }
 
 impl Plan {
@@ -214,6 +215,7 @@ impl Plan {
             kind,
             header,
             time,
+            cache: work::GeneratorCache::default(),
         })
     }
 
@@ -336,7 +338,7 @@ impl Plan {
                 .iter()
                 .map(|&b| (records[pending[b].0].index, &pending[b].1))
                 .collect();
-            match work::run_time_domain(time, cl, &members) {
+            match work::run_time_domain(time, cl, &members, &self.cache) {
                 Ok(results) => {
                     for (&b, res) in group.iter().zip(results) {
                         let r = &mut records[pending[b].0];

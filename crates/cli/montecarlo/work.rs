@@ -9,9 +9,12 @@
 //! names and a branch of [`Work::evaluate`].
 
 use anyhow::{anyhow, Result};
-use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, Stepper};
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, Stepper};
 use dfacs_geometry::{Scheme, SchemeKind};
-use dfacs_noise::{Welch, WelchConfig, Window};
+use dfacs_noise::{stream_rng, CornerNoise, StreamRng, Welch, WelchConfig, Window};
 use dfacs_scenario::montecarlo::Campaign;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -226,18 +229,87 @@ pub struct TimeResult {
     pub asd: Vec<Vec<f64>>,
 }
 
-/// One realisation's noise, filled into its column of the batch.
+/// Samples generated per channel at a time.
+const BLOCK: usize = 4096;
+
+/// Noise generators by shape, built once per campaign: fitting a
+/// generator's filter costs far more than cloning it.
+#[derive(Default)]
+pub struct GeneratorCache {
+    map: Mutex<HashMap<[u64; 5], Option<CornerNoise>>>,
+}
+
+impl GeneratorCache {
+    fn get(
+        &self,
+        ch: &dfacs_scenario::NoiseChannel,
+        fs_hz: f64,
+        f_low_hz: f64,
+    ) -> Result<Option<CornerNoise>> {
+        let s = ch.shape;
+        let key = [s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz].map(f64::to_bits);
+        if let Some(g) = self.map.lock().expect("cache lock").get(&key) {
+            return Ok(g.clone());
+        }
+        let g = dfacs_dynamics::generator(ch, fs_hz, f_low_hz)?;
+        self.map.lock().expect("cache lock").insert(key, g.clone());
+        Ok(g)
+    }
+}
+
+/// One noise channel of one realisation.
+struct NoiseStream {
+    input: usize,
+    column: usize,
+    generator: CornerNoise,
+    rng: StreamRng,
+    buffer: Vec<f64>,
+}
+
+/// The scenario noise of each realisation of a batch, in its own column:
+/// channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
+/// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
 struct BatchDrive {
-    drives: Vec<ScenarioDrive>,
-    column: DMatrix<f64>,
+    streams: Vec<NoiseStream>,
+}
+
+impl BatchDrive {
+    fn new(
+        cl: &ClosedLoop,
+        members: &[(u64, &Scenario)],
+        seed: u64,
+        degraded: bool,
+        cache: &GeneratorCache,
+    ) -> Result<BatchDrive> {
+        let mut streams = Vec::new();
+        for (column, &(index, scenario)) in members.iter().enumerate() {
+            let fs = scenario.simulation.dfacs_rate_hz;
+            let f_low = scenario.simulation.noise_low_freq_limit_hz;
+            for ch in scenario.noise.channels(degraded) {
+                let Some(generator) = cache.get(&ch, fs, f_low)? else {
+                    continue;
+                };
+                streams.push(NoiseStream {
+                    input: cl.input(&format!("noise_{}", ch.name))?,
+                    column,
+                    generator,
+                    rng: stream_rng(seed, index, &ch.name),
+                    buffer: vec![0.0; BLOCK],
+                });
+            }
+        }
+        Ok(BatchDrive { streams })
+    }
 }
 
 impl InputSource for BatchDrive {
     fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
-        for (r, d) in self.drives.iter_mut().enumerate() {
-            self.column.fill(0.0);
-            d.fill(step, &mut self.column);
-            w.column_mut(r).copy_from(&self.column.column(0));
+        let k = step as usize % BLOCK;
+        for s in &mut self.streams {
+            if k == 0 {
+                s.generator.fill(&mut s.rng, &mut s.buffer);
+            }
+            w[(s.input, s.column)] = s.buffer[k];
         }
     }
 }
@@ -296,6 +368,7 @@ pub fn run_time_domain(
     settings: &TimeSettings,
     cl: &ClosedLoop,
     members: &[(u64, &Scenario)],
+    cache: &GeneratorCache,
 ) -> Result<Vec<TimeResult>> {
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
@@ -309,21 +382,7 @@ pub fn run_time_domain(
     let shift = l - config.overlap_len;
     let r_count = members.len();
     let n_out = settings.outputs.len();
-    let mut drives = Vec::with_capacity(r_count);
-    for &(index, scenario) in members {
-        drives.push(ScenarioDrive::new(
-            cl,
-            scenario,
-            settings.seed,
-            index,
-            1,
-            settings.degraded,
-        )?);
-    }
-    let mut source = BatchDrive {
-        drives,
-        column: DMatrix::zeros(cl.b.ncols(), 1),
-    };
+    let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
     let mut sink = WelchSink {
         welch,
         settle,
