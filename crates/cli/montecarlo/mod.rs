@@ -276,7 +276,7 @@ impl Plan {
         for w in &self.works {
             let names = w.metric_names(&self.campaign).len();
             if w.domain() == Domain::Frequency {
-                match w.evaluate(&self.campaign, &scenario, &cl) {
+                match w.evaluate(&self.campaign, &scenario, &cl, &self.cache) {
                     Ok(values) => {
                         for (slot, v) in record.metrics[m..m + names].iter_mut().zip(values) {
                             *slot = Some(v);

@@ -91,12 +91,14 @@ impl Work {
     }
 
     /// Evaluates a frequency-domain metric set on one realisation whose
-    /// closed loop (`scheme` built for the scenario's geometry) is `cl`.
+    /// closed loop (`scheme` built for the scenario's geometry) is `cl`;
+    /// noise generators come from `cache`.
     pub fn evaluate(
         self,
         campaign: &Campaign,
         scenario: &Scenario,
         cl: &ClosedLoop,
+        cache: &GeneratorCache,
     ) -> Result<Vec<f64>> {
         match self {
             Work::BudgetRms => {
@@ -105,24 +107,48 @@ impl Work {
                 let freqs: Vec<f64> = (0..n)
                     .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
                     .collect();
-                campaign
+                // The exact budget of every output at once: the response
+                // from each noise input times its generator's exact PSD.
+                let fs = scenario.simulation.dfacs_rate_hz;
+                let f_low = scenario.simulation.noise_low_freq_limit_hz;
+                let mut inputs = Vec::new();
+                let mut generators = Vec::new();
+                for ch in scenario.noise.channels(campaign.degraded) {
+                    if let Some(g) = cache.get(&ch, fs, f_low)? {
+                        inputs.push(cl.input(&format!("noise_{}", ch.name))?);
+                        generators.push(g);
+                    }
+                }
+                let outputs = campaign
                     .outputs
                     .iter()
-                    .map(|o| {
-                        let (_, psd) = crate::budget::contributions(
-                            cl,
-                            scenario,
-                            cl.output(o)?,
-                            &freqs,
-                            campaign.degraded,
-                        )?;
-                        let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
-                        let power: f64 = (1..n)
-                            .map(|k| 0.5 * (total[k] + total[k - 1]) * (freqs[k] - freqs[k - 1]))
-                            .sum();
-                        Ok(power.sqrt())
+                    .map(|o| cl.output(o))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let total: Vec<Vec<f64>> = freqs
+                    .iter()
+                    .map(|&f| {
+                        let h = cl.frequency_response(&inputs, &outputs, f);
+                        (0..outputs.len())
+                            .map(|o| {
+                                generators
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(j, g)| h[(o, j)].norm_sqr() * g.psd(f))
+                                    .sum()
+                            })
+                            .collect()
                     })
-                    .collect()
+                    .collect();
+                Ok((0..outputs.len())
+                    .map(|o| {
+                        let power: f64 = (1..n)
+                            .map(|k| {
+                                0.5 * (total[k][o] + total[k - 1][o]) * (freqs[k] - freqs[k - 1])
+                            })
+                            .sum();
+                        power.sqrt()
+                    })
+                    .collect())
             }
             Work::IsolationResidual => {
                 let ex = &scenario.experiments;
