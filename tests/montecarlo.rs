@@ -2,7 +2,7 @@
 //! across threads, shards, `--only` and resume; dispersions that are applied
 //! and change their metric; unstable and invalid draws recorded as
 //! failures; frequency- and time-domain band RMS agreeing; bad dispersions
-//! rejected at load time. Interruption is simulated with the hidden
+//! rejected at load time; MCAP logs only of the named realisations. Interruption is simulated with the hidden
 //! `--stop-after K` flag, which raises the same flag as Ctrl-C once K
 //! realisations are done.
 
@@ -112,7 +112,12 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     let s = campaign_file(&dir, "batched.toml", BATCHED);
     let n = 7;
     let one = dir.join("t1");
-    ok(run_campaign(&s, n, &one, &["--threads", "1"]));
+    ok(run_campaign(
+        &s,
+        n,
+        &one,
+        &["--threads", "1", "--log-realizations", "2"],
+    ));
     let two = dir.join("t2");
     ok(run_campaign(&s, n, &two, &["--threads", "2"]));
     let shards: Vec<PathBuf> = (0..3)
@@ -193,6 +198,20 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     assert!(bands.starts_with("freq_hz,tm1_x:p5,tm1_x:p25,tm1_x:p50,tm1_x:p75,tm1_x:p95\n"));
     assert!(one.join("asd_bands_tm1_x.svg").exists());
     assert!(one.join("hist_noise_rms_tm1_x.svg").exists());
+    // Only the requested realisation is logged, and its log reads back.
+    assert!(one.join("realization-2.mcap").exists());
+    assert!(!one.join("realization-1.mcap").exists());
+    let asd = dir.join("log-asd.csv");
+    ok(dfacs(&[
+        "asd",
+        one.join("realization-2.mcap").to_str().unwrap(),
+        "--topic",
+        "/dfacs/tm1",
+        "--field",
+        "x",
+        "--out",
+        asd.to_str().unwrap(),
+    ]));
 }
 
 fn isolation(dist: &str) -> String {

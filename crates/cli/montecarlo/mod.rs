@@ -23,6 +23,7 @@
 //! finish, then writes the files marked partial; `--resume DIR` runs the
 //! indices of DIR's shard not yet recorded there.
 
+pub mod log;
 pub mod records;
 pub mod work;
 
@@ -75,6 +76,12 @@ pub struct Args {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Comma-separated realisations to log as `realization-<i>.mcap` (time-domain work).
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    pub log_realizations: Vec<u64>,
+    /// Rate of the MCAP logs.
+    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
+    pub log_rate_hz: f64,
     /// Testing: behave as if interrupted once this many realisations are done.
     #[arg(long, hide = true, value_name = "K")]
     pub stop_after: Option<usize>,
@@ -442,6 +449,20 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(dir) = &out {
         crate::experiments::prepare_out_dir(dir)?;
     }
+    if !args.log_realizations.is_empty() {
+        if plan.time.is_none() {
+            bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
+        }
+        if !(args.log_rate_hz.is_finite() && args.log_rate_hz > 0.0) {
+            bail!(
+                "--log-rate-hz {}: expected a positive rate",
+                args.log_rate_hz
+            );
+        }
+        if out.is_none() {
+            bail!("--log-realizations: expected --out DIR for the logs");
+        }
+    }
 
     if let Some(i) = args.only {
         if i >= n {
@@ -453,6 +474,7 @@ pub fn run(args: &Args) -> Result<()> {
             let mut one = BTreeMap::new();
             one.insert(i, record);
             write_dir(dir, &plan, &one)?;
+            write_logs(dir, &plan, args, &[i], &one)?;
         }
         return Ok(());
     }
@@ -510,6 +532,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let dir = out.expect("an output directory outside --only");
     write_dir(&dir, &plan, &all)?;
+    write_logs(&dir, &plan, args, &todo, &all)?;
     let expected = match shard {
         None => n,
         Some((k, m)) => (0..n).filter(|i| i % m == k).count() as u64,
@@ -522,6 +545,34 @@ pub fn run(args: &Args) -> Result<()> {
             dir.display(),
             dir.display()
         );
+    }
+    Ok(())
+}
+
+/// MCAP logs of the `--log-realizations` among `ran` that succeeded.
+fn write_logs(
+    dir: &Path,
+    plan: &Plan,
+    args: &Args,
+    ran: &[u64],
+    recorded: &BTreeMap<u64, Record>,
+) -> Result<()> {
+    let Some(time) = &plan.time else {
+        return Ok(());
+    };
+    for &i in &args.log_realizations {
+        let succeeded = recorded.get(&i).is_some_and(|r| r.failure.is_none());
+        if !succeeded
+            || !ran.contains(&i)
+            || crate::experiments::interrupted().load(Ordering::SeqCst)
+        {
+            continue;
+        }
+        if let (record, Some((scenario, cl))) = plan.prepare(i) {
+            if record.failure.is_none() {
+                log::write_log(dir, i, &scenario, &cl, time, &plan.cache, args.log_rate_hz)?;
+            }
+        }
     }
     Ok(())
 }

@@ -295,12 +295,13 @@ struct NoiseStream {
 /// The scenario noise of each realisation of a batch, in its own column:
 /// channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
 /// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
-struct BatchDrive {
+pub(crate) struct BatchDrive {
     streams: Vec<NoiseStream>,
 }
 
 impl BatchDrive {
-    fn new(
+    /// The noise of `members` (index, scenario), one column each.
+    pub(crate) fn new(
         cl: &ClosedLoop,
         members: &[(u64, &Scenario)],
         seed: u64,
