@@ -133,12 +133,12 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     args.extend(["--out", merged.to_str().unwrap()]);
     ok(dfacs(&args));
     let resumed = dir.join("resumed");
-    ok(run_campaign(
-        &s,
-        n,
-        &resumed,
-        &["--threads", "1", "--stop-after", "2"],
-    ));
+    let stopped = run_campaign(&s, n, &resumed, &["--threads", "1", "--stop-after", "2"]);
+    assert!(
+        !stopped.status.success(),
+        "an interrupted campaign exits non-zero"
+    );
+    assert!(String::from_utf8_lossy(&stopped.stderr).contains("--resume"));
     assert!(read(&resumed, "summary.json").contains("\"partial\": true"));
     assert!(rows(&resumed).1.len() < n);
     ok(dfacs(&[
@@ -212,6 +212,17 @@ fn threads_shards_only_and_resume_give_the_same_files() {
         "--out",
         asd.to_str().unwrap(),
     ]));
+}
+
+#[test]
+fn the_shipped_campaign_runs() {
+    let dir = temp_dir("shipped");
+    let s = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/montecarlo.toml");
+    let out = dir.join("out");
+    ok(run_campaign(&s, 4, &out, &[]));
+    let (header, rows) = rows(&out);
+    assert_eq!(header.iter().filter(|h| h.starts_with("param:")).count(), 4);
+    assert!(rows.iter().all(|r| r[1] == "ok"), "{rows:?}");
 }
 
 fn isolation(dist: &str) -> String {

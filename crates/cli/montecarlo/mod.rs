@@ -538,7 +538,8 @@ pub fn run(args: &Args) -> Result<()> {
         Some((k, m)) => (0..n).filter(|i| i % m == k).count() as u64,
     };
     if (all.len() as u64) < expected {
-        eprintln!(
+        // Files are complete and marked partial; the exit status says so.
+        bail!(
             "interrupted: {} of {expected} realisations recorded in {} (partial); \
              continue with --resume {}",
             all.len(),
