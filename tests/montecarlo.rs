@@ -92,7 +92,7 @@ frequency_points = 16
 duration_s = 300.0
 settle_s = 30.0
 segment_len = 256
-batch = 3
+batch = 7
 
 [[montecarlo.dispersion]]
 path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
@@ -110,7 +110,8 @@ value = 2.0e-9
 fn threads_shards_only_and_resume_give_the_same_files() {
     let dir = temp_dir("repro");
     let s = campaign_file(&dir, "batched.toml", BATCHED);
-    let n = 7;
+    // Batches of 7 and 2 in one run, of 3 in each shard, of 1 with --only.
+    let n = 9;
     let one = dir.join("t1");
     ok(run_campaign(
         &s,
@@ -171,7 +172,7 @@ fn threads_shards_only_and_resume_give_the_same_files() {
         "--scenario",
         s.to_str().unwrap(),
         "--realizations",
-        "7",
+        "9",
         "--only",
         "5",
     ]));

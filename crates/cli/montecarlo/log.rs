@@ -1,6 +1,6 @@
 //! MCAP logs of chosen realisations (`--log-realizations`): the realisation
-//! is stepped again on its own (R = 1; the batched engine gives every
-//! column the same numbers as a lone run) with the experiments' topics, at
+//! is stepped again on its own (padded to [`MIN_COLUMNS`](super::work::MIN_COLUMNS),
+//! so its states are the same bits as in its batch) with the experiments' topics, at
 //! `--log-rate-hz`, into `realization-<i>.mcap`.
 
 use std::path::{Path, PathBuf};
@@ -136,7 +136,8 @@ pub fn write_log(
         cache,
     )?;
     let selected: Vec<&str> = names.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &selected, 1)?;
+    // Padded as in the campaign, so the states are the campaign's bits.
+    let mut stepper = Stepper::new(cl, &selected, super::work::MIN_COLUMNS)?;
     stepper.run(settle + settings.steps, &mut drive, &mut sink)?;
     if let Some(e) = sink.error {
         return Err(e);

@@ -255,6 +255,15 @@ pub struct TimeResult {
     pub asd: Vec<Vec<f64>>,
 }
 
+/// Columns of every stepped batch, padded with noiseless dummies if fewer
+/// realisations run: nalgebra multiplies matrices of more than 5 columns
+/// with `matrixmultiply` and narrower ones column by column (gemv), which
+/// round differently. At 6 columns or more a realisation's numbers are the
+/// same bits whatever else shares its batch (matrixmultiply's per-element
+/// accumulation order does not depend on the other columns), so `--only`,
+/// shards and batches agree.
+pub const MIN_COLUMNS: usize = 6;
+
 /// Samples generated per channel at a time.
 const BLOCK: usize = 4096;
 
@@ -345,6 +354,8 @@ impl InputSource for BatchDrive {
 /// and the running sum of segment periodograms; no series is kept.
 struct WelchSink {
     welch: Welch,
+    /// Realisations analysed: the first columns of the batch.
+    realizations: usize,
     settle: u64,
     shift: usize,
     len: usize,
@@ -362,7 +373,7 @@ impl OutputSink for WelchSink {
         if step < self.settle || self.error.is_some() {
             return;
         }
-        let r_count = y.ncols();
+        let r_count = self.realizations;
         let pos = self.samples % self.len;
         for o in 0..y.nrows() {
             for r in 0..r_count {
@@ -412,6 +423,7 @@ pub fn run_time_domain(
     let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
     let mut sink = WelchSink {
         welch,
+        realizations: r_count,
         settle,
         shift,
         len: l,
@@ -423,7 +435,7 @@ pub fn run_time_domain(
         error: None,
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &names, r_count)?;
+    let mut stepper = Stepper::new(cl, &names, r_count.max(MIN_COLUMNS))?;
     stepper.run(settle + settings.steps, &mut source, &mut sink)?;
     if let Some(e) = sink.error {
         return Err(e);
