@@ -216,6 +216,64 @@ fn threads_shards_only_and_resume_give_the_same_files() {
 }
 
 #[test]
+fn loop_dispersions_give_the_same_rows_alone_and_in_batches() {
+    let dir = temp_dir("loops");
+    let s = campaign_file(
+        &dir,
+        "loops.toml",
+        &BATCHED.replace(
+            "path = \"noise.thrust.force_floor_n_per_sqrt_hz[0]\"\ndistribution = \"log_uniform\"\nlow = 1.0e-7\nhigh = 4.0e-7",
+            "path = \"control.drag_free_bandwidth_hz\"\ndistribution = \"uniform\"\nlow = 0.15\nhigh = 0.25",
+        ),
+    );
+    assert!(read(&dir, "loops.toml").contains("low = 0.15"));
+    let all = dir.join("all");
+    ok(run_campaign(&s, 7, &all, &["--threads", "2"]));
+    let shards: Vec<PathBuf> = (0..2)
+        .map(|k| {
+            let d = dir.join(format!("shard{k}"));
+            ok(run_campaign(&s, 7, &d, &["--shard", &format!("{k}/2")]));
+            d
+        })
+        .collect();
+    let merged = dir.join("merged");
+    ok(dfacs(&[
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]));
+    assert_eq!(
+        read(&all, "realizations.csv"),
+        read(&merged, "realizations.csv")
+    );
+    assert_eq!(read(&all, "asd_bands.csv"), read(&merged, "asd_bands.csv"));
+    let only = ok(dfacs(&[
+        "montecarlo",
+        "--scenario",
+        s.to_str().unwrap(),
+        "--realizations",
+        "7",
+        "--only",
+        "6",
+    ]));
+    let row6 = read(&all, "realizations.csv")
+        .lines()
+        .find(|l| l.starts_with("6,"))
+        .unwrap()
+        .to_string();
+    assert_eq!(
+        String::from_utf8(only.stdout)
+            .unwrap()
+            .lines()
+            .last()
+            .unwrap(),
+        row6
+    );
+}
+
+#[test]
 fn the_shipped_campaign_runs() {
     let dir = temp_dir("shipped");
     let s = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/montecarlo.toml");
