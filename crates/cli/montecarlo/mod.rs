@@ -20,10 +20,11 @@
 //! realisation in flight is a few segments per output. Records (a few
 //! numbers per realisation plus its coarse ASDs) are kept until the end.
 //!
-//! Shards: `--shard K/M` runs the indices `i` with `i % M == K`. Ctrl-C (or
-//! the hidden test flag `--stop-after K`) lets the realisations in flight
-//! finish, then writes the files marked partial; `--resume DIR` runs the
-//! indices of DIR's shard not yet recorded there.
+//! Shards: `--shard K/M` runs the indices `i` with `i % M == K`. Ctrl-C or
+//! SIGTERM (or the hidden test flag `--stop-after K`) lets the realisations
+//! in flight finish, then writes the files marked partial; the files are
+//! also rewritten every `--checkpoint-s` (hidden, 60 s) while running.
+//! `--resume DIR` runs the indices of DIR's shard not yet recorded there.
 
 pub mod log;
 pub mod records;
@@ -34,6 +35,8 @@ use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use dfacs_dynamics::ClosedLoop;
@@ -84,6 +87,9 @@ pub struct Args {
     /// Rate of the MCAP logs.
     #[arg(long, default_value_t = 1.0, value_name = "HZ")]
     pub log_rate_hz: f64,
+    /// Seconds between checkpoints of the files while running.
+    #[arg(long, hide = true, default_value_t = 60.0, value_name = "S")]
+    pub checkpoint_s: f64,
     /// Testing: behave as if interrupted once this many realisations are done.
     #[arg(long, hide = true, value_name = "K")]
     pub stop_after: Option<usize>,
@@ -510,29 +516,43 @@ pub fn run(args: &Args) -> Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("cannot start the worker threads")?;
-    let results: Vec<Vec<Record>> = pool.install(|| {
-        units
-            .par_iter()
-            .map(|u| {
-                if flag.load(Ordering::SeqCst) {
-                    return Vec::new();
+    let dir = out.expect("an output directory outside --only");
+    // Records so far; written out every --checkpoint-s so a killed run
+    // (SIGKILL, a node lost) resumes from there.
+    let state = Mutex::new((existing, Instant::now()));
+    let checkpoint_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    pool.install(|| {
+        units.par_iter().for_each(|u| {
+            if flag.load(Ordering::SeqCst) {
+                return;
+            }
+            let recs = plan.run_unit(u);
+            let total = done.fetch_add(recs.len(), Ordering::SeqCst) + recs.len();
+            bar.inc(recs.len() as u64);
+            if args.stop_after.is_some_and(|k| total >= k) {
+                flag.store(true, Ordering::SeqCst);
+            }
+            let mut guard = state.lock().expect("records lock");
+            let (all, last) = &mut *guard;
+            for r in recs {
+                all.insert(r.index, r);
+            }
+            if last.elapsed().as_secs_f64() > args.checkpoint_s {
+                if let Err(e) = write_dir(&dir, &plan, all) {
+                    checkpoint_error
+                        .lock()
+                        .expect("error lock")
+                        .get_or_insert(e);
                 }
-                let recs = plan.run_unit(u);
-                let total = done.fetch_add(recs.len(), Ordering::SeqCst) + recs.len();
-                bar.inc(recs.len() as u64);
-                if args.stop_after.is_some_and(|k| total >= k) {
-                    flag.store(true, Ordering::SeqCst);
-                }
-                recs
-            })
-            .collect()
+                *last = Instant::now();
+            }
+        })
     });
     bar.finish_and_clear();
-    let mut all = existing;
-    for r in results.into_iter().flatten() {
-        all.insert(r.index, r);
+    if let Some(e) = checkpoint_error.into_inner().expect("error lock") {
+        return Err(e.context("writing a checkpoint"));
     }
-    let dir = out.expect("an output directory outside --only");
+    let all = state.into_inner().expect("records lock").0;
     write_dir(&dir, &plan, &all)?;
     write_logs(&dir, &plan, args, &todo, &all)?;
     let expected = match shard {

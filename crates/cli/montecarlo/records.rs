@@ -217,14 +217,18 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
             let Some(o) = h.asd_outputs.iter().position(|n| n == output) else {
                 bail!("{what}: output `{output}` is not in the campaign");
             };
+            // The two files are renamed one after the other: a run killed
+            // in between leaves ASDs of realisations not yet listed.
             let Some(r) = out.get_mut(&index) else {
-                bail!("{what}: realisation {index} is not in realizations.csv");
+                continue;
             };
             if r.asd.len() != o {
                 bail!("{what}: ASD rows out of order");
             }
             r.asd.push(values);
         }
+        // ... or realisations listed without their ASDs: run them again.
+        out.retain(|_, r| r.failure.is_some() || r.asd.len() == h.asd_outputs.len());
     }
     Ok(out)
 }
