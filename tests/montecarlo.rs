@@ -347,12 +347,33 @@ high = 6.0
 [[montecarlo.dispersion]]
 path = "geometry.opening_angle_deg"
 distribution = "uniform"
-low = 56.0
-high = 72.0
+low = 64.0
+high = 76.0
 "#,
     );
     let out = dir.join("out");
-    ok(run_campaign(&s, 10, &out, &[]));
+    ok(run_campaign(&s, 10, &out, &["--seed", "77"]));
+    // A resumed run (reading DIR/scenario.toml, seed from the record) gives
+    // the same rows, failure reasons included.
+    let resumed = dir.join("resumed");
+    let stopped = run_campaign(
+        &s,
+        10,
+        &resumed,
+        &["--seed", "77", "--threads", "1", "--stop-after", "3"],
+    );
+    assert!(!stopped.status.success());
+    ok(dfacs(&[
+        "montecarlo",
+        "--resume",
+        resumed.to_str().unwrap(),
+        "--quiet",
+    ]));
+    assert_eq!(
+        read(&out, "realizations.csv"),
+        read(&resumed, "realizations.csv")
+    );
+    assert_eq!(read(&out, "summary.json"), read(&resumed, "summary.json"));
     let (header, rows) = rows(&out);
     assert_eq!(header.last().unwrap(), "reason");
     let failed: Vec<&Vec<String>> = rows.iter().filter(|r| r[1] == "failed").collect();

@@ -266,10 +266,13 @@ impl Plan {
             metrics: vec![None; self.header.metrics.len()],
             asd: Vec::new(),
         };
+        // No file name in the reason: rows must not depend on where the
+        // scenario was read from (a resumed run reads DIR/scenario.toml).
         let scenario = match self.draws(index).and_then(|v| {
-            self.campaign
-                .apply(&v)
-                .map_err(|e| format!("invalid scenario: {e}"))
+            self.campaign.apply(&v).map_err(|e| match e.key {
+                Some(k) => format!("invalid scenario: {k}: {}", e.message),
+                None => format!("invalid scenario: {}", e.message),
+            })
         }) {
             Ok(s) => s,
             Err(e) => {
@@ -390,7 +393,7 @@ fn load_header(dir: &Path) -> Result<Header> {
 /// Runs `dfacs montecarlo`.
 pub fn run(args: &Args) -> Result<()> {
     let mut existing = BTreeMap::new();
-    let (scenario, out, n, shard) = if let Some(dir) = &args.resume {
+    let (scenario, out, n, shard, seed) = if let Some(dir) = &args.resume {
         let header = load_header(dir)?;
         let path = args
             .scenario
@@ -436,7 +439,13 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
         existing = records::read_records(dir, &header)?;
-        (scenario, Some(out), header.n_realizations, shard)
+        (
+            scenario,
+            Some(out),
+            header.n_realizations,
+            shard,
+            Some(seed),
+        )
     } else {
         let Some(path) = &args.scenario else {
             bail!("--scenario FILE: expected a scenario with a [montecarlo] section");
@@ -448,12 +457,12 @@ pub fn run(args: &Args) -> Result<()> {
         if args.out.is_none() && args.only.is_none() {
             bail!("--out DIR: expected an output directory");
         }
-        (scenario, args.out.clone(), n, args.shard)
+        (scenario, args.out.clone(), n, args.shard, args.seed)
     };
     if n == 0 {
         bail!("--realizations 0: expected at least one realisation");
     }
-    let plan = Plan::new(scenario, args.seed, n, shard)?;
+    let plan = Plan::new(scenario, seed, n, shard)?;
     if let Some(dir) = &out {
         crate::experiments::prepare_out_dir(dir)?;
     }
