@@ -432,6 +432,42 @@ batch = 4
 }
 
 #[test]
+fn force_injection_lines_match_the_frequency_response() {
+    let dir = temp_dir("lines");
+    let s = campaign_file(
+        &dir,
+        "lines.toml",
+        r#"
+[montecarlo]
+seed = 6
+work = ["force_injection"]
+scheme = "simple"
+outputs = ["F_y1"]
+duration_s = 2000.0
+settle_s = 200.0
+segment_len = 512
+"#,
+    );
+    let out = dir.join("out");
+    ok(run_campaign(&s, 2, &out, &[]));
+    let scenario = dfacs_scenario::Scenario::nominal();
+    let cl =
+        dfacs_dynamics::ClosedLoop::new(&scenario, dfacs_geometry::SchemeKind::Simple).unwrap();
+    let fi = &scenario.experiments.force_injection;
+    let h = cl.frequency_response(
+        &[cl.input("inj_F_Y").unwrap()],
+        &[cl.output("F_y1").unwrap()],
+        fi.freq_hz[1],
+    )[(0, 0)]
+        .norm();
+    let expected = h * fi.amplitude;
+    for a in column(&out, "metric:force_injection:F_y1@F_Y") {
+        let ratio = a.unwrap() / expected;
+        assert!((ratio - 1.0).abs() < 0.2, "measured / analytic = {ratio}");
+    }
+}
+
+#[test]
 fn bad_dispersions_name_the_file_and_key() {
     let dir = temp_dir("bad");
     let cases = [

@@ -170,7 +170,7 @@ impl Plan {
         let kind: SchemeKind = campaign.scheme.parse().map_err(anyhow::Error::msg)?;
         let needs_outputs = works
             .iter()
-            .any(|w| matches!(w, Work::BudgetRms | Work::NoiseRms));
+            .any(|w| matches!(w, Work::BudgetRms | Work::NoiseRms | Work::ForceInjection));
         if needs_outputs && campaign.outputs.is_empty() {
             return Err(fail(
                 "montecarlo.outputs".into(),
@@ -192,10 +192,22 @@ impl Plan {
             }
         }
         let fs = base.simulation.dfacs_rate_hz;
-        let time = works
+        let time_works: Vec<Work> = works
             .iter()
-            .any(|w| w.domain() == Domain::Time)
-            .then(|| TimeSettings::new(&campaign, fs));
+            .copied()
+            .filter(|w| w.domain() == Domain::Time)
+            .collect();
+        if time_works.len() > 1 {
+            return Err(fail(
+                "montecarlo.work".into(),
+                "more than one time-domain work: expected at most one of noise_rms, \
+                 force_injection"
+                    .into(),
+            ));
+        }
+        let time = time_works
+            .first()
+            .map(|&w| TimeSettings::new(&campaign, w, &base));
         let header = Header {
             scenario_name: base.name.clone(),
             scenario_hash: crate::experiments::scenario_hash(&base.text),
@@ -335,7 +347,7 @@ impl Plan {
         let offset: usize = self
             .works
             .iter()
-            .take_while(|w| **w != Work::NoiseRms)
+            .take_while(|w| w.domain() != Domain::Time)
             .map(|w| w.metric_names(&self.campaign).len())
             .sum();
         for a in 0..pending.len() {

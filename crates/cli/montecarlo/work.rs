@@ -49,11 +49,23 @@ pub enum Work {
     /// taken over its width, integrated over exactly the band), and each output's
     /// ASD for `asd_bands.csv`. Metrics `noise_rms:<output>`.
     NoiseRms,
+    /// `force_injection`: E1 in a campaign. The noise run of `noise_rms`
+    /// with the scenario's `[experiments.force_injection]` sines on the S/C
+    /// along X, Y, Z; the amplitude of each line in each of
+    /// `montecarlo.outputs` by streaming lock-in (`2/N |sum y e^{-j w t}|`
+    /// over the analysed samples). Metrics `force_injection:<output>@F_X`
+    /// (`@F_Y`, `@F_Z`).
+    ForceInjection,
 }
 
 impl Work {
     /// Every work name, for error messages.
-    pub const NAMES: &'static [&'static str] = &["budget_rms", "isolation_residual", "noise_rms"];
+    pub const NAMES: &'static [&'static str] = &[
+        "budget_rms",
+        "isolation_residual",
+        "noise_rms",
+        "force_injection",
+    ];
 
     /// The work called `name` in the scenario.
     pub fn parse(name: &str) -> Option<Work> {
@@ -61,6 +73,7 @@ impl Work {
             "budget_rms" => Some(Work::BudgetRms),
             "isolation_residual" => Some(Work::IsolationResidual),
             "noise_rms" => Some(Work::NoiseRms),
+            "force_injection" => Some(Work::ForceInjection),
             _ => None,
         }
     }
@@ -69,7 +82,7 @@ impl Work {
     pub fn domain(self) -> Domain {
         match self {
             Work::BudgetRms | Work::IsolationResidual => Domain::Frequency,
-            Work::NoiseRms => Domain::Time,
+            Work::NoiseRms | Work::ForceInjection => Domain::Time,
         }
     }
 
@@ -86,6 +99,11 @@ impl Work {
                 .outputs
                 .iter()
                 .map(|o| format!("noise_rms:{o}"))
+                .collect(),
+            Work::ForceInjection => campaign
+                .outputs
+                .iter()
+                .flat_map(|o| ["X", "Y", "Z"].map(|a| format!("force_injection:{o}@F_{a}")))
                 .collect(),
         }
     }
@@ -178,7 +196,7 @@ impl Work {
                 }
                 Ok(vec![worst])
             }
-            Work::NoiseRms => Err(anyhow!("noise_rms is a time-domain work")),
+            Work::NoiseRms | Work::ForceInjection => Err(anyhow!("a time-domain work")),
         }
     }
 }
@@ -202,6 +220,9 @@ pub struct TimeSettings {
     pub seed: u64,
     /// Bin edges of the coarse ASD grid, as Welch-bin index ranges.
     pub coarse: Vec<(usize, usize)>,
+    /// Sines on the loop inputs: (input, amplitude, frequency); their line
+    /// amplitudes are the metrics when not empty, else the band RMS.
+    pub sines: Vec<(String, f64, f64)>,
     /// Whether every realisation has the same closed loop, so batches step
     /// together (padded to [`MIN_COLUMNS`]); otherwise each realisation
     /// steps on its own, column by column.
@@ -231,8 +252,20 @@ pub fn loop_is_fixed(campaign: &Campaign) -> bool {
 
 impl TimeSettings {
     /// Settings from the campaign; `dt_s` and `fs_hz` of the base scenario.
-    pub fn new(campaign: &Campaign, fs_hz: f64) -> TimeSettings {
+    pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
+        let fs_hz = base.simulation.dfacs_rate_hz;
         let l = campaign.segment_len;
+        let sines = match work {
+            Work::ForceInjection => {
+                let fi = &base.experiments.force_injection;
+                ["X", "Y", "Z"]
+                    .iter()
+                    .zip(fi.freq_hz)
+                    .map(|(a, f)| (format!("inj_F_{a}"), fi.amplitude, f))
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
         TimeSettings {
             outputs: campaign.outputs.clone(),
             band_hz: campaign.band_hz,
@@ -242,6 +275,7 @@ impl TimeSettings {
             degraded: campaign.degraded,
             seed: campaign.seed,
             coarse: coarse_grid(l),
+            sines,
             batched: loop_is_fixed(campaign),
         }
     }
@@ -281,10 +315,10 @@ fn coarse_grid(segment_len: usize) -> Vec<(usize, usize)> {
     out
 }
 
-/// What a time-domain run gives one realisation: band RMS per output and
-/// the coarse-grid ASD per output.
+/// What a time-domain run gives one realisation: its metrics and the
+/// coarse-grid ASD per output.
 pub struct TimeResult {
-    /// `noise_rms:<output>` values.
+    /// Band RMS per output, or with sines the line amplitudes (output-major).
     pub rms: Vec<f64>,
     /// Coarse ASD per output.
     pub asd: Vec<Vec<f64>>,
@@ -345,6 +379,10 @@ struct NoiseStream {
 /// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
 pub(crate) struct BatchDrive {
     streams: Vec<NoiseStream>,
+    /// (input, amplitude, frequency) added to every real column.
+    sines: Vec<(usize, f64, f64)>,
+    columns: usize,
+    dt_s: f64,
 }
 
 impl BatchDrive {
@@ -373,7 +411,24 @@ impl BatchDrive {
                 });
             }
         }
-        Ok(BatchDrive { streams })
+        Ok(BatchDrive {
+            streams,
+            sines: Vec::new(),
+            columns: members.len(),
+            dt_s: cl.dt_s,
+        })
+    }
+
+    /// Adds the same sine `(input, amplitude, frequency)` to every realisation.
+    pub(crate) fn add_sines(
+        &mut self,
+        cl: &ClosedLoop,
+        sines: &[(String, f64, f64)],
+    ) -> Result<()> {
+        for (input, amplitude, freq_hz) in sines {
+            self.sines.push((cl.input(input)?, *amplitude, *freq_hz));
+        }
+        Ok(())
     }
 }
 
@@ -385,6 +440,13 @@ impl InputSource for BatchDrive {
                 s.generator.fill(&mut s.rng, &mut s.buffer);
             }
             w[(s.input, s.column)] = s.buffer[k];
+        }
+        let t = step as f64 * self.dt_s;
+        for &(input, amplitude, freq_hz) in &self.sines {
+            let v = amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
+            for r in 0..self.columns {
+                w[(input, r)] += v;
+            }
         }
     }
 }
@@ -405,6 +467,11 @@ struct WelchSink {
     samples: usize,
     segments: usize,
     error: Option<anyhow::Error>,
+    /// Lock-in: angular frequency of each line, and per (output,
+    /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
+    lines_rad_per_s: Vec<f64>,
+    dt_s: f64,
+    lock_in: Vec<(f64, f64)>,
 }
 
 impl OutputSink for WelchSink {
@@ -413,6 +480,20 @@ impl OutputSink for WelchSink {
             return;
         }
         let r_count = self.realizations;
+        let n_lines = self.lines_rad_per_s.len();
+        if n_lines > 0 {
+            let t = step as f64 * self.dt_s;
+            for (l, w) in self.lines_rad_per_s.iter().enumerate() {
+                let (s, c) = (w * t).sin_cos();
+                for o in 0..y.nrows() {
+                    for r in 0..r_count {
+                        let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
+                        acc.0 += y[(o, r)] * c;
+                        acc.1 += y[(o, r)] * s;
+                    }
+                }
+            }
+        }
         let pos = self.samples % self.len;
         for o in 0..y.nrows() {
             for r in 0..r_count {
@@ -467,6 +548,7 @@ pub fn run_time_domain(
     let r_count = members.len();
     let n_out = settings.outputs.len();
     let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
+    source.add_sines(cl, &settings.sines)?;
     let mut sink = WelchSink {
         welch,
         realizations: r_count,
@@ -479,6 +561,13 @@ pub fn run_time_domain(
         samples: 0,
         segments: 0,
         error: None,
+        lines_rad_per_s: settings
+            .sines
+            .iter()
+            .map(|s| std::f64::consts::TAU * s.2)
+            .collect(),
+        dt_s: cl.dt_s,
+        lock_in: vec![(0.0, 0.0); n_out * r_count * settings.sines.len()],
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
     let mut stepper = Stepper::new(cl, &names, settings.columns(r_count))?;
@@ -509,7 +598,14 @@ pub fn run_time_domain(
                         v * overlap
                     })
                     .sum();
-                rms.push(power.sqrt());
+                if settings.sines.is_empty() {
+                    rms.push(power.sqrt());
+                }
+                let n_lines = settings.sines.len();
+                for l in 0..n_lines {
+                    let (re, im) = sink.lock_in[(o * r_count + r) * n_lines + l];
+                    rms.push(2.0 / sink.samples.max(1) as f64 * re.hypot(im));
+                }
                 asd.push(
                     settings
                         .coarse
