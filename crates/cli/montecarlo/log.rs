@@ -51,6 +51,8 @@ fn layout() -> (Vec<String>, Vec<std::ops::Range<usize>>) {
 
 struct LogSink {
     log: Option<McapLog>,
+    /// (slot in the injections topic, amplitude, frequency) of each sine.
+    sines: Vec<(usize, f64, f64)>,
     groups: Vec<std::ops::Range<usize>>,
     decimation: u64,
     dt_s: f64,
@@ -66,6 +68,12 @@ impl OutputSink for LogSink {
         for (buf, g) in self.scratch.iter_mut().zip(&self.groups) {
             buf.clear();
             buf.extend(g.clone().map(|i| y[(i, 0)]));
+        }
+        let t = step as f64 * self.dt_s;
+        let inj = &mut self.scratch[6];
+        inj.iter_mut().for_each(|v| *v = 0.0);
+        for &(k, amplitude, freq_hz) in &self.sines {
+            inj[k] += amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
         }
         let s = &self.scratch;
         let record = StepRecord {
@@ -119,16 +127,22 @@ pub fn write_log(
         &format!("realization-{index}.toml"),
         &scenario.text,
     )?;
+    let slots = crate::mcap_log::INJECTION_LABELS;
+    let sines = settings
+        .sines
+        .iter()
+        .filter_map(|(input, a, f)| slots.iter().position(|n| n == input).map(|k| (k, *a, *f)))
+        .collect();
     let mut sink = LogSink {
         log: Some(log),
+        sines,
         groups,
         decimation: ((fs / log_rate_hz).round() as u64).max(1),
         dt_s: scenario.simulation.dt_s,
         scratch: vec![Vec::new(); 6],
         error: None,
     };
-    // No injections in a campaign: the topic carries zeros.
-    sink.scratch.push(vec![0.0; Command::ALL.len() + 3]);
+    sink.scratch.push(vec![0.0; slots.len()]);
     let mut drive = BatchDrive::new(
         cl,
         &[(index, scenario)],
@@ -136,6 +150,7 @@ pub fn write_log(
         settings.degraded,
         cache,
     )?;
+    drive.add_sines(cl, &settings.sines)?;
     let selected: Vec<&str> = names.iter().map(String::as_str).collect();
     // Stepped as in the campaign, so the states are the campaign's bits.
     let mut stepper = Stepper::new(cl, &selected, settings.columns(1))?;
