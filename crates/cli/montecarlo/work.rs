@@ -1,0 +1,620 @@
+//! Per-realisation work of a campaign: the metric sets.
+//!
+//! Each [`Work`] variant names its metrics ([`Work::metric_names`]) and says
+//! whether it is evaluated from the exact frequency response of one
+//! realisation ([`Domain::Frequency`], [`Work::evaluate`]) or from a noise
+//! run of the batched time-domain engine ([`Domain::Time`],
+//! [`run_time_domain`]). Adding a metric set (e.g. the E6 cross-talk
+//! ratios) is one more variant: its name in [`Work::parse`], its metric
+//! names and a branch of [`Work::evaluate`].
+
+use anyhow::{anyhow, Result};
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, Stepper};
+use dfacs_geometry::{Scheme, SchemeKind};
+use dfacs_noise::{stream_rng, CornerNoise, StreamRng, Welch, WelchConfig, Window};
+use dfacs_scenario::montecarlo::Campaign;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+use crate::experiments::SUSPENSION_OUTPUTS;
+
+/// Where a metric set is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Domain {
+    /// From the closed-loop frequency response, one realisation at a time.
+    Frequency,
+    /// From a noise run of the batched time-domain engine.
+    Time,
+}
+
+/// A per-realisation metric set (`montecarlo.work` in the scenario).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// `budget_rms`: band RMS of each of `montecarlo.outputs` from the exact
+    /// noise budget (trapezoid over `frequency_points` log-spaced
+    /// frequencies of the band). Metrics `budget_rms:<output>`.
+    BudgetRms,
+    /// `isolation_residual`: E8's isolation residual of the optimal scheme
+    /// built for `experiments.opening_angle.scheme_angle_deg` on the
+    /// realisation's plant, the largest over the ten suspension outputs and
+    /// the E1/E2 S/C force and torque sines of `|H_optimal| / |H_simple|`.
+    /// Metric `isolation_residual`.
+    IsolationResidual,
+    /// `noise_rms`: a noise run (settling, then `duration_s`) of the batched
+    /// engine; band RMS of each of `montecarlo.outputs` from a streaming
+    /// Welch estimate (`segment_len`, Hann, half overlap; each bin's value
+    /// taken over its width, integrated over exactly the band), and each output's
+    /// ASD for `asd_bands.csv`. Metrics `noise_rms:<output>`.
+    NoiseRms,
+    /// `force_injection`: E1 in a campaign. The noise run of `noise_rms`
+    /// with the scenario's `[experiments.force_injection]` sines on the S/C
+    /// along X, Y, Z; the amplitude of each line in each of
+    /// `montecarlo.outputs` by streaming lock-in (`2/N |sum y e^{-j w t}|`
+    /// over the analysed samples). Metrics `force_injection:<output>@F_X`
+    /// (`@F_Y`, `@F_Z`).
+    ForceInjection,
+}
+
+impl Work {
+    /// Every work name, for error messages.
+    pub const NAMES: &'static [&'static str] = &[
+        "budget_rms",
+        "isolation_residual",
+        "noise_rms",
+        "force_injection",
+    ];
+
+    /// The work called `name` in the scenario.
+    pub fn parse(name: &str) -> Option<Work> {
+        match name {
+            "budget_rms" => Some(Work::BudgetRms),
+            "isolation_residual" => Some(Work::IsolationResidual),
+            "noise_rms" => Some(Work::NoiseRms),
+            "force_injection" => Some(Work::ForceInjection),
+            _ => None,
+        }
+    }
+
+    /// Where it is evaluated.
+    pub fn domain(self) -> Domain {
+        match self {
+            Work::BudgetRms | Work::IsolationResidual => Domain::Frequency,
+            Work::NoiseRms | Work::ForceInjection => Domain::Time,
+        }
+    }
+
+    /// Its metric names (the `metric:<name>` columns).
+    pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
+        match self {
+            Work::BudgetRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("budget_rms:{o}"))
+                .collect(),
+            Work::IsolationResidual => vec!["isolation_residual".into()],
+            Work::NoiseRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("noise_rms:{o}"))
+                .collect(),
+            Work::ForceInjection => campaign
+                .outputs
+                .iter()
+                .flat_map(|o| ["X", "Y", "Z"].map(|a| format!("force_injection:{o}@F_{a}")))
+                .collect(),
+        }
+    }
+
+    /// Evaluates a frequency-domain metric set on one realisation whose
+    /// closed loop (`scheme` built for the scenario's geometry) is `cl`;
+    /// noise generators come from `cache`.
+    pub fn evaluate(
+        self,
+        campaign: &Campaign,
+        scenario: &Scenario,
+        cl: &ClosedLoop,
+        cache: &GeneratorCache,
+    ) -> Result<Vec<f64>> {
+        match self {
+            Work::BudgetRms => {
+                let [lo, hi] = campaign.band_hz;
+                let n = campaign.frequency_points;
+                let freqs: Vec<f64> = (0..n)
+                    .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+                    .collect();
+                // The exact budget of every output at once: the response
+                // from each noise input times its generator's exact PSD.
+                let fs = scenario.simulation.dfacs_rate_hz;
+                let f_low = scenario.simulation.noise_low_freq_limit_hz;
+                let mut inputs = Vec::new();
+                let mut generators = Vec::new();
+                for ch in scenario.noise.channels(campaign.degraded) {
+                    if let Some(g) = cache.get(&ch, fs, f_low)? {
+                        inputs.push(cl.input(&format!("noise_{}", ch.name))?);
+                        generators.push(g);
+                    }
+                }
+                let outputs = campaign
+                    .outputs
+                    .iter()
+                    .map(|o| cl.output(o))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let total: Vec<Vec<f64>> = freqs
+                    .iter()
+                    .map(|&f| {
+                        let h = cl.frequency_response(&inputs, &outputs, f);
+                        (0..outputs.len())
+                            .map(|o| {
+                                generators
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(j, g)| h[(o, j)].norm_sqr() * g.psd(f))
+                                    .sum()
+                            })
+                            .collect()
+                    })
+                    .collect();
+                Ok((0..outputs.len())
+                    .map(|o| {
+                        let power: f64 = (1..n)
+                            .map(|k| {
+                                0.5 * (total[k][o] + total[k - 1][o]) * (freqs[k] - freqs[k - 1])
+                            })
+                            .sum();
+                        power.sqrt()
+                    })
+                    .collect())
+            }
+            Work::IsolationResidual => {
+                let ex = &scenario.experiments;
+                let design = scenario
+                    .geometry
+                    .with_opening_angle_deg(ex.scheme_angle_deg)?;
+                let plant = &scenario.geometry;
+                let optimal = Scheme::build(SchemeKind::Optimal, &design);
+                let simple = Scheme::build(SchemeKind::Simple, &design);
+                let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
+                let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
+                let mut injections: Vec<(String, f64)> = Vec::new();
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.force_injection.freq_hz) {
+                    injections.push((format!("inj_F_{axis}"), f));
+                }
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.torque_injection.freq_hz) {
+                    injections.push((format!("inj_N_{axis}"), f));
+                }
+                let mut worst: f64 = 0.0;
+                for (_, output, _) in SUSPENSION_OUTPUTS {
+                    worst = worst.max(crate::experiments::opening_angle::residual(
+                        &cl_opt,
+                        &cl_sim,
+                        output,
+                        &injections,
+                    )?);
+                }
+                Ok(vec![worst])
+            }
+            Work::NoiseRms | Work::ForceInjection => Err(anyhow!("a time-domain work")),
+        }
+    }
+}
+
+/// Settings of the time-domain work shared by every realisation.
+#[derive(Clone, Debug)]
+pub struct TimeSettings {
+    /// Outputs analysed.
+    pub outputs: Vec<String>,
+    /// Band of the RMS, Hz.
+    pub band_hz: [f64; 2],
+    /// Welch segment length.
+    pub segment_len: usize,
+    /// Analysed steps.
+    pub steps: u64,
+    /// Settling time (`None`: three slowest time constants of each loop).
+    pub settle_s: Option<f64>,
+    /// "Degraded stability" thrust noise.
+    pub degraded: bool,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Bin edges of the coarse ASD grid, as Welch-bin index ranges.
+    pub coarse: Vec<(usize, usize)>,
+    /// Sines on the loop inputs: (input, amplitude, frequency); their line
+    /// amplitudes are the metrics when not empty, else the band RMS.
+    pub sines: Vec<(String, f64, f64)>,
+    /// Whether every realisation has the same closed loop, so batches step
+    /// together (padded to [`MIN_COLUMNS`]); otherwise each realisation
+    /// steps on its own, column by column.
+    pub batched: bool,
+}
+
+/// Whether no dispersion can change the closed loop: each is fixed or sets
+/// a value only the noise generators, requirements or experiment settings
+/// read. Decided from the campaign alone, so every realisation is stepped
+/// the same way whatever runs beside it.
+pub fn loop_is_fixed(campaign: &Campaign) -> bool {
+    campaign.dispersions.iter().all(|d| {
+        matches!(
+            d.distribution,
+            dfacs_scenario::montecarlo::Distribution::Fixed { .. }
+        ) || ["noise.", "requirements.", "experiments."]
+            .iter()
+            .any(|p| d.path.starts_with(p))
+            || [
+                "simulation.seed",
+                "simulation.duration_s",
+                "simulation.noise_low_freq_limit_hz",
+            ]
+            .contains(&d.path.as_str())
+    })
+}
+
+impl TimeSettings {
+    /// Settings from the campaign; `dt_s` and `fs_hz` of the base scenario.
+    pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
+        let fs_hz = base.simulation.dfacs_rate_hz;
+        let l = campaign.segment_len;
+        let sines = match work {
+            Work::ForceInjection => {
+                let fi = &base.experiments.force_injection;
+                ["X", "Y", "Z"]
+                    .iter()
+                    .zip(fi.freq_hz)
+                    .map(|(a, f)| (format!("inj_F_{a}"), fi.amplitude, f))
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
+        TimeSettings {
+            outputs: campaign.outputs.clone(),
+            band_hz: campaign.band_hz,
+            segment_len: l,
+            steps: (campaign.duration_s * fs_hz).round() as u64,
+            settle_s: campaign.settle_s,
+            degraded: campaign.degraded,
+            seed: campaign.seed,
+            coarse: coarse_grid(l),
+            sines,
+            batched: loop_is_fixed(campaign),
+        }
+    }
+
+    /// Columns of a stepper running `realizations` realisations.
+    pub fn columns(&self, realizations: usize) -> usize {
+        if self.batched {
+            realizations.max(MIN_COLUMNS)
+        } else {
+            realizations
+        }
+    }
+
+    /// Frequencies of the coarse ASD grid: the mean of each group's bins.
+    pub fn coarse_freqs(&self, fs_hz: f64) -> Vec<f64> {
+        let df = fs_hz / self.segment_len as f64;
+        self.coarse
+            .iter()
+            .map(|&(a, b)| 0.5 * (a + b - 1) as f64 * df)
+            .collect()
+    }
+}
+
+/// Groups of Welch bins `1 ..= L/2` about ten per decade: bin ranges
+/// `[a, b)`, the first groups single bins.
+fn coarse_grid(segment_len: usize) -> Vec<(usize, usize)> {
+    let last = segment_len / 2 + 1;
+    let mut out = Vec::new();
+    let mut a = 1usize;
+    while a < last {
+        let b = ((a as f64 * 10f64.powf(0.1)).ceil() as usize)
+            .max(a + 1)
+            .min(last);
+        out.push((a, b));
+        a = b;
+    }
+    out
+}
+
+/// What a time-domain run gives one realisation: its metrics and the
+/// coarse-grid ASD per output.
+pub struct TimeResult {
+    /// Band RMS per output, or with sines the line amplitudes (output-major).
+    pub rms: Vec<f64>,
+    /// Coarse ASD per output.
+    pub asd: Vec<Vec<f64>>,
+}
+
+/// Columns of every batch of a batched campaign, padded with noiseless
+/// dummies if fewer realisations run: nalgebra multiplies matrices of more
+/// than 5 columns with `matrixmultiply` and narrower ones column by column
+/// (gemv), which round differently. At 6 columns or more a realisation's
+/// numbers are the same bits whatever else shares its batch
+/// (matrixmultiply's per-element accumulation order does not depend on the
+/// other columns), so `--only`, shards and batches agree. Campaigns whose
+/// loops differ step each realisation alone, always by gemv.
+pub const MIN_COLUMNS: usize = 6;
+
+/// Most columns stepped by gemv (nalgebra's small-matrix path).
+const MAX_GEMV_COLUMNS: usize = 5;
+
+/// Samples generated per channel at a time.
+const BLOCK: usize = 4096;
+
+/// Noise generators by shape, built once per campaign: fitting a
+/// generator's filter costs far more than cloning it.
+#[derive(Default)]
+pub struct GeneratorCache {
+    map: Mutex<HashMap<[u64; 5], Option<CornerNoise>>>,
+}
+
+impl GeneratorCache {
+    fn get(
+        &self,
+        ch: &dfacs_scenario::NoiseChannel,
+        fs_hz: f64,
+        f_low_hz: f64,
+    ) -> Result<Option<CornerNoise>> {
+        let s = ch.shape;
+        let key = [s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz].map(f64::to_bits);
+        if let Some(g) = self.map.lock().expect("cache lock").get(&key) {
+            return Ok(g.clone());
+        }
+        let g = dfacs_dynamics::generator(ch, fs_hz, f_low_hz)?;
+        self.map.lock().expect("cache lock").insert(key, g.clone());
+        Ok(g)
+    }
+}
+
+/// One noise channel of one realisation.
+struct NoiseStream {
+    input: usize,
+    column: usize,
+    generator: CornerNoise,
+    rng: StreamRng,
+    buffer: Vec<f64>,
+}
+
+/// The scenario noise of each realisation of a batch, in its own column:
+/// channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
+/// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
+pub(crate) struct BatchDrive {
+    streams: Vec<NoiseStream>,
+    /// (input, amplitude, frequency) added to every real column.
+    sines: Vec<(usize, f64, f64)>,
+    columns: usize,
+    dt_s: f64,
+}
+
+impl BatchDrive {
+    /// The noise of `members` (index, scenario), one column each.
+    pub(crate) fn new(
+        cl: &ClosedLoop,
+        members: &[(u64, &Scenario)],
+        seed: u64,
+        degraded: bool,
+        cache: &GeneratorCache,
+    ) -> Result<BatchDrive> {
+        let mut streams = Vec::new();
+        for (column, &(index, scenario)) in members.iter().enumerate() {
+            let fs = scenario.simulation.dfacs_rate_hz;
+            let f_low = scenario.simulation.noise_low_freq_limit_hz;
+            for ch in scenario.noise.channels(degraded) {
+                let Some(generator) = cache.get(&ch, fs, f_low)? else {
+                    continue;
+                };
+                streams.push(NoiseStream {
+                    input: cl.input(&format!("noise_{}", ch.name))?,
+                    column,
+                    generator,
+                    rng: stream_rng(seed, index, &ch.name),
+                    buffer: vec![0.0; BLOCK],
+                });
+            }
+        }
+        Ok(BatchDrive {
+            streams,
+            sines: Vec::new(),
+            columns: members.len(),
+            dt_s: cl.dt_s,
+        })
+    }
+
+    /// Adds the same sine `(input, amplitude, frequency)` to every realisation.
+    pub(crate) fn add_sines(
+        &mut self,
+        cl: &ClosedLoop,
+        sines: &[(String, f64, f64)],
+    ) -> Result<()> {
+        for (input, amplitude, freq_hz) in sines {
+            self.sines.push((cl.input(input)?, *amplitude, *freq_hz));
+        }
+        Ok(())
+    }
+}
+
+impl InputSource for BatchDrive {
+    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
+        let k = step as usize % BLOCK;
+        for s in &mut self.streams {
+            if k == 0 {
+                s.generator.fill(&mut s.rng, &mut s.buffer);
+            }
+            w[(s.input, s.column)] = s.buffer[k];
+        }
+        let t = step as f64 * self.dt_s;
+        for &(input, amplitude, freq_hz) in &self.sines {
+            let v = amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
+            for r in 0..self.columns {
+                w[(input, r)] += v;
+            }
+        }
+    }
+}
+
+/// Streaming Welch of every (output, realisation): a ring of one segment
+/// and the running sum of segment periodograms; no series is kept.
+struct WelchSink {
+    welch: Welch,
+    /// Realisations analysed: the first columns of the batch.
+    realizations: usize,
+    settle: u64,
+    shift: usize,
+    len: usize,
+    /// `rings[o * R + r]`.
+    rings: Vec<Vec<f64>>,
+    sums: Vec<Vec<f64>>,
+    seg: Vec<f64>,
+    samples: usize,
+    segments: usize,
+    error: Option<anyhow::Error>,
+    /// Lock-in: angular frequency of each line, and per (output,
+    /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
+    lines_rad_per_s: Vec<f64>,
+    dt_s: f64,
+    lock_in: Vec<(f64, f64)>,
+}
+
+impl OutputSink for WelchSink {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+        if step < self.settle || self.error.is_some() {
+            return;
+        }
+        let r_count = self.realizations;
+        let n_lines = self.lines_rad_per_s.len();
+        if n_lines > 0 {
+            let t = step as f64 * self.dt_s;
+            for (l, w) in self.lines_rad_per_s.iter().enumerate() {
+                let (s, c) = (w * t).sin_cos();
+                for o in 0..y.nrows() {
+                    for r in 0..r_count {
+                        let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
+                        acc.0 += y[(o, r)] * c;
+                        acc.1 += y[(o, r)] * s;
+                    }
+                }
+            }
+        }
+        let pos = self.samples % self.len;
+        for o in 0..y.nrows() {
+            for r in 0..r_count {
+                self.rings[o * r_count + r][pos] = y[(o, r)];
+            }
+        }
+        self.samples += 1;
+        if self.samples >= self.len && (self.samples - self.len) % self.shift == 0 {
+            let start = self.samples % self.len;
+            for (ring, sum) in self.rings.iter().zip(self.sums.iter_mut()) {
+                self.seg[..self.len - start].copy_from_slice(&ring[start..]);
+                self.seg[self.len - start..].copy_from_slice(&ring[..start]);
+                match self.welch.estimate(&self.seg) {
+                    Ok(s) => {
+                        for (a, p) in sum.iter_mut().zip(&s.psd) {
+                            *a += p;
+                        }
+                    }
+                    Err(e) => self.error = Some(e.into()),
+                }
+            }
+            self.segments += 1;
+        }
+    }
+}
+
+/// Runs the noise of `members` (realisation index and scenario, all with
+/// the closed loop `cl`) together through the batched engine.
+pub fn run_time_domain(
+    settings: &TimeSettings,
+    cl: &ClosedLoop,
+    members: &[(u64, &Scenario)],
+    cache: &GeneratorCache,
+) -> Result<Vec<TimeResult>> {
+    if !settings.batched && members.len() > MAX_GEMV_COLUMNS {
+        let mut out = Vec::with_capacity(members.len());
+        for chunk in members.chunks(MAX_GEMV_COLUMNS) {
+            out.extend(run_time_domain(settings, cl, chunk, cache)?);
+        }
+        return Ok(out);
+    }
+    let first = members[0].1;
+    let fs = first.simulation.dfacs_rate_hz;
+    let settle = match settings.settle_s {
+        Some(s) => (s * fs).round() as u64,
+        None => crate::experiments::settle_steps(first),
+    };
+    let l = settings.segment_len;
+    let config = WelchConfig::new(Window::Hann, l);
+    let welch = Welch::new(config, fs)?;
+    let shift = l - config.overlap_len;
+    let r_count = members.len();
+    let n_out = settings.outputs.len();
+    let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
+    source.add_sines(cl, &settings.sines)?;
+    let mut sink = WelchSink {
+        welch,
+        realizations: r_count,
+        settle,
+        shift,
+        len: l,
+        rings: vec![vec![0.0; l]; n_out * r_count],
+        sums: vec![vec![0.0; l / 2 + 1]; n_out * r_count],
+        seg: vec![0.0; l],
+        samples: 0,
+        segments: 0,
+        error: None,
+        lines_rad_per_s: settings
+            .sines
+            .iter()
+            .map(|s| std::f64::consts::TAU * s.2)
+            .collect(),
+        dt_s: cl.dt_s,
+        lock_in: vec![(0.0, 0.0); n_out * r_count * settings.sines.len()],
+    };
+    let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
+    let mut stepper = Stepper::new(cl, &names, settings.columns(r_count))?;
+    stepper.run(settle + settings.steps, &mut source, &mut sink)?;
+    if let Some(e) = sink.error {
+        return Err(e);
+    }
+    let k = sink.segments.max(1) as f64;
+    let df = fs / l as f64;
+    let [lo, hi] = settings.band_hz;
+    Ok((0..r_count)
+        .map(|r| {
+            let psd = |o: usize| -> Vec<f64> {
+                sink.sums[o * r_count + r].iter().map(|s| s / k).collect()
+            };
+            let mut rms = Vec::with_capacity(n_out);
+            let mut asd = Vec::with_capacity(n_out);
+            for o in 0..n_out {
+                let p = psd(o);
+                // The estimate is constant over each bin's width: integrate
+                // it over exactly [lo, hi].
+                let power: f64 = p
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let f = i as f64 * df;
+                        let overlap = (hi.min(f + 0.5 * df) - lo.max(f - 0.5 * df)).max(0.0);
+                        v * overlap
+                    })
+                    .sum();
+                if settings.sines.is_empty() {
+                    rms.push(power.sqrt());
+                }
+                let n_lines = settings.sines.len();
+                for l in 0..n_lines {
+                    let (re, im) = sink.lock_in[(o * r_count + r) * n_lines + l];
+                    rms.push(2.0 / sink.samples.max(1) as f64 * re.hypot(im));
+                }
+                asd.push(
+                    settings
+                        .coarse
+                        .iter()
+                        .map(|&(a, b)| (p[a..b].iter().sum::<f64>() / (b - a) as f64).sqrt())
+                        .collect(),
+                );
+            }
+            TimeResult { rms, asd }
+        })
+        .collect())
+}
