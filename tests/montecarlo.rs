@@ -347,18 +347,20 @@ high = 6.0
 [[montecarlo.dispersion]]
 path = "geometry.opening_angle_deg"
 distribution = "uniform"
-low = 64.0
+low = 60.0
 high = 76.0
 "#,
     );
+    // Sixteen draws: invalid angles (above 70 deg, 3/8 of them), unstable
+    // bandwidths and good loops all occur (the checks below say so).
     let out = dir.join("out");
-    ok(run_campaign(&s, 10, &out, &["--seed", "77"]));
+    ok(run_campaign(&s, 16, &out, &["--seed", "77"]));
     // A resumed run (reading DIR/scenario.toml, seed from the record) gives
     // the same rows, failure reasons included.
     let resumed = dir.join("resumed");
     let stopped = run_campaign(
         &s,
-        10,
+        16,
         &resumed,
         &["--seed", "77", "--threads", "1", "--stop-after", "3"],
     );

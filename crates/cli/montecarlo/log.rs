@@ -1,7 +1,7 @@
 //! MCAP logs of chosen realisations (`--log-realizations`): the realisation
-//! is stepped again on its own (as its campaign steps it, see
-//! [`MIN_COLUMNS`](super::work::MIN_COLUMNS), so its states are the same
-//! bits as in its batch) with the experiments' topics, at
+//! is stepped again on its own (the structured stepper's lanes never
+//! interact, so its states are the same bits as in its batch) with the
+//! experiments' topics, at
 //! `--log-rate-hz`, into `realization-<i>.mcap`.
 
 use std::path::{Path, PathBuf};
@@ -153,7 +153,7 @@ pub fn write_log(
     drive.add_sines(cl, &settings.sines)?;
     let selected: Vec<&str> = names.iter().map(String::as_str).collect();
     // Stepped as in the campaign, so the states are the campaign's bits.
-    let mut stepper = Stepper::new(cl, &selected, settings.columns(1))?;
+    let mut stepper = Stepper::new(cl, &selected, 1)?;
     stepper.run(settle + settings.steps, &mut drive, &mut sink)?;
     if let Some(e) = sink.error {
         return Err(e);

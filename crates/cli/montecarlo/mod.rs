@@ -11,12 +11,11 @@
 //! split of the indices gives the same records, and every output file is a
 //! function of the records ([`records::write_outputs`]).
 //!
-//! Time-domain work runs `batch` realisations at a time; when no
-//! dispersion can change the loop ([`work::loop_is_fixed`]) the
+//! Time-domain work runs `batch` realisations at a time; the
 //! realisations of a batch with identical closed loops step together in one
-//! [`dfacs_dynamics::Stepper`] (each with its own noise drive), otherwise
-//! each steps alone ([`work::MIN_COLUMNS`] says why this is decided per
-//! campaign). Spectra are streamed (Welch segment by segment): memory per
+//! [`dfacs_dynamics::Stepper`] (each with its own noise drive), the others
+//! alone. A realisation's bits do not depend on its batch (the
+//! stepper's lanes never interact). Spectra are streamed (Welch segment by segment): memory per
 //! realisation in flight is a few segments per output. Records (a few
 //! numbers per realisation plus its coarse ASDs) are kept until the end.
 //!

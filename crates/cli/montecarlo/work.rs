@@ -223,31 +223,6 @@ pub struct TimeSettings {
     /// Sines on the loop inputs: (input, amplitude, frequency); their line
     /// amplitudes are the metrics when not empty, else the band RMS.
     pub sines: Vec<(String, f64, f64)>,
-    /// Whether every realisation has the same closed loop, so batches step
-    /// together (padded to [`MIN_COLUMNS`]); otherwise each realisation
-    /// steps on its own, column by column.
-    pub batched: bool,
-}
-
-/// Whether no dispersion can change the closed loop: each is fixed or sets
-/// a value only the noise generators, requirements or experiment settings
-/// read. Decided from the campaign alone, so every realisation is stepped
-/// the same way whatever runs beside it.
-pub fn loop_is_fixed(campaign: &Campaign) -> bool {
-    campaign.dispersions.iter().all(|d| {
-        matches!(
-            d.distribution,
-            dfacs_scenario::montecarlo::Distribution::Fixed { .. }
-        ) || ["noise.", "requirements.", "experiments."]
-            .iter()
-            .any(|p| d.path.starts_with(p))
-            || [
-                "simulation.seed",
-                "simulation.duration_s",
-                "simulation.noise_low_freq_limit_hz",
-            ]
-            .contains(&d.path.as_str())
-    })
 }
 
 impl TimeSettings {
@@ -276,16 +251,6 @@ impl TimeSettings {
             seed: campaign.seed,
             coarse: coarse_grid(l),
             sines,
-            batched: loop_is_fixed(campaign),
-        }
-    }
-
-    /// Columns of a stepper running `realizations` realisations.
-    pub fn columns(&self, realizations: usize) -> usize {
-        if self.batched {
-            realizations.max(MIN_COLUMNS)
-        } else {
-            realizations
         }
     }
 
@@ -323,19 +288,6 @@ pub struct TimeResult {
     /// Coarse ASD per output.
     pub asd: Vec<Vec<f64>>,
 }
-
-/// Columns of every batch of a batched campaign, padded with noiseless
-/// dummies if fewer realisations run: nalgebra multiplies matrices of more
-/// than 5 columns with `matrixmultiply` and narrower ones column by column
-/// (gemv), which round differently. At 6 columns or more a realisation's
-/// numbers are the same bits whatever else shares its batch
-/// (matrixmultiply's per-element accumulation order does not depend on the
-/// other columns), so `--only`, shards and batches agree. Campaigns whose
-/// loops differ step each realisation alone, always by gemv.
-pub const MIN_COLUMNS: usize = 6;
-
-/// Most columns stepped by gemv (nalgebra's small-matrix path).
-const MAX_GEMV_COLUMNS: usize = 5;
 
 /// Samples generated per channel at a time.
 const BLOCK: usize = 4096;
@@ -528,13 +480,6 @@ pub fn run_time_domain(
     members: &[(u64, &Scenario)],
     cache: &GeneratorCache,
 ) -> Result<Vec<TimeResult>> {
-    if !settings.batched && members.len() > MAX_GEMV_COLUMNS {
-        let mut out = Vec::with_capacity(members.len());
-        for chunk in members.chunks(MAX_GEMV_COLUMNS) {
-            out.extend(run_time_domain(settings, cl, chunk, cache)?);
-        }
-        return Ok(out);
-    }
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
     let settle = match settings.settle_s {
@@ -570,7 +515,7 @@ pub fn run_time_domain(
         lock_in: vec![(0.0, 0.0); n_out * r_count * settings.sines.len()],
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &names, settings.columns(r_count))?;
+    let mut stepper = Stepper::new(cl, &names, r_count)?;
     stepper.run(settle + settings.steps, &mut source, &mut sink)?;
     if let Some(e) = sink.error {
         return Err(e);
