@@ -509,6 +509,16 @@ fn estimator_recovers_the_injected_tm1_force() {
             .unwrap()
     );
     assert!((ratio - 1.0).abs() < 0.1, "amplitude ratio {ratio}");
+    // Below the tracking limit the estimate is the true differential
+    // acceleration: both TMs' fitted lines agree with their truths.
+    for tm in ["tm1", "tm2"] {
+        let est = s[tm]["fitted_amplitude_m_per_s2"].as_f64().unwrap();
+        let truth = s[tm]["truth_fitted_amplitude_m_per_s2"].as_f64().unwrap();
+        assert!(
+            (est / truth - 1.0).abs() < 0.05,
+            "{tm}: {est:e} vs {truth:e}"
+        );
+    }
     // At low frequency the second-differenced sensing noise (~f^2) falls
     // under the true acceleration: a tracking band exists, under 0.01 Hz
     // where GRS noise is three orders above the requirement.

@@ -30,8 +30,8 @@
 //! from the true TM accelerations `tm<k>_acc_x`, `tm<k>_acc_y`.
 //!
 //! Metrics (`summary.json`): `amplitude_ratio` (least-squares sine fit of
-//! the low-passed TM1 estimate at the injection frequency, corrected for
-//! the filter's gain, over the injected `F / m`),
+//! the low-passed TM1 estimate at the injection frequency with a quadratic
+//! trend, corrected for the filter's gain, over the injected `F / m`),
 //! `tracking_limit_hz` (the highest frequency below which the estimate's
 //! ASD stays within a factor 2 of the true differential acceleration's;
 //! paper 0.6 mHz), `noise_over_requirement` (median of the estimate's ASD
@@ -49,7 +49,7 @@ use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
 use dfacs_geometry::{
     AccelerationEstimator, Command, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
 };
-use dfacs_noise::{fit_sinusoid, lpsd, LpsdConfig, Window};
+use dfacs_noise::{lpsd, LpsdConfig, Window};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 use serde_json::json;
@@ -429,6 +429,36 @@ fn lowpass(x: &[f64], corner_hz: f64, fs_hz: f64) -> Vec<f64> {
     out
 }
 
+/// Amplitude of the `freq_hz` sine in `x` (sampled at `fs_hz`), fitted by
+/// least squares together with a quadratic trend (time scaled to [-1, 1]).
+fn sine_with_trend(x: &[f64], fs_hz: f64, freq_hz: f64) -> f64 {
+    let n = x.len();
+    let w = std::f64::consts::TAU * freq_hz / fs_hz;
+    let half = (n as f64 - 1.0) / 2.0;
+    let basis = |i: usize| {
+        let u = (i as f64 - half) / half.max(1.0);
+        let (sn, cs) = (w * i as f64).sin_cos();
+        nalgebra::Vector5::new(cs, sn, 1.0, u, u * u)
+    };
+    let mut normal = nalgebra::Matrix5::<f64>::zeros();
+    let mut rhs = nalgebra::Vector5::<f64>::zeros();
+    for (i, v) in x.iter().enumerate() {
+        let b = basis(i);
+        normal += b * b.transpose();
+        rhs += b * *v;
+    }
+    match normal.lu().solve(&rhs) {
+        Some(c) => c[0].hypot(c[1]),
+        None => f64::NAN,
+    }
+}
+
+/// Samples of [`lowpass`] output left out after its start from rest: ten
+/// time constants of the corner, `10 / (2 pi f_c)` (800 s at 2 mHz).
+fn lowpass_settle_samples(fs_hz: f64) -> usize {
+    (10.0 / (std::f64::consts::TAU * LOWPASS_HZ) * fs_hz).ceil() as usize
+}
+
 /// `|H|` of [`lowpass`] at `freq_hz`: `1 / sqrt(1 + (w / w_c)^6)` with the
 /// bilinear frequency warping.
 fn lowpass_gain(freq_hz: f64, corner_hz: f64, fs_hz: f64) -> f64 {
@@ -646,15 +676,21 @@ fn analyse(
         let spectra = &per_tm[tm.index()];
         let est = get(spectra, "estimate");
         let truth = get(spectra, "delta_a_true");
-        // Fitted on the low-passed series: the rectangular window of a plain
-        // fit leaks the second-differenced sensing noise (PSD ~ f^4 up to
-        // 0.5 Hz) onto the line.
+        // Fitted on the low-passed series (the rectangular window of a plain
+        // fit leaks the second-differenced sensing noise, PSD ~ f^4 up to
+        // 0.5 Hz, onto the line) together with a quadratic trend (the red
+        // noise below the line drifts over a run of a few periods).
+        // The filter starts at rest: its turn-on transient (the estimate is
+        // a second difference, so the first samples act as a step of their
+        // running sum) is left out.
+        let gain = lowpass_gain(freq_hz, LOWPASS_HZ, fs);
+        let skip = lowpass_settle_samples(fs);
         let fit_lowpassed = |x: &[f64]| {
-            fit_sinusoid(&lowpass(x, LOWPASS_HZ, fs), fs, freq_hz, true)
-                .map(|f| f.amplitude / lowpass_gain(freq_hz, LOWPASS_HZ, fs))
+            let y = lowpass(x, LOWPASS_HZ, fs);
+            sine_with_trend(&y[skip.min(y.len())..], fs, freq_hz) / gain
         };
-        let fit = fit_lowpassed(&s.estimate)?;
-        let fit_truth = fit_lowpassed(&s.differential_truth)?;
+        let fit = fit_lowpassed(&s.estimate);
+        let fit_truth = fit_lowpassed(&s.differential_truth);
         let limit = tracking_limit(&freqs, &est, &truth, TRACKING_FACTOR);
         // Away from the line: bins within a factor 1.5 of it hold the sine.
         let ratios: Vec<f64> = freqs
@@ -731,7 +767,9 @@ fn analyse(
     let t: Vec<f64> = (0..s.estimate.len())
         .map(|i| i as f64 * BLOCK_S + centre_s)
         .collect();
-    let prepare = |x: &[f64]| detrend(&lowpass(x, LOWPASS_HZ, fs));
+    let skip = lowpass_settle_samples(fs).min(t.len());
+    let prepare = |x: &[f64]| detrend(&lowpass(x, LOWPASS_HZ, fs)[skip..]);
+    let t = &t[skip..];
     let (e, d, a) = (
         prepare(&s.estimate),
         prepare(&s.differential_truth),
@@ -739,7 +777,7 @@ fn analyse(
     );
     // Every 10th point: the low-passed series are smooth on that scale.
     let thin = |x: &[f64]| x.iter().step_by(10).copied().collect::<Vec<f64>>();
-    let (t, e, d, a) = (thin(&t), thin(&e), thin(&d), thin(&a));
+    let (t, e, d, a) = (thin(t), thin(&e), thin(&d), thin(&a));
     time_plot(
         &out.join("timeseries_tm1.svg"),
         "TM1 estimator vs truth (low-passed 2 mHz, order 3; detrended)",
