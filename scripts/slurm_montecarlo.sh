@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One shard of a dfacs Monte Carlo campaign (docs/montecarlo.md).
+# One shard of a dfacs Monte Carlo campaign (see the Monte Carlo section of GUIDE.md).
 #
 #   sbatch --array=0-31 scripts/slurm_montecarlo.sh SCENARIO N OUTDIR
 #   dfacs merge OUTDIR/shard-* --out OUTDIR/merged

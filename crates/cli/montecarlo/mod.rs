@@ -1,5 +1,5 @@
 //! `dfacs montecarlo` and `dfacs merge`: Monte Carlo campaigns over a
-//! scenario's `[montecarlo]` dispersions (see `docs/montecarlo.md`).
+//! scenario's `[montecarlo]` dispersions (see the Monte Carlo section of GUIDE.md).
 //!
 //! Realisation `i` draws each dispersed parameter from the stream
 //! `stream_rng(seed, i, "dispersion:<path>")`, applies the draws to the
@@ -138,7 +138,7 @@ impl Plan {
     fn new(base: Scenario, seed: Option<u64>, n: u64, shard: Option<(u64, u64)>) -> Result<Plan> {
         let Some(mut campaign) = base.montecarlo.clone() else {
             bail!(
-                "{}: no [montecarlo] section: expected a campaign (see docs/montecarlo.md)",
+                "{}: no [montecarlo] section: expected a campaign (see the Monte Carlo section of GUIDE.md)",
                 base.source
             );
         };
