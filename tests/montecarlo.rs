@@ -550,3 +550,55 @@ fn bad_dispersions_name_the_file_and_key() {
         "{err}"
     );
 }
+
+#[test]
+fn crosstalk_dispersion_scales_the_crosstalk_ratio() {
+    // Only C_xz on (the others fixed at zero), simple scheme: TM2's open-loop
+    // cross-talk is C_xz times a fixed transfer, so the ratio over the
+    // drawn coefficient is the same in every row, and TM1 (never commanded
+    // along z by the simple scheme) sees none.
+    let dir = temp_dir("crosstalk");
+    let mut campaign = String::from(
+        r#"
+[montecarlo]
+seed = 5
+work = ["crosstalk"]
+scheme = "simple"
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xz"
+distribution = "uniform"
+low = 2.0e-4
+high = 4.0e-3
+"#,
+    );
+    for other in [
+        "c_xy",
+        "c_xtheta_m_per_rad",
+        "c_xeta_m_per_rad",
+        "c_xphi_m_per_rad",
+    ] {
+        campaign.push_str(&format!(
+            "\n[[montecarlo.dispersion]]\npath = \"crosstalk.{other}\"\ndistribution = \"fixed\"\nvalue = 0.0\n"
+        ));
+    }
+    let s = campaign_file(&dir, "crosstalk.toml", &campaign);
+    let out = dir.join("out");
+    ok(run_campaign(&s, 6, &out, &[]));
+    let c = column(&out, "param:crosstalk.c_xz");
+    let tm2 = column(&out, "metric:crosstalk:tm2_at_30_mhz");
+    let tm1 = column(&out, "metric:crosstalk:tm1_max_10_100_mhz");
+    let per_unit: Vec<f64> = c
+        .iter()
+        .zip(&tm2)
+        .map(|(c, r)| r.unwrap() / c.unwrap())
+        .collect();
+    println!("ratio at 30 mHz per unit C_xz: {per_unit:?}");
+    let spread = c.iter().map(|v| v.unwrap()).fold(0.0, f64::max)
+        / c.iter().map(|v| v.unwrap()).fold(f64::INFINITY, f64::min);
+    assert!(spread > 1.5, "the draws must differ: {c:?}");
+    for p in &per_unit {
+        assert!((p / per_unit[0] - 1.0).abs() < 1e-9, "{per_unit:?}");
+    }
+    assert!(tm1.iter().all(|v| v.unwrap() == 0.0), "{tm1:?}");
+}

@@ -1,7 +1,9 @@
 //! `dfacs reproduce`: every experiment of the paper (E1-E8) on the embedded
-//! scenario, then `report.md` and `report.html` (SVGs inline): one row per
-//! claim with the paper's statement, the figure measured here and a
-//! verdict, then the figures.
+//! scenario and a small Monte Carlo campaign (E6's cross-talk ratio and
+//! E8's isolation residual over dispersed coefficients and opening angles),
+//! then `report.md` and `report.html` (SVGs inline): one row per claim with
+//! the paper's statement, the figure measured here and a verdict, the
+//! campaign's quantiles, then the figures.
 //!
 //! A verdict is `holds` when every check of the claim passes, `partly` when
 //! some do, `does not hold` when none does; the checks and their thresholds
@@ -88,6 +90,107 @@ const STEPS: [Step; 8] = [
         quick_duration_s: None,
     },
 ];
+
+/// The report's small campaign, appended to the embedded scenario: the
+/// simple scheme's E6 cross-talk ratio and the E8 isolation residual over
+/// LPF-like spreads of the cross-talk coefficients and the +/-1 deg MOSA
+/// breathing.
+const CAMPAIGN_TOML: &str = r#"
+[montecarlo]
+seed = 2026
+work = ["crosstalk", "isolation_residual"]
+scheme = "simple"
+
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+distribution = "uniform"
+low = 59.0
+high = 61.0
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xy"
+distribution = "truncated_normal"
+mean = 1.0e-3
+sigma = 3.0e-4
+low = 0.0
+high = 3.0e-3
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xz"
+distribution = "truncated_normal"
+mean = 1.0e-3
+sigma = 3.0e-4
+low = 0.0
+high = 3.0e-3
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xphi_m_per_rad"
+distribution = "truncated_normal"
+mean = 5.0e-3
+sigma = 1.5e-3
+low = 0.0
+high = 1.5e-2
+"#;
+
+/// Realisations of the report's campaign.
+const CAMPAIGN_REALIZATIONS: u64 = 64;
+
+fn run_campaign(args: &Args) -> Result<()> {
+    let dir = args.out.join("campaign");
+    experiments::prepare_out_dir(&dir)?;
+    let path = args.out.join("campaign.toml");
+    write_whole(
+        &path,
+        format!("{}{CAMPAIGN_TOML}", dfacs_scenario::NOMINAL_TOML).as_bytes(),
+    )?;
+    crate::montecarlo::run(&crate::montecarlo::Args {
+        scenario: Some(path),
+        realizations: Some(if args.quick {
+            16
+        } else {
+            CAMPAIGN_REALIZATIONS
+        }),
+        shard: None,
+        threads: args.threads,
+        only: None,
+        resume: None,
+        seed: None,
+        quiet: true,
+        out: Some(dir),
+        log_realizations: Vec::new(),
+        log_rate_hz: 1.0,
+        checkpoint_s: 60.0,
+        stop_after: None,
+    })
+}
+
+/// The campaign's quantiles as report lines.
+fn campaign_lines(out: &Path) -> Result<Vec<String>> {
+    let s = read_summary(&out.join("campaign"))?;
+    let mut lines = vec![format!(
+        "{} realisations ({} failed): opening angle U(59, 61) deg; C_xy, C_xz ~ N(1e-3, 3e-4), C_xphi ~ N(5e-3, 1.5e-3) m/rad, truncated at 0; simple scheme for the cross-talk.",
+        num(&s["n_realizations"]),
+        num(&s["failed"])
+    )];
+    if let Some(metrics) = s["metrics"].as_object() {
+        for (name, q) in metrics {
+            let scale = if name.starts_with("crosstalk") || name == "isolation_residual" {
+                100.0
+            } else {
+                1.0
+            };
+            lines.push(format!(
+                "`{name}` (%): 5 % {:.3}, 25 % {:.3}, median {:.3}, 75 % {:.3}, 95 % {:.3}",
+                scale * num(&q["p5"]),
+                scale * num(&q["p25"]),
+                scale * num(&q["p50"]),
+                scale * num(&q["p75"]),
+                scale * num(&q["p95"]),
+            ));
+        }
+    }
+    Ok(lines)
+}
 
 fn common(args: &Args, step: &Step) -> CommonArgs {
     CommonArgs {
@@ -500,6 +603,7 @@ fn escape(s: &str) -> String {
 fn write_reports(
     out: &Path,
     claims: &[Claim],
+    campaign: &[String],
     timings: &[(String, f64)],
     quick: bool,
 ) -> Result<()> {
@@ -527,6 +631,10 @@ fn write_reports(
             md.push_str(&format!(" [{}] {text};", if *ok { "x" } else { " " }));
         }
         md.push('\n');
+    }
+    md.push_str("\n## Campaign (`campaign/`, `campaign.toml`)\n\n");
+    for l in campaign {
+        md.push_str(&format!("- {l}\n"));
     }
     md.push_str("\n## Run times\n\n");
     for (name, s) in timings {
@@ -570,6 +678,10 @@ fn write_reports(
             .collect();
         html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));
     }
+    html.push_str("</ul>\n<h2>Campaign</h2>\n<ul>\n");
+    for l in campaign {
+        html.push_str(&format!("<li>{}</li>\n", escape(l).replace('`', "")));
+    }
     html.push_str("</ul>\n<h2>Figures</h2>\n");
     for step in &STEPS {
         let dir = out.join(step.name);
@@ -599,6 +711,25 @@ fn write_reports(
         }
         md.push('\n');
     }
+    let campaign_svgs = figures(&out.join("campaign"))?;
+    if !campaign_svgs.is_empty() {
+        md.push_str("### campaign\n\n");
+        html.push_str("<h3>campaign</h3>\n");
+        for svg in campaign_svgs {
+            let rel = format!(
+                "campaign/{}",
+                svg.file_name().unwrap_or_default().to_string_lossy()
+            );
+            md.push_str(&format!("![{rel}]({rel})\n"));
+            let text = std::fs::read_to_string(&svg)
+                .with_context(|| format!("reading {}", svg.display()))?;
+            let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
+            html.push_str(&format!(
+                "<figure>{body}<figcaption>{}</figcaption></figure>\n",
+                escape(&rel)
+            ));
+        }
+    }
     html.push_str("</body></html>\n");
     write_whole(&out.join("report.md"), md.as_bytes())?;
     write_whole(&out.join("report.html"), html.as_bytes())
@@ -620,9 +751,16 @@ pub fn run(args: &Args) -> Result<()> {
             t.elapsed().as_secs_f64(),
         ));
     }
+    let t = Instant::now();
+    if !args.quiet {
+        eprintln!("campaign ...");
+    }
+    run_campaign(args).context("the report's campaign")?;
+    timings.push(("campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
     let claims = claims(&args.out)?;
-    write_reports(&args.out, &claims, &timings, args.quick)?;
+    let campaign = campaign_lines(&args.out)?;
+    write_reports(&args.out, &claims, &campaign, &timings, args.quick)?;
     for c in &claims {
         println!("{} {:<14} {}", c.label, c.verdict(), c.measured);
     }

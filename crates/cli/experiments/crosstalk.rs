@@ -148,7 +148,11 @@ pub struct OpenLoop {
 /// The paper-style open-loop computation for `kind` on the scenario's
 /// geometry (scheme built for it).
 pub fn open_loop(scenario: &Scenario, kind: SchemeKind, freqs: &[f64]) -> Result<OpenLoop> {
-    let cl = ClosedLoop::new(scenario, kind)?;
+    open_loop_of(&ClosedLoop::new(scenario, kind)?, scenario, freqs)
+}
+
+/// [`open_loop`] with the controller of `cl` (built from `scenario`).
+pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Result<OpenLoop> {
     let motion = Sensitivity::matched(&scenario.geometry).sc_motion();
     let motion = DMatrix::from_fn(motion.nrows(), 6, |i, j| Complex::new(motion[(i, j)], 0.0));
     let m = scenario.test_mass.mass_kg;
@@ -250,7 +254,7 @@ fn closed_loop_part(
 }
 
 /// Maximum of `asd / requirement` over [`BAND_HZ`], with its frequency.
-fn band_max(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> (f64, f64) {
+pub fn band_max(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> (f64, f64) {
     freqs
         .iter()
         .zip(asd.iter().zip(requirement))
@@ -263,7 +267,7 @@ fn band_max(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> (f64, f64) {
 }
 
 /// `asd / requirement` at the grid point nearest [`PEAK_HZ`] (on the grid by construction).
-fn at_peak(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> f64 {
+pub fn at_peak(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> f64 {
     let i = freqs
         .iter()
         .enumerate()

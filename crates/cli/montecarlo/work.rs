@@ -56,6 +56,12 @@ pub enum Work {
     /// over the analysed samples). Metrics `force_injection:<output>@F_X`
     /// (`@F_Y`, `@F_Z`).
     ForceInjection,
+    /// `crosstalk`: E6's open-loop cross-talk of the realisation's loop (S/C
+    /// jitter at the requirement curves through its controller), every
+    /// coefficient together (coherent total), over the TM acceleration
+    /// requirement. Metrics `crosstalk:tm<k>_max_10_100_mhz` and
+    /// `crosstalk:tm<k>_at_30_mhz`.
+    Crosstalk,
 }
 
 impl Work {
@@ -65,6 +71,7 @@ impl Work {
         "isolation_residual",
         "noise_rms",
         "force_injection",
+        "crosstalk",
     ];
 
     /// The work called `name` in the scenario.
@@ -74,6 +81,7 @@ impl Work {
             "isolation_residual" => Some(Work::IsolationResidual),
             "noise_rms" => Some(Work::NoiseRms),
             "force_injection" => Some(Work::ForceInjection),
+            "crosstalk" => Some(Work::Crosstalk),
             _ => None,
         }
     }
@@ -81,7 +89,7 @@ impl Work {
     /// Where it is evaluated.
     pub fn domain(self) -> Domain {
         match self {
-            Work::BudgetRms | Work::IsolationResidual => Domain::Frequency,
+            Work::BudgetRms | Work::IsolationResidual | Work::Crosstalk => Domain::Frequency,
             Work::NoiseRms | Work::ForceInjection => Domain::Time,
         }
     }
@@ -95,6 +103,15 @@ impl Work {
                 .map(|o| format!("budget_rms:{o}"))
                 .collect(),
             Work::IsolationResidual => vec!["isolation_residual".into()],
+            Work::Crosstalk => ["tm1", "tm2"]
+                .iter()
+                .flat_map(|tm| {
+                    [
+                        format!("crosstalk:{tm}_max_10_100_mhz"),
+                        format!("crosstalk:{tm}_at_30_mhz"),
+                    ]
+                })
+                .collect(),
             Work::NoiseRms => campaign
                 .outputs
                 .iter()
@@ -195,6 +212,25 @@ impl Work {
                     )?);
                 }
                 Ok(vec![worst])
+            }
+            Work::Crosstalk => {
+                use crate::experiments::crosstalk as xt;
+                let freqs = xt::grid(xt::BAND_HZ.0, xt::BAND_HZ.1, 60);
+                let requirement: Vec<f64> = freqs
+                    .iter()
+                    .map(|&f| scenario.requirements.tm_acceleration.asd(f))
+                    .collect();
+                let open = xt::open_loop_of(cl, scenario, &freqs)?;
+                Ok(open
+                    .total
+                    .iter()
+                    .flat_map(|total| {
+                        [
+                            xt::band_max(&freqs, total, &requirement).0,
+                            xt::at_peak(&freqs, total, &requirement),
+                        ]
+                    })
+                    .collect())
             }
             Work::NoiseRms | Work::ForceInjection => Err(anyhow!("a time-domain work")),
         }
