@@ -47,7 +47,14 @@ fn main() {
     ];
     let noise = ScenarioDrive::new(&cl, &s, 1, 0, 1, true).unwrap();
     let active = noise.active_inputs().unwrap();
+    let only: Option<usize> = std::env::args()
+        .skip_while(|a| a != "--r")
+        .nth(1)
+        .map(|v| v.parse().expect("--r N"));
     for r in [1usize, 8, 32, 128] {
+        if only.is_some_and(|o| o != r) {
+            continue;
+        }
         let mut st = Stepper::new(&cl, &outputs, r).unwrap();
         let steps = 200_000 / r as u64 + 1000;
         let mut best = f64::MAX;

@@ -25,7 +25,7 @@ use std::fs;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, Stepper};
+use dfacs_dynamics::{ClosedLoop, DenseStepper, InputSource, OutputSink, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -131,6 +131,31 @@ impl OutputSink for Capture {
     }
 }
 
+/// Pre-generated inputs (`u` transposed: column `step` holds that step's
+/// inputs), the same in every realisation, as dlsim gets them.
+struct Pregenerated {
+    u_t: DMatrix<f64>,
+    realizations: usize,
+}
+
+impl InputSource for Pregenerated {
+    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
+        let col = self.u_t.column(step as usize);
+        for mut c in w.column_iter_mut() {
+            c.copy_from(&col);
+        }
+    }
+
+    fn fill_rows(&mut self, step: u64, inputs: &[usize], w: &mut [f64]) -> bool {
+        let col = self.u_t.column(step as usize);
+        let r = self.realizations;
+        for (k, &i) in inputs.iter().enumerate() {
+            w[k * r..(k + 1) * r].fill(col[i]);
+        }
+        true
+    }
+}
+
 /// The inputs `make_inputs` sets nonzero.
 fn driven_inputs(cl: &ClosedLoop) -> Vec<&str> {
     cl.inputs
@@ -154,11 +179,9 @@ fn run_once(
         rows: vec![0.0; steps * OUTPUTS.len()],
         sum: 0.0,
     };
-    let mut source = |step: u64, w: &mut DMatrix<f64>| {
-        let row = u.row(step as usize);
-        for mut col in w.column_iter_mut() {
-            col.tr_copy_from(&row);
-        }
+    let mut source = Pregenerated {
+        u_t: u.transpose(),
+        realizations,
     };
     let start;
     if dense {

@@ -255,29 +255,36 @@ impl Kernel {
     /// filtered in place. Each lane runs exactly the arithmetic of `step`.
     #[inline(always)]
     fn run_lanes(&self, x: &mut [f64], lanes: usize, buf: &mut [f64]) {
+        // Eight lanes at a time with the states in registers for the whole
+        // block, then any remaining lanes one by one.
+        let full = lanes / LANE_CHUNK * LANE_CHUNK;
         match self {
             Kernel::White { d } => buf.iter_mut().for_each(|v| *v *= d),
             Kernel::Cascade { p, c, g } => {
-                for row in buf.chunks_exact_mut(lanes) {
-                    for ((xi, &pi), &ci) in x.chunks_exact_mut(lanes).zip(p).zip(c) {
-                        for (s, xr) in row.iter_mut().zip(xi.iter_mut()) {
-                            let out = *s + ci * *xr;
-                            *xr = pi * *xr + *s;
-                            *s = out;
+                macro_rules! fixed {
+                    ($($n:literal)*) => {
+                        match p.len() {
+                            $($n => {
+                                for lo in (0..full).step_by(LANE_CHUNK) {
+                                    cascade_lanes::<$n, LANE_CHUNK>(p, c, *g, x, (lanes, lo), buf);
+                                }
+                                for lo in full..lanes {
+                                    cascade_lanes::<$n, 1>(p, c, *g, x, (lanes, lo), buf);
+                                }
+                            })*
+                            _ => cascade_lanes_generic(p, c, *g, x, lanes, buf),
                         }
-                    }
-                    row.iter_mut().for_each(|s| *s *= g);
+                    };
                 }
+                fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
             }
             Kernel::DoublePole { p, c1, c2, d } => {
-                let (x1, x2) = x.split_at_mut(lanes);
-                for row in buf.chunks_exact_mut(lanes) {
-                    for ((v, a), b) in row.iter_mut().zip(x1.iter_mut()).zip(x2.iter_mut()) {
-                        let w = *v;
-                        *v = c1 * *a + c2 * *b + d * w;
-                        *b = p * *b + *a;
-                        *a = p * *a + w;
-                    }
+                let k = (*p, *c1, *c2, *d);
+                for lo in (0..full).step_by(LANE_CHUNK) {
+                    double_pole_lanes::<LANE_CHUNK>(k, x, (lanes, lo), buf);
+                }
+                for lo in full..lanes {
+                    double_pole_lanes::<1>(k, x, (lanes, lo), buf);
                 }
             }
         }
@@ -316,6 +323,92 @@ impl Kernel {
             }
         }
     }
+}
+
+/// Lanes filtered together with their states in registers.
+const LANE_CHUNK: usize = 8;
+
+/// Lanes `lo .. lo + W` of a cascade over a `steps x lanes` block, the
+/// states held in registers: per lane the arithmetic of [`Kernel::step`].
+#[inline(always)]
+fn cascade_lanes<const N: usize, const W: usize>(
+    p: &[f64],
+    c: &[f64],
+    g: f64,
+    x: &mut [f64],
+    (lanes, lo): (usize, usize),
+    buf: &mut [f64],
+) {
+    let p: [f64; N] = p.try_into().expect("cascade order");
+    let c: [f64; N] = c.try_into().expect("cascade order");
+    let mut xs = [[0.0; W]; N];
+    for (i, xi) in xs.iter_mut().enumerate() {
+        xi.copy_from_slice(&x[i * lanes + lo..i * lanes + lo + W]);
+    }
+    for row in buf.chunks_exact_mut(lanes) {
+        let seg = &mut row[lo..lo + W];
+        let mut s = [0.0; W];
+        s.copy_from_slice(seg);
+        for i in 0..N {
+            for l in 0..W {
+                let out = s[l] + c[i] * xs[i][l];
+                xs[i][l] = p[i] * xs[i][l] + s[l];
+                s[l] = out;
+            }
+        }
+        for (v, sl) in seg.iter_mut().zip(s) {
+            *v = g * sl;
+        }
+    }
+    for (i, xi) in xs.iter().enumerate() {
+        x[i * lanes + lo..i * lanes + lo + W].copy_from_slice(xi);
+    }
+}
+
+/// A cascade of any order over a `steps x lanes` block (states in memory).
+fn cascade_lanes_generic(
+    p: &[f64],
+    c: &[f64],
+    g: f64,
+    x: &mut [f64],
+    lanes: usize,
+    buf: &mut [f64],
+) {
+    for row in buf.chunks_exact_mut(lanes) {
+        for ((xi, &pi), &ci) in x.chunks_exact_mut(lanes).zip(p).zip(c) {
+            for (s, xr) in row.iter_mut().zip(xi.iter_mut()) {
+                let out = *s + ci * *xr;
+                *xr = pi * *xr + *s;
+                *s = out;
+            }
+        }
+        row.iter_mut().for_each(|s| *s *= g);
+    }
+}
+
+/// Lanes `lo .. lo + W` of the double-pole kernel `(p, c1, c2, d)`, states
+/// in registers: per lane the arithmetic of [`Kernel::step`].
+#[inline(always)]
+fn double_pole_lanes<const W: usize>(
+    (p, c1, c2, d): (f64, f64, f64, f64),
+    x: &mut [f64],
+    (lanes, lo): (usize, usize),
+    buf: &mut [f64],
+) {
+    let mut a = [0.0; W];
+    let mut b = [0.0; W];
+    a.copy_from_slice(&x[lo..lo + W]);
+    b.copy_from_slice(&x[lanes + lo..lanes + lo + W]);
+    for row in buf.chunks_exact_mut(lanes) {
+        for (l, v) in row[lo..lo + W].iter_mut().enumerate() {
+            let w = *v;
+            *v = c1 * a[l] + c2 * b[l] + d * w;
+            b[l] = p * b[l] + a[l];
+            a[l] = p * a[l] + w;
+        }
+    }
+    x[lo..lo + W].copy_from_slice(&a);
+    x[lanes + lo..lanes + lo + W].copy_from_slice(&b);
 }
 
 #[inline(always)]

@@ -242,3 +242,64 @@ fn realised_psd_is_the_warped_design_for_any_corner() {
         }
     }
 }
+
+#[test]
+fn lane_filtering_is_bit_for_bit_each_source_on_its_own() {
+    // 19 lanes: two chunks of eight and three lanes on their own.
+    let lanes = 19;
+    let steps = 300;
+    let sources = [
+        CornerNoise::white(2.0, 10.0).unwrap(),
+        CornerNoise::new(1.0, 1e-3, 0.5, 10.0, 1e-5).unwrap(),
+        CornerNoise::new(1.0, 1e-3, 1.0, 10.0, 1e-5).unwrap(),
+        CornerNoise::new(1.0, 1e-3, 2.0, 10.0, 1e-5).unwrap(),
+    ];
+    for template in sources {
+        let order = template.state().len();
+        let mut singles: Vec<CornerNoise> = (0..lanes)
+            .map(|l| {
+                let mut s = template.clone();
+                s.start_stationary(&mut stream_rng(1, l as u64, "lanes"));
+                s
+            })
+            .collect();
+        let mut states = vec![0.0; order * lanes];
+        for (l, s) in singles.iter().enumerate() {
+            for (i, &v) in s.state().iter().enumerate() {
+                states[i * lanes + l] = v;
+            }
+        }
+        let white: Vec<Vec<f64>> = (0..lanes)
+            .map(|l| {
+                let mut w = vec![0.0; steps];
+                stream_rng(2, l as u64, "lanes").fill_normal(&mut w);
+                w
+            })
+            .collect();
+        let mut block = vec![0.0; steps * lanes];
+        for (l, w) in white.iter().enumerate() {
+            for (k, &v) in w.iter().enumerate() {
+                block[k * lanes + l] = v;
+            }
+        }
+        template.filter_lanes(&mut states, lanes, &mut block);
+        for (l, s) in singles.iter_mut().enumerate() {
+            let mut w = white[l].clone();
+            s.filter_in_place(&mut w);
+            for (k, &v) in w.iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    block[k * lanes + l].to_bits(),
+                    "lane {l} step {k}"
+                );
+            }
+            for (i, &v) in s.state().iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    states[i * lanes + l].to_bits(),
+                    "lane {l} state {i}"
+                );
+            }
+        }
+    }
+}
