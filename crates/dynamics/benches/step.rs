@@ -19,7 +19,11 @@
 //! * `stepper_noise/R`: the structured stepper fed by [`ScenarioDrive`]
 //!   (which declares its 44 noise inputs), noise generation included;
 //! * `noise_only/R`: the [`ScenarioDrive`] alone filling the 44 inputs
-//!   (what `stepper_noise` spends on noise).
+//!   (what `stepper_noise` spends on noise);
+//! * `stepper_engine/R`: the structured stepper on the 44 noise inputs of
+//!   `stepper_noise` with a source that costs nothing (it leaves the
+//!   inputs as they are): the engine alone. `stepper/R` and the dense
+//!   groups pay for their source's four sines per realisation-step too.
 //!
 //! All run the dense equivalent of
 //! `2 n (n + m) + 2 p (n + m)` flops per realisation-step (printed at
@@ -97,6 +101,21 @@ fn drive(cl: &ClosedLoop) -> impl FnMut(u64, &mut DMatrix<f64>) {
                 w[(i, r)] = amp * (omega * t + phase).sin();
             }
         }
+    }
+}
+
+/// A source declaring the inputs it holds and writing nothing.
+struct Quiet(Vec<usize>);
+
+impl InputSource for Quiet {
+    fn fill(&mut self, _step: u64, _w: &mut DMatrix<f64>) {}
+
+    fn active_inputs(&self) -> Option<Vec<usize>> {
+        Some(self.0.clone())
+    }
+
+    fn fill_rows(&mut self, _step: u64, _inputs: &[usize], _w: &mut [f64]) -> bool {
+        true
     }
 }
 
@@ -278,6 +297,18 @@ fn step(c: &mut Criterion) {
                     step += 1;
                 }
                 black_box(rows[0])
+            })
+        });
+
+        let mut stepper = Stepper::new(&cl, &OUTPUTS, r).expect("outputs exist");
+        let mut quiet = Quiet(inputs.clone());
+        let mut sink = SumSink::default();
+        g.bench_with_input(BenchmarkId::new("stepper_engine", r), &r, |bch, _| {
+            bch.iter(|| {
+                stepper
+                    .run(STEPS, &mut quiet, &mut sink)
+                    .expect("zero inputs stay finite");
+                black_box(sink.0)
             })
         });
 
