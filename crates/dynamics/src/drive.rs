@@ -110,10 +110,7 @@ impl Channel {
             st
         });
         for (j, rng) in self.rngs.iter_mut().enumerate() {
-            rng.fill_normal(&mut white);
-            for (k, &v) in white.iter().enumerate() {
-                self.buffer[k * r + j] = v;
-            }
+            rng.fill_normal_strided(&mut self.buffer, (j, r, BLOCK));
         }
         self.template.filter_lanes(states, r, &mut self.buffer);
     }

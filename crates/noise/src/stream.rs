@@ -280,6 +280,25 @@ impl StreamRng {
     /// sequential sampler walks them, taking the rare slow path's extra
     /// words from the same sequence.
     pub fn fill_normal(&mut self, out: &mut [f64]) {
+        let n = out.len();
+        self.fill_normal_strided(out, (0, 1, n));
+    }
+
+    /// [`StreamRng::fill_normal`] of `count` samples written to
+    /// `out[start + k * stride]`, `k = 0 .. count` (a column of a
+    /// row-major block, without a separate scatter pass).
+    ///
+    /// # Panics
+    /// If `out` is too short for the last sample.
+    pub fn fill_normal_strided(
+        &mut self,
+        out: &mut [f64],
+        (start, stride, count): (usize, usize, usize),
+    ) {
+        if count == 0 {
+            return;
+        }
+        assert!(start + (count - 1) * stride < out.len(), "out too short");
         let z = ziggurat();
         let mut words = [0u64; WORDS];
         let mut x = [0.0; WORDS];
@@ -288,8 +307,8 @@ impl StreamRng {
         let wide = std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512dq");
         let mut done = 0;
-        while done < out.len() {
-            let n = (out.len() - done).min(WORDS);
+        while done < count {
+            let n = (count - done).min(WORDS);
             let key = (self.state, self.gamma, n);
             #[cfg(target_arch = "x86_64")]
             if wide {
@@ -302,14 +321,16 @@ impl StreamRng {
             candidates(z, key, &mut words, &mut x, &mut ok);
             // Words consumed from this block (may run past its end).
             let mut used = 0usize;
-            while used < n && done < out.len() {
-                // The run of accepted candidates, copied at once.
+            while used < n && done < count {
+                // The run of accepted candidates, written at once.
                 let end = ok[used..n].iter().position(|&o| !o).map_or(n, |p| used + p);
-                let take = (end - used).min(out.len() - done);
-                out[done..done + take].copy_from_slice(&x[used..used + take]);
+                let take = (end - used).min(count - done);
+                for (t, &v) in x[used..used + take].iter().enumerate() {
+                    out[start + (done + t) * stride] = v;
+                }
                 done += take;
                 used += take;
-                if used == n || done == out.len() {
+                if used == n || done == count {
                     break;
                 }
                 let (state, gamma) = (self.state, self.gamma);
@@ -322,7 +343,7 @@ impl StreamRng {
                     Some(v) => v,
                     None => ziggurat_sample(z, &mut next),
                 };
-                out[done] = v;
+                out[start + done * stride] = v;
                 done += 1;
                 used = m as usize;
             }

@@ -139,3 +139,16 @@ fn block_draws_continue_the_stream_exactly() {
     // And the generator is left where the sequential sampler leaves it.
     assert_eq!(rng, one);
 }
+
+#[test]
+fn strided_draws_are_the_same_numbers() {
+    let mut a = vec![0.0; 1000];
+    stream_rng(6, 0, "z").fill_normal(&mut a);
+    let mut b = vec![f64::NAN; 3 * 1000 + 2];
+    let mut rng = stream_rng(6, 0, "z");
+    rng.fill_normal_strided(&mut b, (2, 3, 600));
+    rng.fill_normal_strided(&mut b, (2 + 3 * 600, 3, 400));
+    let picked: Vec<f64> = (0..1000).map(|k| b[2 + 3 * k]).collect();
+    assert_eq!(a, picked);
+    assert!(b[0].is_nan() && b[1].is_nan() && b[3].is_nan());
+}
