@@ -602,3 +602,72 @@ high = 4.0e-3
     }
     assert!(tm1.iter().all(|v| v.unwrap() == 0.0), "{tm1:?}");
 }
+
+#[test]
+fn torque_injection_and_guidance_lines_match_the_frequency_response() {
+    // E2 and E3 in a campaign: the line amplitudes the lock-in measures in a
+    // noise run are |H| x amplitude of the scenario's sines. Default settling
+    // (three time constants of the slow suspension integral mode): the
+    // torque lines reach the suspension, whose start-up transient would
+    // otherwise sit on the line.
+    let scenario = dfacs_scenario::Scenario::nominal();
+    let cl =
+        dfacs_dynamics::ClosedLoop::new(&scenario, dfacs_geometry::SchemeKind::Simple).unwrap();
+    let ex = &scenario.experiments;
+    for (work, output, input, line, table, duration) in [
+        (
+            "torque_injection",
+            "N_y2",
+            "inj_N_Y",
+            "N_Y",
+            &ex.torque_injection,
+            "2000.0",
+        ),
+        (
+            "guidance",
+            "F_y1",
+            "guidance_Phi",
+            "Phi",
+            &ex.guidance,
+            "40000.0",
+        ),
+    ] {
+        let dir = temp_dir(work);
+        let s = campaign_file(
+            &dir,
+            "lines.toml",
+            &format!(
+                r#"
+[montecarlo]
+seed = 8
+work = ["{work}"]
+scheme = "simple"
+outputs = ["{output}"]
+duration_s = {duration}
+segment_len = 512
+"#
+            ),
+        );
+        let out = dir.join("out");
+        ok(run_campaign(&s, 2, &out, &[]));
+        let axis = ["X", "Y", "Z"]
+            .iter()
+            .position(|a| input.ends_with(a))
+            .unwrap_or(2);
+        let h = cl.frequency_response(
+            &[cl.input(input).unwrap()],
+            &[cl.output(output).unwrap()],
+            table.freq_hz[axis],
+        )[(0, 0)]
+            .norm();
+        let expected = h * table.amplitude;
+        for a in column(&out, &format!("metric:{work}:{output}@{line}")) {
+            let ratio = a.unwrap() / expected;
+            println!("{work} {output}@{line}: measured / analytic {ratio:.4}");
+            assert!(
+                (ratio - 1.0).abs() < 0.2,
+                "{work}: measured / analytic = {ratio}"
+            );
+        }
+    }
+}

@@ -169,7 +169,7 @@ impl Plan {
         let kind: SchemeKind = campaign.scheme.parse().map_err(anyhow::Error::msg)?;
         let needs_outputs = works
             .iter()
-            .any(|w| matches!(w, Work::BudgetRms | Work::NoiseRms | Work::ForceInjection));
+            .any(|w| !matches!(w, Work::IsolationResidual | Work::Crosstalk));
         if needs_outputs && campaign.outputs.is_empty() {
             return Err(fail(
                 "montecarlo.outputs".into(),
@@ -200,7 +200,7 @@ impl Plan {
             return Err(fail(
                 "montecarlo.work".into(),
                 "more than one time-domain work: expected at most one of noise_rms, \
-                 force_injection"
+                 force_injection, torque_injection, guidance"
                     .into(),
             ));
         }

@@ -56,6 +56,14 @@ pub enum Work {
     /// over the analysed samples). Metrics `force_injection:<output>@F_X`
     /// (`@F_Y`, `@F_Z`).
     ForceInjection,
+    /// `torque_injection`: E2 in a campaign, as `force_injection` with the
+    /// `[experiments.torque_injection]` torque sines about X, Y, Z. Metrics
+    /// `torque_injection:<output>@N_X` (`@N_Y`, `@N_Z`).
+    TorqueInjection,
+    /// `guidance`: E3 in a campaign, as `force_injection` with the
+    /// `[experiments.guidance]` attitude-guidance sines. Metrics
+    /// `guidance:<output>@Theta` (`@H`, `@Phi`).
+    Guidance,
     /// `crosstalk`: E6's open-loop cross-talk of the realisation's loop (S/C
     /// jitter at the requirement curves through its controller), every
     /// coefficient together (coherent total), over the TM acceleration
@@ -71,6 +79,8 @@ impl Work {
         "isolation_residual",
         "noise_rms",
         "force_injection",
+        "torque_injection",
+        "guidance",
         "crosstalk",
     ];
 
@@ -81,6 +91,8 @@ impl Work {
             "isolation_residual" => Some(Work::IsolationResidual),
             "noise_rms" => Some(Work::NoiseRms),
             "force_injection" => Some(Work::ForceInjection),
+            "torque_injection" => Some(Work::TorqueInjection),
+            "guidance" => Some(Work::Guidance),
             "crosstalk" => Some(Work::Crosstalk),
             _ => None,
         }
@@ -90,7 +102,32 @@ impl Work {
     pub fn domain(self) -> Domain {
         match self {
             Work::BudgetRms | Work::IsolationResidual | Work::Crosstalk => Domain::Frequency,
-            Work::NoiseRms | Work::ForceInjection => Domain::Time,
+            Work::NoiseRms | Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
+                Domain::Time
+            }
+        }
+    }
+
+    /// A sine work's name and its three (input, line label) pairs.
+    fn lines(self) -> Option<(&'static str, [(&'static str, &'static str); 3])> {
+        match self {
+            Work::ForceInjection => Some((
+                "force_injection",
+                [("inj_F_X", "F_X"), ("inj_F_Y", "F_Y"), ("inj_F_Z", "F_Z")],
+            )),
+            Work::TorqueInjection => Some((
+                "torque_injection",
+                [("inj_N_X", "N_X"), ("inj_N_Y", "N_Y"), ("inj_N_Z", "N_Z")],
+            )),
+            Work::Guidance => Some((
+                "guidance",
+                [
+                    ("guidance_Theta", "Theta"),
+                    ("guidance_H", "H"),
+                    ("guidance_Phi", "Phi"),
+                ],
+            )),
+            _ => None,
         }
     }
 
@@ -117,11 +154,14 @@ impl Work {
                 .iter()
                 .map(|o| format!("noise_rms:{o}"))
                 .collect(),
-            Work::ForceInjection => campaign
-                .outputs
-                .iter()
-                .flat_map(|o| ["X", "Y", "Z"].map(|a| format!("force_injection:{o}@F_{a}")))
-                .collect(),
+            Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
+                let (name, lines) = self.lines().expect("a sine work");
+                campaign
+                    .outputs
+                    .iter()
+                    .flat_map(|o| lines.iter().map(move |(_, l)| format!("{name}:{o}@{l}")))
+                    .collect()
+            }
         }
     }
 
@@ -232,7 +272,9 @@ impl Work {
                     })
                     .collect())
             }
-            Work::NoiseRms | Work::ForceInjection => Err(anyhow!("a time-domain work")),
+            Work::NoiseRms | Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
+                Err(anyhow!("a time-domain work"))
+            }
         }
     }
 }
@@ -266,15 +308,19 @@ impl TimeSettings {
     pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
         let fs_hz = base.simulation.dfacs_rate_hz;
         let l = campaign.segment_len;
-        let sines = match work {
-            Work::ForceInjection => {
-                let fi = &base.experiments.force_injection;
-                ["X", "Y", "Z"]
-                    .iter()
-                    .zip(fi.freq_hz)
-                    .map(|(a, f)| (format!("inj_F_{a}"), fi.amplitude, f))
-                    .collect()
-            }
+        let ex = &base.experiments;
+        let table = match work {
+            Work::ForceInjection => Some(&ex.force_injection),
+            Work::TorqueInjection => Some(&ex.torque_injection),
+            Work::Guidance => Some(&ex.guidance),
+            _ => None,
+        };
+        let sines = match (work.lines(), table) {
+            (Some((_, lines)), Some(t)) => lines
+                .iter()
+                .zip(t.freq_hz)
+                .map(|((input, _), f)| (input.to_string(), t.amplitude, f))
+                .collect(),
             _ => Vec::new(),
         };
         TimeSettings {
