@@ -683,52 +683,33 @@ fn write_reports(
         html.push_str(&format!("<li>{}</li>\n", escape(l).replace('`', "")));
     }
     html.push_str("</ul>\n<h2>Figures</h2>\n");
-    for step in &STEPS {
-        let dir = out.join(step.name);
-        let svgs = figures(&dir)?;
+    let sections = STEPS
+        .iter()
+        .map(|step| (format!("{} {}", step.label, step.name), step.name))
+        .chain([("campaign".to_string(), "campaign")]);
+    for (heading, sub) in sections {
+        let svgs = figures(&out.join(sub))?;
         if svgs.is_empty() {
             continue;
         }
-        md.push_str(&format!("### {} {}\n\n", step.label, step.name));
-        html.push_str(&format!("<h3>{} {}</h3>\n", step.label, step.name));
+        md.push_str(&format!("### {heading}\n\n"));
+        html.push_str(&format!("<h3>{heading}</h3>\n"));
         for svg in svgs {
             let rel = format!(
-                "{}/{}",
-                step.name,
+                "{sub}/{}",
                 svg.file_name().unwrap_or_default().to_string_lossy()
             );
             md.push_str(&format!("![{rel}]({rel})\n"));
             let text = std::fs::read_to_string(&svg)
                 .with_context(|| format!("reading {}", svg.display()))?;
-            let body = match text.find("<svg") {
-                Some(i) => &text[i..],
-                None => text.as_str(),
-            };
-            html.push_str(&format!(
-                "<figure>{body}<figcaption>{}</figcaption></figure>\n",
-                escape(&rel)
-            ));
-        }
-        md.push('\n');
-    }
-    let campaign_svgs = figures(&out.join("campaign"))?;
-    if !campaign_svgs.is_empty() {
-        md.push_str("### campaign\n\n");
-        html.push_str("<h3>campaign</h3>\n");
-        for svg in campaign_svgs {
-            let rel = format!(
-                "campaign/{}",
-                svg.file_name().unwrap_or_default().to_string_lossy()
-            );
-            md.push_str(&format!("![{rel}]({rel})\n"));
-            let text = std::fs::read_to_string(&svg)
-                .with_context(|| format!("reading {}", svg.display()))?;
+            // Inline: the SVG element itself, without any XML prologue.
             let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
             html.push_str(&format!(
                 "<figure>{body}<figcaption>{}</figcaption></figure>\n",
                 escape(&rel)
             ));
         }
+        md.push('\n');
     }
     html.push_str("</body></html>\n");
     write_whole(&out.join("report.md"), md.as_bytes())?;
