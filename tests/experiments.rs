@@ -534,3 +534,21 @@ fn estimator_recovers_the_injected_tm1_force() {
         assert!(dir.join(f).is_file(), "{f} missing");
     }
 }
+
+#[test]
+fn a_scheme_that_never_commands_an_output_runs_alone() {
+    // The simple scheme never commands F_z1: alone, its F_z1 is identically
+    // zero, gets no plot and is named in the summary instead of failing.
+    let dir = out_dir("simple-alone");
+    let s = run(
+        "force-injection",
+        &dir,
+        &["--schemes", "simple", "--duration-s", "2000"],
+    );
+    assert_eq!(
+        s["not_plotted_identically_zero"],
+        serde_json::json!(["F_z1"])
+    );
+    assert!(!dir.join("asd_F_z1.svg").exists());
+    assert!(dir.join("asd_F_y1.svg").is_file());
+}

@@ -827,7 +827,14 @@ fn write_results(
     // Plots: one ASD per output, traces per scheme; time series if asked.
     // Spectra keep every bin up to 2000 then log-spaced power means.
     let n_out = spec.outputs.len();
+    // An output no run's scheme ever commands (simple's F_z1) is identically
+    // zero: nothing sits on log axes, so it gets no plot (listed in the summary).
+    let mut not_plotted = Vec::new();
     for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+        if runs.iter().all(|r| r.series[o].iter().all(|v| *v == 0.0)) {
+            not_plotted.push(*label);
+            continue;
+        }
         let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
             .map(|r| thin_spectrum(&freqs[1..], &columns[r * n_out + o][1..], 2000, 1000))
             .collect();
@@ -876,6 +883,7 @@ fn write_results(
         "duration_s": duration_s,
         "settling_s": settle_s,
         "samples_analysed": samples,
+        "not_plotted_identically_zero": not_plotted,
         "scenario": {
             "name": scenario.name,
             "source": scenario.source,
