@@ -12,6 +12,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Scheme, SchemeKind};
+use nalgebra::DMatrix;
 use serde_json::json;
 
 use crate::noise::write_whole;
@@ -50,6 +51,53 @@ fn parse_kind(s: &str) -> Result<SchemeKind, String> {
     s.parse()
 }
 
+/// The scenario's noise sources as closed-loop inputs with their generators
+/// (channels switched off left out).
+pub struct Sources {
+    /// Channel names (`x1_ifo`, `thrust_F_X`, ...).
+    pub names: Vec<String>,
+    inputs: Vec<usize>,
+    generators: Vec<dfacs_noise::CornerNoise>,
+}
+
+impl Sources {
+    /// The sources of `scenario` (nominal or degraded thrust noise) on `cl`.
+    pub fn new(
+        cl: &ClosedLoop,
+        scenario: &dfacs_scenario::Scenario,
+        degraded: bool,
+    ) -> Result<Sources> {
+        let fs = scenario.simulation.dfacs_rate_hz;
+        let f_low = scenario.simulation.noise_low_freq_limit_hz;
+        let mut sources = Sources {
+            names: Vec::new(),
+            inputs: Vec::new(),
+            generators: Vec::new(),
+        };
+        for ch in scenario.noise.channels(degraded) {
+            if let Some(gen) = dfacs_dynamics::generator(&ch, fs, f_low)? {
+                sources
+                    .inputs
+                    .push(cl.input(&format!("noise_{}", ch.name))?);
+                sources.names.push(ch.name);
+                sources.generators.push(gen);
+            }
+        }
+        Ok(sources)
+    }
+
+    /// `|H|^2` from every source to each of `outputs` at `freq_hz` (outputs x sources).
+    pub fn gains(&self, cl: &ClosedLoop, outputs: &[usize], freq_hz: f64) -> DMatrix<f64> {
+        cl.frequency_response(&self.inputs, outputs, freq_hz)
+            .map(|h| h.norm_sqr())
+    }
+
+    /// The exact PSD of source `j` at `freq_hz`.
+    pub fn psd(&self, j: usize, freq_hz: f64) -> f64 {
+        self.generators[j].psd(freq_hz)
+    }
+}
+
 /// Every noise source's PSD contribution to `output` at each of `freqs`:
 /// the source names and `psd[k][j]` for frequency k and source j.
 pub fn contributions(
@@ -59,30 +107,17 @@ pub fn contributions(
     freqs: &[f64],
     degraded: bool,
 ) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let fs = scenario.simulation.dfacs_rate_hz;
-    let f_low = scenario.simulation.noise_low_freq_limit_hz;
-    let mut names = Vec::new();
-    let mut inputs = Vec::new();
-    let mut generators = Vec::new();
-    for ch in scenario.noise.channels(degraded) {
-        if let Some(gen) = dfacs_dynamics::generator(&ch, fs, f_low)? {
-            inputs.push(cl.input(&format!("noise_{}", ch.name))?);
-            names.push(ch.name);
-            generators.push(gen);
-        }
-    }
+    let sources = Sources::new(cl, scenario, degraded)?;
     let psd = freqs
         .iter()
         .map(|&f| {
-            let h = cl.frequency_response(&inputs, &[output], f);
-            generators
-                .iter()
-                .enumerate()
-                .map(|(j, g)| h[(0, j)].norm_sqr() * g.psd(f))
+            let g = sources.gains(cl, &[output], f);
+            (0..sources.names.len())
+                .map(|j| g[(0, j)] * sources.psd(j, f))
                 .collect()
         })
         .collect();
-    Ok((names, psd))
+    Ok((sources.names, psd))
 }
 
 /// Runs the subcommand.

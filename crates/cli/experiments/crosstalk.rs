@@ -47,6 +47,7 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use super::{prepare_out_dir, CommonArgs};
+use crate::budget::Sources;
 use crate::noise::write_whole;
 use crate::plot::{asd_plot_with_reference, Trace};
 
@@ -88,20 +89,6 @@ fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
         TmAxis::Phi => c.c_xphi_m_per_rad,
         TmAxis::X => 0.0,
     }
-}
-
-/// The x force per unit command of `axis`, under the scenario's convention.
-fn x_force_per_command(scenario: &Scenario, axis: TmAxis) -> f64 {
-    let i = axis.index();
-    let tm = &scenario.test_mass;
-    let inertia = if i >= 3 {
-        tm.inertia_kg_m2[(i - 3, i - 3)]
-    } else {
-        1.0
-    };
-    scenario
-        .crosstalk
-        .x_force_per_command(i, tm.mass_kg, inertia)
 }
 
 /// The scenario with cross-talk on and only `axis`'s coefficient nonzero.
@@ -169,7 +156,10 @@ pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Resu
             let mut coherent = [Complex::new(0.0, 0.0); 6];
             for (c, (_, axis)) in COEFFICIENTS.iter().enumerate() {
                 let row = Command::suspension(tm, *axis).index();
-                let gain = x_force_per_command(scenario, *axis) / m;
+                let gain = scenario
+                    .crosstalk
+                    .x_force_per_command(axis.index(), &scenario.test_mass)
+                    / m;
                 let mut power = 0.0;
                 for j in 0..6 {
                     let a = t[(row, j)] * gain;
@@ -207,42 +197,28 @@ fn closed_loop_part(
 ) -> Result<ClosedLoopPart> {
     let s = only(scenario, axis);
     let cl = ClosedLoop::new(&s, kind)?;
-    let fs = s.simulation.dfacs_rate_hz;
-    let f_low = s.simulation.noise_low_freq_limit_hz;
     let m = s.test_mass.mass_kg;
     let outputs = [cl.output("xtalk_F_x1")?, cl.output("xtalk_F_x2")?];
-    // (input, nominal generator, degraded generator, is thrust).
-    let mut sources = Vec::new();
-    for (nominal, degraded) in s.noise.channels(false).iter().zip(s.noise.channels(true)) {
-        let g_nom = dfacs_dynamics::generator(nominal, fs, f_low)?;
-        let g_deg = dfacs_dynamics::generator(&degraded, fs, f_low)?;
-        if g_nom.is_some() || g_deg.is_some() {
-            sources.push((
-                cl.input(&format!("noise_{}", nominal.name))?,
-                g_nom,
-                g_deg,
-                nominal.name.starts_with("thrust_"),
-            ));
-        }
-    }
-    let inputs: Vec<usize> = sources.iter().map(|s| s.0).collect();
+    let nominal = Sources::new(&cl, &s, false)?;
+    let degraded = Sources::new(&cl, &s, true)?;
+    // The degraded case scales thrust floors only: the same channels.
+    debug_assert_eq!(nominal.names, degraded.names);
     let mut part = ClosedLoopPart {
         nominal: Default::default(),
         degraded: Default::default(),
         jitter_degraded: Default::default(),
     };
     for &f in freqs {
-        let h = cl.frequency_response(&inputs, &outputs, f);
+        let gains = nominal.gains(&cl, &outputs, f);
         for k in 0..2 {
             let (mut nom, mut deg, mut jit) = (0.0, 0.0, 0.0);
-            for (j, (_, g_nom, g_deg, thrust)) in sources.iter().enumerate() {
-                let gain = h[(k, j)].norm_sqr() / (m * m);
-                let p_nom = g_nom.as_ref().map_or(0.0, |g| g.psd(f));
-                let p_deg = g_deg.as_ref().map_or(0.0, |g| g.psd(f));
-                nom += gain * p_nom;
-                deg += gain * p_deg;
-                if *thrust {
-                    jit += gain * p_deg;
+            for (j, name) in nominal.names.iter().enumerate() {
+                let gain = gains[(k, j)] / (m * m);
+                let p_deg = gain * degraded.psd(j, f);
+                nom += gain * nominal.psd(j, f);
+                deg += p_deg;
+                if name.starts_with("thrust_") {
+                    jit += p_deg;
                 }
             }
             part.nominal[k].push(nom.sqrt());
@@ -487,15 +463,7 @@ pub fn run(args: &Args) -> Result<()> {
             labels.push(format!("{} total", kind.name()));
             curves.push(&open[i].total[k]);
         }
-        let traces: Vec<Trace> = labels
-            .iter()
-            .zip(&curves)
-            .map(|(l, y)| Trace {
-                label: l,
-                x: &freqs,
-                y,
-            })
-            .collect();
+        let plotted = traces(&labels, &curves, &freqs);
         asd_plot_with_reference(
             &c.out.join(format!("tm{}.svg", tm.number())),
             &format!(
@@ -503,7 +471,7 @@ pub fn run(args: &Args) -> Result<()> {
                 tm.number()
             ),
             "ASD (m/s^2/sqrt(Hz))",
-            &traces,
+            &plotted,
             Some(req_trace),
         )?;
 
@@ -519,15 +487,7 @@ pub fn run(args: &Args) -> Result<()> {
                 }
             }
         }
-        let traces: Vec<Trace> = labels
-            .iter()
-            .zip(&curves)
-            .map(|(l, y)| Trace {
-                label: l,
-                x: &freqs,
-                y,
-            })
-            .collect();
+        let plotted = traces(&labels, &curves, &freqs);
         asd_plot_with_reference(
             &c.out.join(format!("tm{}_closed_loop.svg", tm.number())),
             &format!(
@@ -535,11 +495,20 @@ pub fn run(args: &Args) -> Result<()> {
                 tm.number()
             ),
             "ASD (m/s^2/sqrt(Hz))",
-            &traces,
+            &plotted,
             Some(req_trace),
         )?;
     }
     Ok(())
+}
+
+/// One trace per (label, curve), all on `freqs`.
+fn traces<'a>(labels: &'a [String], curves: &[&'a [f64]], freqs: &'a [f64]) -> Vec<Trace<'a>> {
+    labels
+        .iter()
+        .zip(curves)
+        .map(|(label, y)| Trace { label, x: freqs, y })
+        .collect()
 }
 
 /// `freq_hz` then one column per `(name, values)`, `{:e}` floats.

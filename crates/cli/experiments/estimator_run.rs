@@ -621,25 +621,19 @@ fn analyse(
     let mut per_tm = Vec::new();
     for tm in TestMass::BOTH {
         let s = &run.series[tm.index()];
+        let residual: Vec<f64> = s
+            .estimate
+            .iter()
+            .zip(&s.differential_truth)
+            .map(|(e, t)| e - t)
+            .collect();
         let mut spectra = Vec::new();
-        for (name, col) in s.columns() {
-            let mut residual_in = col.clone();
-            let label = name.to_string();
-            if name == "delta_a_true" {
-                // Also the residual estimate - truth.
-                residual_in = s
-                    .estimate
-                    .iter()
-                    .zip(&s.differential_truth)
-                    .map(|(e, t)| e - t)
-                    .collect();
-                let truth = lpsd(col, fs, &cfg)?;
-                freqs = truth.freq_hz.clone();
-                spectra.push((label, truth.asd()));
-                spectra.push(("residual".to_string(), lpsd(&residual_in, fs, &cfg)?.asd()));
-                continue;
+        for (name, col) in s.columns().into_iter().chain([("residual", &residual)]) {
+            let spectrum = lpsd(col, fs, &cfg)?;
+            if freqs.is_empty() {
+                freqs = spectrum.freq_hz.clone();
             }
-            spectra.push((label, lpsd(&residual_in, fs, &cfg)?.asd()));
+            spectra.push((name.to_string(), spectrum.asd()));
         }
         for (name, asd) in &spectra {
             asd_cols.push((format!("tm{}/{name}", tm.number()), asd.clone()));
@@ -897,10 +891,12 @@ mod tests {
             .collect();
         let y = lowpass(&x, 2e-3, fs);
         // |H| = 1/sqrt(1 + (f/fc)^6) ~ (fc/f)^3 = 6.4e-5 (bilinear: a little less).
-        let tail = max_abs(&y[10000..]);
+        let amplitude = sine_with_trend(&y[10000..], fs, f);
         let gain = lowpass_gain(f, 2e-3, fs);
-        // The largest sample of 20 per period is within cos(pi/20) of the peak.
-        assert!((tail / gain - 1.0).abs() < 4e-3, "{tail:e} vs {gain:e}");
+        assert!(
+            (amplitude / gain - 1.0).abs() < 1e-6,
+            "{amplitude:e} vs {gain:e}"
+        );
         assert!(gain < 1e-4 && gain > 1e-5);
     }
 

@@ -150,18 +150,11 @@ impl Plant {
         let ct = &scenario.crosstalk;
         let mut crosstalk = DMatrix::<f64>::zeros(2, N_COMMANDS);
         if ct.enabled {
-            let tm_inertia = scenario.test_mass.inertia_kg_m2;
             for tm in TestMass::BOTH {
                 use dfacs_geometry::TmAxis as X;
                 for axis in [X::Y, X::Z, X::Theta, X::Eta, X::Phi] {
-                    let i = axis.index();
-                    let inertia = if i >= 3 {
-                        tm_inertia[(i - 3, i - 3)]
-                    } else {
-                        1.0
-                    };
                     crosstalk[(tm.index(), Command::suspension(tm, axis).index())] =
-                        ct.x_force_per_command(i, scenario.test_mass.mass_kg, inertia);
+                        ct.x_force_per_command(axis.index(), &scenario.test_mass);
                 }
             }
         }

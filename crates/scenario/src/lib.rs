@@ -291,8 +291,16 @@ pub struct Crosstalk {
 impl Crosstalk {
     /// The x force (N) per unit command on `axis` (0..5 = x, y, z, theta,
     /// eta, phi: N per N for forces, N per N m for torques) of a TM with
-    /// mass `mass_kg` and inertia `inertia_kg_m2` about that axis.
-    pub fn x_force_per_command(&self, axis: usize, mass_kg: f64, inertia_kg_m2: f64) -> f64 {
+    /// mass properties `tm` (inertia about the axis from its diagonal).
+    pub fn x_force_per_command(&self, axis: usize, tm: &MassProperties) -> f64 {
+        let (mass_kg, inertia_kg_m2) = (
+            tm.mass_kg,
+            if axis >= 3 {
+                tm.inertia_kg_m2[(axis - 3, axis - 3)]
+            } else {
+                1.0
+            },
+        );
         let angular = |c: f64| match self.angular_convention {
             file::AngularCrosstalk::ForcePerTorque => c,
             file::AngularCrosstalk::AccelerationPerAngularAcceleration => {
