@@ -671,3 +671,127 @@ segment_len = 512
         }
     }
 }
+
+#[test]
+fn dispersed_line_frequencies_are_the_ones_applied() {
+    // The drawn frequency of a sine is the one injected and locked in on:
+    // each realisation's line matches |H| at its own read-back frequency.
+    let dir = temp_dir("line-freq");
+    let s = campaign_file(
+        &dir,
+        "lines.toml",
+        r#"
+[montecarlo]
+seed = 9
+work = ["force_injection"]
+scheme = "simple"
+outputs = ["F_y1"]
+duration_s = 2000.0
+settle_s = 200.0
+segment_len = 512
+
+[[montecarlo.dispersion]]
+path = "experiments.force_injection.freq_hz[1]"
+distribution = "uniform"
+low = 0.015
+high = 0.025
+"#,
+    );
+    let out = dir.join("out");
+    ok(run_campaign(&s, 3, &out, &[]));
+    let scenario = dfacs_scenario::Scenario::nominal();
+    let cl =
+        dfacs_dynamics::ClosedLoop::new(&scenario, dfacs_geometry::SchemeKind::Simple).unwrap();
+    let amplitude = scenario.experiments.force_injection.amplitude;
+    let freqs = column(&out, "param:experiments.force_injection.freq_hz[1]");
+    let lines = column(&out, "metric:force_injection:F_y1@F_Y");
+    for (f, a) in freqs.iter().zip(&lines) {
+        let f = f.unwrap();
+        assert!(
+            (0.015..0.025).contains(&f) && (f - 0.02).abs() > 1e-6,
+            "{f}"
+        );
+        let h = cl.frequency_response(
+            &[cl.input("inj_F_Y").unwrap()],
+            &[cl.output("F_y1").unwrap()],
+            f,
+        )[(0, 0)]
+            .norm();
+        let ratio = a.unwrap() / (h * amplitude);
+        println!("f {f:.5} Hz: measured / analytic {ratio:.4}");
+        assert!(
+            (ratio - 1.0).abs() < 0.2,
+            "at {f} Hz: measured / analytic = {ratio}"
+        );
+    }
+}
+
+#[test]
+fn an_estimator_realization_is_the_single_estimator_run() {
+    // E7 in a campaign runs the experiment's own sink and analysis:
+    // realisation 0 of a campaign without dispersions is `dfacs
+    // estimator-run` with the campaign's seed, bit for bit, whichever batch
+    // it ran in; realisation 1 draws other noise but recovers the sine too.
+    let dir = temp_dir("estimator");
+    let s = campaign_file(
+        &dir,
+        "estimator.toml",
+        r#"
+[montecarlo]
+seed = 5
+work = ["estimator"]
+scheme = "optimal"
+duration_s = 40000.0
+batch = 2
+"#,
+    );
+    let out = dir.join("out");
+    ok(run_campaign(&s, 2, &out, &[]));
+    let single = dir.join("single");
+    ok(dfacs(&[
+        "estimator-run",
+        "--seed",
+        "5",
+        "--duration-s",
+        "40000",
+        "--quiet",
+        "--out",
+        single.to_str().unwrap(),
+    ]));
+    let summary: serde_json::Value = serde_json::from_str(&read(&single, "summary.json")).unwrap();
+    for tm in ["tm1", "tm2"] {
+        for metric in [
+            "amplitude_ratio",
+            "tracking_limit_hz",
+            "noise_over_requirement",
+        ] {
+            let campaign = column(&out, &format!("metric:estimator:{tm}_{metric}"));
+            let alone = summary[tm][metric].as_f64().unwrap();
+            assert_eq!(
+                campaign[0].unwrap().to_bits(),
+                alone.to_bits(),
+                "{tm} {metric}: campaign {:?} vs estimator-run {alone}",
+                campaign[0]
+            );
+            assert_ne!(campaign[1], campaign[0], "{tm} {metric}: same noise twice");
+        }
+    }
+    let ratios = column(&out, "metric:estimator:tm1_amplitude_ratio");
+    for r in ratios {
+        assert!((r.unwrap() - 1.0).abs() < 0.05, "TM1 amplitude ratio {r:?}");
+    }
+    let bands = read(&out, "asd_bands.csv");
+    let header = bands.lines().next().unwrap();
+    for name in [
+        "tm1_estimate",
+        "tm1_delta_a_true",
+        "tm2_estimate",
+        "tm2_delta_a_true",
+    ] {
+        assert!(header.contains(&format!("{name}:p50")), "{header}");
+    }
+    assert!(
+        bands.lines().count() > 100,
+        "the LPSD grid of a 40 000 s run"
+    );
+}

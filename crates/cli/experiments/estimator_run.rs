@@ -45,7 +45,7 @@ use std::path::Path;
 use std::sync::atomic::Ordering;
 
 use anyhow::{bail, Context, Result};
-use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, Stepper};
 use dfacs_geometry::{
     AccelerationEstimator, Command, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
 };
@@ -114,24 +114,33 @@ impl Series {
     }
 }
 
-/// Computes the estimators at the DFACS rate, low-passes and decimates them.
+/// Computes the estimators of every realisation (stepper column) at the
+/// DFACS rate, low-passes and decimates them.
 struct EstimatorSink<'a> {
     inner: Option<RunSink<'a>>,
-    terms: [Terms; 2],
+    /// Both TMs' terms, per column (realisations may differ in their
+    /// estimator weights: GRS noise levels do not change the loop).
+    terms: Vec<[Terms; 2]>,
     dt_s: f64,
     settle_steps: u64,
     /// Samples per output sample.
     block: usize,
-    /// Previous two output vectors (all selected outputs), oldest first.
-    history: [Vec<f64>; 2],
+    /// Keep every series (`false`: only the estimate and `Delta a_true`).
+    full: bool,
+    /// Previous two output matrices (all selected outputs), oldest first.
+    history: [DMatrix<f64>; 2],
     seen: u64,
     /// The anti-alias FIR (three cascaded `block`-sample means).
     kernel: Vec<f64>,
-    /// The last `kernel.len()` values of the six quantities of each TM.
-    recent: std::collections::VecDeque<[[f64; 6]; 2]>,
+    /// Ring of the last `kernel.len()` quantities: slot `s`, column `c` at
+    /// `s * columns + c`; both TMs' six quantities each.
+    ring: Vec<[[f64; 6]; 2]>,
+    /// The ring slot written next (the oldest once the ring is full).
+    next: usize,
     /// Quantities computed so far (after settling).
     computed: u64,
-    series: [Series; 2],
+    /// Per column, both TMs' series.
+    series: Vec<[Series; 2]>,
 }
 
 /// The taps of three cascaded `block`-sample moving averages (sum 1).
@@ -149,37 +158,57 @@ fn cascaded_means(block: usize) -> Vec<f64> {
     convolve(&convolve(&boxcar, &boxcar), &boxcar)
 }
 
+/// Analysed (1 s) samples [`EstimatorSink`] makes from a run of `steps`
+/// steps settling for `settle` steps: quantities exist from step
+/// `max(settle + 1, 2)` (a second difference needs the two steps before),
+/// one output per `block` once the `3 block - 2` tap filter is full.
+fn analysed_samples(steps: u64, settle: u64, block: usize) -> usize {
+    let taps = 3 * block as u64 - 2;
+    let computed = steps.saturating_sub((settle + 1).max(2));
+    if computed < taps {
+        0
+    } else {
+        ((computed - taps) / block as u64 + 1) as usize
+    }
+}
+
 impl<'a> EstimatorSink<'a> {
     fn new(
         inner: Option<RunSink<'a>>,
-        terms: [Terms; 2],
+        terms: Vec<[Terms; 2]>,
         dt_s: f64,
         settle_steps: u64,
         block: usize,
+        full: bool,
     ) -> Self {
         let kernel = cascaded_means(block);
+        let columns = terms.len();
         EstimatorSink {
             inner,
-            terms,
             dt_s,
             settle_steps,
             block,
-            history: [Vec::new(), Vec::new()],
+            full,
+            history: [DMatrix::zeros(0, 0), DMatrix::zeros(0, 0)],
             seen: 0,
-            recent: std::collections::VecDeque::with_capacity(kernel.len()),
+            ring: vec![[[0.0; 6]; 2]; kernel.len() * columns],
+            next: 0,
             kernel,
             computed: 0,
-            series: Default::default(),
+            series: vec![Default::default(); columns],
+            terms,
         }
     }
 
-    /// The six quantities of `terms` at the middle sample of `(prev2, prev1, now)`.
-    fn quantities(&self, t: &Terms, now: &DMatrix<f64>) -> [f64; 6] {
+    /// The six quantities of `terms` for column `col` at the middle sample
+    /// of `(prev2, prev1, now)`.
+    fn quantities(&self, t: &Terms, now: &DMatrix<f64>, col: usize) -> [f64; 6] {
         let (p2, p1) = (&self.history[0], &self.history[1]);
         let dt2 = self.dt_s * self.dt_s;
-        let second_difference = |i: usize| (now[(i, 0)] - 2.0 * p1[i] + p2[i]) / dt2;
+        let second_difference =
+            |i: usize| (now[(i, col)] - 2.0 * p1[(i, col)] + p2[(i, col)]) / dt2;
         // A held quantity's value matching the second difference at n - 1.
-        let held = |i: usize| 0.5 * (p2[i] + p1[i]);
+        let held = |i: usize| 0.5 * (p2[(i, col)] + p1[(i, col)]);
         let sensor: f64 = t
             .channels
             .iter()
@@ -203,40 +232,49 @@ impl OutputSink for EstimatorSink<'_> {
         if let Some(inner) = self.inner.as_mut() {
             inner.accept(step, y);
         }
+        let columns = self.terms.len();
+        let taps = self.kernel.len();
         // Quantities at step - 1 need steps - 2, - 1 and the current one.
         if self.seen >= 2 && step > self.settle_steps {
-            let q = [0, 1].map(|k| self.quantities(&self.terms[k], y));
-            if self.recent.len() == self.kernel.len() {
-                self.recent.pop_front();
+            for col in 0..columns {
+                let q = [0, 1].map(|k| self.quantities(&self.terms[col][k], y, col));
+                self.ring[self.next * columns + col] = q;
             }
-            self.recent.push_back(q);
+            self.next = (self.next + 1) % taps;
             self.computed += 1;
             // One output per `block` inputs once the filter is full; output
             // j is centred on input sample (j + 1.5) block - 1 after settling.
-            let full = self.recent.len() == self.kernel.len();
-            if full && (self.computed - self.kernel.len() as u64) % self.block as u64 == 0 {
-                for k in 0..2 {
-                    let mut v = [0.0; 6];
-                    for (tap, sample) in self.kernel.iter().zip(&self.recent) {
-                        for (acc, x) in v.iter_mut().zip(sample[k]) {
-                            *acc += tap * x;
+            let full = self.computed >= taps as u64;
+            if full && (self.computed - taps as u64) % self.block as u64 == 0 {
+                for col in 0..columns {
+                    for k in 0..2 {
+                        let mut v = [0.0; 6];
+                        for (t, tap) in self.kernel.iter().enumerate() {
+                            let sample = &self.ring[((self.next + t) % taps) * columns + col][k];
+                            for (acc, x) in v.iter_mut().zip(sample) {
+                                *acc += tap * x;
+                            }
+                        }
+                        let [o, e, s, c, a, d] = v;
+                        let out = &mut self.series[col][k];
+                        out.estimate.push(e);
+                        out.differential_truth.push(d);
+                        if self.full {
+                            out.own_channel.push(o);
+                            out.sensor_part.push(s);
+                            out.command_part.push(c);
+                            out.own_acceleration.push(a);
                         }
                     }
-                    let [o, e, s, c, a, d] = v;
-                    let out = &mut self.series[k];
-                    out.own_channel.push(o);
-                    out.estimate.push(e);
-                    out.sensor_part.push(s);
-                    out.command_part.push(c);
-                    out.own_acceleration.push(a);
-                    out.differential_truth.push(d);
                 }
             }
         }
-        let oldest = std::mem::take(&mut self.history[0]);
-        self.history[0] = std::mem::replace(&mut self.history[1], oldest);
-        self.history[1].clear();
-        self.history[1].extend(y.column(0).iter());
+        if self.history[1].shape() != y.shape() {
+            self.history = [y.clone(), y.clone()];
+        } else {
+            self.history.swap(0, 1);
+            self.history[1].copy_from(y);
+        }
         self.seen += 1;
     }
 }
@@ -315,49 +353,74 @@ fn terms(
     ))
 }
 
-/// The result of a run: the series of both TMs at 1 s and whether it was cut.
+/// The result of a run: per realisation the series of both TMs at 1 s, and
+/// whether it was cut.
 struct Run {
-    series: [Series; 2],
+    series: Vec<[Series; 2]>,
     interrupted: bool,
 }
 
-/// Steps the loop with the estimator sink; logs to `log` when given.
-#[allow(clippy::too_many_arguments)]
+/// Where and how column 0 is logged.
+struct LogTarget {
+    log: McapLog,
+    /// Steps per logged sample.
+    decimation: u64,
+    /// The sines the injections topic records (input, amplitude, frequency).
+    sines: Vec<(usize, f64, f64)>,
+}
+
+/// How [`simulate`] runs: with a log and a progress bar (`dfacs
+/// estimator-run`) or as a campaign's realisations.
+struct RunMode {
+    /// The log of column 0.
+    log: Option<LogTarget>,
+    quiet: bool,
+    /// Stop at the interruption flag (a campaign's realisations finish).
+    interruptible: bool,
+    /// Keep every series, not only the estimate and `Delta a_true`.
+    full: bool,
+}
+
+/// Steps the loop with the estimator sink: column `r` is realisation `r`
+/// of `drive`, its estimator from `scenarios[r]`; logs column 0 when asked.
 fn simulate(
     cl: &ClosedLoop,
-    scenario: &Scenario,
-    drive: &mut ScenarioDrive,
+    scenarios: &[&Scenario],
+    drive: &mut impl InputSource,
     steps: u64,
     settle: u64,
-    log: Option<(McapLog, u64)>,
-    quiet: bool,
+    mode: RunMode,
 ) -> Result<Run> {
     let (names, layout) = LogLayout::new(cl)?;
-    let mut selected = names;
-    let (t1, _) = terms(TestMass::One, scenario, &mut selected)?;
-    let (t2, _) = terms(TestMass::Two, scenario, &mut selected)?;
-    let dt = scenario.simulation.dt_s;
+    let mut selected = if mode.log.is_some() {
+        names
+    } else {
+        Vec::new()
+    };
+    let mut terms_per_column = Vec::with_capacity(scenarios.len());
+    for s in scenarios {
+        let (t1, _) = terms(TestMass::One, s, &mut selected)?;
+        let (t2, _) = terms(TestMass::Two, s, &mut selected)?;
+        terms_per_column.push([t1, t2]);
+    }
+    let dt = cl.dt_s;
     let block = ((BLOCK_S / dt).round() as usize).max(1);
-    let inner = log.map(|(log, decimation)| RunSink {
+    let inner = mode.log.map(|target| RunSink {
         settle_steps: u64::MAX,
         analysed: Vec::new(),
         series: Vec::new(),
-        log: Some(log),
+        log: Some(target.log),
         layout: &layout,
-        decimation,
+        decimation: target.decimation,
         dt_s: dt,
-        sines: drive
-            .sines()
-            .iter()
-            .map(|s| (s.input, s.amplitude, s.freq_hz))
-            .collect(),
+        sines: target.sines,
         scratch: vec![Vec::new(); 7],
         error: None,
     });
-    let mut sink = EstimatorSink::new(inner, [t1, t2], dt, settle, block);
+    let mut sink = EstimatorSink::new(inner, terms_per_column, dt, settle, block, mode.full);
     let names: Vec<&str> = selected.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &names, 1)?;
-    let bar = if quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+    let mut stepper = Stepper::new(cl, &names, scenarios.len())?;
+    let bar = if mode.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::hidden()
     } else {
         indicatif::ProgressBar::new(steps)
@@ -366,7 +429,7 @@ fn simulate(
     let (mut done, chunk) = (0, 10_000);
     let mut was_interrupted = false;
     while done < steps {
-        if flag.load(Ordering::SeqCst) {
+        if mode.interruptible && flag.load(Ordering::SeqCst) {
             was_interrupted = true;
             break;
         }
@@ -391,6 +454,176 @@ fn simulate(
         series: sink.series,
         interrupted: was_interrupted,
     })
+}
+
+/// Steps of a run of `duration_s` after `settle` steps: two more than the
+/// analysed span, for the second difference's neighbours.
+fn run_steps(settle: u64, duration_s: f64, dt_s: f64) -> u64 {
+    settle + (duration_s / dt_s).round() as u64 + 2
+}
+
+/// The spectral estimate of every analysed series.
+fn spectrum_config() -> LpsdConfig {
+    let mut cfg = LpsdConfig::new(Window::BlackmanHarris92);
+    cfg.jdes = 300;
+    cfg.kdes = 50;
+    cfg
+}
+
+/// E7's metrics of one TM.
+#[derive(Clone, Copy, Debug)]
+struct TmMetrics {
+    amplitude_ratio: f64,
+    fitted_amplitude: f64,
+    truth_fitted_amplitude: f64,
+    tracking_limit_hz: f64,
+    noise_over_requirement: f64,
+    bins: usize,
+}
+
+/// The metrics of one TM from its 1 Hz `estimate` and `truth` (`Delta
+/// a_true`) series and their ASDs on `freqs`; the injection of `freq_hz`
+/// is `injected` m/s^2.
+fn tm_metrics(
+    scenario: &Scenario,
+    (estimate, truth): (&[f64], &[f64]),
+    (freqs, est_asd, truth_asd): (&[f64], &[f64], &[f64]),
+    freq_hz: f64,
+    injected: f64,
+) -> TmMetrics {
+    let fs = 1.0 / BLOCK_S;
+    let req = &scenario.requirements.tm_acceleration;
+    // Fitted on the low-passed series (the rectangular window of a plain
+    // fit leaks the second-differenced sensing noise, PSD ~ f^4 up to
+    // 0.5 Hz, onto the line) together with a quadratic trend (the red
+    // noise below the line drifts over a run of a few periods).
+    // The filter starts at rest: its turn-on transient (the estimate is
+    // a second difference, so the first samples act as a step of their
+    // running sum) is left out.
+    let gain = lowpass_gain(freq_hz, LOWPASS_HZ, fs);
+    let skip = lowpass_settle_samples(fs);
+    let fit_lowpassed = |x: &[f64]| {
+        let y = lowpass(x, LOWPASS_HZ, fs);
+        sine_with_trend(&y[skip.min(y.len())..], fs, freq_hz) / gain
+    };
+    let fit = fit_lowpassed(estimate);
+    let limit = tracking_limit(freqs, est_asd, truth_asd, TRACKING_FACTOR);
+    // Away from the line: bins within a factor 1.5 of it hold the sine.
+    let ratios: Vec<f64> = freqs
+        .iter()
+        .zip(est_asd)
+        .filter(|(f, _)| **f <= limit && (**f / freq_hz).ln().abs() > 1.5f64.ln())
+        .map(|(f, a)| a / req.asd(*f))
+        .collect();
+    TmMetrics {
+        amplitude_ratio: fit / injected,
+        fitted_amplitude: fit,
+        truth_fitted_amplitude: fit_lowpassed(truth),
+        tracking_limit_hz: limit,
+        bins: ratios.len(),
+        noise_over_requirement: super::median(ratios),
+    }
+}
+
+/// Metric names of E7 in a campaign (`estimator:<name>`), in the order
+/// [`campaign_run`] returns them.
+pub(crate) fn campaign_metric_names() -> Vec<String> {
+    ["tm1", "tm2"]
+        .iter()
+        .flat_map(|tm| {
+            [
+                "amplitude_ratio",
+                "tracking_limit_hz",
+                "noise_over_requirement",
+            ]
+            .map(|m| format!("estimator:{tm}_{m}"))
+        })
+        .collect()
+}
+
+/// The spectra a campaign's E7 records per realisation, in the order of
+/// the ASDs [`campaign_run`] returns.
+pub(crate) const CAMPAIGN_SPECTRA: [&str; 4] = [
+    "tm1_estimate",
+    "tm1_delta_a_true",
+    "tm2_estimate",
+    "tm2_delta_a_true",
+];
+
+/// Frequencies of [`CAMPAIGN_SPECTRA`] for a campaign of `duration_s`
+/// after `settle` steps at `dt_s`.
+pub(crate) fn campaign_freqs(settle: u64, duration_s: f64, dt_s: f64) -> Result<Vec<f64>> {
+    let block = ((BLOCK_S / dt_s).round() as usize).max(1);
+    let n = analysed_samples(run_steps(settle, duration_s, dt_s), settle, block);
+    Ok(
+        dfacs_noise::lpsd_plan(n, 1.0 / BLOCK_S, &spectrum_config())?
+            .iter()
+            .map(|b| b.freq_hz)
+            .collect(),
+    )
+}
+
+/// One campaign realisation's E7 result.
+pub(crate) struct CampaignResult {
+    /// [`campaign_metric_names`]'s values.
+    pub metrics: Vec<f64>,
+    /// The ASDs of [`CAMPAIGN_SPECTRA`] on [`campaign_freqs`].
+    pub asd: Vec<Vec<f64>>,
+}
+
+/// E7 for a campaign: realisation `r` of `drive` (its noise, with the
+/// `inj_F_x1` sine of `scenarios[r]`'s `[experiments.estimator]` already
+/// added) and the estimator of `scenarios[r]`, all stepped together on
+/// `cl` for `duration_s` after `settle` steps, analysed exactly as `dfacs
+/// estimator-run` analyses its run. Only the 1 Hz estimate and `Delta
+/// a_true` are kept while stepping (4 series of `duration_s` samples per
+/// realisation).
+pub(crate) fn campaign_run(
+    cl: &ClosedLoop,
+    scenarios: &[&Scenario],
+    drive: &mut impl InputSource,
+    duration_s: f64,
+    settle: u64,
+) -> Result<Vec<CampaignResult>> {
+    let mode = RunMode {
+        log: None,
+        quiet: true,
+        interruptible: false,
+        full: false,
+    };
+    let steps = run_steps(settle, duration_s, cl.dt_s);
+    let run = simulate(cl, scenarios, drive, steps, settle, mode)?;
+    let cfg = spectrum_config();
+    let fs = 1.0 / BLOCK_S;
+    run.series
+        .iter()
+        .zip(scenarios)
+        .map(|(series, scenario)| {
+            let ex = &scenario.experiments;
+            let injected = ex.estimator_force_amplitude_n / scenario.test_mass.mass_kg;
+            let mut metrics = Vec::with_capacity(6);
+            let mut asd = Vec::with_capacity(4);
+            for s in series {
+                let est = lpsd(&s.estimate, fs, &cfg)?;
+                let truth = lpsd(&s.differential_truth, fs, &cfg)?;
+                let (e, t) = (est.asd(), truth.asd());
+                let m = tm_metrics(
+                    scenario,
+                    (&s.estimate, &s.differential_truth),
+                    (&est.freq_hz, &e, &t),
+                    ex.estimator_freq_hz,
+                    injected,
+                );
+                metrics.extend([
+                    m.amplitude_ratio,
+                    m.tracking_limit_hz,
+                    m.noise_over_requirement,
+                ]);
+                asd.extend([e, t]);
+            }
+            Ok(CampaignResult { metrics, asd })
+        })
+        .collect()
 }
 
 /// Third-order Butterworth low-pass (bilinear, prewarped), applied forward from rest.
@@ -533,7 +766,7 @@ pub fn run(args: &Args) -> Result<()> {
     let dt = scenario.simulation.dt_s;
     let fs = scenario.simulation.dfacs_rate_hz;
     let settle = settle_steps(&scenario);
-    let steps = settle + (duration / dt).round() as u64 + 2;
+    let steps = run_steps(settle, duration, dt);
     let mut drive = ScenarioDrive::new(&cl, &scenario, seed, 0, 1, false)?;
     let amplitude = ex.estimator_force_amplitude_n;
     drive.add_sine(&cl, "inj_F_x1", amplitude, freq_hz)?;
@@ -555,15 +788,22 @@ pub fn run(args: &Args) -> Result<()> {
     )
     .with_context(|| format!("creating {}", path.display()))?;
     let decimation = ((fs / c.log_rate_hz).round() as u64).max(1);
-    let run = simulate(
-        &cl,
-        &scenario,
-        &mut drive,
-        steps,
-        settle,
-        Some((log, decimation)),
-        c.quiet,
-    )?;
+    let sines = drive
+        .sines()
+        .iter()
+        .map(|s| (s.input, s.amplitude, s.freq_hz))
+        .collect();
+    let mode = RunMode {
+        log: Some(LogTarget {
+            log,
+            decimation,
+            sines,
+        }),
+        quiet: c.quiet,
+        interruptible: true,
+        full: true,
+    };
+    let run = simulate(&cl, &[&scenario], &mut drive, steps, settle, mode)?;
     if run.interrupted {
         bail!(
             "interrupted: {} holds the run so far, marked interrupted; no analysis",
@@ -590,20 +830,21 @@ fn analyse(
     let m = scenario.test_mass.mass_kg;
     let injected = amplitude / m;
     let req = &scenario.requirements.tm_acceleration;
+    let series = &run.series[0];
 
     // Series CSV; sample j is centred 1.5 (1 s - dt) after the j-th second.
     let centre_s = 1.5 * (BLOCK_S - scenario.simulation.dt_s);
     let mut csv = String::from("time_s");
     for tm in TestMass::BOTH {
-        for (name, _) in run.series[tm.index()].columns() {
+        for (name, _) in series[tm.index()].columns() {
             csv.push_str(&format!(",tm{}/{name}", tm.number()));
         }
     }
     csv.push('\n');
-    let n = run.series[0].estimate.len();
+    let n = series[0].estimate.len();
     for i in 0..n {
         csv.push_str(&format!("{:e}", i as f64 * BLOCK_S + centre_s));
-        for s in &run.series {
+        for s in series {
             for (_, col) in s.columns() {
                 csv.push_str(&format!(",{:e}", col[i]));
             }
@@ -613,14 +854,12 @@ fn analyse(
     write_whole(&out.join("series.csv"), csv.as_bytes())?;
 
     // Spectra: LPSD of every series (log-spaced, many averages at the top).
-    let mut cfg = LpsdConfig::new(Window::BlackmanHarris92);
-    cfg.jdes = 300;
-    cfg.kdes = 50;
+    let cfg = spectrum_config();
     let mut asd_cols: Vec<(String, Vec<f64>)> = Vec::new();
     let mut freqs = Vec::new();
     let mut per_tm = Vec::new();
     for tm in TestMass::BOTH {
-        let s = &run.series[tm.index()];
+        let s = &series[tm.index()];
         let residual: Vec<f64> = s
             .estimate
             .iter()
@@ -666,41 +905,25 @@ fn analyse(
     };
     let mut metrics = Vec::new();
     for tm in TestMass::BOTH {
-        let s = &run.series[tm.index()];
+        let s = &series[tm.index()];
         let spectra = &per_tm[tm.index()];
         let est = get(spectra, "estimate");
         let truth = get(spectra, "delta_a_true");
-        // Fitted on the low-passed series (the rectangular window of a plain
-        // fit leaks the second-differenced sensing noise, PSD ~ f^4 up to
-        // 0.5 Hz, onto the line) together with a quadratic trend (the red
-        // noise below the line drifts over a run of a few periods).
-        // The filter starts at rest: its turn-on transient (the estimate is
-        // a second difference, so the first samples act as a step of their
-        // running sum) is left out.
-        let gain = lowpass_gain(freq_hz, LOWPASS_HZ, fs);
-        let skip = lowpass_settle_samples(fs);
-        let fit_lowpassed = |x: &[f64]| {
-            let y = lowpass(x, LOWPASS_HZ, fs);
-            sine_with_trend(&y[skip.min(y.len())..], fs, freq_hz) / gain
-        };
-        let fit = fit_lowpassed(&s.estimate);
-        let fit_truth = fit_lowpassed(&s.differential_truth);
-        let limit = tracking_limit(&freqs, &est, &truth, TRACKING_FACTOR);
-        // Away from the line: bins within a factor 1.5 of it hold the sine.
-        let ratios: Vec<f64> = freqs
-            .iter()
-            .zip(&est)
-            .filter(|(f, _)| **f <= limit && (**f / freq_hz).ln().abs() > 1.5f64.ln())
-            .map(|(f, a)| a / req.asd(*f))
-            .collect();
+        let m = tm_metrics(
+            scenario,
+            (&s.estimate, &s.differential_truth),
+            (&freqs, &est, &truth),
+            freq_hz,
+            injected,
+        );
         metrics.push(json!({
             "tm": tm.number(),
-            "amplitude_ratio": fit / injected,
-            "fitted_amplitude_m_per_s2": fit,
-            "truth_fitted_amplitude_m_per_s2": fit_truth,
-            "tracking_limit_hz": limit,
-            "noise_over_requirement": super::median(ratios.clone()),
-            "noise_over_requirement_bins": ratios.len(),
+            "amplitude_ratio": m.amplitude_ratio,
+            "fitted_amplitude_m_per_s2": m.fitted_amplitude,
+            "truth_fitted_amplitude_m_per_s2": m.truth_fitted_amplitude,
+            "tracking_limit_hz": m.tracking_limit_hz,
+            "noise_over_requirement": m.noise_over_requirement,
+            "noise_over_requirement_bins": m.bins,
         }));
     }
     let summary = json!({
@@ -757,7 +980,7 @@ fn analyse(
             }),
         )?;
     }
-    let s = &run.series[0];
+    let s = &series[0];
     let t: Vec<f64> = (0..s.estimate.len())
         .map(|i| i as f64 * BLOCK_S + centre_s)
         .collect();
@@ -810,7 +1033,13 @@ mod tests {
     ) -> Run {
         let cl = ClosedLoop::new(scenario, kind).unwrap();
         let steps = (seconds / scenario.simulation.dt_s) as u64;
-        simulate(&cl, scenario, drive, steps, 0, None, true).unwrap()
+        let mode = RunMode {
+            log: None,
+            quiet: true,
+            interruptible: false,
+            full: true,
+        };
+        simulate(&cl, &[scenario], drive, steps, 0, mode).unwrap()
     }
 
     fn max_abs(x: &[f64]) -> f64 {
@@ -834,7 +1063,7 @@ mod tests {
                 drive.add_sine(&cl, input, amp, f).unwrap();
             }
             let run = series(&scenario, kind, &mut drive, 2000.0);
-            for s in &run.series {
+            for s in &run.series[0] {
                 // The S/C motion each channel sees, e.g. the own IFO x.
                 let scale = max_abs(&s.own_channel);
                 assert!(
@@ -867,7 +1096,7 @@ mod tests {
         let mut drive = ScenarioDrive::new(&cl, &scenario, 7, 0, 1, true).unwrap();
         drive.add_sine(&cl, "inj_F_x1", 1e-13, 1e-3).unwrap();
         let run = series(&scenario, SchemeKind::Simple, &mut drive, 3000.0);
-        for s in &run.series {
+        for s in &run.series[0] {
             let scale = max_abs(&s.differential_truth);
             assert!(scale > 1e-15);
             let err = s

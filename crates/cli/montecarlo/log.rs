@@ -107,10 +107,8 @@ pub fn write_log(
     log_rate_hz: f64,
 ) -> Result<PathBuf> {
     let fs = scenario.simulation.dfacs_rate_hz;
-    let settle = match settings.settle_s {
-        Some(s) => (s * fs).round() as u64,
-        None => crate::experiments::settle_steps(scenario),
-    };
+    let settle = settings.settle_steps(scenario);
+    let applied = settings.sines(scenario);
     let (names, groups) = layout();
     let meta = LogMeta {
         experiment: format!("montecarlo realisation {index}"),
@@ -128,8 +126,7 @@ pub fn write_log(
         &scenario.text,
     )?;
     let slots = crate::mcap_log::INJECTION_LABELS;
-    let sines = settings
-        .sines
+    let sines = applied
         .iter()
         .filter_map(|(input, a, f)| slots.iter().position(|n| n == input).map(|k| (k, *a, *f)))
         .collect();
@@ -150,7 +147,7 @@ pub fn write_log(
         settings.degraded,
         cache,
     )?;
-    drive.add_sines(cl, &settings.sines)?;
+    drive.add_sines(cl, 0, &applied)?;
     let selected: Vec<&str> = names.iter().map(String::as_str).collect();
     // Stepped as in the campaign, so the states are the campaign's bits.
     let mut stepper = Stepper::new(cl, &selected, 1)?;

@@ -167,9 +167,12 @@ impl Plan {
             }
         }
         let kind: SchemeKind = campaign.scheme.parse().map_err(anyhow::Error::msg)?;
-        let needs_outputs = works
-            .iter()
-            .any(|w| !matches!(w, Work::IsolationResidual | Work::Crosstalk));
+        let needs_outputs = works.iter().any(|w| {
+            !matches!(
+                w,
+                Work::IsolationResidual | Work::Crosstalk | Work::Estimator
+            )
+        });
         if needs_outputs && campaign.outputs.is_empty() {
             return Err(fail(
                 "montecarlo.outputs".into(),
@@ -190,7 +193,20 @@ impl Plan {
                 ));
             }
         }
-        let fs = base.simulation.dfacs_rate_hz;
+        if works.contains(&Work::Estimator) {
+            let f = base.experiments.estimator_freq_hz;
+            if campaign.duration_s * f < 4.0 {
+                return Err(fail(
+                    "montecarlo.duration_s".into(),
+                    format!(
+                        "{} s: the estimator work needs at least four periods of the \
+                         {f} Hz injection (experiments.estimator.freq_hz): {} s",
+                        campaign.duration_s,
+                        4.0 / f
+                    ),
+                ));
+            }
+        }
         let time_works: Vec<Work> = works
             .iter()
             .copied()
@@ -200,7 +216,7 @@ impl Plan {
             return Err(fail(
                 "montecarlo.work".into(),
                 "more than one time-domain work: expected at most one of noise_rms, \
-                 force_injection, torque_injection, guidance"
+                 force_injection, torque_injection, guidance, estimator"
                     .into(),
             ));
         }
@@ -227,11 +243,11 @@ impl Plan {
                 .iter()
                 .flat_map(|w| w.metric_names(&campaign))
                 .collect(),
-            asd_outputs: time.as_ref().map(|t| t.outputs.clone()).unwrap_or_default(),
-            asd_freq_hz: time
-                .as_ref()
-                .map(|t| t.coarse_freqs(fs))
-                .unwrap_or_default(),
+            asd_outputs: time.as_ref().map(|t| t.asd_names()).unwrap_or_default(),
+            asd_freq_hz: match &time {
+                Some(t) => t.asd_freqs(&base)?,
+                None => Vec::new(),
+            },
             shard: shard.map(|(k, m)| format!("{k}/{m}")),
         };
         Ok(Plan {

@@ -64,6 +64,15 @@ pub enum Work {
     /// `[experiments.guidance]` attitude-guidance sines. Metrics
     /// `guidance:<output>@Theta` (`@H`, `@Phi`).
     Guidance,
+    /// `estimator`: E7 in a campaign. Each realisation's
+    /// `[experiments.estimator]` sine on TM1 along x1 over its noise, for
+    /// `duration_s` after settling, analysed as `dfacs estimator-run` does
+    /// (the same code: realisation `i` of a campaign without dispersions is
+    /// `dfacs estimator-run --seed <campaign seed>` with stream index `i`).
+    /// Metrics `estimator:tm<k>_amplitude_ratio`, `_tracking_limit_hz`,
+    /// `_noise_over_requirement`; ASD bands of each TM's estimate and
+    /// `Delta a_true` on the LPSD grid.
+    Estimator,
     /// `crosstalk`: E6's open-loop cross-talk of the realisation's loop (S/C
     /// jitter at the requirement curves through its controller), every
     /// coefficient together (coherent total), over the TM acceleration
@@ -81,6 +90,7 @@ impl Work {
         "force_injection",
         "torque_injection",
         "guidance",
+        "estimator",
         "crosstalk",
     ];
 
@@ -93,6 +103,7 @@ impl Work {
             "force_injection" => Some(Work::ForceInjection),
             "torque_injection" => Some(Work::TorqueInjection),
             "guidance" => Some(Work::Guidance),
+            "estimator" => Some(Work::Estimator),
             "crosstalk" => Some(Work::Crosstalk),
             _ => None,
         }
@@ -102,9 +113,11 @@ impl Work {
     pub fn domain(self) -> Domain {
         match self {
             Work::BudgetRms | Work::IsolationResidual | Work::Crosstalk => Domain::Frequency,
-            Work::NoiseRms | Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
-                Domain::Time
-            }
+            Work::NoiseRms
+            | Work::ForceInjection
+            | Work::TorqueInjection
+            | Work::Guidance
+            | Work::Estimator => Domain::Time,
         }
     }
 
@@ -154,6 +167,7 @@ impl Work {
                 .iter()
                 .map(|o| format!("noise_rms:{o}"))
                 .collect(),
+            Work::Estimator => crate::experiments::estimator_run::campaign_metric_names(),
             Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
                 let (name, lines) = self.lines().expect("a sine work");
                 campaign
@@ -272,9 +286,11 @@ impl Work {
                     })
                     .collect())
             }
-            Work::NoiseRms | Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
-                Err(anyhow!("a time-domain work"))
-            }
+            Work::NoiseRms
+            | Work::ForceInjection
+            | Work::TorqueInjection
+            | Work::Guidance
+            | Work::Estimator => Err(anyhow!("a time-domain work")),
         }
     }
 }
@@ -298,31 +314,17 @@ pub struct TimeSettings {
     pub seed: u64,
     /// Bin edges of the coarse ASD grid, as Welch-bin index ranges.
     pub coarse: Vec<(usize, usize)>,
-    /// Sines on the loop inputs: (input, amplitude, frequency); their line
-    /// amplitudes are the metrics when not empty, else the band RMS.
-    pub sines: Vec<(String, f64, f64)>,
+    /// The work.
+    pub work: Work,
+    /// Seconds analysed (after settling).
+    pub duration_s: f64,
 }
 
 impl TimeSettings {
-    /// Settings from the campaign; `dt_s` and `fs_hz` of the base scenario.
+    /// Settings from the campaign; `fs_hz` of the base scenario.
     pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
         let fs_hz = base.simulation.dfacs_rate_hz;
         let l = campaign.segment_len;
-        let ex = &base.experiments;
-        let table = match work {
-            Work::ForceInjection => Some(&ex.force_injection),
-            Work::TorqueInjection => Some(&ex.torque_injection),
-            Work::Guidance => Some(&ex.guidance),
-            _ => None,
-        };
-        let sines = match (work.lines(), table) {
-            (Some((_, lines)), Some(t)) => lines
-                .iter()
-                .zip(t.freq_hz)
-                .map(|((input, _), f)| (input.to_string(), t.amplitude, f))
-                .collect(),
-            _ => Vec::new(),
-        };
         TimeSettings {
             outputs: campaign.outputs.clone(),
             band_hz: campaign.band_hz,
@@ -332,7 +334,66 @@ impl TimeSettings {
             degraded: campaign.degraded,
             seed: campaign.seed,
             coarse: coarse_grid(l),
-            sines,
+            work,
+            duration_s: campaign.duration_s,
+        }
+    }
+
+    /// The sines a realisation of `scenario` carries: (input, amplitude,
+    /// frequency) from its own `[experiments]` tables, so a dispersed
+    /// amplitude or frequency is the one applied. For the sine works their
+    /// line amplitudes are the metrics.
+    pub fn sines(&self, scenario: &Scenario) -> Vec<(String, f64, f64)> {
+        let ex = &scenario.experiments;
+        if self.work == Work::Estimator {
+            return vec![(
+                "inj_F_x1".to_string(),
+                ex.estimator_force_amplitude_n,
+                ex.estimator_freq_hz,
+            )];
+        }
+        let table = match self.work {
+            Work::ForceInjection => &ex.force_injection,
+            Work::TorqueInjection => &ex.torque_injection,
+            Work::Guidance => &ex.guidance,
+            _ => return Vec::new(),
+        };
+        let (_, lines) = self.work.lines().expect("a sine work");
+        lines
+            .iter()
+            .zip(table.freq_hz)
+            .map(|((input, _), f)| (input.to_string(), table.amplitude, f))
+            .collect()
+    }
+
+    /// Settling steps of a realisation of `scenario`.
+    pub fn settle_steps(&self, scenario: &Scenario) -> u64 {
+        match self.settle_s {
+            Some(s) => (s * scenario.simulation.dfacs_rate_hz).round() as u64,
+            None => crate::experiments::settle_steps(scenario),
+        }
+    }
+
+    /// Names of the spectra recorded per realisation (`asd_bands.csv`).
+    pub fn asd_names(&self) -> Vec<String> {
+        match self.work {
+            Work::Estimator => crate::experiments::estimator_run::CAMPAIGN_SPECTRA
+                .map(String::from)
+                .to_vec(),
+            _ => self.outputs.clone(),
+        }
+    }
+
+    /// Frequencies of the recorded spectra: the coarse Welch grid, or for
+    /// `estimator` the LPSD grid of its 1 Hz series (settling as `base`'s).
+    pub fn asd_freqs(&self, base: &Scenario) -> Result<Vec<f64>> {
+        match self.work {
+            Work::Estimator => crate::experiments::estimator_run::campaign_freqs(
+                self.settle_steps(base),
+                self.duration_s,
+                base.simulation.dt_s,
+            ),
+            _ => Ok(self.coarse_freqs(base.simulation.dfacs_rate_hz)),
         }
     }
 
@@ -413,9 +474,8 @@ struct NoiseStream {
 /// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
 pub(crate) struct BatchDrive {
     streams: Vec<NoiseStream>,
-    /// (input, amplitude, frequency) added to every real column.
-    sines: Vec<(usize, f64, f64)>,
-    columns: usize,
+    /// (column, input, amplitude, frequency) of each sine.
+    sines: Vec<(usize, usize, f64, f64)>,
     dt_s: f64,
 }
 
@@ -448,25 +508,42 @@ impl BatchDrive {
         Ok(BatchDrive {
             streams,
             sines: Vec::new(),
-            columns: members.len(),
             dt_s: cl.dt_s,
         })
     }
 
-    /// Adds the same sine `(input, amplitude, frequency)` to every realisation.
+    /// Adds the sines `(input, amplitude, frequency)` to column `column`.
     pub(crate) fn add_sines(
         &mut self,
         cl: &ClosedLoop,
+        column: usize,
         sines: &[(String, f64, f64)],
     ) -> Result<()> {
         for (input, amplitude, freq_hz) in sines {
-            self.sines.push((cl.input(input)?, *amplitude, *freq_hz));
+            self.sines
+                .push((column, cl.input(input)?, *amplitude, *freq_hz));
         }
         Ok(())
     }
 }
 
 impl InputSource for BatchDrive {
+    /// The noise and sine inputs: the engine compiles its program for
+    /// exactly these (as for a [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive)
+    /// of the same scenario, so a campaign's realisation steps the same
+    /// arithmetic as the single experiment).
+    fn active_inputs(&self) -> Option<Vec<usize>> {
+        let mut v: Vec<usize> = self
+            .streams
+            .iter()
+            .map(|s| s.input)
+            .chain(self.sines.iter().map(|s| s.1))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        Some(v)
+    }
+
     fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
         let k = step as usize % BLOCK;
         for s in &mut self.streams {
@@ -476,11 +553,8 @@ impl InputSource for BatchDrive {
             w[(s.input, s.column)] = s.buffer[k];
         }
         let t = step as f64 * self.dt_s;
-        for &(input, amplitude, freq_hz) in &self.sines {
-            let v = amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
-            for r in 0..self.columns {
-                w[(input, r)] += v;
-            }
+        for &(column, input, amplitude, freq_hz) in &self.sines {
+            w[(input, column)] += amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
         }
     }
 }
@@ -501,8 +575,10 @@ struct WelchSink {
     samples: usize,
     segments: usize,
     error: Option<anyhow::Error>,
-    /// Lock-in: angular frequency of each line, and per (output,
+    /// Lock-in: lines per realisation, the angular frequency of each
+    /// (realisation, line) at `r * n_lines + l`, and per (output,
     /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
+    n_lines: usize,
     lines_rad_per_s: Vec<f64>,
     dt_s: f64,
     lock_in: Vec<(f64, f64)>,
@@ -514,13 +590,13 @@ impl OutputSink for WelchSink {
             return;
         }
         let r_count = self.realizations;
-        let n_lines = self.lines_rad_per_s.len();
+        let n_lines = self.n_lines;
         if n_lines > 0 {
             let t = step as f64 * self.dt_s;
-            for (l, w) in self.lines_rad_per_s.iter().enumerate() {
-                let (s, c) = (w * t).sin_cos();
-                for o in 0..y.nrows() {
-                    for r in 0..r_count {
+            for r in 0..r_count {
+                for l in 0..n_lines {
+                    let (s, c) = (self.lines_rad_per_s[r * n_lines + l] * t).sin_cos();
+                    for o in 0..y.nrows() {
                         let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
                         acc.0 += y[(o, r)] * c;
                         acc.1 += y[(o, r)] * s;
@@ -564,18 +640,36 @@ pub fn run_time_domain(
 ) -> Result<Vec<TimeResult>> {
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
-    let settle = match settings.settle_s {
-        Some(s) => (s * fs).round() as u64,
-        None => crate::experiments::settle_steps(first),
-    };
+    let settle = settings.settle_steps(first);
+    let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
+    let sines: Vec<Vec<(String, f64, f64)>> =
+        members.iter().map(|(_, s)| settings.sines(s)).collect();
+    for (column, s) in sines.iter().enumerate() {
+        source.add_sines(cl, column, s)?;
+    }
+    if settings.work == Work::Estimator {
+        let scenarios: Vec<&Scenario> = members.iter().map(|(_, s)| *s).collect();
+        return Ok(crate::experiments::estimator_run::campaign_run(
+            cl,
+            &scenarios,
+            &mut source,
+            settings.duration_s,
+            settle,
+        )?
+        .into_iter()
+        .map(|r| TimeResult {
+            rms: r.metrics,
+            asd: r.asd,
+        })
+        .collect());
+    }
     let l = settings.segment_len;
     let config = WelchConfig::new(Window::Hann, l);
     let welch = Welch::new(config, fs)?;
     let shift = l - config.overlap_len;
     let r_count = members.len();
     let n_out = settings.outputs.len();
-    let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
-    source.add_sines(cl, &settings.sines)?;
+    let n_lines = sines[0].len();
     let mut sink = WelchSink {
         welch,
         realizations: r_count,
@@ -588,13 +682,14 @@ pub fn run_time_domain(
         samples: 0,
         segments: 0,
         error: None,
-        lines_rad_per_s: settings
-            .sines
+        n_lines,
+        lines_rad_per_s: sines
             .iter()
+            .flatten()
             .map(|s| std::f64::consts::TAU * s.2)
             .collect(),
         dt_s: cl.dt_s,
-        lock_in: vec![(0.0, 0.0); n_out * r_count * settings.sines.len()],
+        lock_in: vec![(0.0, 0.0); n_out * r_count * n_lines],
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
     let mut stepper = Stepper::new(cl, &names, r_count)?;
@@ -625,10 +720,9 @@ pub fn run_time_domain(
                         v * overlap
                     })
                     .sum();
-                if settings.sines.is_empty() {
+                if n_lines == 0 {
                     rms.push(power.sqrt());
                 }
-                let n_lines = settings.sines.len();
                 for l in 0..n_lines {
                     let (re, im) = sink.lock_in[(o * r_count + r) * n_lines + l];
                     rms.push(2.0 / sink.samples.max(1) as f64 * re.hypot(im));

@@ -284,6 +284,28 @@ fn index<'a>(mut v: &'a mut toml::Value, indices: &[usize]) -> Option<&'a mut to
     Some(v)
 }
 
+/// Why a campaign would draw `path` and never apply it, if it would: the
+/// run length, seed and rate of every realisation are the base scenario's
+/// (`[montecarlo]` or `[simulation]`), and the isolation residual's plant
+/// is the realisation's own geometry, not `plant_angles_deg`.
+fn not_applied_by_a_campaign(path: &str) -> Option<&'static str> {
+    let key = path.split('[').next().unwrap_or(path);
+    match key {
+        "simulation.duration_s" | "simulation.seed" | "simulation.dfacs_rate_hz" => Some(
+            "a campaign runs every realisation at the base scenario's rate, seed and \
+             length (montecarlo.seed, montecarlo.duration_s): not dispersable",
+        ),
+        "experiments.opening_angle.plant_angles_deg" => Some(
+            "a campaign's isolation residual uses the realisation's own plant: disperse \
+             geometry.opening_angle_deg instead",
+        ),
+        k if k.starts_with("experiments.") && k.ends_with(".duration_s") => {
+            Some("a campaign's run length is montecarlo.duration_s for every work: not dispersable")
+        }
+        _ => None,
+    }
+}
+
 /// The applied value of `path` read back from a validated scenario, in the
 /// file's unit; `None` if the scenario carries no such value.
 pub fn read_back(s: &Scenario, path: &str) -> Option<f64> {
@@ -571,6 +593,9 @@ impl Campaign {
             if read_back(base, &d.path).is_none() {
                 return Err(bad_path("not a value the validated scenario carries"));
             }
+            if let Some(why) = not_applied_by_a_campaign(&d.path) {
+                return Err(fail("path", format!("\"{}\": {why}", d.path)));
+            }
             if dispersions.iter().any(|e| e.path == d.path) {
                 return Err(fail("path", format!("\"{}\": dispersed twice", d.path)));
             }
@@ -821,6 +846,43 @@ mod tests {
             .key
             .unwrap()
             .starts_with("geometry.housing2_from_com_m[1]"));
+    }
+
+    #[test]
+    fn keys_a_campaign_never_applies_are_refused() {
+        for (path, says) in [
+            ("experiments.estimator.duration_s", "montecarlo.duration_s"),
+            ("experiments.guidance.duration_s", "montecarlo.duration_s"),
+            ("simulation.dfacs_rate_hz", "base scenario's rate"),
+            ("simulation.seed", "montecarlo.seed"),
+            (
+                "experiments.opening_angle.plant_angles_deg[1]",
+                "geometry.opening_angle_deg",
+            ),
+        ] {
+            let err = campaign(&format!(
+                "[[montecarlo.dispersion]]\npath = \"{path}\"\n\
+                 distribution = \"fixed\"\nvalue = 1.0\n"
+            ))
+            .unwrap_err();
+            let text = err.to_string();
+            assert!(
+                text.contains("mc.toml") && text.contains(path) && text.contains(says),
+                "{path}: {text}"
+            );
+        }
+        // What a campaign does apply stays dispersable.
+        for path in [
+            "experiments.estimator.freq_hz",
+            "experiments.force_injection.freq_hz[2]",
+            "simulation.noise_low_freq_limit_hz",
+        ] {
+            campaign(&format!(
+                "[[montecarlo.dispersion]]\npath = \"{path}\"\n\
+                 distribution = \"fixed\"\nvalue = 1.0e-3\n"
+            ))
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        }
     }
 
     #[test]
