@@ -1,9 +1,10 @@
 //! `dfacs reproduce`: every experiment of the paper (E1-E8) on the embedded
-//! scenario and a small Monte Carlo campaign (E6's cross-talk ratio and
-//! E8's isolation residual over dispersed coefficients and opening angles),
-//! then `report.md` and `report.html` (SVGs inline): one row per claim with
-//! the paper's statement, the figure measured here and a verdict, the
-//! campaign's quantiles, then the figures.
+//! scenario and two small Monte Carlo campaigns (E6's cross-talk ratio and
+//! E8's isolation residual over dispersed coefficients and opening angles;
+//! E7 over independent noise realisations, whose medians give E7's
+//! verdict), then `report.md` and `report.html` (SVGs inline): one row per
+//! claim with the paper's statement, the figure measured here and a
+//! verdict, the campaigns' quantiles, then the figures.
 //!
 //! A verdict is `holds` when every check of the claim passes, `partly` when
 //! some do, `does not hold` when none does; the checks and their thresholds
@@ -135,21 +136,38 @@ high = 1.5e-2
 /// Realisations of the report's campaign.
 const CAMPAIGN_REALIZATIONS: u64 = 64;
 
-fn run_campaign(args: &Args) -> Result<()> {
-    let dir = args.out.join("campaign");
+/// E7 over independent noise realisations: one seed's tracking limit and
+/// noise level scatter by tens of percent, so the verdict is taken on the
+/// medians. `duration_s` is the experiment's (`--quick` shortens it).
+const E7_CAMPAIGN_TOML: &str = r#"
+[montecarlo]
+seed = 2027
+work = ["estimator"]
+scheme = "optimal"
+duration_s = 200000.0
+batch = 8
+"#;
+
+/// Realisations of the E7 campaign.
+const E7_CAMPAIGN_REALIZATIONS: u64 = 16;
+
+/// Runs one of the report's campaigns: `toml` appended to the nominal
+/// scenario, into `out/<name>` (scenario file `out/<name>.toml`).
+fn run_campaign(args: &Args, name: &str, toml: &str, realizations: u64) -> Result<()> {
+    let dir = args.out.join(name);
     experiments::prepare_out_dir(&dir)?;
-    let path = args.out.join("campaign.toml");
-    write_whole(
-        &path,
-        format!("{}{CAMPAIGN_TOML}", dfacs_scenario::NOMINAL_TOML).as_bytes(),
-    )?;
+    let path = args.out.join(format!("{name}.toml"));
+    let mut text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
+    if args.quick {
+        text = text.replace(
+            "duration_s = 200000.0\nbatch",
+            "duration_s = 40000.0\nbatch",
+        );
+    }
+    write_whole(&path, text.as_bytes())?;
     crate::montecarlo::run(&crate::montecarlo::Args {
         scenario: Some(path),
-        realizations: Some(if args.quick {
-            16
-        } else {
-            CAMPAIGN_REALIZATIONS
-        }),
+        realizations: Some(realizations),
         shard: None,
         threads: args.threads,
         only: None,
@@ -185,6 +203,27 @@ fn campaign_lines(out: &Path) -> Result<Vec<String>> {
                 scale * num(&q["p25"]),
                 scale * num(&q["p50"]),
                 scale * num(&q["p75"]),
+                scale * num(&q["p95"]),
+            ));
+        }
+    }
+    let e7 = read_summary(&out.join("campaign-e7"))?;
+    lines.push(format!(
+        "E7 campaign (`campaign-e7/`): {} noise realisations ({} failed) of `dfacs estimator-run`, optimal scheme.",
+        num(&e7["n_realizations"]),
+        num(&e7["failed"])
+    ));
+    if let Some(metrics) = e7["metrics"].as_object() {
+        for (name, q) in metrics {
+            let (scale, unit) = if name.ends_with("_hz") {
+                (1e3, " (mHz)")
+            } else {
+                (1.0, "")
+            };
+            lines.push(format!(
+                "`{name}`{unit}: 5 % {:.3}, median {:.3}, 95 % {:.3}",
+                scale * num(&q["p5"]),
+                scale * num(&q["p50"]),
                 scale * num(&q["p95"]),
             ));
         }
@@ -513,22 +552,47 @@ fn e6(s: &Value) -> Claim {
     }
 }
 
-fn e7(s: &Value) -> Claim {
+/// E7 from the single run (`dfacs estimator-run`, the figures) and the
+/// verdict from the campaign's medians over independent noise.
+fn e7(s: &Value, campaign: &Value) -> Claim {
     let ratio = num(&s["amplitude_ratio"]);
     let limit = num(&s["tracking_limit_hz"]);
     let noise = num(&s["noise_over_requirement"]);
+    let q = |metric: &str, p: &str| num(&campaign["metrics"][format!("estimator:tm1_{metric}")][p]);
+    let n = num(&campaign["recorded"]);
+    let (m_ratio, m_limit, m_noise) = (
+        q("amplitude_ratio", "p50"),
+        q("tracking_limit_hz", "p50"),
+        q("noise_over_requirement", "p50"),
+    );
     Claim {
         label: "E7",
         experiment: "acceleration estimator (0.1 pN sine on TM1 at 0.1 mHz)",
         paper: "the estimator recovers the sine and matches the true differential acceleration below 0.6 mHz, where its noise is 5-6 x the requirement; GRS then LDWS sensing noise dominate above",
         measured: format!(
-            "amplitude ratio {ratio:.3}; tracking limit {:.2} mHz; noise / requirement {noise:.1}",
-            limit * 1e3
+            "seed {}: amplitude ratio {ratio:.3}, tracking limit {:.2} mHz, noise / requirement {noise:.1}; \
+             median (5-95 %) over {n} noise realisations: {m_ratio:.3} ({:.3}-{:.3}), {:.2} ({:.2}-{:.2}) mHz, \
+             {m_noise:.1} ({:.1}-{:.1})",
+            num(&s["seed"]),
+            limit * 1e3,
+            q("amplitude_ratio", "p5"),
+            q("amplitude_ratio", "p95"),
+            m_limit * 1e3,
+            q("tracking_limit_hz", "p5") * 1e3,
+            q("tracking_limit_hz", "p95") * 1e3,
+            q("noise_over_requirement", "p5"),
+            q("noise_over_requirement", "p95"),
         ),
         checks: vec![
-            ("amplitude within 10 %".into(), (ratio - 1.0).abs() < 0.1),
-            ("tracking limit within x1.5 of 0.6 mHz".into(), limit / 6e-4 < 1.5 && 6e-4 / limit < 1.5),
-            ("noise / requirement between 4 and 7".into(), (4.0..=7.0).contains(&noise)),
+            ("median amplitude within 10 %".into(), (m_ratio - 1.0).abs() < 0.1),
+            (
+                "median tracking limit within x1.5 of 0.6 mHz".into(),
+                m_limit / 6e-4 < 1.5 && 6e-4 / m_limit < 1.5,
+            ),
+            (
+                "median noise / requirement between 4 and 7".into(),
+                (4.0..=7.0).contains(&m_noise),
+            ),
         ],
     }
 }
@@ -578,7 +642,7 @@ fn claims(out: &Path) -> Result<Vec<Claim>> {
         e4(&out.join("control-performance"))?,
         e5(&s("jitter-requirement")?),
         e6(&s("crosstalk")?),
-        e7(&s("estimator-run")?),
+        e7(&s("estimator-run")?, &s("campaign-e7")?),
         e8(&s("opening-angle")?),
     ])
 }
@@ -632,7 +696,7 @@ fn write_reports(
         }
         md.push('\n');
     }
-    md.push_str("\n## Campaign (`campaign/`, `campaign.toml`)\n\n");
+    md.push_str("\n## Campaigns (`campaign/`, `campaign-e7/`, scenarios `campaign.toml`, `campaign-e7.toml`)\n\n");
     for l in campaign {
         md.push_str(&format!("- {l}\n"));
     }
@@ -678,7 +742,7 @@ fn write_reports(
             .collect();
         html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));
     }
-    html.push_str("</ul>\n<h2>Campaign</h2>\n<ul>\n");
+    html.push_str("</ul>\n<h2>Campaigns</h2>\n<ul>\n");
     for l in campaign {
         html.push_str(&format!("<li>{}</li>\n", escape(l).replace('`', "")));
     }
@@ -686,7 +750,10 @@ fn write_reports(
     let sections = STEPS
         .iter()
         .map(|step| (format!("{} {}", step.label, step.name), step.name))
-        .chain([("campaign".to_string(), "campaign")]);
+        .chain([
+            ("campaign".to_string(), "campaign"),
+            ("E7 campaign".to_string(), "campaign-e7"),
+        ]);
     for (heading, sub) in sections {
         let svgs = figures(&out.join(sub))?;
         if svgs.is_empty() {
@@ -736,8 +803,24 @@ pub fn run(args: &Args) -> Result<()> {
     if !args.quiet {
         eprintln!("campaign ...");
     }
-    run_campaign(args).context("the report's campaign")?;
+    let n = if args.quick {
+        16
+    } else {
+        CAMPAIGN_REALIZATIONS
+    };
+    run_campaign(args, "campaign", CAMPAIGN_TOML, n).context("the report's campaign")?;
     timings.push(("campaign".into(), t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    if !args.quiet {
+        eprintln!("E7 campaign ...");
+    }
+    let n = if args.quick {
+        2
+    } else {
+        E7_CAMPAIGN_REALIZATIONS
+    };
+    run_campaign(args, "campaign-e7", E7_CAMPAIGN_TOML, n).context("the E7 campaign")?;
+    timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
     let claims = claims(&args.out)?;
     let campaign = campaign_lines(&args.out)?;
