@@ -67,6 +67,23 @@ impl Sources {
         scenario: &dfacs_scenario::Scenario,
         degraded: bool,
     ) -> Result<Sources> {
+        Sources::with_generators(cl, scenario, degraded, |ch, fs, f_low| {
+            Ok(dfacs_dynamics::generator(ch, fs, f_low)?)
+        })
+    }
+
+    /// As [`Sources::new`], each channel's generator from `generator`
+    /// (e.g. a campaign's cache: fitting a filter costs more than the budget).
+    pub fn with_generators(
+        cl: &ClosedLoop,
+        scenario: &dfacs_scenario::Scenario,
+        degraded: bool,
+        mut generator: impl FnMut(
+            &dfacs_scenario::NoiseChannel,
+            f64,
+            f64,
+        ) -> Result<Option<dfacs_noise::CornerNoise>>,
+    ) -> Result<Sources> {
         let fs = scenario.simulation.dfacs_rate_hz;
         let f_low = scenario.simulation.noise_low_freq_limit_hz;
         let mut sources = Sources {
@@ -75,7 +92,7 @@ impl Sources {
             generators: Vec::new(),
         };
         for ch in scenario.noise.channels(degraded) {
-            if let Some(gen) = dfacs_dynamics::generator(&ch, fs, f_low)? {
+            if let Some(gen) = generator(&ch, fs, f_low)? {
                 sources
                     .inputs
                     .push(cl.input(&format!("noise_{}", ch.name))?);

@@ -198,16 +198,12 @@ impl Work {
                     .collect();
                 // The exact budget of every output at once: the response
                 // from each noise input times its generator's exact PSD.
-                let fs = scenario.simulation.dfacs_rate_hz;
-                let f_low = scenario.simulation.noise_low_freq_limit_hz;
-                let mut inputs = Vec::new();
-                let mut generators = Vec::new();
-                for ch in scenario.noise.channels(campaign.degraded) {
-                    if let Some(g) = cache.get(&ch, fs, f_low)? {
-                        inputs.push(cl.input(&format!("noise_{}", ch.name))?);
-                        generators.push(g);
-                    }
-                }
+                let sources = crate::budget::Sources::with_generators(
+                    cl,
+                    scenario,
+                    campaign.degraded,
+                    |ch, fs, f_low| cache.get(ch, fs, f_low),
+                )?;
                 let outputs = campaign
                     .outputs
                     .iter()
@@ -216,13 +212,11 @@ impl Work {
                 let total: Vec<Vec<f64>> = freqs
                     .iter()
                     .map(|&f| {
-                        let h = cl.frequency_response(&inputs, &outputs, f);
+                        let g = sources.gains(cl, &outputs, f);
                         (0..outputs.len())
                             .map(|o| {
-                                generators
-                                    .iter()
-                                    .enumerate()
-                                    .map(|(j, g)| h[(o, j)].norm_sqr() * g.psd(f))
+                                (0..sources.names.len())
+                                    .map(|j| g[(o, j)] * sources.psd(j, f))
                                     .sum()
                             })
                             .collect()
