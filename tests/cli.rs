@@ -375,7 +375,7 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
             .find(|l| l.starts_with(&format!("| {label} |")))
             .unwrap_or_else(|| panic!("no {label} row in report.md"));
         assert!(
-            ["**holds**", "**partly**", "**does not hold**"]
+            ["**holds**", "**partly**", "**does not hold**", "**inconclusive**"]
                 .iter()
                 .any(|v| row.ends_with(&format!("{v} |"))),
             "{row}"
@@ -383,8 +383,9 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
         assert!(html.contains(&format!("<td>{label}</td>")));
     }
     // E4 (both schemes see the same noise) and E8 (frequency domain) do not
-    // depend on the run length.
-    for (label, verdict) in [("E4", "holds"), ("E8", "holds")] {
+    // depend on the run length. E8 is `partly`: the force rows show the
+    // paper's 2 %, N_x1 3.2 % (above its "about 2 % at most").
+    for (label, verdict) in [("E4", "holds"), ("E8", "partly")] {
         let row = md
             .lines()
             .find(|l| l.starts_with(&format!("| {label} |")))

@@ -6,10 +6,12 @@
 //! claim with the paper's statement, the figure measured here and a
 //! verdict, the campaigns' quantiles, then the figures.
 //!
-//! A verdict is `holds` when every check of the claim passes, `partly` when
-//! some do, `does not hold` when none does; the checks and their thresholds
-//! are printed under the table, so a reader can disagree with a threshold
-//! and still use the numbers. `--quick` shortens every run (for tests and a
+//! A verdict is `holds` when every decided check of the claim passes,
+//! `partly` when some do, `does not hold` when none does (`inconclusive` if
+//! none can be decided: a check is left undecided when the run cannot
+//! resolve what it tests, e.g. a line below the noise); the checks and
+//! their thresholds are printed under the table, so a reader can disagree
+//! with a threshold and still use the numbers. `--quick` shortens every run (for tests and a
 //! first look; the figures are then noisier and the verdicts indicative).
 
 use std::path::{Path, PathBuf};
@@ -288,19 +290,48 @@ struct Claim {
     experiment: &'static str,
     paper: &'static str,
     measured: String,
-    checks: Vec<(String, bool)>,
+    /// Each check's text and outcome: `None` when the run cannot decide it
+    /// (e.g. a line below the noise's resolution), left out of the verdict.
+    checks: Vec<(String, Option<bool>)>,
 }
 
 impl Claim {
     fn verdict(&self) -> &'static str {
-        let passed = self.checks.iter().filter(|(_, ok)| *ok).count();
-        if passed == self.checks.len() {
+        let decided: Vec<bool> = self.checks.iter().filter_map(|(_, ok)| *ok).collect();
+        let passed = decided.iter().filter(|ok| **ok).count();
+        if decided.is_empty() {
+            "inconclusive"
+        } else if passed == decided.len() {
             "holds"
         } else if passed > 0 {
             "partly"
         } else {
             "does not hold"
         }
+    }
+}
+
+/// A decided check.
+fn check(text: impl Into<String>, ok: bool) -> (String, Option<bool>) {
+    (text.into(), Some(ok))
+}
+
+/// The largest of `values`; NaN if there is none or any is not finite (so
+/// a check on missing data fails instead of passing on a default).
+fn max_of(values: impl IntoIterator<Item = f64>) -> f64 {
+    let mut any = false;
+    let mut m = f64::NEG_INFINITY;
+    for v in values {
+        if !v.is_finite() {
+            return f64::NAN;
+        }
+        any = true;
+        m = m.max(v);
+    }
+    if any {
+        m
+    } else {
+        f64::NAN
     }
 }
 
@@ -323,14 +354,39 @@ fn lines<'a>(s: &'a Value, scheme: &str, output: &str) -> Vec<&'a Value> {
         .unwrap_or_default()
 }
 
-/// Largest peak-to-floor over `outputs` and every line of `scheme`.
+/// Largest peak-to-floor over `outputs` and every line of `scheme`
+/// (NaN if an output has no lines).
 fn max_peak(s: &Value, scheme: &str, outputs: &[&str]) -> f64 {
-    outputs
-        .iter()
-        .flat_map(|o| lines(s, scheme, o))
-        .map(|l| num(&l["peak_to_floor"]))
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max)
+    if outputs.iter().any(|o| lines(s, scheme, o).is_empty()) {
+        return f64::NAN;
+    }
+    max_of(
+        outputs
+            .iter()
+            .flat_map(|o| lines(s, scheme, o))
+            .map(|l| num(&l["peak_to_floor"])),
+    )
+}
+
+/// Largest analytic line amplitude (`|H| x amplitude`) over `outputs`, per
+/// line axis (X, Y, Z order of the summary).
+fn analytic_per_line(s: &Value, scheme: &str, outputs: &[&str], axis: &str) -> f64 {
+    max_of(outputs.iter().map(|o| {
+        lines(s, scheme, o)
+            .into_iter()
+            .find(|l| l["axis"] == axis)
+            .map(|l| num(&l["analytic_amplitude"]))
+            .unwrap_or(f64::NAN)
+    }))
+}
+
+/// Largest, over the lines, of the optimal scheme's analytic amplitude in
+/// any of `outputs` over the simple scheme's: the isolation the exact
+/// response shows, free of noise.
+fn analytic_isolation(s: &Value, scheme: &str, outputs: &[&str], axes: &[&str]) -> f64 {
+    max_of(axes.iter().map(|a| {
+        analytic_per_line(s, scheme, outputs, a) / analytic_per_line(s, "simple", outputs, a)
+    }))
 }
 
 /// Peak-to-floor of `output` at the line on `axis`.
@@ -349,39 +405,64 @@ const SUSPENSION: [&str; 10] = [
 const VISIBLE: f64 = 3.0;
 const GONE: f64 = 2.0;
 
-fn band_rms(s: &Value, scheme: &str, output: &str) -> f64 {
-    num(&s["schemes"][scheme]["outputs"][output]["band_rms_1_100_mhz"])
+/// The noise floor's RMS of `output` over a band, injection lines left out
+/// (`key`: `floor_rms_1_100_mhz` or `floor_rms_15_25_mhz`).
+fn floor_rms(s: &Value, scheme: &str, output: &str, key: &str) -> f64 {
+    num(&s["schemes"][scheme]["outputs"][output][key])
 }
 
+/// A floor the paper calls "significantly" lower: at most this fraction of
+/// the simple scheme's (the band RMS's own sampling error is about 1 %).
+const SIGNIFICANT: f64 = 0.9;
+
+/// The isolation the paper means by "zero": the optimal scheme's exact line
+/// amplitude at most this fraction of the simple scheme's.
+const ISOLATED: f64 = 1e-9;
+
 fn e1(s: &Value) -> Claim {
+    // Simple never commands F_z1 (identically zero, no peak/floor): the
+    // largest over the commands it does use, NaN if it uses none.
     let simple: Vec<f64> = ["X", "Y", "Z"]
         .iter()
         .map(|a| {
-            SUSPENSION
-                .iter()
-                .map(|o| peak_at(s, "simple", o, a))
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max)
+            max_of(
+                SUSPENSION
+                    .iter()
+                    .map(|o| peak_at(s, "simple", o, a))
+                    .filter(|v| v.is_finite()),
+            )
         })
         .collect();
     let opt = max_peak(s, "optimal", &SUSPENSION);
     let nl = max_peak(s, "optimal-no-lever", &SUSPENSION);
-    let rms = |scheme, o| band_rms(s, scheme, o);
+    let axes = ["X", "Y", "Z"];
+    let exact = max_of(
+        ["optimal", "optimal-no-lever"].map(|k| analytic_isolation(s, k, &SUSPENSION, &axes)),
+    );
+    let rms = |scheme, o| floor_rms(s, scheme, o, "floor_rms_1_100_mhz");
+    let lower = |scheme| {
+        ["F_y1", "F_z2"]
+            .iter()
+            .all(|o| rms(scheme, o) < SIGNIFICANT * rms("simple", o))
+    };
     Claim {
         label: "E1",
         experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
-        paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone, 1-100 mHz level lower",
+        paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone and, besides the injections, the 1-100 mHz force level significantly lower",
         measured: format!(
             "simple peak/floor per axis {:.1}/{:.1}/{:.1}; optimal max {opt:.2}, no-lever max {nl:.2}; \
-             band RMS F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal)",
+             exact line amplitude optimal/simple {exact:.1e}; 1-100 mHz floor RMS (lines left out) \
+             F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal; no-lever {:.2e}, {:.2e} N)",
             simple[0], simple[1], simple[2],
             rms("simple", "F_y1"), rms("optimal", "F_y1"),
             rms("simple", "F_z2"), rms("optimal", "F_z2"),
+            rms("optimal-no-lever", "F_y1"), rms("optimal-no-lever", "F_z2"),
         ),
         checks: vec![
-            (format!("simple: every line >= {VISIBLE} x floor in some suspension command"), simple.iter().all(|v| *v >= VISIBLE)),
-            (format!("optimal and no-lever: every line < {GONE} x floor"), opt < GONE && nl < GONE),
-            ("optimal: 1-100 mHz RMS of F_y1 and F_z2 below simple's".into(), rms("optimal", "F_y1") < rms("simple", "F_y1") && rms("optimal", "F_z2") < rms("simple", "F_z2")),
+            check(format!("simple: every line >= {VISIBLE} x floor in some suspension command"), simple.iter().all(|v| *v >= VISIBLE)),
+            check(format!("optimal and no-lever: every line < {GONE} x floor"), opt < GONE && nl < GONE),
+            check(format!("optimal and no-lever: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
+            check("optimal and no-lever: 1-100 mHz floor RMS (lines left out) of F_y1 and F_z2 at least 10 % below simple's", lower("optimal") && lower("optimal-no-lever")),
         ],
     }
 }
@@ -391,22 +472,36 @@ fn e2(s: &Value) -> Claim {
     let opt = max_peak(s, "optimal", &SUSPENSION);
     let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
     let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
+    let axes = ["X", "Y", "Z"];
+    let exact = analytic_isolation(s, "optimal", &SUSPENSION, &axes);
+    let floor = |scheme, o| floor_rms(s, scheme, o, "floor_rms_15_25_mhz");
+    let floor_ratio = max_of(["N_y2", "N_z1"].map(|o| floor("optimal", o) / floor("simple", o)));
     Claim {
         label: "E2",
         experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
-        paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines",
+        paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines and significantly lower their floor around 20 mHz",
         measured: format!(
-            "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}"
+            "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; exact line amplitude optimal/simple {exact:.1e}; \
+             N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}; 15-25 mHz floor RMS (lines left out) optimal/simple {:.3} (N_y2), {:.3} (N_z1)",
+            floor("optimal", "N_y2") / floor("simple", "N_y2"),
+            floor("optimal", "N_z1") / floor("simple", "N_z1"),
         ),
         checks: vec![
-            (format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"), nl >= VISIBLE),
-            (format!("optimal: every line < {GONE} x floor"), opt < GONE),
-            (format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"), simple_ang >= VISIBLE && opt_ang < GONE),
+            check(format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"), nl >= VISIBLE),
+            check(format!("optimal: every line < {GONE} x floor"), opt < GONE),
+            check(format!("optimal: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
+            check(format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"), simple_ang >= VISIBLE && opt_ang < GONE),
+            check("N_y2/N_z1: optimal 15-25 mHz floor RMS (lines left out) at least 10 % below simple's", floor_ratio < SIGNIFICANT),
         ],
     }
 }
 
+/// Below this signal-to-noise ratio a fitted line amplitude cannot be
+/// compared with the analytic one: the check is left undecided.
+const RESOLVED_SNR: f64 = 3.0;
+
 fn e3(s: &Value) -> Claim {
+    let duration_s = num(&s["duration_s"]);
     let line = |scheme: &str, output: &str| -> (f64, f64, f64) {
         lines(s, scheme, output)
             .into_iter()
@@ -415,7 +510,7 @@ fn e3(s: &Value) -> Claim {
                 (
                     num(&l["amplitude"]),
                     num(&l["analytic_amplitude"]),
-                    num(&l["peak_to_floor"]),
+                    num(&l["floor_asd"]),
                 )
             })
             .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
@@ -423,19 +518,33 @@ fn e3(s: &Value) -> Claim {
     let mut checks = Vec::new();
     let mut parts = Vec::new();
     for output in ["F_y1", "N_z2"] {
+        let (_, simple_exact, _) = line("simple", output);
+        let (_, optimal_exact, _) = line("optimal", output);
+        checks.push(check(
+            format!("{output}: the optimal scheme's exact 0.3 mHz response within 1 % of the simple scheme's, and nonzero"),
+            optimal_exact > 0.0 && (optimal_exact / simple_exact - 1.0).abs() < 0.01,
+        ));
         for scheme in ["simple", "optimal"] {
-            let (amp, analytic, peak) = line(scheme, output);
+            let (amp, analytic, floor) = line(scheme, output);
+            // A least-squares sine over T seconds in noise of one-sided
+            // PSD S has an amplitude error of about sqrt(S / T) (S from the
+            // floor bins beside the line, an approximation for red noise).
+            let sigma = floor / duration_s.sqrt();
+            let snr = analytic / sigma;
             parts.push(format!(
-                "{output} {scheme} {amp:.2e} (analytic {analytic:.2e}, peak/floor {peak:.1})"
+                "{output} {scheme} fitted {amp:.2e} (exact {analytic:.2e}, SNR {snr:.1})"
             ));
-            // A line buried in the floor fits to the noise's projection, not
-            // to the analytic amplitude: agreement means it is resolved.
-            checks.push((
-                format!(
-                    "{output} {scheme}: the fitted 0.3 mHz amplitude within 20 % of |H| x 1 nrad"
-                ),
-                ((amp / analytic) - 1.0).abs() < 0.2,
-            ));
+            let text = format!(
+                "{output} {scheme}: the fitted 0.3 mHz amplitude within 3 sigma of |H| x 1 nrad"
+            );
+            checks.push(if snr >= RESOLVED_SNR {
+                check(text, (amp - analytic).abs() <= 3.0 * sigma)
+            } else {
+                (
+                    format!("{text} (undecided: SNR {snr:.1} < {RESOLVED_SNR}, the line is below this run's resolution)"),
+                    None,
+                )
+            });
         }
     }
     Claim {
@@ -468,7 +577,10 @@ fn e4(dir: &Path) -> Result<Claim> {
             col(&format!("optimal/{output}")),
             col(&format!("simple/{output}")),
         ) else {
-            checks.push((format!("{output}: both schemes' spectra present"), false));
+            checks.push(check(
+                format!("{output}: both schemes' spectra present"),
+                false,
+            ));
             continue;
         };
         let mut ratios: Vec<f64> = data
@@ -480,7 +592,7 @@ fn e4(dir: &Path) -> Result<Claim> {
         ratios.sort_by(f64::total_cmp);
         let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
         parts.push(format!("{output} median optimal/simple {median:.3}"));
-        checks.push((
+        checks.push(check(
             format!("{output}: median optimal/simple ASD ratio over 1 mHz-1 Hz within 10 % of 1"),
             (median - 1.0).abs() < 0.1,
         ));
@@ -508,8 +620,8 @@ fn e5(s: &Value) -> Claim {
             if f.is_finite() { format!("{f:.2}") } else { "none (non-thrust noise alone exceeds the curve)".into() }
         ),
         checks: vec![
-            ("force factor within x1.5 of 4.5".into(), near(f, 4.5)),
-            ("torque factor within x1.5 of 2.5".into(), near(t, 2.5)),
+            check("force factor within x1.5 of 4.5", near(f, 4.5)),
+            check("torque factor within x1.5 of 2.5", near(t, 2.5)),
         ],
     }
 }
@@ -524,11 +636,14 @@ fn e6(s: &Value) -> Claim {
         let opt = tm("optimal", k);
         let at30 = num(&simple["total_ratio_at_30_mhz"]);
         parts.push(format!(
-            "{k}: simple max {:.1} % over 10-100 mHz ({}), {:.1} % at 30 mHz; optimal max {:.1e}",
-            100.0 * num(&simple["max_ratio_10_100_mhz"]),
+            "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
+             largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz; optimal max {:.1e}",
+            100.0 * num(&simple["total_max_ratio_10_100_mhz"]),
+            1e3 * num(&simple["total_freq_of_max_hz"]),
             simple["dominant"].as_str().unwrap_or("-"),
+            100.0 * num(&simple["max_ratio_10_100_mhz"]),
             100.0 * at30,
-            num(&opt["max_ratio_10_100_mhz"]),
+            num(&opt["total_max_ratio_10_100_mhz"]),
         ));
         suppressed &= num(&opt["total_ratio_at_30_mhz"]) <= 1e-6 * at30;
         near_paper &= at30 > 0.05 && at30 < 0.2;
@@ -545,9 +660,9 @@ fn e6(s: &Value) -> Claim {
         paper: "simple: up to ~10 % of the TM acceleration budget near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
         measured: parts.join("; "),
         checks: vec![
-            ("optimal <= 1e-6 of simple at 30 mHz".into(), suppressed),
-            ("simple at 30 mHz between 5 % and 20 % of the requirement".into(), near_paper),
-            ("simple dominated by C_xz or C_xphi".into(), dominant_ok),
+            check("optimal <= 1e-6 of simple at 30 mHz", suppressed),
+            check("simple at 30 mHz between 5 % and 20 % of the requirement", near_paper),
+            check("simple dominated by C_xz or C_xphi", dominant_ok),
         ],
     }
 }
@@ -584,13 +699,13 @@ fn e7(s: &Value, campaign: &Value) -> Claim {
             q("noise_over_requirement", "p95"),
         ),
         checks: vec![
-            ("median amplitude within 10 %".into(), (m_ratio - 1.0).abs() < 0.1),
-            (
-                "median tracking limit within x1.5 of 0.6 mHz".into(),
+            check("median amplitude within 10 %", (m_ratio - 1.0).abs() < 0.1),
+            check(
+                "median tracking limit within x1.5 of 0.6 mHz",
                 m_limit / 6e-4 < 1.5 && 6e-4 / m_limit < 1.5,
             ),
-            (
-                "median noise / requirement between 4 and 7".into(),
+            check(
+                "median noise / requirement between 4 and 7",
                 (4.0..=7.0).contains(&m_noise),
             ),
         ],
@@ -598,37 +713,58 @@ fn e7(s: &Value, campaign: &Value) -> Claim {
 }
 
 fn e8(s: &Value) -> Claim {
-    let worst = |key: &str, angles: &[f64]| {
-        s[key]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter(|r| {
-                        angles
+    // The largest residual over the rows at `angles` whose output starts
+    // with one of `outputs` (NaN if none).
+    let worst = |key: &str, angles: &[f64], outputs: &[&str]| {
+        let rows = s[key].as_array().map(Vec::as_slice).unwrap_or_default();
+        max_of(
+            rows.iter()
+                .filter(|r| {
+                    angles
+                        .iter()
+                        .any(|x| (num(&r["plant_angle_deg"]) - x).abs() < 1e-9)
+                        && outputs
                             .iter()
-                            .any(|x| (num(&r["plant_angle_deg"]) - x).abs() < 1e-9)
-                    })
-                    .map(|r| num(&r["residual"]))
-                    .fold(0.0, f64::max)
-            })
-            .unwrap_or(f64::NAN)
+                            .any(|o| r["output"].as_str().is_some_and(|n| n.starts_with(o)))
+                })
+                .map(|r| num(&r["residual"])),
+        )
     };
-    let one_deg = worst("residuals", &[59.0, 61.0]);
-    let half_deg = worst("residuals", &[59.5, 60.5]);
-    let rebuilt = worst("rebuilt_for_plant_angle", &[59.0, 59.5, 60.5, 61.0]);
+    let all = ["F_", "N_"];
+    let one_deg = worst("residuals", &[59.0, 61.0], &all);
+    let half_deg = worst("residuals", &[59.5, 60.5], &all);
+    let forces = worst("residuals", &[59.0, 61.0], &["F_"]);
+    let rebuilt = worst("rebuilt_for_plant_angle", &[59.0, 59.5, 60.5, 61.0], &all);
+    let worst_output = s["residuals"]
+        .as_array()
+        .and_then(|rows| {
+            rows.iter()
+                .filter(|r| num(&r["residual"]) == one_deg)
+                .map(|r| {
+                    format!(
+                        "{} at {} deg",
+                        r["output"].as_str().unwrap_or("?"),
+                        num(&r["plant_angle_deg"])
+                    )
+                })
+                .next()
+        })
+        .unwrap_or_else(|| "-".into());
     Claim {
         label: "E8",
         experiment: "opening angle (60-deg scheme on 59-61 deg plants)",
-        paper: "about 2 % residual: 98 % rejection of S/C jitter",
+        paper: "about 2 % residual in the suspension isolation at most: 98 % rejection of S/C jitter",
         measured: format!(
-            "worst residual {:.2} % at +/-1 deg, {:.2} % at +/-0.5 deg; rebuilt scheme {rebuilt:.1e}",
+            "worst residual {:.2} % at +/-1 deg ({worst_output}), forces {:.2} %; {:.2} % at +/-0.5 deg; rebuilt scheme {rebuilt:.1e}",
             100.0 * one_deg,
+            100.0 * forces,
             100.0 * half_deg
         ),
         checks: vec![
-            ("worst residual at +/-1 deg between 1 % and 4 %".into(), one_deg > 0.01 && one_deg < 0.04),
-            ("linear: half the angle error, half the residual (10 %)".into(), (half_deg / one_deg - 0.5).abs() < 0.05),
-            ("rebuilt for the true angle: <= 1e-9".into(), rebuilt <= 1e-9),
+            check("worst residual at +/-1 deg, every suspension output, <= 2.5 % (about 2 % at most)", one_deg <= 0.025),
+            check("worst force residual at +/-1 deg between 1.5 % and 2.5 %", (0.015..=0.025).contains(&forces)),
+            check("linear: half the angle error, half the residual (10 %)", (half_deg / one_deg - 0.5).abs() < 0.05),
+            check("rebuilt for the true angle: <= 1e-9", rebuilt <= 1e-9),
         ],
     }
 }
@@ -692,7 +828,12 @@ fn write_reports(
     for c in claims {
         md.push_str(&format!("- {}:", c.label));
         for (text, ok) in &c.checks {
-            md.push_str(&format!(" [{}] {text};", if *ok { "x" } else { " " }));
+            let mark = match ok {
+                Some(true) => "x",
+                Some(false) => " ",
+                None => "?",
+            };
+            md.push_str(&format!(" [{mark}] {text};"));
         }
         md.push('\n');
     }
@@ -733,11 +874,12 @@ fn write_reports(
             .checks
             .iter()
             .map(|(t, ok)| {
-                format!(
-                    "{} {}",
-                    if *ok { "&#10003;" } else { "&#10007;" },
-                    escape(t)
-                )
+                let mark = match ok {
+                    Some(true) => "&#10003;",
+                    Some(false) => "&#10007;",
+                    None => "?",
+                };
+                format!("{mark} {}", escape(t))
             })
             .collect();
         html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));

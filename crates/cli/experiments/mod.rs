@@ -775,6 +775,28 @@ fn write_results(
                 .map(|(_, p)| p * df)
                 .sum::<f64>())
             .sqrt();
+            // The noise floor's RMS over a band: the bins within two of a
+            // line (the Hann main lobe) left out, the rest scaled up to
+            // the band's width.
+            let floor_rms = |lo: f64, hi: f64| -> f64 {
+                let in_band: Vec<(usize, f64)> = freqs
+                    .iter()
+                    .zip(&spectrum.psd)
+                    .enumerate()
+                    .filter(|(_, (f, _))| (lo..=hi).contains(*f))
+                    .map(|(i, (_, p))| (i, *p))
+                    .collect();
+                let kept: Vec<f64> = in_band
+                    .iter()
+                    .filter(|(i, _)| line_bins.iter().all(|&k| i.abs_diff(k) > 2))
+                    .map(|(_, p)| *p)
+                    .collect();
+                if kept.is_empty() {
+                    return f64::NAN;
+                }
+                let scale = in_band.len() as f64 / kept.len() as f64;
+                (kept.iter().sum::<f64>() * df * scale).sqrt()
+            };
             let mut lines = Vec::new();
             for (j, inj) in spec.injections.iter().enumerate() {
                 let k = line_bins[j];
@@ -803,6 +825,8 @@ fn write_results(
                     "output": spec.outputs[o].1,
                     "unit": unit,
                     "band_rms_1_100_mhz": band_rms,
+                    "floor_rms_1_100_mhz": floor_rms(1e-3, 0.1),
+                    "floor_rms_15_25_mhz": floor_rms(0.015, 0.025),
                     "injections": lines,
                 }),
             );
