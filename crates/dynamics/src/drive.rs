@@ -8,7 +8,7 @@
 //! at once ([`CornerNoise::filter_lanes`], realisations contiguous), which
 //! is bit-for-bit each realisation's own [`CornerNoise::fill`].
 
-use dfacs_noise::{stream_rng, CornerNoise, StreamRng};
+use dfacs_noise::{fill_normal_lanes, stream_rng, CornerNoise, StreamRng};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 
@@ -109,9 +109,7 @@ impl Channel {
             }
             st
         });
-        for (j, rng) in self.rngs.iter_mut().enumerate() {
-            rng.fill_normal_strided(&mut self.buffer, (j, r, BLOCK));
-        }
+        fill_normal_lanes(&mut self.rngs, &mut self.buffer);
         self.template.filter_lanes(states, r, &mut self.buffer);
     }
 }

@@ -354,6 +354,126 @@ impl StreamRng {
     }
 }
 
+/// Streams sampled side by side by [`fill_normal_lanes`] (at most).
+const LANE_CHUNK: usize = 64;
+
+/// One step of `n <= LANE_CHUNK` streams: each counter advances once,
+/// `x[l]` is its word's fast-path candidate; returns the mask of the lanes
+/// whose candidate the fast path rejects.
+#[inline(always)]
+fn lane_candidates(
+    z: &Ziggurat,
+    state: &mut [u64; LANE_CHUNK],
+    gamma: &[u64; LANE_CHUNK],
+    words: &mut [u64; LANE_CHUNK],
+    x: &mut [f64],
+) -> u64 {
+    let n = x.len().min(LANE_CHUNK);
+    for l in 0..n {
+        let s = state[l].wrapping_add(gamma[l]);
+        state[l] = s;
+        words[l] = mix64(s);
+    }
+    lane_fast(z, words, x)
+}
+
+/// The fast-path half of [`lane_candidates`], compiled without wide
+/// vectors on purpose: its two table look-ups per word are no slower as
+/// scalar loads than as AVX-512 gathers.
+#[inline(never)]
+fn lane_fast(z: &Ziggurat, words: &[u64; LANE_CHUNK], x: &mut [f64]) -> u64 {
+    let mut miss = 0u64;
+    for (l, (x, &w)) in x.iter_mut().zip(words).enumerate() {
+        let i = (w & 0xff) as usize;
+        let v = signed_unit(w) * z.x[i];
+        *x = v;
+        miss |= u64::from(v.abs() >= z.x[i + 1]) << l;
+    }
+    miss
+}
+
+/// Lanes `lo .. lo + n` (`n <= LANE_CHUNK`) of [`fill_normal_lanes`]:
+/// every step, one fast-path candidate per stream from its counter, all
+/// lanes in one vector loop; the rare lanes that miss it finish on their
+/// own stream with the scalar sampler.
+#[inline(always)]
+fn normal_lanes(
+    z: &Ziggurat,
+    rngs: &mut [StreamRng],
+    out: &mut [f64],
+    (lanes, lo): (usize, usize),
+) {
+    let n = (lanes - lo).min(LANE_CHUNK);
+    let mut state = [0u64; LANE_CHUNK];
+    let mut gamma = [0u64; LANE_CHUNK];
+    let mut words = [0u64; LANE_CHUNK];
+    for (l, rng) in rngs[lo..lo + n].iter().enumerate() {
+        state[l] = rng.state;
+        gamma[l] = rng.gamma;
+    }
+    for row in out.chunks_exact_mut(lanes) {
+        let row = &mut row[lo..lo + n];
+        let mut miss = lane_candidates(z, &mut state, &gamma, &mut words, row);
+        while miss != 0 {
+            let l = miss.trailing_zeros() as usize;
+            miss &= miss - 1;
+            let (s, g) = (&mut state[l], gamma[l]);
+            let mut next = || {
+                *s = s.wrapping_add(g);
+                mix64(*s)
+            };
+            row[l] = match ziggurat_word(z, words[l], &mut next) {
+                Some(v) => v,
+                None => ziggurat_sample(z, &mut next),
+            };
+        }
+    }
+    for (l, rng) in rngs[lo..lo + n].iter_mut().enumerate() {
+        rng.state = state[l];
+    }
+}
+
+/// [`fill_normal_lanes`] compiled for AVX-512 (the same integer arithmetic
+/// and IEEE multiplication, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn fill_normal_lanes_avx512(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
+    fill_normal_lanes_body(z, rngs, out);
+}
+
+#[inline(always)]
+fn fill_normal_lanes_body(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
+    let lanes = rngs.len();
+    for lo in (0..lanes).step_by(LANE_CHUNK) {
+        normal_lanes(z, rngs, out, (lanes, lo));
+    }
+}
+
+/// Standard normal samples from several streams at once, in lane layout:
+/// `out` is `steps x lanes` (sample `k` of stream `l` at `k * lanes + l`,
+/// `lanes = rngs.len()`). Each stream draws exactly the numbers, and ends
+/// in exactly the state, of [`StreamRng::fill_normal`] of `steps` samples
+/// (the streams' counters advance side by side in vector lanes).
+///
+/// # Panics
+/// If `rngs` is empty or `out.len()` is not a multiple of `rngs.len()`.
+pub fn fill_normal_lanes(rngs: &mut [StreamRng], out: &mut [f64]) {
+    assert!(
+        !rngs.is_empty() && out.len() % rngs.len() == 0,
+        "out is steps x lanes"
+    );
+    let z = ziggurat();
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+    {
+        // SAFETY: the CPU supports AVX-512F and DQ (checked just above).
+        unsafe { fill_normal_lanes_avx512(z, rngs, out) };
+        return;
+    }
+    fill_normal_lanes_body(z, rngs, out);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -152,3 +152,25 @@ fn strided_draws_are_the_same_numbers() {
     assert_eq!(a, picked);
     assert!(b[0].is_nan() && b[1].is_nan() && b[3].is_nan());
 }
+
+#[test]
+fn lane_draws_are_each_streams_own_numbers() {
+    use dfacs_noise::{fill_normal_lanes, stream_rng};
+    for lanes in [1usize, 3, 8, 13, 32] {
+        let steps = 300;
+        let mut rngs: Vec<_> = (0..lanes as u64)
+            .map(|r| stream_rng(5, r, "lanes"))
+            .collect();
+        let mut out = vec![0.0; steps * lanes];
+        fill_normal_lanes(&mut rngs, &mut out[..100 * lanes]);
+        fill_normal_lanes(&mut rngs, &mut out[100 * lanes..]);
+        for (l, rng) in rngs.iter().enumerate() {
+            let mut own = stream_rng(5, l as u64, "lanes");
+            let mut col = vec![0.0; steps];
+            own.fill_normal(&mut col);
+            let lane: Vec<f64> = (0..steps).map(|k| out[k * lanes + l]).collect();
+            assert_eq!(lane, col, "lanes {lanes}, lane {l}");
+            assert_eq!(*rng, own, "lanes {lanes}, lane {l}: final state");
+        }
+    }
+}
