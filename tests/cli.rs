@@ -375,9 +375,14 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
             .find(|l| l.starts_with(&format!("| {label} |")))
             .unwrap_or_else(|| panic!("no {label} row in report.md"));
         assert!(
-            ["**holds**", "**partly**", "**does not hold**", "**inconclusive**"]
-                .iter()
-                .any(|v| row.ends_with(&format!("{v} |"))),
+            [
+                "**holds**",
+                "**partly**",
+                "**does not hold**",
+                "**inconclusive**"
+            ]
+            .iter()
+            .any(|v| row.ends_with(&format!("{v} |"))),
             "{row}"
         );
         assert!(html.contains(&format!("<td>{label}</td>")));

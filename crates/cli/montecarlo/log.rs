@@ -12,7 +12,7 @@ use dfacs_geometry::{Command, SensorChannel, TmAxis};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 
-use super::work::{BatchDrive, GeneratorCache, TimeSettings};
+use super::work::{batch_drive, GeneratorCache, TimeSettings};
 use crate::mcap_log::{LogMeta, McapLog, StepRecord};
 
 /// The logged outputs, topic by topic, and their indices in the selection.
@@ -140,14 +140,14 @@ pub fn write_log(
         error: None,
     };
     sink.scratch.push(vec![0.0; slots.len()]);
-    let mut drive = BatchDrive::new(
+    let mut drive = batch_drive(
         cl,
         &[(index, scenario)],
+        &[applied],
         settings.seed,
         settings.degraded,
         cache,
     )?;
-    drive.add_sines(cl, 0, &applied)?;
     let selected: Vec<&str> = names.iter().map(String::as_str).collect();
     // Stepped as in the campaign, so the states are the campaign's bits.
     let mut stepper = Stepper::new(cl, &selected, 1)?;

@@ -12,9 +12,9 @@ use anyhow::{anyhow, Result};
 use std::collections::HashMap;
 use std::sync::Mutex;
 
-use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, Stepper};
+use dfacs_dynamics::{ClosedLoop, DynamicsError, OutputSink, ScenarioDrive, Stepper};
 use dfacs_geometry::{Scheme, SchemeKind};
-use dfacs_noise::{stream_rng, CornerNoise, StreamRng, Welch, WelchConfig, Window};
+use dfacs_noise::{CornerNoise, Welch, WelchConfig, Window};
 use dfacs_scenario::montecarlo::Campaign;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -426,9 +426,6 @@ pub struct TimeResult {
     pub asd: Vec<Vec<f64>>,
 }
 
-/// Samples generated per channel at a time.
-const BLOCK: usize = 4096;
-
 /// Noise generators by shape, built once per campaign: fitting a
 /// generator's filter costs far more than cloning it.
 #[derive(Default)]
@@ -454,103 +451,30 @@ impl GeneratorCache {
     }
 }
 
-/// One noise channel of one realisation.
-struct NoiseStream {
-    input: usize,
-    column: usize,
-    generator: CornerNoise,
-    rng: StreamRng,
-    buffer: Vec<f64>,
-}
-
-/// The scenario noise of each realisation of a batch, in its own column:
-/// channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
-/// channel's generator, as [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive) makes it.
-pub(crate) struct BatchDrive {
-    streams: Vec<NoiseStream>,
-    /// (column, input, amplitude, frequency) of each sine.
-    sines: Vec<(usize, usize, f64, f64)>,
-    dt_s: f64,
-}
-
-impl BatchDrive {
-    /// The noise of `members` (index, scenario), one column each.
-    pub(crate) fn new(
-        cl: &ClosedLoop,
-        members: &[(u64, &Scenario)],
-        seed: u64,
-        degraded: bool,
-        cache: &GeneratorCache,
-    ) -> Result<BatchDrive> {
-        let mut streams = Vec::new();
-        for (column, &(index, scenario)) in members.iter().enumerate() {
-            let fs = scenario.simulation.dfacs_rate_hz;
-            let f_low = scenario.simulation.noise_low_freq_limit_hz;
-            for ch in scenario.noise.channels(degraded) {
-                let Some(generator) = cache.get(&ch, fs, f_low)? else {
-                    continue;
-                };
-                streams.push(NoiseStream {
-                    input: cl.input(&format!("noise_{}", ch.name))?,
-                    column,
-                    generator,
-                    rng: stream_rng(seed, index, &ch.name),
-                    buffer: vec![0.0; BLOCK],
-                });
-            }
-        }
-        Ok(BatchDrive {
-            streams,
-            sines: Vec::new(),
-            dt_s: cl.dt_s,
-        })
-    }
-
-    /// Adds the sines `(input, amplitude, frequency)` to column `column`.
-    pub(crate) fn add_sines(
-        &mut self,
-        cl: &ClosedLoop,
-        column: usize,
-        sines: &[(String, f64, f64)],
-    ) -> Result<()> {
-        for (input, amplitude, freq_hz) in sines {
-            self.sines
-                .push((column, cl.input(input)?, *amplitude, *freq_hz));
-        }
-        Ok(())
-    }
-}
-
-impl InputSource for BatchDrive {
-    /// The noise and sine inputs: the engine compiles its program for
-    /// exactly these (as for a [`ScenarioDrive`](dfacs_dynamics::ScenarioDrive)
-    /// of the same scenario, so a campaign's realisation steps the same
-    /// arithmetic as the single experiment).
-    fn active_inputs(&self) -> Option<Vec<usize>> {
-        let mut v: Vec<usize> = self
-            .streams
-            .iter()
-            .map(|s| s.input)
-            .chain(self.sines.iter().map(|s| s.1))
-            .collect();
-        v.sort_unstable();
-        v.dedup();
-        Some(v)
-    }
-
-    fn fill(&mut self, step: u64, w: &mut DMatrix<f64>) {
-        let k = step as usize % BLOCK;
-        for s in &mut self.streams {
-            if k == 0 {
-                s.generator.fill(&mut s.rng, &mut s.buffer);
-            }
-            w[(s.input, s.column)] = s.buffer[k];
-        }
-        let t = step as f64 * self.dt_s;
-        for &(column, input, amplitude, freq_hz) in &self.sines {
-            w[(input, column)] += amplitude * (std::f64::consts::TAU * freq_hz * t).sin();
+/// The scenario noise of each realisation of a batch, in its own column
+/// (channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
+/// channel's generator, as in every dfacs run), with each member's sines
+/// `(input, amplitude, frequency)` on its own column.
+pub(crate) fn batch_drive(
+    cl: &ClosedLoop,
+    members: &[(u64, &Scenario)],
+    sines: &[Vec<(String, f64, f64)>],
+    seed: u64,
+    degraded: bool,
+    cache: &GeneratorCache,
+) -> Result<ScenarioDrive> {
+    let mut drive =
+        ScenarioDrive::for_members(cl, members, seed, degraded, &mut |ch, fs, f_low| {
+            cache
+                .get(ch, fs, f_low)
+                .map_err(|e| DynamicsError::Noise(format!("{e:#}")))
+        })?;
+    for (column, list) in sines.iter().enumerate() {
+        for (input, amplitude, freq_hz) in list {
+            drive.add_sine_to(cl, column, input, *amplitude, *freq_hz)?;
         }
     }
+    Ok(drive)
 }
 
 /// Streaming Welch of every (output, realisation): a ring of one segment
@@ -635,12 +559,9 @@ pub fn run_time_domain(
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
     let settle = settings.settle_steps(first);
-    let mut source = BatchDrive::new(cl, members, settings.seed, settings.degraded, cache)?;
     let sines: Vec<Vec<(String, f64, f64)>> =
         members.iter().map(|(_, s)| settings.sines(s)).collect();
-    for (column, s) in sines.iter().enumerate() {
-        source.add_sines(cl, column, s)?;
-    }
+    let mut source = batch_drive(cl, members, &sines, settings.seed, settings.degraded, cache)?;
     if settings.work == Work::Estimator {
         let scenarios: Vec<&Scenario> = members.iter().map(|(_, s)| *s).collect();
         return Ok(crate::experiments::estimator_run::campaign_run(

@@ -59,6 +59,8 @@ const LANES_FROM: usize = 4;
 
 struct Channel {
     input: usize,
+    /// The stepper column of each lane (`None`: lane `j` is column `j`).
+    columns: Option<Vec<usize>>,
     /// The channel's source (its filter; the per-realisation states are
     /// in `states` or `singles`).
     template: CornerNoise,
@@ -119,10 +121,19 @@ pub struct ScenarioDrive {
     channels: Vec<Channel>,
     /// The `inputs` of the last `fill_rows` and each channel's slot in it.
     slots: (Vec<usize>, Vec<Option<usize>>),
+    /// Sines on every realisation.
     sines: Vec<Sine>,
+    /// Sines on one realisation: (column, sine).
+    column_sines: Vec<(usize, Sine)>,
     dt_s: f64,
     realizations: usize,
 }
+
+/// A generator for a noise channel at a rate and low-frequency limit (see
+/// [`generator`]); [`ScenarioDrive::for_members`] takes one so a caller can
+/// cache the filters it fits.
+pub type GeneratorFn<'a> = dyn FnMut(&dfacs_scenario::NoiseChannel, f64, f64) -> Result<Option<CornerNoise>, DynamicsError>
+    + 'a;
 
 impl ScenarioDrive {
     /// Noise on every scenario channel with a nonzero floor, for
@@ -148,6 +159,7 @@ impl ScenarioDrive {
                 .collect();
             channels.push(Channel {
                 input: cl.input(&format!("noise_{}", ch.name))?,
+                columns: None,
                 template,
                 rngs,
                 states: None,
@@ -159,8 +171,79 @@ impl ScenarioDrive {
             channels,
             slots: (Vec::new(), Vec::new()),
             sines: Vec::new(),
+            column_sines: Vec::new(),
             dt_s: scenario.simulation.dt_s,
             realizations,
+        })
+    }
+
+    /// Noise for realisations of different scenarios stepping together on
+    /// `cl` (a campaign's batch): column `r` is realisation `members[r].0`
+    /// of scenario `members[r].1`, its channel `c` the stream
+    /// `stream_rng(seed, members[r].0, c)` through that scenario's
+    /// generator, exactly as [`ScenarioDrive::new`] makes it. The members
+    /// whose channel has the same generator share vector lanes; `generator`
+    /// supplies the generators (e.g. from a cache).
+    pub fn for_members(
+        cl: &ClosedLoop,
+        members: &[(u64, &Scenario)],
+        seed: u64,
+        degraded: bool,
+        generator: &mut GeneratorFn<'_>,
+    ) -> Result<Self, DynamicsError> {
+        // (channel name, generator shape) -> channel index.
+        let mut groups: Vec<((String, [u64; 5]), usize)> = Vec::new();
+        let mut channels: Vec<Channel> = Vec::new();
+        for (column, &(index, scenario)) in members.iter().enumerate() {
+            let fs = scenario.simulation.dfacs_rate_hz;
+            let f_low = scenario.simulation.noise_low_freq_limit_hz;
+            for ch in scenario.noise.channels(degraded) {
+                let Some(template) = generator(&ch, fs, f_low)? else {
+                    continue;
+                };
+                let sh = ch.shape;
+                let key = (
+                    ch.name.clone(),
+                    [sh.floor, sh.corner_hz, sh.slope, fs, f_low].map(f64::to_bits),
+                );
+                let rng = stream_rng(seed, index, &ch.name);
+                match groups.iter().find(|(k, _)| *k == key) {
+                    Some(&(_, c)) => {
+                        let c = &mut channels[c];
+                        c.rngs.push(rng);
+                        c.columns.get_or_insert_with(Vec::new).push(column);
+                    }
+                    None => {
+                        groups.push((key, channels.len()));
+                        channels.push(Channel {
+                            input: cl.input(&format!("noise_{}", ch.name))?,
+                            columns: Some(vec![column]),
+                            template,
+                            rngs: vec![rng],
+                            states: None,
+                            singles: Vec::new(),
+                            buffer: Vec::new(),
+                        });
+                    }
+                }
+            }
+        }
+        for c in &mut channels {
+            c.buffer = vec![0.0; BLOCK * c.rngs.len()];
+            if c.columns
+                .as_ref()
+                .is_some_and(|cols| cols.iter().copied().eq(0..members.len()))
+            {
+                c.columns = None;
+            }
+        }
+        Ok(Self {
+            channels,
+            slots: (Vec::new(), Vec::new()),
+            sines: Vec::new(),
+            column_sines: Vec::new(),
+            dt_s: cl.dt_s,
+            realizations: members.len(),
         })
     }
 
@@ -170,6 +253,7 @@ impl ScenarioDrive {
             channels: Vec::new(),
             slots: (Vec::new(), Vec::new()),
             sines: Vec::new(),
+            column_sines: Vec::new(),
             dt_s: cl.dt_s,
             realizations,
         }
@@ -192,7 +276,34 @@ impl ScenarioDrive {
         Ok(())
     }
 
-    /// The sines, in the order they were added.
+    /// Adds a sine on a named input of realisation (column) `column` only.
+    pub fn add_sine_to(
+        &mut self,
+        cl: &ClosedLoop,
+        column: usize,
+        input: &str,
+        amplitude: f64,
+        freq_hz: f64,
+    ) -> Result<(), DynamicsError> {
+        if column >= self.realizations {
+            return Err(DynamicsError::Noise(format!(
+                "sine on column {column}: the drive has {} realisations",
+                self.realizations
+            )));
+        }
+        self.column_sines.push((
+            column,
+            Sine {
+                input: cl.input(input)?,
+                amplitude,
+                freq_hz,
+                phase_rad: 0.0,
+            },
+        ));
+        Ok(())
+    }
+
+    /// The sines on every realisation, in the order they were added.
     pub fn sines(&self) -> &[Sine] {
         &self.sines
     }
@@ -219,8 +330,15 @@ impl InputSource for ScenarioDrive {
         let k = self.advance(step);
         let r = self.realizations;
         for ch in &self.channels {
-            for j in 0..r {
-                w[(ch.input, j)] = ch.buffer[k * r + j];
+            let lanes = ch.rngs.len();
+            let row = &ch.buffer[k * lanes..(k + 1) * lanes];
+            match &ch.columns {
+                None => (0..r).for_each(|j| w[(ch.input, j)] = row[j]),
+                Some(cols) => {
+                    for (&c, &v) in cols.iter().zip(row) {
+                        w[(ch.input, c)] = v;
+                    }
+                }
             }
         }
         for s in &self.sines {
@@ -228,6 +346,9 @@ impl InputSource for ScenarioDrive {
             for j in 0..r {
                 w[(s.input, j)] += v;
             }
+        }
+        for (c, s) in &self.column_sines {
+            w[(s.input, *c)] += self.sine_value(s, step);
         }
     }
 
@@ -237,6 +358,7 @@ impl InputSource for ScenarioDrive {
             .iter()
             .map(|c| c.input)
             .chain(self.sines.iter().map(|s| s.input))
+            .chain(self.column_sines.iter().map(|(_, s)| s.input))
             .collect();
         v.sort_unstable();
         v.dedup();
@@ -257,12 +379,18 @@ impl InputSource for ScenarioDrive {
         w.fill(0.0);
         for (ch, slot) in self.channels.iter().zip(&self.slots.1) {
             if let Some(slot) = *slot {
+                let lanes = ch.rngs.len();
                 let (dst, src) = (
                     &mut w[slot * r..(slot + 1) * r],
-                    &ch.buffer[k * r..(k + 1) * r],
+                    &ch.buffer[k * lanes..(k + 1) * lanes],
                 );
-                for (d, &x) in dst.iter_mut().zip(src) {
-                    *d = x;
+                match &ch.columns {
+                    None => dst.copy_from_slice(src),
+                    Some(cols) => {
+                        for (&c, &x) in cols.iter().zip(src) {
+                            dst[c] = x;
+                        }
+                    }
                 }
             }
         }
@@ -270,6 +398,11 @@ impl InputSource for ScenarioDrive {
             if let Some(slot) = inputs.iter().position(|&i| i == s.input) {
                 let v = self.sine_value(s, step);
                 w[slot * r..(slot + 1) * r].iter_mut().for_each(|x| *x += v);
+            }
+        }
+        for (c, s) in &self.column_sines {
+            if let Some(slot) = inputs.iter().position(|&i| i == s.input) {
+                w[slot * r + c] += self.sine_value(s, step);
             }
         }
         true

@@ -29,7 +29,7 @@ pub mod program;
 pub mod stepping;
 
 pub use closed_loop::{eigenvalues, ClosedLoop, Controller, LoopGroup, LoopStructure, LOOPS};
-pub use drive::{generator, ScenarioDrive, Sine};
+pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use program::Program;
 pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, Stepper};

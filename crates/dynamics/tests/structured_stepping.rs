@@ -167,6 +167,55 @@ fn batch_of_eight_with_noise_is_bit_for_bit_eight_single_runs() {
 }
 
 #[test]
+fn a_batch_of_different_members_is_each_members_own_run() {
+    // A campaign's batch: non-consecutive realisations, two noise levels
+    // (the loop is the same), a sine on one column only. Each column is
+    // bit for bit that realisation run alone with `ScenarioDrive::new`,
+    // whether its channel shares lanes (four members of `a`) or not (`b`).
+    let a = Scenario::nominal();
+    let mut b = Scenario::nominal();
+    b.noise.grs[1].floor *= 2.0;
+    b.noise.thrust_force[0].floor *= 0.5;
+    let cl = ClosedLoop::new(&a, SchemeKind::Optimal).unwrap();
+    assert_eq!(ClosedLoop::new(&b, SchemeKind::Optimal).unwrap().a, cl.a);
+    let members: Vec<(u64, &Scenario)> = vec![(5, &a), (2, &b), (9, &a), (3, &a), (4, &a)];
+    let steps = 1500;
+    let mut drive = ScenarioDrive::for_members(&cl, &members, 4, false, &mut |ch, fs, f_low| {
+        dfacs_dynamics::generator(ch, fs, f_low)
+    })
+    .unwrap();
+    drive.add_sine_to(&cl, 2, "inj_F_x1", 1e-12, 2e-3).unwrap();
+    assert!(drive.add_sine_to(&cl, 5, "inj_F_x1", 1e-12, 2e-3).is_err());
+    let mut all = Keep::default();
+    Stepper::new(&cl, &OUTPUTS, members.len())
+        .unwrap()
+        .run(steps, &mut drive, &mut all)
+        .unwrap();
+    for (r, &(index, scenario)) in members.iter().enumerate() {
+        // The same active inputs as the batch (a zero sine elsewhere): the
+        // compiled program, so the rounding, depends on which inputs can
+        // be nonzero.
+        let mut one = ScenarioDrive::new(&cl, scenario, 4, index, 1, false).unwrap();
+        let amplitude = if r == 2 { 1e-12 } else { 0.0 };
+        one.add_sine(&cl, "inj_F_x1", amplitude, 2e-3).unwrap();
+        let mut single = Keep::default();
+        Stepper::new(&cl, &OUTPUTS, 1)
+            .unwrap()
+            .run(steps, &mut one, &mut single)
+            .unwrap();
+        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
+            for (i, name) in OUTPUTS.iter().enumerate() {
+                assert_eq!(
+                    x[(i, r)].to_bits(),
+                    y[(i, 0)].to_bits(),
+                    "member {r} (realisation {index}), step {k}, {name}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn declared_inputs_drop_the_rest() {
     let s = Scenario::nominal();
     let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
