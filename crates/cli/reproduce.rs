@@ -556,6 +556,15 @@ fn e3(s: &Value) -> Claim {
     }
 }
 
+/// E4's bands, Hz.
+const E4_BANDS_HZ: [(f64, f64); 5] = [
+    (1e-3, 3e-3),
+    (3e-3, 1e-2),
+    (1e-2, 3e-2),
+    (3e-2, 1e-1),
+    (1e-1, 1.0),
+];
+
 fn e4(dir: &Path) -> Result<Claim> {
     let path = dir.join("asd.csv");
     let text =
@@ -583,18 +592,41 @@ fn e4(dir: &Path) -> Result<Claim> {
             ));
             continue;
         };
-        let mut ratios: Vec<f64> = data
+        // Per log band: a median over linear bins 1 mHz-1 Hz would be
+        // 90 % bins above 0.1 Hz, outside the drag-free band's interest.
+        let band_median = |lo: f64, hi: f64| {
+            let mut ratios: Vec<f64> = data
+                .iter()
+                .filter(|r| r[0] >= lo && r[0] < hi)
+                .map(|r| r[o] / r[si])
+                .collect();
+            if ratios.is_empty() || ratios.iter().any(|v| !v.is_finite()) {
+                return f64::NAN;
+            }
+            ratios.sort_by(f64::total_cmp);
+            ratios[ratios.len() / 2]
+        };
+        // The band whose median deviates most (signed; NaN wins).
+        let (deviation, worst_band) = E4_BANDS_HZ
             .iter()
-            .filter(|r| (1e-3..=1.0).contains(&r[0]))
-            .map(|r| r[o] / r[si])
-            .filter(|v| v.is_finite())
-            .collect();
-        ratios.sort_by(f64::total_cmp);
-        let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
-        parts.push(format!("{output} median optimal/simple {median:.3}"));
+            .map(|&(lo, hi)| (band_median(lo, hi) - 1.0, (lo, hi)))
+            .fold((0.0, (0.0, 0.0)), |a: (f64, (f64, f64)), b| {
+                if a.0.is_nan() || !(b.0.is_nan() || b.0.abs() > a.0.abs()) {
+                    a
+                } else {
+                    b
+                }
+            });
+        let worst = deviation.abs();
+        parts.push(format!(
+            "{output} median optimal/simple, worst band {:+.1} % ({:.0}-{:.0} mHz)",
+            100.0 * deviation,
+            1e3 * worst_band.0,
+            1e3 * worst_band.1
+        ));
         checks.push(check(
-            format!("{output}: median optimal/simple ASD ratio over 1 mHz-1 Hz within 10 % of 1"),
-            (median - 1.0).abs() < 0.1,
+            format!("{output}: median optimal/simple ASD ratio within 10 % of 1 in every band 1-3-10-30-100-1000 mHz"),
+            worst < 0.1,
         ));
     }
     Ok(Claim {
