@@ -669,12 +669,15 @@ fn e6(s: &Value) -> Claim {
         let at30 = num(&simple["total_ratio_at_30_mhz"]);
         parts.push(format!(
             "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
-             largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz; optimal max {:.1e}",
+             largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz, peak over 1-100 mHz {:.1} % at {:.1} mHz; \
+             optimal max {:.1e}",
             100.0 * num(&simple["total_max_ratio_10_100_mhz"]),
             1e3 * num(&simple["total_freq_of_max_hz"]),
             simple["dominant"].as_str().unwrap_or("-"),
             100.0 * num(&simple["max_ratio_10_100_mhz"]),
             100.0 * at30,
+            100.0 * num(&simple["total_peak_ratio_1_100_mhz"]),
+            1e3 * num(&simple["total_peak_freq_hz"]),
             num(&opt["total_max_ratio_10_100_mhz"]),
         ));
         suppressed &= num(&opt["total_ratio_at_30_mhz"]) <= 1e-6 * at30;

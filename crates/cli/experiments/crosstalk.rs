@@ -231,10 +231,20 @@ fn closed_loop_part(
 
 /// Maximum of `asd / requirement` over [`BAND_HZ`], with its frequency.
 pub fn band_max(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> (f64, f64) {
+    max_between(freqs, asd, requirement, BAND_HZ)
+}
+
+/// Maximum of `asd / requirement` over `[lo, hi]`, with its frequency.
+fn max_between(
+    freqs: &[f64],
+    asd: &[f64],
+    requirement: &[f64],
+    (lo, hi): (f64, f64),
+) -> (f64, f64) {
     freqs
         .iter()
         .zip(asd.iter().zip(requirement))
-        .filter(|(f, _)| (BAND_HZ.0..=BAND_HZ.1).contains(*f))
+        .filter(|(f, _)| (lo..=hi).contains(*f))
         .map(|(f, (a, r))| (a / r, *f))
         .fold(
             (0.0, f64::NAN),
@@ -289,12 +299,18 @@ fn tm_summary(
         );
     }
     let (max, f_max) = band_max(freqs, total, requirement);
+    // Where the ratio peaks in the mHz range, below the band or not (a flat
+    // jitter input puts the band maximum on its lower edge; below 1 mHz the
+    // angular jitter curve rises as f^-2 and the ratio with it).
+    let (peak, f_peak) = max_between(freqs, total, requirement, (1e-3, 0.1));
     json!({
         "max_ratio_10_100_mhz": dominant.1,
         // Below this the contributions are rounding: no coefficient dominates.
         "dominant": if dominant.1 > NUMERICAL_NOISE_RATIO { Value::from(dominant.0) } else { Value::Null },
         "total_max_ratio_10_100_mhz": max,
         "total_freq_of_max_hz": f_max,
+        "total_peak_ratio_1_100_mhz": peak,
+        "total_peak_freq_hz": f_peak,
         "total_ratio_at_30_mhz": at_peak(freqs, total, requirement),
         "coefficients": coefficients,
     })
