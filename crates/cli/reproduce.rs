@@ -138,17 +138,15 @@ high = 1.5e-2
 /// Realisations of the report's campaign.
 const CAMPAIGN_REALIZATIONS: u64 = 64;
 
-/// E7 over independent noise realisations: one seed's tracking limit and
-/// noise level scatter by tens of percent, so the verdict is taken on the
-/// medians. `duration_s` is the experiment's (`--quick` shortens it).
-const E7_CAMPAIGN_TOML: &str = r#"
-[montecarlo]
-seed = 2027
-work = ["estimator"]
-scheme = "optimal"
-duration_s = 200000.0
-batch = 8
-"#;
+/// E7 over independent noise realisations of `duration_s` each: one
+/// seed's tracking limit and noise level scatter by tens of percent, so
+/// the verdict is taken on the medians.
+fn e7_campaign_toml(duration_s: f64) -> String {
+    format!(
+        "\n[montecarlo]\nseed = 2027\nwork = [\"estimator\"]\nscheme = \"optimal\"\n\
+         duration_s = {duration_s:?}\nbatch = 8\n"
+    )
+}
 
 /// Realisations of the E7 campaign.
 const E7_CAMPAIGN_REALIZATIONS: u64 = 16;
@@ -159,13 +157,7 @@ fn run_campaign(args: &Args, name: &str, toml: &str, realizations: u64) -> Resul
     let dir = args.out.join(name);
     experiments::prepare_out_dir(&dir)?;
     let path = args.out.join(format!("{name}.toml"));
-    let mut text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
-    if args.quick {
-        text = text.replace(
-            "duration_s = 200000.0\nbatch",
-            "duration_s = 40000.0\nbatch",
-        );
-    }
+    let text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
     write_whole(&path, text.as_bytes())?;
     crate::montecarlo::run(&crate::montecarlo::Args {
         scenario: Some(path),
@@ -996,7 +988,21 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         E7_CAMPAIGN_REALIZATIONS
     };
-    run_campaign(args, "campaign-e7", E7_CAMPAIGN_TOML, n).context("the E7 campaign")?;
+    // The experiment's own length, or its quick one.
+    let e7 = STEPS
+        .iter()
+        .find(|s| s.name == "estimator-run")
+        .expect("E7 is a step");
+    let duration_s = match (args.quick, e7.quick_duration_s) {
+        (true, Some(d)) => d,
+        _ => {
+            dfacs_scenario::Scenario::nominal()
+                .experiments
+                .estimator_duration_s
+        }
+    };
+    run_campaign(args, "campaign-e7", &e7_campaign_toml(duration_s), n)
+        .context("the E7 campaign")?;
     timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
     let claims = claims(&args.out)?;

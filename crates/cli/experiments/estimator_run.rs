@@ -66,6 +66,9 @@ pub struct Args {
     pub common: CommonArgs,
 }
 
+/// The input the injected force sine drives (TM1 along x1).
+pub(crate) const INJECTION_INPUT: &str = "inj_F_x1";
+
 /// Samples averaged into one analysed sample (1 s at 10 Hz).
 const BLOCK_S: f64 = 1.0;
 /// Low-pass corner and order of the time-series plot (the paper's).
@@ -769,7 +772,7 @@ pub fn run(args: &Args) -> Result<()> {
     let steps = run_steps(settle, duration, dt);
     let mut drive = ScenarioDrive::new(&cl, &scenario, seed, 0, 1, false)?;
     let amplitude = ex.estimator_force_amplitude_n;
-    drive.add_sine(&cl, "inj_F_x1", amplitude, freq_hz)?;
+    drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
 
     let path = c.out.join(format!("{}.mcap", kind.name()));
     let meta = LogMeta {
@@ -934,7 +937,7 @@ fn analyse(
         "duration_s": duration,
         "scenario": { "name": scenario.name, "source": scenario.source, "hash": super::scenario_hash(&scenario.text) },
         "injection": {
-            "input": "inj_F_x1",
+            "input": INJECTION_INPUT,
             "amplitude_n": amplitude,
             "freq_hz": freq_hz,
             "acceleration_m_per_s2": injected,
@@ -1106,6 +1109,40 @@ mod tests {
                 .fold(0.0, |m, (e, t)| f64::max(m, (e - t).abs()));
             println!("|estimate - truth| {err:e} vs |truth| {scale:e}");
             assert!(err <= 1e-8 * scale, "error {err:e} vs truth {scale:e}");
+        }
+    }
+
+    #[test]
+    fn analysed_samples_counts_what_the_sink_makes() {
+        // The campaign's ASD grid is planned from this count before any
+        // run: it must be the series length the sink then produces.
+        let scenario = Scenario::nominal();
+        let cl = ClosedLoop::new(&scenario, SchemeKind::Optimal).unwrap();
+        let block = ((BLOCK_S / cl.dt_s).round() as usize).max(1);
+        for (steps, settle) in [(200, 0), (200, 1), (200, 37), (60, 0), (27, 0), (300, 250)] {
+            let mut drive = ScenarioDrive::noiseless(&cl, 2);
+            let mode = RunMode {
+                log: None,
+                quiet: true,
+                interruptible: false,
+                full: false,
+            };
+            let run = simulate(
+                &cl,
+                &[&scenario, &scenario],
+                &mut drive,
+                steps,
+                settle,
+                mode,
+            )
+            .unwrap();
+            for s in run.series.iter().flatten() {
+                assert_eq!(
+                    s.estimate.len(),
+                    analysed_samples(steps, settle, block),
+                    "{steps} steps, settle {settle}"
+                );
+            }
         }
     }
 

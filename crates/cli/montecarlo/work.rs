@@ -341,7 +341,7 @@ impl TimeSettings {
         let ex = &scenario.experiments;
         if self.work == Work::Estimator {
             return vec![(
-                "inj_F_x1".to_string(),
+                crate::experiments::estimator_run::INJECTION_INPUT.to_string(),
                 ex.estimator_force_amplitude_n,
                 ex.estimator_freq_hz,
             )];
@@ -498,6 +498,8 @@ struct WelchSink {
     /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
     n_lines: usize,
     lines_rad_per_s: Vec<f64>,
+    /// Per line, the last frequency evaluated this step and its `sin_cos`.
+    phases: Vec<(f64, (f64, f64))>,
     dt_s: f64,
     lock_in: Vec<(f64, f64)>,
 }
@@ -511,9 +513,17 @@ impl OutputSink for WelchSink {
         let n_lines = self.n_lines;
         if n_lines > 0 {
             let t = step as f64 * self.dt_s;
+            // Line l's sin_cos is reused from the previous realisation when
+            // its frequency is the same (the usual case; a dispersed
+            // frequency gives each realisation its own).
+            self.phases.iter_mut().for_each(|p| p.0 = f64::NAN);
             for r in 0..r_count {
                 for l in 0..n_lines {
-                    let (s, c) = (self.lines_rad_per_s[r * n_lines + l] * t).sin_cos();
+                    let w = self.lines_rad_per_s[r * n_lines + l];
+                    if self.phases[l].0 != w {
+                        self.phases[l] = (w, (w * t).sin_cos());
+                    }
+                    let (s, c) = self.phases[l].1;
                     for o in 0..y.nrows() {
                         let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
                         acc.0 += y[(o, r)] * c;
@@ -598,6 +608,7 @@ pub fn run_time_domain(
         segments: 0,
         error: None,
         n_lines,
+        phases: vec![(f64::NAN, (0.0, 0.0)); n_lines],
         lines_rad_per_s: sines
             .iter()
             .flatten()

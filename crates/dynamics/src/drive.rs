@@ -147,33 +147,11 @@ impl ScenarioDrive {
         realizations: usize,
         degraded: bool,
     ) -> Result<Self, DynamicsError> {
-        let fs = scenario.simulation.dfacs_rate_hz;
-        let f_low = scenario.simulation.noise_low_freq_limit_hz;
-        let mut channels = Vec::new();
-        for ch in scenario.noise.channels(degraded) {
-            let Some(template) = generator(&ch, fs, f_low)? else {
-                continue;
-            };
-            let rngs = (0..realizations as u64)
-                .map(|r| stream_rng(seed, first_realization + r, &ch.name))
-                .collect();
-            channels.push(Channel {
-                input: cl.input(&format!("noise_{}", ch.name))?,
-                columns: None,
-                template,
-                rngs,
-                states: None,
-                singles: Vec::new(),
-                buffer: vec![0.0; BLOCK * realizations],
-            });
-        }
-        Ok(Self {
-            channels,
-            slots: (Vec::new(), Vec::new()),
-            sines: Vec::new(),
-            column_sines: Vec::new(),
-            dt_s: scenario.simulation.dt_s,
-            realizations,
+        let members: Vec<(u64, &Scenario)> = (0..realizations as u64)
+            .map(|r| (first_realization + r, scenario))
+            .collect();
+        Self::for_members(cl, &members, seed, degraded, &mut |ch, fs, f_low| {
+            generator(ch, fs, f_low)
         })
     }
 
@@ -211,7 +189,7 @@ impl ScenarioDrive {
                     Some(&(_, c)) => {
                         let c = &mut channels[c];
                         c.rngs.push(rng);
-                        c.columns.get_or_insert_with(Vec::new).push(column);
+                        c.columns.as_mut().expect("set below").push(column);
                     }
                     None => {
                         groups.push((key, channels.len()));
@@ -228,6 +206,8 @@ impl ScenarioDrive {
                 }
             }
         }
+        // Lanes in column order (every member has the channel, as for one
+        // scenario) need no column map.
         for c in &mut channels {
             c.buffer = vec![0.0; BLOCK * c.rngs.len()];
             if c.columns
