@@ -48,6 +48,14 @@ fn geometry() -> impl Strategy<Value = Geometry> {
         })
 }
 
+/// Distance of `cmd`'s housing from the line through the S/C centre of
+/// mass along the TM axis the (force) command acts on: `|r x e|`.
+fn housing_off_axis_m(g: &Geometry, cmd: Command) -> f64 {
+    let (tm, axis) = cmd.tm_axis().expect("a suspension command");
+    let e = g.housing_axes(tm)[axis.index()];
+    g.housing_from_com_m(tm).cross(&e).norm()
+}
+
 const SUSPENSION_ROWS: [Command; 10] = [
     Command::Fy1,
     Command::Fz1,
@@ -63,6 +71,41 @@ const SUSPENSION_ROWS: [Command; 10] = [
 
 fn row_of(scheme: &Scheme, cmd: Command) -> SMatrix<f64, 1, 21> {
     scheme.matrix().row(cmd.index()).into_owned()
+}
+
+#[test]
+fn simple_force_row_is_blind_to_rotation_on_its_axis() {
+    // Housing 1 on TM1's own y axis (the geometry proptest once shrank
+    // to): the simple scheme's F_y1, the y1 GRS reading, cannot see any S/C
+    // rotation, while it still sees translation; off the axis it does.
+    let angle = 57.0f64.to_radians();
+    let probe = Geometry::new(
+        angle,
+        Vector3::new(0.3, 0.0, 0.0),
+        Vector3::new(0.0, 0.0, 0.77),
+    )
+    .unwrap();
+    let e_y1 = probe.housing_axes(TestMass::One)[1];
+    for (h1, blind_expected) in [
+        (0.6 * e_y1, true),
+        (0.6 * e_y1 + Vector3::new(0.0, 0.0, 0.1), false),
+    ] {
+        let g = Geometry::new(angle, h1, Vector3::new(0.0, 0.0, 0.77)).unwrap();
+        let s = Sensitivity::matched(&g);
+        let row = row_of(&Scheme::build(SchemeKind::Simple, &g), Command::Fy1);
+        assert!(responds(&row, &s.sc_translation));
+        // On the axis r x e is zero but for the rounding of its terms
+        // (|r| = 0.6 m): 1e-15 m per rad; off it by 0.1 m, about 0.1.
+        let worst = response(&row, &s.sc_rotation)
+            .iter()
+            .fold(0.0f64, |m, &(v, _)| m.max(v.abs()));
+        if blind_expected {
+            assert!(worst < 1e-15, "h1 = {h1:?}: {worst:e}");
+        } else {
+            assert!(responds(&row, &s.sc_rotation), "h1 = {h1:?}: {worst:e}");
+        }
+        assert_eq!(housing_off_axis_m(&g, Command::Fy1) < 1e-12, blind_expected);
+    }
 }
 
 proptest! {
@@ -102,7 +145,12 @@ proptest! {
         let scheme = Scheme::build(SchemeKind::Simple, &g);
         for cmd in [Command::Fy1, Command::Fy2, Command::Fz2] {
             prop_assert!(responds(&row_of(&scheme, cmd), &s.sc_translation), "{}", cmd);
-            prop_assert!(responds(&row_of(&scheme, cmd), &s.sc_rotation), "{}", cmd);
+            // A rotation moves the housing by theta x r: the TM's own axis e
+            // sees (r x e) . theta, nothing when the housing sits on that
+            // axis (see `simple_force_row_is_blind_to_rotation_on_its_axis`).
+            if housing_off_axis_m(&g, cmd) > 0.05 {
+                prop_assert!(responds(&row_of(&scheme, cmd), &s.sc_rotation), "{}", cmd);
+            }
         }
         for cmd in [Command::Nx1, Command::Ny1, Command::Nz1, Command::Nx2, Command::Ny2, Command::Nz2] {
             prop_assert!(responds(&row_of(&scheme, cmd), &s.sc_rotation), "{}", cmd);
