@@ -6,7 +6,7 @@
 //! the frequency response together: a sign, scale or ordering slip in any of
 //! them shows up as a decade-wide bias.
 
-use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{CornerNoise, Detrend, Welch, WelchConfig, Window};
 use dfacs_scenario::Scenario;
@@ -19,12 +19,13 @@ struct Series {
 }
 
 impl OutputSink for Series {
-    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         if step >= self.skip {
             for (i, d) in self.data.iter_mut().enumerate() {
                 d.push(y[(i, 0)]);
             }
         }
+        Ok(())
     }
 }
 

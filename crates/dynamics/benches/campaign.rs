@@ -25,7 +25,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -45,9 +45,10 @@ struct MeanSquare {
 }
 
 impl OutputSink for MeanSquare {
-    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         self.sum.zip_apply(y, |s, v| *s += v * v);
         self.steps += 1;
+        Ok(())
     }
 }
 

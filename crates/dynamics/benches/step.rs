@@ -40,7 +40,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dfacs_dynamics::{ClosedLoop, DenseStepper, InputSource, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{
+    ClosedLoop, DenseStepper, InputSource, OutputSink, ScenarioDrive, SinkError, Stepper,
+};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -81,8 +83,9 @@ const DRIVES: [(&str, f64, f64); 4] = [
 struct SumSink(f64);
 
 impl OutputSink for SumSink {
-    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         self.0 += y.sum();
+        Ok(())
     }
 }
 
@@ -174,7 +177,8 @@ impl GemvLoop {
                 x_next.gemv(1.0, &self.a, &x, 0.0);
                 x_next.gemv(1.0, &self.b, &w, 1.0);
             }
-            sink.accept(self.step, &self.y);
+            sink.accept(self.step, &self.y)
+                .expect("the bench's sink never fails");
             std::mem::swap(&mut self.x, &mut self.x_next);
             self.step += 1;
         }

@@ -2,7 +2,7 @@
 //! work), ns per realisation-step, for a few realisation counts.
 use std::time::Instant;
 
-use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -19,8 +19,9 @@ impl InputSource for Quiet {
 }
 struct Nothing;
 impl OutputSink for Nothing {
-    fn accept(&mut self, _: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, _: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         std::hint::black_box(y);
+        Ok(())
     }
 }
 

@@ -25,7 +25,7 @@ use std::fs;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use dfacs_dynamics::{ClosedLoop, DenseStepper, InputSource, OutputSink, Stepper};
+use dfacs_dynamics::{ClosedLoop, DenseStepper, InputSource, OutputSink, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -123,11 +123,12 @@ struct Capture {
 }
 
 impl OutputSink for Capture {
-    fn accept(&mut self, step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         let p = y.nrows();
         let k = step as usize;
         self.rows[k * p..(k + 1) * p].copy_from_slice(y.column(0).as_slice());
         self.sum += y.sum();
+        Ok(())
     }
 }
 
@@ -198,11 +199,6 @@ fn run_once(
     Ok((elapsed_s, sink))
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn to_le_bytes_row_major(m: &DMatrix<f64>) -> Vec<u8> {
     let mut bytes = Vec::with_capacity(m.len() * 8);
     for row in m.row_iter() {
@@ -250,11 +246,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         dense_1.push(run_once(&cl, &u, 1, true)?.0);
         dense_many.push(run_once(&cl, &u, R_MANY, true)?.0);
     }
-    let dense_us_1 = 1e6 * median(dense_1) / steps as f64;
-    let dense_us_many = 1e6 * median(dense_many) / (steps * R_MANY) as f64;
+    let dense_us_1 = 1e6 * dfacs_noise::median(dense_1) / steps as f64;
+    let dense_us_many = 1e6 * dfacs_noise::median(dense_many) / (steps * R_MANY) as f64;
 
-    let t1_s = median(times_1.clone());
-    let tm_s = median(times_many.clone());
+    let t1_s = dfacs_noise::median(times_1.clone());
+    let tm_s = dfacs_noise::median(times_many.clone());
     let us_per_step_1 = 1e6 * t1_s / steps as f64;
     let us_per_step_many = 1e6 * tm_s / (steps * R_MANY) as f64;
 

@@ -32,7 +32,7 @@ pub use closed_loop::{eigenvalues, ClosedLoop, Controller, LoopGroup, LoopStruct
 pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use program::Program;
-pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, Stepper};
+pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, SinkError, Stepper};
 
 /// Errors of model assembly and analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -65,6 +65,14 @@ pub enum DynamicsError {
         step: u64,
         /// The output that went non-finite.
         output: String,
+    },
+    /// An output sink stopped the run (a log that cannot be written, ...).
+    #[error("step {step}: {message}")]
+    Sink {
+        /// The step whose outputs the sink refused.
+        step: u64,
+        /// The sink's message.
+        message: String,
     },
     /// A signal name that does not exist.
     #[error("unknown {kind} `{name}`")]

@@ -37,10 +37,31 @@ pub trait InputSource {
     }
 }
 
+/// Why an [`OutputSink`] stopped a run: its message, causes included.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SinkError(pub String);
+
+impl SinkError {
+    /// A sink error from anything printable (`{:#}` keeps an error's causes).
+    pub fn new(message: impl std::fmt::Display) -> SinkError {
+        SinkError(message.to_string())
+    }
+}
+
+impl std::fmt::Display for SinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SinkError {}
+
 /// Receives the selected outputs of every realisation at each step.
 pub trait OutputSink {
-    /// Called with `y` (`n_selected x R`) for step `step`.
-    fn accept(&mut self, step: u64, y: &DMatrix<f64>);
+    /// Called with `y` (`n_selected x R`) for step `step`. An error stops
+    /// the run there ([`DynamicsError::Sink`], naming the step); the
+    /// stepper stays usable, so the caller may finish its files and report.
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError>;
 }
 
 impl<F: FnMut(u64, &mut DMatrix<f64>)> InputSource for F {
@@ -57,8 +78,9 @@ pub struct Recorder {
 }
 
 impl OutputSink for Recorder {
-    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         self.samples.push(y.clone());
+        Ok(())
     }
 }
 
@@ -331,7 +353,14 @@ impl<'a> Stepper<'a> {
                 });
                 break;
             }
-            sink.accept(self.step, &self.y);
+            if let Err(SinkError(message)) = sink.accept(self.step, &self.y) {
+                result = Err(DynamicsError::Sink {
+                    step: self.step,
+                    message,
+                });
+                self.step += 1;
+                break;
+            }
             self.step += 1;
         }
         match &self.lanes {
@@ -423,7 +452,12 @@ impl<'a> DenseStepper<'a> {
                     output: self.loop_.outputs[self.selected[row]].clone(),
                 });
             }
-            sink.accept(self.step, &self.y);
+            if let Err(SinkError(message)) = sink.accept(self.step, &self.y) {
+                return Err(DynamicsError::Sink {
+                    step: self.step,
+                    message,
+                });
+            }
             self.x_next.gemm(1.0, &self.loop_.a, &self.x, 0.0);
             self.x_next.gemm(1.0, &self.loop_.b, &self.w, 1.0);
             std::mem::swap(&mut self.x, &mut self.x_next);

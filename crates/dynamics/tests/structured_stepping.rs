@@ -3,7 +3,7 @@
 //! to rounding over 10^4 noise-driven steps, and a batch of eight
 //! realisations is bit-for-bit eight single runs.
 
-use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, ScenarioDrive, Stepper};
+use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -24,8 +24,9 @@ const OUTPUTS: [&str; 8] = [
 struct Keep(Vec<DMatrix<f64>>);
 
 impl OutputSink for Keep {
-    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) {
+    fn accept(&mut self, _step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         self.0.push(y.clone());
+        Ok(())
     }
 }
 

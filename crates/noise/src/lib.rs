@@ -45,7 +45,7 @@ pub use error::NoiseError;
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig, LpsdSpectrum};
 pub use sine::{fit_sinusoid, SineFit};
 pub use source::{CornerNoise, Slope, StateSpace};
-pub use stats::{chi2_interval_factors, chi2_quantile, digamma, percentile_band};
+pub use stats::{chi2_interval_factors, chi2_quantile, digamma, median, percentile_band};
 pub use stream::{
     fill_normal_lanes, fill_standard_normal, standard_normal, stream_key, stream_rng, StreamRng,
 };

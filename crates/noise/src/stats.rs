@@ -1,6 +1,21 @@
-//! Small statistics kit: chi-square quantiles and percentile bands.
+//! Small statistics kit: medians, chi-square quantiles and percentile bands.
 
 use crate::error::NoiseError;
+
+/// The median of `values`: the middle one, or the mean of the two middle
+/// ones for an even count; NaN for none. Sorted in IEEE total order, so
+/// NaNs sort last (to the top).
+pub fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
 
 /// `ln Gamma(x)` for `x > 0` (Lanczos, g = 7, n = 9; ~1e-15 relative).
 pub fn ln_gamma(x: f64) -> f64 {
@@ -220,5 +235,14 @@ mod tests {
         assert_eq!(percentile_band(&s, 50.0).unwrap(), vec![2.5, 25.0]);
         assert!(percentile_band(&s, 101.0).is_err());
         assert!(percentile_band(&[vec![1.0], vec![1.0, 2.0]], 50.0).is_err());
+    }
+
+    #[test]
+    fn median_of_odd_even_and_empty_sets() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(Vec::new()).is_nan());
+        // NaN sorts last: the median of the finite part's lower side.
+        assert_eq!(median(vec![f64::NAN, 1.0, 2.0]), 2.0);
     }
 }

@@ -21,7 +21,10 @@
 
 pub mod file;
 pub mod montecarlo;
+mod overrides;
 mod validate;
+
+pub use overrides::Override;
 
 use std::fmt;
 use std::path::Path;
@@ -404,6 +407,10 @@ pub struct Scenario {
     pub experiments: Experiments,
     /// The file's `[montecarlo]` campaign, if it has one.
     pub montecarlo: Option<montecarlo::Campaign>,
+    /// The edits applied to the file by [`Scenario::with_overrides`]
+    /// (`geometry.opening_angle_deg = 62.0`, ...), in order; empty for a
+    /// scenario as read. `text` already holds them.
+    pub overrides: Vec<String>,
 }
 
 impl Scenario {
@@ -439,11 +446,41 @@ impl Scenario {
         }
     }
 
+    /// The scenario's identity in logs and summaries: a 64-bit FNV-1a hash
+    /// of its text, as `fnv1a64:<16 hex digits>` ([`text_hash`]).
+    pub fn hash(&self) -> String {
+        text_hash(&self.text)
+    }
+
+    /// The file name the scenario text is attached to a log under: the
+    /// source's file name, `nominal.toml` for the embedded scenario.
+    pub fn attachment_name(&self) -> String {
+        if self.source == NOMINAL_SOURCE {
+            "nominal.toml".to_string()
+        } else {
+            Path::new(&self.source)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario.toml".into())
+        }
+    }
+
     /// The GRS y noise floors of TM1 and TM2 (the estimator's weights).
     pub fn grs_y_noise_floors(&self) -> [f64; 2] {
         let y = self.noise.grs[1].floor;
         [y, y]
     }
+}
+
+/// A stable 64-bit FNV-1a hash of a scenario text, as
+/// `fnv1a64:<16 hex digits>`: equal texts, equal hashes, on every machine.
+pub fn text_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.as_bytes() {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("fnv1a64:{h:016x}")
 }
 
 impl fmt::Display for Scenario {

@@ -231,9 +231,9 @@ pub struct Campaign {
 }
 
 /// A parsed key path: table keys, each with its array indices.
-type Path = Vec<(String, Vec<usize>)>;
+pub(crate) type Path = Vec<(String, Vec<usize>)>;
 
-fn parse_path(path: &str) -> Option<Path> {
+pub(crate) fn parse_path(path: &str) -> Option<Path> {
     let mut out = Vec::new();
     for segment in path.split('.') {
         let (name, mut rest) = match segment.find('[') {

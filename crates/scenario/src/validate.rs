@@ -590,6 +590,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         requirements,
         experiments,
         montecarlo: None,
+        overrides: Vec::new(),
     };
     if let Some(mc) = campaign {
         scenario.montecarlo = Some(crate::montecarlo::Campaign::validate(

@@ -1,0 +1,122 @@
+//! The command line: flags to configurations, configurations to library
+//! calls, results to the terminal. Nothing here computes physics.
+
+pub mod asd;
+pub mod estimator;
+pub mod experiments;
+pub mod format;
+pub mod model;
+pub mod montecarlo;
+pub mod noise;
+pub mod reproduce;
+pub mod scheme;
+
+use std::collections::HashMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+use anyhow::Result;
+use clap::Args;
+use dfacs::experiments::{Cancel, Observer};
+use dfacs::scenario::{Override, Scenario};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Scenario selection shared by the subcommands that simulate one scenario.
+#[derive(Args, Clone, Debug)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML); the embedded nominal scenario when omitted.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Override the scenario's MOSA opening angle (deg, 50..70); housings stay put.
+    #[arg(long, value_name = "DEG")]
+    pub opening_angle_deg: Option<f64>,
+}
+
+impl ScenarioArgs {
+    /// Loads the scenario and applies `--opening-angle-deg` and `extra` as
+    /// scenario edits, so the run's files record them.
+    pub fn load(&self, extra: Vec<Override>) -> Result<Scenario> {
+        let scenario = Scenario::load_or_nominal(self.scenario.as_deref())?;
+        let mut edits: Vec<Override> = self
+            .opening_angle_deg
+            .map(|deg| Override::float("geometry.opening_angle_deg", deg, "--opening-angle-deg"))
+            .into_iter()
+            .collect();
+        edits.extend(extra);
+        Ok(scenario.with_overrides(&edits)?)
+    }
+}
+
+/// The process's cancellation token, set by Ctrl-C and SIGTERM: runs stop
+/// at their next chunk and finish their files marked interrupted.
+pub fn cancel_token() -> Cancel {
+    static TOKEN: OnceLock<Cancel> = OnceLock::new();
+    TOKEN
+        .get_or_init(|| {
+            let token = Cancel::new();
+            let handler = token.clone();
+            // If a handler is already installed, runs are simply not interruptible.
+            let _ = ctrlc::set_handler(move || handler.cancel());
+            token
+        })
+        .clone()
+}
+
+/// Progress bars on a terminal (one per task), nothing otherwise;
+/// `notes` go to stderr unless quiet.
+pub struct Bars {
+    bars: MultiProgress,
+    tasks: Mutex<HashMap<String, ProgressBar>>,
+    quiet: bool,
+}
+
+impl Bars {
+    /// Bars on stderr unless `quiet` or stderr is not a terminal.
+    pub fn new(quiet: bool) -> Bars {
+        let target = if quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        };
+        Bars {
+            bars: MultiProgress::with_draw_target(target),
+            tasks: Mutex::new(HashMap::new()),
+            quiet,
+        }
+    }
+}
+
+impl Observer for Bars {
+    fn started(&self, task: &str, total: u64) {
+        let bar = self.bars.add(ProgressBar::new(total));
+        bar.set_style(
+            ProgressStyle::with_template("{prefix:>17} [{bar:40}] {pos}/{len} eta {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(task.to_string());
+        self.tasks
+            .lock()
+            .expect("progress lock")
+            .insert(task.to_string(), bar);
+    }
+
+    fn advanced(&self, task: &str, done: u64) {
+        if let Some(bar) = self.tasks.lock().expect("progress lock").get(task) {
+            bar.set_position(done);
+        }
+    }
+
+    fn finished(&self, task: &str) {
+        if let Some(bar) = self.tasks.lock().expect("progress lock").remove(task) {
+            bar.finish_and_clear();
+        }
+    }
+
+    fn note(&self, message: &str) {
+        if !self.quiet {
+            eprintln!("{message}");
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! Flags of `dfacs montecarlo` and `dfacs merge`, mapped onto
+//! [`CampaignConfig`] and [`dfacs::montecarlo::merge`].
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use dfacs::montecarlo::{parse_shard, CampaignConfig};
+
+use super::{cancel_token, Bars};
+
+/// Arguments of `dfacs montecarlo`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file with a `[montecarlo]` section (default: the resumed directory's copy).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Number of realisations of the whole campaign.
+    #[arg(long, value_name = "N")]
+    pub realizations: Option<u64>,
+    /// Run only the indices i with i % M == K.
+    #[arg(long, value_name = "K/M", value_parser = parse_shard)]
+    pub shard: Option<(u64, u64)>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run realisation I alone and print its CSV row (and write --out if given).
+    #[arg(long, value_name = "I")]
+    pub only: Option<u64>,
+    /// Continue the campaign recorded in DIR (written back to DIR).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Campaign seed (default: the scenario's montecarlo.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Comma-separated realisations to log as `realization-<i>.mcap` (time-domain work).
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    pub log_realizations: Vec<u64>,
+    /// Rate of the MCAP logs.
+    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
+    pub log_rate_hz: f64,
+    /// Seconds between checkpoints of the files while running.
+    #[arg(long, hide = true, default_value_t = 60.0, value_name = "S")]
+    pub checkpoint_s: f64,
+    /// Testing: behave as if interrupted once this many realisations are done.
+    #[arg(long, hide = true, value_name = "K")]
+    pub stop_after: Option<usize>,
+}
+
+/// Arguments of `dfacs merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// Shard directories written by `dfacs montecarlo --shard`.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `dfacs montecarlo`.
+pub fn run(args: &Args) -> Result<()> {
+    let config = CampaignConfig {
+        scenario: args.scenario.clone(),
+        realizations: args.realizations,
+        shard: args.shard,
+        threads: args.threads,
+        only: args.only,
+        resume: args.resume.clone(),
+        seed: args.seed,
+        out: args.out.clone(),
+        log_realizations: args.log_realizations.clone(),
+        log_rate_hz: args.log_rate_hz,
+        checkpoint_s: args.checkpoint_s,
+        stop_after: args.stop_after,
+        cancel: cancel_token(),
+    };
+    let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
+    if let Some(row) = outcome.row {
+        print!("{row}");
+    }
+    Ok(())
+}
+
+/// `dfacs merge`.
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let (recorded, n) = dfacs::montecarlo::merge(&args.dirs, &args.out)?;
+    if recorded < n {
+        eprintln!("merged {recorded} of {n} realisations (partial)");
+    }
+    Ok(())
+}

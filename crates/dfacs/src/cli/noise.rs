@@ -1,0 +1,87 @@
+//! `dfacs noise`: one scenario noise channel as a time series, or its model ASD.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use dfacs_noise::stream_rng;
+
+use super::ScenarioArgs;
+
+/// Arguments of `dfacs noise`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Channel name, as the closed loop's `noise_<name>` inputs: x1_ifo, y1_grs,
+    /// eta1_ldws, thrust_F_X, sus_F_y1, acc_x1, ...
+    #[arg(long)]
+    pub channel: String,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Length of the series (default: the scenario's simulation.duration_s).
+    #[arg(long, value_name = "S")]
+    pub duration_s: Option<f64>,
+    /// Master seed (default: the scenario's simulation.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Realisation index.
+    #[arg(long, default_value_t = 0)]
+    pub realization: u64,
+    /// Use the "degraded stability" thrust noise (x4.5 forces, x2.5 torques by default).
+    #[arg(long)]
+    pub degraded: bool,
+    /// Write `freq_hz,target_asd,exact_asd` (the scenario shape and the generator's
+    /// exact discrete ASD) instead of a time series.
+    #[arg(long)]
+    pub model_asd: bool,
+    /// Output CSV file (written whole, then renamed into place).
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let scenario = args.scenario.load(Vec::new())?;
+    let channels = scenario.noise.channels(args.degraded);
+    let Some(channel) = channels.iter().find(|c| c.name == args.channel) else {
+        let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+        bail!(
+            "unknown noise channel `{}`; expected one of: {}",
+            args.channel,
+            names.join(", ")
+        );
+    };
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let source = dfacs_dynamics::generator(channel, fs, f_low)?;
+    let mut csv = String::new();
+    if args.model_asd {
+        csv.push_str("freq_hz,target_asd,exact_asd\n");
+        let (lo, hi) = (f_low, 0.5 * fs);
+        let n = 1000;
+        for k in 0..n {
+            let f = lo * (hi / lo).powf(k as f64 / (n - 1) as f64);
+            let target = channel.shape.asd(f);
+            let exact = source.as_ref().map_or(0.0, |s| s.asd(f));
+            csv.push_str(&format!("{f:e},{target:e},{exact:e}\n"));
+        }
+    } else {
+        let duration = args.duration_s.unwrap_or(scenario.simulation.duration_s);
+        if !(duration.is_finite() && duration > 0.0) {
+            bail!("--duration-s {duration}: expected a positive duration in s");
+        }
+        let steps = (duration * fs).round() as usize;
+        let mut values = vec![0.0; steps];
+        if let Some(mut s) = source {
+            let seed = args.seed.unwrap_or(scenario.simulation.seed);
+            s.fill(
+                &mut stream_rng(seed, args.realization, &channel.name),
+                &mut values,
+            );
+        }
+        csv.reserve(steps * 28);
+        csv.push_str("t_s,value\n");
+        for (n, v) in values.iter().enumerate() {
+            csv.push_str(&format!("{},{v:e}\n", n as f64 / fs));
+        }
+    }
+    dfacs::output::write_whole(&args.out, csv.as_bytes())
+}

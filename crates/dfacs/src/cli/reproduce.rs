@@ -1,0 +1,42 @@
+//! Flags of `dfacs reproduce`, mapped onto [`ReproduceConfig`]; prints
+//! one line per claim.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use dfacs::reproduce::ReproduceConfig;
+
+use super::{cancel_token, Bars};
+
+/// Arguments of `dfacs reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory: one sub-directory per experiment, the reports at the top.
+    #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Short runs (a tenth of the durations or less): a smoke test, not the paper's figures.
+    #[arg(long)]
+    pub quick: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `dfacs reproduce`.
+pub fn run(args: &Args) -> Result<()> {
+    let config = ReproduceConfig {
+        out: args.out.clone(),
+        threads: args.threads,
+        quick: args.quick,
+        cancel: cancel_token(),
+    };
+    let claims = dfacs::reproduce::run(&config, &Bars::new(args.quiet))?;
+    for c in &claims {
+        println!("{} {:<14} {}", c.label, c.verdict(), c.measured);
+    }
+    println!("report: {}", args.out.join("report.html").display());
+    Ok(())
+}

@@ -1,0 +1,1025 @@
+//! `dfacs reproduce`: every experiment of the paper (E1-E8) on the embedded
+//! scenario and two small Monte Carlo campaigns (E6's cross-talk ratio and
+//! E8's isolation residual over dispersed coefficients and opening angles;
+//! E7 over independent noise realisations, whose medians give E7's
+//! verdict), then `report.md` and `report.html` (SVGs inline): one row per
+//! claim with the paper's statement, the figure measured here and a
+//! verdict, the campaigns' quantiles, then the figures.
+//!
+//! A verdict is `holds` when every decided check of the claim passes,
+//! `partly` when some do, `does not hold` when none does (`inconclusive` if
+//! none can be decided: a check is left undecided when the run cannot
+//! resolve what it tests, e.g. a line below the noise); the checks and
+//! their thresholds are printed under the table, so a reader can disagree
+//! with a threshold and still use the numbers. `--quick` shortens every run (for tests and a
+//! first look; the figures are then noisier and the verdicts indicative).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use dfacs_experiments::{
+    control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
+    opening_angle, torque_injection, Cancel, Experiment, LineReport, Observer, OutputReport,
+    RunConfig, SineReport,
+};
+use dfacs_montecarlo::CampaignConfig;
+use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_scenario::{Override, Scenario};
+use serde_json::Value;
+
+/// What `dfacs reproduce` runs and where.
+#[derive(Clone, Debug)]
+pub struct ReproduceConfig {
+    /// Output directory: one sub-directory per experiment, the reports at the top.
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Short runs (a tenth of the durations or less): a smoke test, not the paper's figures.
+    pub quick: bool,
+    /// Stops the experiment running; nothing after it runs.
+    pub cancel: Cancel,
+}
+
+/// One experiment of the report.
+struct Step {
+    /// Sub-directory and subcommand.
+    name: &'static str,
+    /// The paper's experiment number.
+    label: &'static str,
+    /// Analysed duration in `--quick` mode (None: the experiment's own).
+    quick_duration_s: Option<f64>,
+}
+
+const STEPS: [Step; 8] = [
+    Step {
+        name: "force-injection",
+        label: "E1",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "torque-injection",
+        label: "E2",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "guidance",
+        label: "E3",
+        quick_duration_s: Some(80_000.0),
+    },
+    Step {
+        name: "control-performance",
+        label: "E4",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "jitter-requirement",
+        label: "E5",
+        quick_duration_s: Some(2000.0),
+    },
+    Step {
+        name: "crosstalk",
+        label: "E6",
+        quick_duration_s: None,
+    },
+    Step {
+        name: "estimator-run",
+        label: "E7",
+        quick_duration_s: Some(40_000.0),
+    },
+    Step {
+        name: "opening-angle",
+        label: "E8",
+        quick_duration_s: None,
+    },
+];
+
+/// The report's small campaign, appended to the embedded scenario: the
+/// simple scheme's E6 cross-talk ratio and the E8 isolation residual over
+/// LPF-like spreads of the cross-talk coefficients and the +/-1 deg MOSA
+/// breathing.
+const CAMPAIGN_TOML: &str = r#"
+[montecarlo]
+seed = 2026
+work = ["crosstalk", "isolation_residual"]
+scheme = "simple"
+
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+distribution = "uniform"
+low = 59.0
+high = 61.0
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xy"
+distribution = "truncated_normal"
+mean = 1.0e-3
+sigma = 3.0e-4
+low = 0.0
+high = 3.0e-3
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xz"
+distribution = "truncated_normal"
+mean = 1.0e-3
+sigma = 3.0e-4
+low = 0.0
+high = 3.0e-3
+
+[[montecarlo.dispersion]]
+path = "crosstalk.c_xphi_m_per_rad"
+distribution = "truncated_normal"
+mean = 5.0e-3
+sigma = 1.5e-3
+low = 0.0
+high = 1.5e-2
+"#;
+
+/// Realisations of the report's campaign.
+const CAMPAIGN_REALIZATIONS: u64 = 64;
+
+/// E7 over independent noise realisations of `duration_s` each: one
+/// seed's tracking limit and noise level scatter by tens of percent, so
+/// the verdict is taken on the medians.
+fn e7_campaign_toml(duration_s: f64) -> String {
+    format!(
+        "\n[montecarlo]\nseed = 2027\nwork = [\"estimator\"]\nscheme = \"optimal\"\n\
+         duration_s = {duration_s:?}\nbatch = 8\n"
+    )
+}
+
+/// Realisations of the E7 campaign.
+const E7_CAMPAIGN_REALIZATIONS: u64 = 16;
+
+/// Runs one of the report's campaigns: `toml` appended to the nominal
+/// scenario, into `out/<name>` (scenario file `out/<name>.toml`).
+fn run_campaign(
+    args: &ReproduceConfig,
+    name: &str,
+    toml: &str,
+    realizations: u64,
+    observer: &dyn Observer,
+) -> Result<()> {
+    let dir = args.out.join(name);
+    prepare_out_dir(&dir)?;
+    let path = args.out.join(format!("{name}.toml"));
+    let text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
+    write_whole(&path, text.as_bytes())?;
+    let config = CampaignConfig {
+        threads: args.threads,
+        cancel: args.cancel.clone(),
+        ..CampaignConfig::new(path, realizations, dir)
+    };
+    dfacs_montecarlo::run(&config, observer)?;
+    Ok(())
+}
+
+/// The campaign's quantiles as report lines.
+fn campaign_lines(out: &Path) -> Result<Vec<String>> {
+    let s = read_summary(&out.join("campaign"))?;
+    let mut lines = vec![format!(
+        "{} realisations ({} failed): opening angle U(59, 61) deg; C_xy, C_xz ~ N(1e-3, 3e-4), C_xphi ~ N(5e-3, 1.5e-3) m/rad, truncated at 0; simple scheme for the cross-talk.",
+        num(&s["n_realizations"]),
+        num(&s["failed"])
+    )];
+    if let Some(metrics) = s["metrics"].as_object() {
+        for (name, q) in metrics {
+            let scale = if name.starts_with("crosstalk") || name == "isolation_residual" {
+                100.0
+            } else {
+                1.0
+            };
+            lines.push(format!(
+                "`{name}` (%): 5 % {:.3}, 25 % {:.3}, median {:.3}, 75 % {:.3}, 95 % {:.3}",
+                scale * num(&q["p5"]),
+                scale * num(&q["p25"]),
+                scale * num(&q["p50"]),
+                scale * num(&q["p75"]),
+                scale * num(&q["p95"]),
+            ));
+        }
+    }
+    let e7 = read_summary(&out.join("campaign-e7"))?;
+    lines.push(format!(
+        "E7 campaign (`campaign-e7/`): {} noise realisations ({} failed) of `dfacs estimator-run`, optimal scheme.",
+        num(&e7["n_realizations"]),
+        num(&e7["failed"])
+    ));
+    if let Some(metrics) = e7["metrics"].as_object() {
+        for (name, q) in metrics {
+            let (scale, unit) = if name.ends_with("_hz") {
+                (1e3, " (mHz)")
+            } else {
+                (1.0, "")
+            };
+            lines.push(format!(
+                "`{name}`{unit}: 5 % {:.3}, median {:.3}, 95 % {:.3}",
+                scale * num(&q["p5"]),
+                scale * num(&q["p50"]),
+                scale * num(&q["p95"]),
+            ));
+        }
+    }
+    Ok(lines)
+}
+
+/// The sine experiment of a step, if it is one.
+fn sine_experiment(name: &str) -> Option<&'static Experiment> {
+    [
+        &force_injection::EXPERIMENT,
+        &torque_injection::EXPERIMENT,
+        &guidance::EXPERIMENT,
+        &control_performance::EXPERIMENT,
+    ]
+    .into_iter()
+    .find(|e| e.name == name)
+}
+
+/// Runs one step on the embedded scenario; in quick mode its run length
+/// is a scenario edit (recorded in its files) and its logs are thinned.
+fn run_step(
+    args: &ReproduceConfig,
+    step: &Step,
+    observer: &dyn Observer,
+) -> Result<Option<SineReport>> {
+    let config = RunConfig {
+        out: args.out.join(step.name),
+        schemes: None,
+        threads: args.threads,
+        log_rate_hz: if args.quick { 0.01 } else { 1.0 },
+        cancel: args.cancel.clone(),
+    };
+    let sines = sine_experiment(step.name);
+    let duration_key = match (sines, step.name) {
+        (Some(e), _) => Some(format!("{}.duration_s", e.table)),
+        (None, "jitter-requirement") => Some("simulation.duration_s".to_string()),
+        (None, "estimator-run") => Some("experiments.estimator.duration_s".to_string()),
+        _ => None,
+    };
+    let edits: Vec<Override> = match (args.quick, step.quick_duration_s, duration_key) {
+        (true, Some(d), Some(key)) => vec![Override::float(&key, d, "--quick")],
+        _ => Vec::new(),
+    };
+    let scenario = Scenario::nominal().with_overrides(&edits)?;
+    if let Some(experiment) = sines {
+        return experiment.run(&scenario, &config, observer).map(Some);
+    }
+    match step.name {
+        "jitter-requirement" => jitter_requirement::run(&scenario, &config, observer),
+        "crosstalk" => crosstalk::run(&scenario, &config, crosstalk::POINTS),
+        "estimator-run" => estimator_run::run(&scenario, &config, observer),
+        "opening-angle" => opening_angle::run(&scenario, &config),
+        other => unreachable!("unknown step {other}"),
+    }?;
+    Ok(None)
+}
+
+/// A claim of the paper, its measured figure and the checks behind the verdict.
+#[derive(Clone, Debug)]
+pub struct Claim {
+    /// The experiment's number (`E1`).
+    pub label: &'static str,
+    /// What was run.
+    pub experiment: &'static str,
+    /// The paper's statement.
+    pub paper: &'static str,
+    /// The figures measured here.
+    pub measured: String,
+    /// Each check's text and outcome: `None` when the run cannot decide it
+    /// (e.g. a line below the noise's resolution), left out of the verdict.
+    pub checks: Vec<(String, Option<bool>)>,
+}
+
+impl Claim {
+    /// `holds`, `partly`, `does not hold` or `inconclusive` (no check decided).
+    pub fn verdict(&self) -> &'static str {
+        let decided: Vec<bool> = self.checks.iter().filter_map(|(_, ok)| *ok).collect();
+        let passed = decided.iter().filter(|ok| **ok).count();
+        if decided.is_empty() {
+            "inconclusive"
+        } else if passed == decided.len() {
+            "holds"
+        } else if passed > 0 {
+            "partly"
+        } else {
+            "does not hold"
+        }
+    }
+}
+
+/// A decided check.
+fn check(text: impl Into<String>, ok: bool) -> (String, Option<bool>) {
+    (text.into(), Some(ok))
+}
+
+/// The largest of `values`; NaN if there is none or any is not finite (so
+/// a check on missing data fails instead of passing on a default).
+fn max_of(values: impl IntoIterator<Item = f64>) -> f64 {
+    let mut any = false;
+    let mut m = f64::NEG_INFINITY;
+    for v in values {
+        if !v.is_finite() {
+            return f64::NAN;
+        }
+        any = true;
+        m = m.max(v);
+    }
+    if any {
+        m
+    } else {
+        f64::NAN
+    }
+}
+
+fn read_summary(dir: &Path) -> Result<Value> {
+    let path = dir.join("summary.json");
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// The injection lines of one output of one scheme in an E1-E4 report.
+fn lines<'a>(s: &'a SineReport, scheme: &str, output: &str) -> Vec<&'a LineReport> {
+    s.output(scheme, output)
+        .map(|o| o.injections.iter().collect())
+        .unwrap_or_default()
+}
+
+/// Largest peak-to-floor over `outputs` and every line of `scheme`
+/// (NaN if an output has no lines).
+fn max_peak(s: &SineReport, scheme: &str, outputs: &[&str]) -> f64 {
+    if outputs.iter().any(|o| lines(s, scheme, o).is_empty()) {
+        return f64::NAN;
+    }
+    max_of(
+        outputs
+            .iter()
+            .flat_map(|o| lines(s, scheme, o))
+            .map(|l| l.peak_to_floor),
+    )
+}
+
+/// Largest analytic line amplitude (`|H| x amplitude`) over `outputs`, per
+/// line axis (X, Y, Z order of the summary).
+fn analytic_per_line(s: &SineReport, scheme: &str, outputs: &[&str], axis: &str) -> f64 {
+    max_of(outputs.iter().map(|o| {
+        lines(s, scheme, o)
+            .into_iter()
+            .find(|l| l.axis == axis)
+            .map(|l| l.analytic_amplitude)
+            .unwrap_or(f64::NAN)
+    }))
+}
+
+/// Largest, over the lines, of the optimal scheme's analytic amplitude in
+/// any of `outputs` over the simple scheme's: the isolation the exact
+/// response shows, free of noise.
+fn analytic_isolation(s: &SineReport, scheme: &str, outputs: &[&str], axes: &[&str]) -> f64 {
+    max_of(axes.iter().map(|a| {
+        analytic_per_line(s, scheme, outputs, a) / analytic_per_line(s, "simple", outputs, a)
+    }))
+}
+
+/// Peak-to-floor of `output` at the line on `axis`.
+fn peak_at(s: &SineReport, scheme: &str, output: &str, axis: &str) -> f64 {
+    lines(s, scheme, output)
+        .into_iter()
+        .find(|l| l.axis == axis)
+        .map(|l| l.peak_to_floor)
+        .unwrap_or(f64::NAN)
+}
+
+const SUSPENSION: [&str; 10] = [
+    "F_y1", "F_z1", "N_x1", "N_y1", "N_z1", "F_y2", "F_z2", "N_x2", "N_y2", "N_z2",
+];
+/// A line is visible above this peak-to-floor ratio, gone below `GONE`.
+const VISIBLE: f64 = 3.0;
+const GONE: f64 = 2.0;
+
+/// The noise floor's RMS of `output` over a band, injection lines left out
+/// (`band`: the report's 1-100 mHz or 15-25 mHz figure).
+fn floor_rms(s: &SineReport, scheme: &str, output: &str, band: fn(&OutputReport) -> f64) -> f64 {
+    s.output(scheme, output).map_or(f64::NAN, band)
+}
+
+/// [`OutputReport::floor_rms_1_100_mhz`].
+fn band_1_100(o: &OutputReport) -> f64 {
+    o.floor_rms_1_100_mhz
+}
+
+/// [`OutputReport::floor_rms_15_25_mhz`].
+fn band_15_25(o: &OutputReport) -> f64 {
+    o.floor_rms_15_25_mhz
+}
+
+/// A floor the paper calls "significantly" lower: at most this fraction of
+/// the simple scheme's (the band RMS's own sampling error is about 1 %).
+const SIGNIFICANT: f64 = 0.9;
+
+/// The isolation the paper means by "zero": the optimal scheme's exact line
+/// amplitude at most this fraction of the simple scheme's.
+const ISOLATED: f64 = 1e-9;
+
+fn e1(s: &SineReport) -> Claim {
+    // Simple never commands F_z1 (identically zero, no peak/floor): the
+    // largest over the commands it does use, NaN if it uses none.
+    let simple: Vec<f64> = ["X", "Y", "Z"]
+        .iter()
+        .map(|a| {
+            max_of(
+                SUSPENSION
+                    .iter()
+                    .map(|o| peak_at(s, "simple", o, a))
+                    .filter(|v| v.is_finite()),
+            )
+        })
+        .collect();
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let nl = max_peak(s, "optimal-no-lever", &SUSPENSION);
+    let axes = ["X", "Y", "Z"];
+    let exact = max_of(
+        ["optimal", "optimal-no-lever"].map(|k| analytic_isolation(s, k, &SUSPENSION, &axes)),
+    );
+    let rms = |scheme, o| floor_rms(s, scheme, o, band_1_100);
+    let lower = |scheme| {
+        ["F_y1", "F_z2"]
+            .iter()
+            .all(|o| rms(scheme, o) < SIGNIFICANT * rms("simple", o))
+    };
+    Claim {
+        label: "E1",
+        experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
+        paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone and, besides the injections, the 1-100 mHz force level significantly lower",
+        measured: format!(
+            "simple peak/floor per axis {:.1}/{:.1}/{:.1}; optimal max {opt:.2}, no-lever max {nl:.2}; \
+             exact line amplitude optimal/simple {exact:.1e}; 1-100 mHz floor RMS (lines left out) \
+             F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal; no-lever {:.2e}, {:.2e} N)",
+            simple[0], simple[1], simple[2],
+            rms("simple", "F_y1"), rms("optimal", "F_y1"),
+            rms("simple", "F_z2"), rms("optimal", "F_z2"),
+            rms("optimal-no-lever", "F_y1"), rms("optimal-no-lever", "F_z2"),
+        ),
+        checks: vec![
+            check(format!("simple: every line >= {VISIBLE} x floor in some suspension command"), simple.iter().all(|v| *v >= VISIBLE)),
+            check(format!("optimal and no-lever: every line < {GONE} x floor"), opt < GONE && nl < GONE),
+            check(format!("optimal and no-lever: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
+            check("optimal and no-lever: 1-100 mHz floor RMS (lines left out) of F_y1 and F_z2 at least 10 % below simple's", lower("optimal") && lower("optimal-no-lever")),
+        ],
+    }
+}
+
+fn e2(s: &SineReport) -> Claim {
+    let nl = max_peak(s, "optimal-no-lever", &["F_y1", "F_z2"]);
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
+    let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
+    let axes = ["X", "Y", "Z"];
+    let exact = analytic_isolation(s, "optimal", &SUSPENSION, &axes);
+    let floor = |scheme, o| floor_rms(s, scheme, o, band_15_25);
+    let floor_ratio = max_of(["N_y2", "N_z1"].map(|o| floor("optimal", o) / floor("simple", o)));
+    Claim {
+        label: "E2",
+        experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
+        paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines and significantly lower their floor around 20 mHz",
+        measured: format!(
+            "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; exact line amplitude optimal/simple {exact:.1e}; \
+             N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}; 15-25 mHz floor RMS (lines left out) optimal/simple {:.3} (N_y2), {:.3} (N_z1)",
+            floor("optimal", "N_y2") / floor("simple", "N_y2"),
+            floor("optimal", "N_z1") / floor("simple", "N_z1"),
+        ),
+        checks: vec![
+            check(format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"), nl >= VISIBLE),
+            check(format!("optimal: every line < {GONE} x floor"), opt < GONE),
+            check(format!("optimal: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
+            check(format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"), simple_ang >= VISIBLE && opt_ang < GONE),
+            check("N_y2/N_z1: optimal 15-25 mHz floor RMS (lines left out) at least 10 % below simple's", floor_ratio < SIGNIFICANT),
+        ],
+    }
+}
+
+/// Below this signal-to-noise ratio a fitted line amplitude cannot be
+/// compared with the analytic one: the check is left undecided.
+const RESOLVED_SNR: f64 = 3.0;
+
+fn e3(s: &SineReport) -> Claim {
+    let duration_s = s.duration_s;
+    let line = |scheme: &str, output: &str| -> (f64, f64, f64) {
+        lines(s, scheme, output)
+            .into_iter()
+            .find(|l| l.axis == "Phi")
+            .map(|l| (l.amplitude, l.analytic_amplitude, l.floor_asd))
+            .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
+    };
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["F_y1", "N_z2"] {
+        let (_, simple_exact, _) = line("simple", output);
+        let (_, optimal_exact, _) = line("optimal", output);
+        checks.push(check(
+            format!("{output}: the optimal scheme's exact 0.3 mHz response within 1 % of the simple scheme's, and nonzero"),
+            optimal_exact > 0.0 && (optimal_exact / simple_exact - 1.0).abs() < 0.01,
+        ));
+        for scheme in ["simple", "optimal"] {
+            let (amp, analytic, floor) = line(scheme, output);
+            // A least-squares sine over T seconds in noise of one-sided
+            // PSD S has an amplitude error of about sqrt(S / T) (S from the
+            // floor bins beside the line, an approximation for red noise).
+            let sigma = floor / duration_s.sqrt();
+            let snr = analytic / sigma;
+            parts.push(format!(
+                "{output} {scheme} fitted {amp:.2e} (exact {analytic:.2e}, SNR {snr:.1})"
+            ));
+            let text = format!(
+                "{output} {scheme}: the fitted 0.3 mHz amplitude within 3 sigma of |H| x 1 nrad"
+            );
+            checks.push(if snr >= RESOLVED_SNR {
+                check(text, (amp - analytic).abs() <= 3.0 * sigma)
+            } else {
+                (
+                    format!("{text} (undecided: SNR {snr:.1} < {RESOLVED_SNR}, the line is below this run's resolution)"),
+                    None,
+                )
+            });
+        }
+    }
+    Claim {
+        label: "E3",
+        experiment: "attitude guidance (1 nrad about X/Y/Z at 0.1/0.2/0.3 mHz)",
+        paper: "the suspension still responds (F_y1, N_z2 oscillate at 0.3 mHz): the TMs follow the S/C",
+        measured: parts.join("; "),
+        checks,
+    }
+}
+
+/// E4's bands, Hz.
+const E4_BANDS_HZ: [(f64, f64); 5] = [
+    (1e-3, 3e-3),
+    (3e-3, 1e-2),
+    (1e-2, 3e-2),
+    (3e-2, 1e-1),
+    (1e-1, 1.0),
+];
+
+fn e4(s: &SineReport) -> Claim {
+    let freq_hz = &s.asd.freq_hz;
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["y1", "theta2", "phi1"] {
+        let (Some(o), Some(si)) = (
+            s.asd.column("optimal", output),
+            s.asd.column("simple", output),
+        ) else {
+            checks.push(check(
+                format!("{output}: both schemes' spectra present"),
+                false,
+            ));
+            continue;
+        };
+        // Per log band: a median over linear bins 1 mHz-1 Hz would be
+        // 90 % bins above 0.1 Hz, outside the drag-free band's interest.
+        let band_median = |lo: f64, hi: f64| {
+            let mut ratios: Vec<f64> = freq_hz
+                .iter()
+                .zip(o.iter().zip(si))
+                .filter(|(f, _)| **f >= lo && **f < hi)
+                .map(|(_, (a, b))| a / b)
+                .collect();
+            if ratios.is_empty() || ratios.iter().any(|v| !v.is_finite()) {
+                return f64::NAN;
+            }
+            ratios.sort_by(f64::total_cmp);
+            ratios[ratios.len() / 2]
+        };
+        // The band whose median deviates most (signed; NaN wins).
+        let (deviation, worst_band) = E4_BANDS_HZ
+            .iter()
+            .map(|&(lo, hi)| (band_median(lo, hi) - 1.0, (lo, hi)))
+            .fold((0.0, (0.0, 0.0)), |a: (f64, (f64, f64)), b| {
+                if a.0.is_nan() || !(b.0.is_nan() || b.0.abs() > a.0.abs()) {
+                    a
+                } else {
+                    b
+                }
+            });
+        let worst = deviation.abs();
+        parts.push(format!(
+            "{output} median optimal/simple, worst band {:+.1} % ({:.0}-{:.0} mHz)",
+            100.0 * deviation,
+            1e3 * worst_band.0,
+            1e3 * worst_band.1
+        ));
+        checks.push(check(
+            format!("{output}: median optimal/simple ASD ratio within 10 % of 1 in every band 1-3-10-30-100-1000 mHz"),
+            worst < 0.1,
+        ));
+    }
+    Claim {
+        label: "E4",
+        experiment: "control performance (TM-to-S/C jitter y1, theta2, phi1)",
+        paper: "the simple and optimal schemes' jitter spectra match",
+        measured: parts.join("; "),
+        checks,
+    }
+}
+
+fn e5(s: &Value) -> Claim {
+    let cal = &s["calibration"];
+    let (f, t) = (num(&cal["force_factor"]), num(&cal["torque_factor"]));
+    let near = |v: f64, paper: f64| v.is_finite() && v / paper < 1.5 && paper / v < 1.5;
+    let z = num(&s["at_20_mhz"]["Z_nominal"]["budget_asd"]);
+    Claim {
+        label: "E5",
+        experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
+        paper: "the degraded case (thrust noise x4.5 forces, x2.5 torques) meets the jitter requirement at ~20 mHz",
+        measured: format!(
+            "factors bringing the jitter to the stand-in curve at 20 mHz: forces {}, torques {t:.1}; nominal Z jitter at 20 mHz {z:.2e} m/sqrt(Hz) (curve 2e-9)",
+            if f.is_finite() { format!("{f:.2}") } else { "none (non-thrust noise alone exceeds the curve)".into() }
+        ),
+        checks: vec![
+            check("force factor within x1.5 of 4.5", near(f, 4.5)),
+            check("torque factor within x1.5 of 2.5", near(t, 2.5)),
+        ],
+    }
+}
+
+fn e6(s: &Value) -> Claim {
+    let tm = |scheme: &str, k: &str| &s["schemes"][scheme][k];
+    let mut parts = Vec::new();
+    let mut suppressed = true;
+    let mut near_paper = true;
+    for k in ["tm1", "tm2"] {
+        let simple = tm("simple", k);
+        let opt = tm("optimal", k);
+        let at30 = num(&simple["total_ratio_at_30_mhz"]);
+        parts.push(format!(
+            "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
+             largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz, peak over 1-100 mHz {:.1} % at {:.1} mHz; \
+             optimal max {:.1e}",
+            100.0 * num(&simple["total_max_ratio_10_100_mhz"]),
+            1e3 * num(&simple["total_freq_of_max_hz"]),
+            simple["dominant"].as_str().unwrap_or("-"),
+            100.0 * num(&simple["max_ratio_10_100_mhz"]),
+            100.0 * at30,
+            100.0 * num(&simple["total_peak_ratio_1_100_mhz"]),
+            1e3 * num(&simple["total_peak_freq_hz"]),
+            num(&opt["total_max_ratio_10_100_mhz"]),
+        ));
+        suppressed &= num(&opt["total_ratio_at_30_mhz"]) <= 1e-6 * at30;
+        near_paper &= at30 > 0.05 && at30 < 0.2;
+    }
+    let dominant_ok = ["tm1", "tm2"].iter().all(|k| {
+        matches!(
+            tm("simple", k)["dominant"].as_str(),
+            Some("C_xz") | Some("C_xphi")
+        )
+    });
+    Claim {
+        label: "E6",
+        experiment: "cross-talk budget (paper coefficients, S/C jitter at the requirement curves)",
+        paper: "simple: up to ~10 % of the TM acceleration budget near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
+        measured: parts.join("; "),
+        checks: vec![
+            check("optimal <= 1e-6 of simple at 30 mHz", suppressed),
+            check("simple at 30 mHz between 5 % and 20 % of the requirement", near_paper),
+            check("simple dominated by C_xz or C_xphi", dominant_ok),
+        ],
+    }
+}
+
+/// E7 from the single run (`dfacs estimator-run`, the figures) and the
+/// verdict from the campaign's medians over independent noise.
+fn e7(s: &Value, campaign: &Value) -> Claim {
+    let ratio = num(&s["amplitude_ratio"]);
+    let limit = num(&s["tracking_limit_hz"]);
+    let noise = num(&s["noise_over_requirement"]);
+    let q = |metric: &str, p: &str| num(&campaign["metrics"][format!("estimator:tm1_{metric}")][p]);
+    let n = num(&campaign["recorded"]);
+    let (m_ratio, m_limit, m_noise) = (
+        q("amplitude_ratio", "p50"),
+        q("tracking_limit_hz", "p50"),
+        q("noise_over_requirement", "p50"),
+    );
+    Claim {
+        label: "E7",
+        experiment: "acceleration estimator (0.1 pN sine on TM1 at 0.1 mHz)",
+        paper: "the estimator recovers the sine and matches the true differential acceleration below 0.6 mHz, where its noise is 5-6 x the requirement; GRS then LDWS sensing noise dominate above",
+        measured: format!(
+            "seed {}: amplitude ratio {ratio:.3}, tracking limit {:.2} mHz, noise / requirement {noise:.1}; \
+             median (5-95 %) over {n} noise realisations: {m_ratio:.3} ({:.3}-{:.3}), {:.2} ({:.2}-{:.2}) mHz, \
+             {m_noise:.1} ({:.1}-{:.1})",
+            num(&s["seed"]),
+            limit * 1e3,
+            q("amplitude_ratio", "p5"),
+            q("amplitude_ratio", "p95"),
+            m_limit * 1e3,
+            q("tracking_limit_hz", "p5") * 1e3,
+            q("tracking_limit_hz", "p95") * 1e3,
+            q("noise_over_requirement", "p5"),
+            q("noise_over_requirement", "p95"),
+        ),
+        checks: vec![
+            check("median amplitude within 10 %", (m_ratio - 1.0).abs() < 0.1),
+            check(
+                "median tracking limit within x1.5 of 0.6 mHz",
+                m_limit / 6e-4 < 1.5 && 6e-4 / m_limit < 1.5,
+            ),
+            check(
+                "median noise / requirement between 4 and 7",
+                (4.0..=7.0).contains(&m_noise),
+            ),
+        ],
+    }
+}
+
+fn e8(s: &Value) -> Claim {
+    // The largest residual over the rows at `angles` whose output starts
+    // with one of `outputs` (NaN if none).
+    let worst = |key: &str, angles: &[f64], outputs: &[&str]| {
+        let rows = s[key].as_array().map(Vec::as_slice).unwrap_or_default();
+        max_of(
+            rows.iter()
+                .filter(|r| {
+                    angles
+                        .iter()
+                        .any(|x| (num(&r["plant_angle_deg"]) - x).abs() < 1e-9)
+                        && outputs
+                            .iter()
+                            .any(|o| r["output"].as_str().is_some_and(|n| n.starts_with(o)))
+                })
+                .map(|r| num(&r["residual"])),
+        )
+    };
+    let all = ["F_", "N_"];
+    let one_deg = worst("residuals", &[59.0, 61.0], &all);
+    let half_deg = worst("residuals", &[59.5, 60.5], &all);
+    let forces = worst("residuals", &[59.0, 61.0], &["F_"]);
+    let rebuilt = worst("rebuilt_for_plant_angle", &[59.0, 59.5, 60.5, 61.0], &all);
+    let worst_output = s["residuals"]
+        .as_array()
+        .and_then(|rows| {
+            rows.iter()
+                .filter(|r| num(&r["residual"]) == one_deg)
+                .map(|r| {
+                    format!(
+                        "{} at {} deg",
+                        r["output"].as_str().unwrap_or("?"),
+                        num(&r["plant_angle_deg"])
+                    )
+                })
+                .next()
+        })
+        .unwrap_or_else(|| "-".into());
+    Claim {
+        label: "E8",
+        experiment: "opening angle (60-deg scheme on 59-61 deg plants)",
+        paper: "about 2 % residual in the suspension isolation at most: 98 % rejection of S/C jitter",
+        measured: format!(
+            "worst residual {:.2} % at +/-1 deg ({worst_output}), forces {:.2} %; {:.2} % at +/-0.5 deg; rebuilt scheme {rebuilt:.1e}",
+            100.0 * one_deg,
+            100.0 * forces,
+            100.0 * half_deg
+        ),
+        checks: vec![
+            check("worst residual at +/-1 deg, every suspension output, <= 2.5 % (about 2 % at most)", one_deg <= 0.025),
+            check("worst force residual at +/-1 deg between 1.5 % and 2.5 %", (0.015..=0.025).contains(&forces)),
+            check("linear: half the angle error, half the residual (10 %)", (half_deg / one_deg - 0.5).abs() < 0.05),
+            check("rebuilt for the true angle: <= 1e-9", rebuilt <= 1e-9),
+        ],
+    }
+}
+
+/// The reports of the sine experiments (E1-E4), in step order.
+struct SineReports {
+    force: SineReport,
+    torque: SineReport,
+    guidance: SineReport,
+    control: SineReport,
+}
+
+fn claims(out: &Path, sines: &SineReports) -> Result<Vec<Claim>> {
+    let s = |name: &str| read_summary(&out.join(name));
+    Ok(vec![
+        e1(&sines.force),
+        e2(&sines.torque),
+        e3(&sines.guidance),
+        e4(&sines.control),
+        e5(&s("jitter-requirement")?),
+        e6(&s("crosstalk")?),
+        e7(&s("estimator-run")?, &s("campaign-e7")?),
+        e8(&s("opening-angle")?),
+    ])
+}
+
+/// The SVG files of one experiment directory, sorted.
+fn figures(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn write_reports(
+    out: &Path,
+    claims: &[Claim],
+    campaign: &[String],
+    timings: &[(String, f64)],
+    quick: bool,
+) -> Result<()> {
+    let mut md = String::from("# dfacs reproduce: the paper's claims on the embedded scenario\n\n");
+    if quick {
+        md.push_str("**Quick mode**: short runs; figures are noisier and verdicts indicative.\n\n");
+    }
+    md.push_str(
+        "| | experiment | paper | measured here | verdict |\n| --- | --- | --- | --- | --- |\n",
+    );
+    for c in claims {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | **{}** |\n",
+            c.label,
+            c.experiment,
+            c.paper,
+            c.measured.replace('|', "/"),
+            c.verdict()
+        ));
+    }
+    md.push_str("\n## Checks behind the verdicts\n\n");
+    for c in claims {
+        md.push_str(&format!("- {}:", c.label));
+        for (text, ok) in &c.checks {
+            let mark = match ok {
+                Some(true) => "x",
+                Some(false) => " ",
+                None => "?",
+            };
+            md.push_str(&format!(" [{mark}] {text};"));
+        }
+        md.push('\n');
+    }
+    md.push_str("\n## Campaigns (`campaign/`, `campaign-e7/`, scenarios `campaign.toml`, `campaign-e7.toml`)\n\n");
+    for l in campaign {
+        md.push_str(&format!("- {l}\n"));
+    }
+    md.push_str("\n## Run times\n\n");
+    for (name, s) in timings {
+        md.push_str(&format!("- {name}: {s:.1} s\n"));
+    }
+    md.push_str("\n## Figures\n\n");
+    let mut html = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>dfacs reproduce</title>\n\
+         <style>body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse}\
+         td,th{border:1px solid #999;padding:4px;vertical-align:top}figure{display:inline-block;margin:4px}</style>\n\
+         </head><body>\n<h1>dfacs reproduce: the paper's claims on the embedded scenario</h1>\n",
+    );
+    if quick {
+        html.push_str(
+            "<p><b>Quick mode</b>: short runs; figures are noisier and verdicts indicative.</p>\n",
+        );
+    }
+    html.push_str("<table><tr><th></th><th>experiment</th><th>paper</th><th>measured here</th><th>verdict</th></tr>\n");
+    for c in claims {
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td></tr>\n",
+            c.label,
+            escape(c.experiment),
+            escape(c.paper),
+            escape(&c.measured),
+            c.verdict()
+        ));
+    }
+    html.push_str("</table>\n<h2>Checks behind the verdicts</h2>\n<ul>\n");
+    for c in claims {
+        let checks: Vec<String> = c
+            .checks
+            .iter()
+            .map(|(t, ok)| {
+                let mark = match ok {
+                    Some(true) => "&#10003;",
+                    Some(false) => "&#10007;",
+                    None => "?",
+                };
+                format!("{mark} {}", escape(t))
+            })
+            .collect();
+        html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));
+    }
+    html.push_str("</ul>\n<h2>Campaigns</h2>\n<ul>\n");
+    for l in campaign {
+        html.push_str(&format!("<li>{}</li>\n", escape(l).replace('`', "")));
+    }
+    html.push_str("</ul>\n<h2>Figures</h2>\n");
+    let sections = STEPS
+        .iter()
+        .map(|step| (format!("{} {}", step.label, step.name), step.name))
+        .chain([
+            ("campaign".to_string(), "campaign"),
+            ("E7 campaign".to_string(), "campaign-e7"),
+        ]);
+    for (heading, sub) in sections {
+        let svgs = figures(&out.join(sub))?;
+        if svgs.is_empty() {
+            continue;
+        }
+        md.push_str(&format!("### {heading}\n\n"));
+        html.push_str(&format!("<h3>{heading}</h3>\n"));
+        for svg in svgs {
+            let rel = format!(
+                "{sub}/{}",
+                svg.file_name().unwrap_or_default().to_string_lossy()
+            );
+            md.push_str(&format!("![{rel}]({rel})\n"));
+            let text = std::fs::read_to_string(&svg)
+                .with_context(|| format!("reading {}", svg.display()))?;
+            // Inline: the SVG element itself, without any XML prologue.
+            let body = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
+            html.push_str(&format!(
+                "<figure>{body}<figcaption>{}</figcaption></figure>\n",
+                escape(&rel)
+            ));
+        }
+        md.push('\n');
+    }
+    html.push_str("</body></html>\n");
+    write_whole(&out.join("report.md"), md.as_bytes())?;
+    write_whole(&out.join("report.html"), html.as_bytes())
+}
+
+/// Runs every experiment and both campaigns into `args.out`, then writes
+/// `report.md` and `report.html`; returns the claims with their verdicts.
+pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
+    prepare_out_dir(&args.out)?;
+    let mut timings = Vec::new();
+    let start = Instant::now();
+    let mut sine_reports = Vec::new();
+    for step in &STEPS {
+        let t = Instant::now();
+        observer.note(&format!("{} {} ...", step.label, step.name));
+        let report = run_step(args, step, observer)
+            .with_context(|| format!("{} {}", step.label, step.name))?;
+        sine_reports.extend(report);
+        timings.push((
+            format!("{} {}", step.label, step.name),
+            t.elapsed().as_secs_f64(),
+        ));
+    }
+    let t = Instant::now();
+    observer.note("campaign ...");
+    let n = if args.quick {
+        16
+    } else {
+        CAMPAIGN_REALIZATIONS
+    };
+    run_campaign(args, "campaign", CAMPAIGN_TOML, n, observer).context("the report's campaign")?;
+    timings.push(("campaign".into(), t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    observer.note("E7 campaign ...");
+    let n = if args.quick {
+        2
+    } else {
+        E7_CAMPAIGN_REALIZATIONS
+    };
+    // The experiment's own length, or its quick one.
+    let e7 = STEPS
+        .iter()
+        .find(|s| s.name == "estimator-run")
+        .expect("E7 is a step");
+    let duration_s = match (args.quick, e7.quick_duration_s) {
+        (true, Some(d)) => d,
+        _ => Scenario::nominal().experiments.estimator_duration_s,
+    };
+    run_campaign(
+        args,
+        "campaign-e7",
+        &e7_campaign_toml(duration_s),
+        n,
+        observer,
+    )
+    .context("the E7 campaign")?;
+    timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
+    timings.push(("total".into(), start.elapsed().as_secs_f64()));
+    let [force, torque, guidance, control]: [SineReport; 4] = sine_reports
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("internal: expected the reports of E1-E4"))?;
+    let sines = SineReports {
+        force,
+        torque,
+        guidance,
+        control,
+    };
+    let claims = claims(&args.out, &sines)?;
+    let campaign = campaign_lines(&args.out)?;
+    write_reports(&args.out, &claims, &campaign, &timings, args.quick)?;
+    Ok(claims)
+}

@@ -1,0 +1,275 @@
+//! `dfacs budget`: the exact closed-loop ASD of any named output as the sum
+//! of every noise source's contribution.
+//!
+//! `S_out(f) = sum_k |H_k(e^{j 2 pi f dt})|^2 S_k(f)`, with `H_k` the closed
+//! loop's response from noise input k (direct complex solves) and `S_k` the
+//! exact discrete PSD of that input's generator, so the budget is what a
+//! time-domain run of the same loop measures (tests/noise_budget.rs checks
+//! it against Welch spectra of the stepped loop).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use dfacs_dynamics::ClosedLoop;
+use dfacs_geometry::SchemeKind;
+use dfacs_output::plot::{asd_plot, Trace};
+use dfacs_output::write_whole;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+use serde_json::json;
+
+/// What to budget and where to write it.
+#[derive(Clone, Debug)]
+pub struct BudgetConfig {
+    /// Closed-loop output (a sensor channel, command, `tm1_y`, `sc_Phi`, `tm1_acc_x`, ...).
+    pub output: String,
+    /// Scheme of the controller.
+    pub scheme: SchemeKind,
+    /// "Degraded stability" thrust noise.
+    pub degraded: bool,
+    /// Lowest frequency, Hz (default: ten times the noise low-frequency limit).
+    pub freq_min_hz: Option<f64>,
+    /// Highest frequency, Hz (default: 0.45 times the sample rate).
+    pub freq_max_hz: Option<f64>,
+    /// Number of log-spaced frequencies.
+    pub points: usize,
+    /// Output directory for budget.csv, budget.svg and summary.json.
+    pub out: PathBuf,
+}
+
+/// The scenario's noise sources as closed-loop inputs with their generators
+/// (channels switched off left out).
+pub struct Sources {
+    /// Channel names (`x1_ifo`, `thrust_F_X`, ...).
+    pub names: Vec<String>,
+    inputs: Vec<usize>,
+    generators: Vec<dfacs_noise::CornerNoise>,
+}
+
+impl Sources {
+    /// The sources of `scenario` (nominal or degraded thrust noise) on `cl`.
+    pub fn new(
+        cl: &ClosedLoop,
+        scenario: &dfacs_scenario::Scenario,
+        degraded: bool,
+    ) -> Result<Sources> {
+        Sources::with_generators(cl, scenario, degraded, |ch, fs, f_low| {
+            Ok(dfacs_dynamics::generator(ch, fs, f_low)?)
+        })
+    }
+
+    /// As [`Sources::new`], each channel's generator from `generator`
+    /// (e.g. a campaign's cache: fitting a filter costs more than the budget).
+    pub fn with_generators(
+        cl: &ClosedLoop,
+        scenario: &dfacs_scenario::Scenario,
+        degraded: bool,
+        mut generator: impl FnMut(
+            &dfacs_scenario::NoiseChannel,
+            f64,
+            f64,
+        ) -> Result<Option<dfacs_noise::CornerNoise>>,
+    ) -> Result<Sources> {
+        let fs = scenario.simulation.dfacs_rate_hz;
+        let f_low = scenario.simulation.noise_low_freq_limit_hz;
+        let mut sources = Sources {
+            names: Vec::new(),
+            inputs: Vec::new(),
+            generators: Vec::new(),
+        };
+        for ch in scenario.noise.channels(degraded) {
+            if let Some(gen) = generator(&ch, fs, f_low)? {
+                sources
+                    .inputs
+                    .push(cl.input(&format!("noise_{}", ch.name))?);
+                sources.names.push(ch.name);
+                sources.generators.push(gen);
+            }
+        }
+        Ok(sources)
+    }
+
+    /// `|H|^2` from every source to each of `outputs` at `freq_hz` (outputs x sources).
+    pub fn gains(&self, cl: &ClosedLoop, outputs: &[usize], freq_hz: f64) -> DMatrix<f64> {
+        cl.frequency_response(&self.inputs, outputs, freq_hz)
+            .map(|h| h.norm_sqr())
+    }
+
+    /// The exact PSD of source `j` at `freq_hz`.
+    pub fn psd(&self, j: usize, freq_hz: f64) -> f64 {
+        self.generators[j].psd(freq_hz)
+    }
+}
+
+/// Every noise source's PSD contribution to `output` at each of `freqs`:
+/// the source names and `psd[k][j]` for frequency k and source j.
+pub fn contributions(
+    cl: &ClosedLoop,
+    scenario: &dfacs_scenario::Scenario,
+    output: usize,
+    freqs: &[f64],
+    degraded: bool,
+) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let sources = Sources::new(cl, scenario, degraded)?;
+    let psd = freqs
+        .iter()
+        .map(|&f| {
+            let g = sources.gains(cl, &[output], f);
+            (0..sources.names.len())
+                .map(|j| g[(0, j)] * sources.psd(j, f))
+                .collect()
+        })
+        .collect();
+    Ok((sources.names, psd))
+}
+
+/// Writes the budget of `config.output` on `scenario` into `config.out`:
+/// `budget.csv`, `budget.svg`, `summary.json`.
+pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
+    let args = config;
+    let cl = ClosedLoop::new(scenario, args.scheme)?;
+    let output = cl.output(&args.output)?;
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let f_min = args.freq_min_hz.unwrap_or(10.0 * f_low);
+    let f_max = args.freq_max_hz.unwrap_or(0.45 * fs);
+    if !(f_min > 0.0 && f_max > f_min && f_max < 0.5 * fs) {
+        bail!(
+            "--freq-min-hz {f_min} --freq-max-hz {f_max}: expected 0 < min < max < {} Hz (Nyquist)",
+            0.5 * fs
+        );
+    }
+    if args.points < 2 {
+        bail!("--points {}: expected at least 2", args.points);
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| {
+        anyhow::anyhow!(
+            "--out {}: cannot create the directory: {e}",
+            args.out.display()
+        )
+    })?;
+
+    let freqs: Vec<f64> = (0..args.points)
+        .map(|k| f_min * (f_max / f_min).powf(k as f64 / (args.points - 1) as f64))
+        .collect();
+    let (names, psd) = contributions(&cl, scenario, output, &freqs, args.degraded)?;
+    let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
+
+    // CSV: ASDs (unit/sqrt(Hz)); total^2 is the sum of the squares.
+    let mut csv = String::from("freq_hz,total");
+    for n in &names {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    csv.push('\n');
+    for (k, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!("{f:e},{:e}", total[k].sqrt()));
+        for p in &psd[k] {
+            csv.push_str(&format!(",{:e}", p.sqrt()));
+        }
+        csv.push('\n');
+    }
+    write_whole(&args.out.join("budget.csv"), csv.as_bytes())?;
+
+    // Power of each source over the whole band and per decade (trapezoid in f).
+    let band_power = |j: Option<usize>, lo: f64, hi: f64| -> f64 {
+        let value = |k: usize| j.map_or(total[k], |j| psd[k][j]);
+        (1..freqs.len())
+            .filter(|&k| freqs[k - 1] >= lo && freqs[k] <= hi)
+            .map(|k| 0.5 * (value(k) + value(k - 1)) * (freqs[k] - freqs[k - 1]))
+            .sum()
+    };
+    let mut decades = Vec::new();
+    let mut d = f_min.log10().floor();
+    while 10f64.powf(d) < f_max {
+        let (lo, hi) = (10f64.powf(d).max(f_min), 10f64.powf(d + 1.0).min(f_max));
+        let powers: Vec<f64> = (0..names.len())
+            .map(|j| band_power(Some(j), lo, hi))
+            .collect();
+        let all: f64 = powers.iter().sum();
+        if all > 0.0 {
+            let best = (0..names.len())
+                .max_by(|&a, &b| powers[a].total_cmp(&powers[b]))
+                .unwrap();
+            decades.push(json!({
+                "freq_min_hz": lo,
+                "freq_max_hz": hi,
+                "dominant": names[best],
+                "fraction_of_power": powers[best] / all,
+                "rms": all.sqrt(),
+            }));
+        }
+        d += 1.0;
+    }
+    let mut order: Vec<usize> = (0..names.len()).collect();
+    let whole: Vec<f64> = (0..names.len())
+        .map(|j| band_power(Some(j), f_min, f_max))
+        .collect();
+    order.sort_by(|&a, &b| whole[b].total_cmp(&whole[a]));
+    // Largest first.
+    let sources: Vec<_> = order
+        .iter()
+        .map(|&j| json!({ "source": names[j], "rms": whole[j].sqrt() }))
+        .collect();
+    let summary = json!({
+        "output": args.output,
+        "scheme": args.scheme.name(),
+        "degraded": args.degraded,
+        "scenario": crate::record::ScenarioRecord::of(scenario),
+        "freq_min_hz": f_min,
+        "freq_max_hz": f_max,
+        "rms": band_power(None, f_min, f_max).sqrt(),
+        "decades": decades,
+        "sources": sources,
+    });
+    write_whole(
+        &args.out.join("summary.json"),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+
+    // Plot: the total, every decade's dominant source, then the largest
+    // remaining contributors, six sources at most.
+    let mut shown: Vec<usize> = Vec::new();
+    for d in &decades {
+        let j = names
+            .iter()
+            .position(|n| d["dominant"] == n.as_str())
+            .expect("a named source");
+        if !shown.contains(&j) {
+            shown.push(j);
+        }
+    }
+    for &j in &order {
+        if shown.len() < 6 && !shown.contains(&j) {
+            shown.push(j);
+        }
+    }
+    shown.truncate(6);
+    let total_asd: Vec<f64> = total.iter().map(|p| p.sqrt()).collect();
+    let columns: Vec<Vec<f64>> = shown
+        .iter()
+        .map(|&j| psd.iter().map(|row| row[j].sqrt()).collect())
+        .collect();
+    let mut traces = vec![Trace {
+        label: "total",
+        x: &freqs,
+        y: &total_asd,
+    }];
+    for (c, &j) in columns.iter().zip(&shown) {
+        traces.push(Trace {
+            label: &names[j],
+            x: &freqs,
+            y: c,
+        });
+    }
+    asd_plot(
+        &args.out.join("budget.svg"),
+        &format!(
+            "{} budget of {} ({})",
+            scenario.name, args.output, args.scheme
+        ),
+        &format!("ASD of {}", args.output),
+        &traces,
+    )?;
+    Ok(())
+}

@@ -1,0 +1,533 @@
+//! E6 `dfacs crosstalk`: actuation cross-talk into the sensitive x axes.
+//!
+//! A commanded suspension force or torque on axis j of TM k leaks into a
+//! force along x_k: `F_xk = C_xj * F_jk` for j = y, z (C dimensionless); for
+//! j = theta, eta, phi the paper quotes C in m/rad, read by default as
+//! `F_xk = C_xj * N_jk / (1 m)` (`crosstalk.angular_convention =
+//! "force_per_torque"`) or as an acceleration per commanded angular
+//! acceleration, `a_xk = C_xj * N_jk / I_j`
+//! (`"acceleration_per_angular_acceleration"`, m/I = 2835 times larger for
+//! the LISA TM). The scenario's `[crosstalk]` table holds the coefficients
+//! (paper: C_xy = C_xz = C_xtheta = C_xeta = 1e-3, C_xphi = 5e-3).
+//!
+//! Two computations, per scheme, per TM and per coefficient, as a
+//! contribution to the TM acceleration along x (ASD, m s^-2/sqrt(Hz)) and
+//! its ratio to the TM acceleration requirement:
+//!
+//! - **open loop, the paper's figure**: S/C jitter at the requirement
+//!   curves as the common-mode input (translation X, Y, Z at the
+//!   longitudinal curve, rotation Theta, H, Phi at the angular one, the six
+//!   uncorrelated), TMs inertial. The jitter reaches the sensors through
+//!   the geometry's S/C-motion sensitivity and the commands through the
+//!   controller's own response (`Controller::response`), so a suspension
+//!   command's ASD is `sqrt(sum_j |K S_j|^2 J_j^2)`. This is the map above
+//!   the suspension bandwidth, where the TMs do not follow the S/C; the
+//!   optimal scheme's suspension rows are blind to S/C motion, so its
+//!   contribution is rounding.
+//! - **closed loop, the scenario's noise**: the loop with only that
+//!   coefficient switched on, every noise source through the exact
+//!   frequency response to the cross-talk force (`xtalk_F_x1`, `_x2`),
+//!   nominal and degraded thrust noise; and the part driven by thrust noise
+//!   alone (the S/C-jitter-induced part the paper's figure is about).
+//!
+//! Outputs: `open_loop.csv`, `closed_loop.csv` (freq_hz, requirement, one
+//! column per scheme/TM/coefficient), `summary.json` (per scheme and TM the
+//! maximum ratio over 10-100 mHz, the dominant coefficient, the ratio at
+//! 30 mHz, per coefficient too), `tm1.svg`, `tm2.svg` (open loop) and
+//! `tm1_closed_loop.svg`, `tm2_closed_loop.svg`. Frequency domain only: no
+//! time series, no MCAP log (the budget's time-domain agreement is tested
+//! in `tests/noise_budget.rs`).
+
+use anyhow::Result;
+use dfacs_dynamics::ClosedLoop;
+use dfacs_geometry::{Command, SchemeKind, Sensitivity, TestMass, TmAxis};
+use dfacs_scenario::Scenario;
+use nalgebra::{Complex, DMatrix};
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+
+use dfacs_output::plot::{asd_plot_with_reference, Trace};
+use dfacs_output::{prepare_out_dir, write_whole};
+
+use crate::budget::Sources;
+use crate::run::RunConfig;
+
+/// Frequencies of the default grid.
+pub const POINTS: usize = 400;
+
+/// The band of the paper's claim.
+pub const BAND_HZ: (f64, f64) = (0.01, 0.1);
+/// The frequency the paper quotes its peak at.
+pub const PEAK_HZ: f64 = 0.03;
+
+/// A ratio to the requirement below this is rounding (the optimal scheme's).
+pub const NUMERICAL_NOISE_RATIO: f64 = 1e-9;
+
+/// The five cross-talk coefficients: (name, TM axis whose command leaks).
+pub const COEFFICIENTS: [(&str, TmAxis); 5] = [
+    ("C_xy", TmAxis::Y),
+    ("C_xz", TmAxis::Z),
+    ("C_xtheta", TmAxis::Theta),
+    ("C_xeta", TmAxis::Eta),
+    ("C_xphi", TmAxis::Phi),
+];
+
+/// The scenario value of a coefficient.
+fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
+    let c = &scenario.crosstalk;
+    match axis {
+        TmAxis::Y => c.c_xy,
+        TmAxis::Z => c.c_xz,
+        TmAxis::Theta => c.c_xtheta_m_per_rad,
+        TmAxis::Eta => c.c_xeta_m_per_rad,
+        TmAxis::Phi => c.c_xphi_m_per_rad,
+        TmAxis::X => 0.0,
+    }
+}
+
+/// The scenario with cross-talk on and only `axis`'s coefficient nonzero.
+fn only(scenario: &Scenario, axis: TmAxis) -> Scenario {
+    let mut s = scenario.clone();
+    let value = coefficient(scenario, axis);
+    let c = &mut s.crosstalk;
+    c.enabled = true;
+    c.c_xy = 0.0;
+    c.c_xz = 0.0;
+    c.c_xtheta_m_per_rad = 0.0;
+    c.c_xeta_m_per_rad = 0.0;
+    c.c_xphi_m_per_rad = 0.0;
+    match axis {
+        TmAxis::Y => c.c_xy = value,
+        TmAxis::Z => c.c_xz = value,
+        TmAxis::Theta => c.c_xtheta_m_per_rad = value,
+        TmAxis::Eta => c.c_xeta_m_per_rad = value,
+        TmAxis::Phi => c.c_xphi_m_per_rad = value,
+        TmAxis::X => {}
+    }
+    s
+}
+
+/// The six S/C jitter ASDs at `freq_hz` (X, Y, Z in m, Theta, H, Phi in rad).
+pub fn jitter_requirement(scenario: &Scenario, freq_hz: f64) -> [f64; 6] {
+    let r = &scenario.requirements;
+    let (l, a) = (
+        r.jitter_longitudinal_m_per_sqrt_hz,
+        r.jitter_angular_asd(freq_hz),
+    );
+    [l, l, l, a, a, a]
+}
+
+/// Open-loop cross-talk accelerations of one scheme: `[tm][coefficient][freq]`
+/// in m s^-2/sqrt(Hz), plus the coherent total of each TM `[tm][freq]`.
+pub struct OpenLoop {
+    /// Per TM, per coefficient ([`COEFFICIENTS`] order), per frequency.
+    pub contribution: [Vec<Vec<f64>>; 2],
+    /// Per TM, all coefficients together (they share the jitter), per frequency.
+    pub total: [Vec<f64>; 2],
+}
+
+/// The paper-style open-loop computation for `kind` on the scenario's
+/// geometry (scheme built for it).
+pub fn open_loop(scenario: &Scenario, kind: SchemeKind, freqs: &[f64]) -> Result<OpenLoop> {
+    open_loop_of(&ClosedLoop::new(scenario, kind)?, scenario, freqs)
+}
+
+/// [`open_loop`] with the controller of `cl` (built from `scenario`).
+pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Result<OpenLoop> {
+    let motion = Sensitivity::matched(&scenario.geometry).sc_motion();
+    let motion = DMatrix::from_fn(motion.nrows(), 6, |i, j| Complex::new(motion[(i, j)], 0.0));
+    let m = scenario.test_mass.mass_kg;
+    let mut contribution: [Vec<Vec<f64>>; 2] = Default::default();
+    let mut total: [Vec<f64>; 2] = Default::default();
+    for tm in TestMass::BOTH {
+        contribution[tm.index()] = vec![Vec::with_capacity(freqs.len()); COEFFICIENTS.len()];
+    }
+    for &f in freqs {
+        let t = cl.controller.response(f) * &motion;
+        let jitter = jitter_requirement(scenario, f);
+        for tm in TestMass::BOTH {
+            let k = tm.index();
+            let mut coherent = [Complex::new(0.0, 0.0); 6];
+            for (c, (_, axis)) in COEFFICIENTS.iter().enumerate() {
+                let row = Command::suspension(tm, *axis).index();
+                let gain = scenario
+                    .crosstalk
+                    .x_force_per_command(axis.index(), &scenario.test_mass)
+                    / m;
+                let mut power = 0.0;
+                for j in 0..6 {
+                    let a = t[(row, j)] * gain;
+                    coherent[j] += a;
+                    power += a.norm_sqr() * jitter[j] * jitter[j];
+                }
+                contribution[k][c].push(power.sqrt());
+            }
+            let power: f64 = (0..6)
+                .map(|j| coherent[j].norm_sqr() * jitter[j] * jitter[j])
+                .sum();
+            total[k].push(power.sqrt());
+        }
+    }
+    Ok(OpenLoop {
+        contribution,
+        total,
+    })
+}
+
+/// Closed-loop cross-talk accelerations of one scheme with one coefficient
+/// on: per TM, per frequency, (all sources nominal, all degraded, thrust
+/// sources degraded) in m s^-2/sqrt(Hz).
+struct ClosedLoopPart {
+    nominal: [Vec<f64>; 2],
+    degraded: [Vec<f64>; 2],
+    jitter_degraded: [Vec<f64>; 2],
+}
+
+fn closed_loop_part(
+    scenario: &Scenario,
+    kind: SchemeKind,
+    axis: TmAxis,
+    freqs: &[f64],
+) -> Result<ClosedLoopPart> {
+    let s = only(scenario, axis);
+    let cl = ClosedLoop::new(&s, kind)?;
+    let m = s.test_mass.mass_kg;
+    let outputs = [cl.output("xtalk_F_x1")?, cl.output("xtalk_F_x2")?];
+    let nominal = Sources::new(&cl, &s, false)?;
+    let degraded = Sources::new(&cl, &s, true)?;
+    // The degraded case scales thrust floors only: the same channels.
+    debug_assert_eq!(nominal.names, degraded.names);
+    let mut part = ClosedLoopPart {
+        nominal: Default::default(),
+        degraded: Default::default(),
+        jitter_degraded: Default::default(),
+    };
+    for &f in freqs {
+        let gains = nominal.gains(&cl, &outputs, f);
+        for k in 0..2 {
+            let (mut nom, mut deg, mut jit) = (0.0, 0.0, 0.0);
+            for (j, name) in nominal.names.iter().enumerate() {
+                let gain = gains[(k, j)] / (m * m);
+                let p_deg = gain * degraded.psd(j, f);
+                nom += gain * nominal.psd(j, f);
+                deg += p_deg;
+                if name.starts_with("thrust_") {
+                    jit += p_deg;
+                }
+            }
+            part.nominal[k].push(nom.sqrt());
+            part.degraded[k].push(deg.sqrt());
+            part.jitter_degraded[k].push(jit.sqrt());
+        }
+    }
+    Ok(part)
+}
+
+/// Maximum of `asd / requirement` over [`BAND_HZ`], with its frequency.
+pub fn band_max(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> (f64, f64) {
+    max_between(freqs, asd, requirement, BAND_HZ)
+}
+
+/// Maximum of `asd / requirement` over `[lo, hi]`, with its frequency.
+fn max_between(
+    freqs: &[f64],
+    asd: &[f64],
+    requirement: &[f64],
+    (lo, hi): (f64, f64),
+) -> (f64, f64) {
+    freqs
+        .iter()
+        .zip(asd.iter().zip(requirement))
+        .filter(|(f, _)| (lo..=hi).contains(*f))
+        .map(|(f, (a, r))| (a / r, *f))
+        .fold(
+            (0.0, f64::NAN),
+            |best, x| if x.0 > best.0 { x } else { best },
+        )
+}
+
+/// `asd / requirement` at the grid point nearest [`PEAK_HZ`] (on the grid by construction).
+pub fn at_peak(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> f64 {
+    let i = freqs
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - PEAK_HZ).abs().total_cmp(&(b.1 - PEAK_HZ).abs()))
+        .map(|(i, _)| i)
+        .expect("the grid is not empty");
+    asd[i] / requirement[i]
+}
+
+/// A log-spaced grid with the band edges and [`PEAK_HZ`] on it.
+pub fn grid(f_lo: f64, f_hi: f64, points: usize) -> Vec<f64> {
+    let mut f: Vec<f64> = (0..points)
+        .map(|k| f_lo * (f_hi / f_lo).powf(k as f64 / (points - 1) as f64))
+        .chain([BAND_HZ.0, BAND_HZ.1, PEAK_HZ])
+        .filter(|f| (f_lo..=f_hi).contains(f))
+        .collect();
+    f.sort_by(f64::total_cmp);
+    f.dedup();
+    f
+}
+
+/// The per-TM summary of one set of contributions.
+fn tm_summary(
+    freqs: &[f64],
+    requirement: &[f64],
+    per_coefficient: &[Vec<f64>],
+    total: &[f64],
+) -> Value {
+    let mut coefficients = Map::new();
+    let mut dominant = ("", 0.0);
+    for ((name, _), asd) in COEFFICIENTS.iter().zip(per_coefficient) {
+        let (max, f_max) = band_max(freqs, asd, requirement);
+        if max > dominant.1 {
+            dominant = (name, max);
+        }
+        coefficients.insert(
+            name.to_string(),
+            json!({
+                "max_ratio_10_100_mhz": max,
+                "freq_of_max_hz": f_max,
+                "ratio_at_30_mhz": at_peak(freqs, asd, requirement),
+            }),
+        );
+    }
+    let (max, f_max) = band_max(freqs, total, requirement);
+    // Where the ratio peaks in the mHz range, below the band or not (a flat
+    // jitter input puts the band maximum on its lower edge; below 1 mHz the
+    // angular jitter curve rises as f^-2 and the ratio with it).
+    let (peak, f_peak) = max_between(freqs, total, requirement, (1e-3, 0.1));
+    json!({
+        "max_ratio_10_100_mhz": dominant.1,
+        // Below this the contributions are rounding: no coefficient dominates.
+        "dominant": if dominant.1 > NUMERICAL_NOISE_RATIO { Value::from(dominant.0) } else { Value::Null },
+        "total_max_ratio_10_100_mhz": max,
+        "total_freq_of_max_hz": f_max,
+        "total_peak_ratio_1_100_mhz": peak,
+        "total_peak_freq_hz": f_peak,
+        "total_ratio_at_30_mhz": at_peak(freqs, total, requirement),
+        "coefficients": coefficients,
+    })
+}
+
+/// Runs the experiment on `scenario` over `points` log-spaced frequencies
+/// from 0.1 mHz to 0.45 times the loop rate (the default is [`POINTS`]).
+pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()> {
+    let c = config;
+    if points < 2 {
+        anyhow::bail!("--points {points}: expected at least 2");
+    }
+    prepare_out_dir(&c.out)?;
+    let kinds = c.schemes.clone().unwrap_or_else(|| {
+        vec![
+            SchemeKind::Simple,
+            SchemeKind::Optimal,
+            SchemeKind::OptimalNoLever,
+        ]
+    });
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let freqs = grid(1e-4, 0.45 * fs, points);
+    let requirement: Vec<f64> = freqs
+        .iter()
+        .map(|&f| scenario.requirements.tm_acceleration.asd(f))
+        .collect();
+    let pool = c.pool()?;
+    let (open, closed): (Vec<OpenLoop>, Vec<Vec<ClosedLoopPart>>) = pool.install(|| {
+        let open = kinds
+            .par_iter()
+            .map(|&k| open_loop(scenario, k, &freqs))
+            .collect::<Result<Vec<_>>>()?;
+        let closed = kinds
+            .par_iter()
+            .map(|&k| {
+                COEFFICIENTS
+                    .par_iter()
+                    .map(|(_, axis)| closed_loop_part(scenario, k, *axis, &freqs))
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok::<_, anyhow::Error>((open, closed))
+    })?;
+
+    // CSVs.
+    let mut open_cols: Vec<(String, &[f64])> = vec![("requirement".into(), &requirement)];
+    let mut closed_cols: Vec<(String, &[f64])> = vec![("requirement".into(), &requirement)];
+    for (i, kind) in kinds.iter().enumerate() {
+        for tm in TestMass::BOTH {
+            let k = tm.index();
+            for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
+                let prefix = format!("{}/tm{}/{name}", kind.name(), tm.number());
+                open_cols.push((prefix.clone(), &open[i].contribution[k][ci]));
+                let part = &closed[i][ci];
+                closed_cols.push((format!("{prefix}/nominal"), &part.nominal[k]));
+                closed_cols.push((format!("{prefix}/degraded"), &part.degraded[k]));
+                closed_cols.push((
+                    format!("{prefix}/jitter_degraded"),
+                    &part.jitter_degraded[k],
+                ));
+            }
+            open_cols.push((
+                format!("{}/tm{}/total", kind.name(), tm.number()),
+                &open[i].total[k],
+            ));
+        }
+    }
+    write_whole(
+        &c.out.join("open_loop.csv"),
+        csv(&freqs, &open_cols).as_bytes(),
+    )?;
+    write_whole(
+        &c.out.join("closed_loop.csv"),
+        csv(&freqs, &closed_cols).as_bytes(),
+    )?;
+
+    // Summary.
+    let mut schemes = Map::new();
+    let mut closed_summary = Map::new();
+    for (i, kind) in kinds.iter().enumerate() {
+        let mut tms = Map::new();
+        let mut closed_tms = Map::new();
+        for tm in TestMass::BOTH {
+            let k = tm.index();
+            tms.insert(
+                format!("tm{}", tm.number()),
+                tm_summary(
+                    &freqs,
+                    &requirement,
+                    &open[i].contribution[k],
+                    &open[i].total[k],
+                ),
+            );
+            let mut per_noise = Map::new();
+            type Pick = fn(&ClosedLoopPart, usize) -> &Vec<f64>;
+            let picks: [(&str, Pick); 3] = [
+                ("nominal", |p, k| &p.nominal[k]),
+                ("degraded", |p, k| &p.degraded[k]),
+                ("jitter_degraded", |p, k| &p.jitter_degraded[k]),
+            ];
+            for (label, pick) in picks {
+                let per: Vec<Vec<f64>> = closed[i].iter().map(|p| pick(p, k).clone()).collect();
+                let mut s = tm_summary(&freqs, &requirement, &per, &per[0]);
+                if let Value::Object(map) = &mut s {
+                    // Coefficients act one at a time here: no coherent total.
+                    map.retain(|key, _| !key.starts_with("total"));
+                }
+                per_noise.insert(label.into(), s);
+            }
+            closed_tms.insert(format!("tm{}", tm.number()), Value::Object(per_noise));
+        }
+        schemes.insert(kind.name().into(), Value::Object(tms));
+        closed_summary.insert(kind.name().into(), Value::Object(closed_tms));
+    }
+    let ct = &scenario.crosstalk;
+    let summary = json!({
+        "experiment": "crosstalk",
+        "status": "complete",
+        "scenario": crate::record::ScenarioRecord::of(scenario),
+        "coefficients": {
+            "C_xy": ct.c_xy, "C_xz": ct.c_xz,
+            "C_xtheta_m_per_rad": ct.c_xtheta_m_per_rad,
+            "C_xeta_m_per_rad": ct.c_xeta_m_per_rad,
+            "C_xphi_m_per_rad": ct.c_xphi_m_per_rad,
+            "angular_convention": match ct.angular_convention {
+                dfacs_scenario::AngularCrosstalk::ForcePerTorque => "force_per_torque: F_x = C N_j / (1 m)",
+                dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration => "acceleration_per_angular_acceleration: a_x = C N_j / I_j",
+            },
+            "convention": "F_x = C F_j for j = y, z",
+        },
+        "jitter_input": "S/C translation X, Y, Z at requirements.jitter_longitudinal, rotation at requirements.jitter_angular, uncorrelated; TMs inertial",
+        "band_hz": [BAND_HZ.0, BAND_HZ.1],
+        "schemes": schemes,
+        "closed_loop": closed_summary,
+        "paper": "simple: up to ~10 % of the TM acceleration requirement near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
+    });
+    write_whole(
+        &c.out.join("summary.json"),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+
+    // Plots.
+    let req_trace = Trace {
+        label: "TM acceleration requirement",
+        x: &freqs,
+        y: &requirement,
+    };
+    for tm in TestMass::BOTH {
+        let k = tm.index();
+        let mut labels = Vec::new();
+        let mut curves: Vec<&[f64]> = Vec::new();
+        for (i, kind) in kinds.iter().enumerate() {
+            if *kind == SchemeKind::Simple {
+                for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
+                    labels.push(format!("{} {name}", kind.name()));
+                    curves.push(&open[i].contribution[k][ci]);
+                }
+            }
+            labels.push(format!("{} total", kind.name()));
+            curves.push(&open[i].total[k]);
+        }
+        let plotted = traces(&labels, &curves, &freqs);
+        asd_plot_with_reference(
+            &c.out.join(format!("tm{}.svg", tm.number())),
+            &format!(
+                "TM{}: jitter-induced cross-talk (S/C jitter at requirement)",
+                tm.number()
+            ),
+            "ASD (m/s^2/sqrt(Hz))",
+            &plotted,
+            Some(req_trace),
+        )?;
+
+        let mut labels = Vec::new();
+        let mut curves: Vec<&[f64]> = Vec::new();
+        for (i, kind) in kinds.iter().enumerate() {
+            for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
+                if matches!(*name, "C_xz" | "C_xphi") {
+                    labels.push(format!("{} {name} (all noise, degraded)", kind.name()));
+                    curves.push(&closed[i][ci].degraded[k]);
+                    labels.push(format!("{} {name} (thrust noise only)", kind.name()));
+                    curves.push(&closed[i][ci].jitter_degraded[k]);
+                }
+            }
+        }
+        let plotted = traces(&labels, &curves, &freqs);
+        asd_plot_with_reference(
+            &c.out.join(format!("tm{}_closed_loop.svg", tm.number())),
+            &format!(
+                "TM{}: cross-talk in the closed loop (degraded thrust noise)",
+                tm.number()
+            ),
+            "ASD (m/s^2/sqrt(Hz))",
+            &plotted,
+            Some(req_trace),
+        )?;
+    }
+    Ok(())
+}
+
+/// One trace per (label, curve), all on `freqs`.
+fn traces<'a>(labels: &'a [String], curves: &[&'a [f64]], freqs: &'a [f64]) -> Vec<Trace<'a>> {
+    labels
+        .iter()
+        .zip(curves)
+        .map(|(label, y)| Trace { label, x: freqs, y })
+        .collect()
+}
+
+/// `freq_hz` then one column per `(name, values)`, `{:e}` floats.
+fn csv(freqs: &[f64], columns: &[(String, &[f64])]) -> String {
+    let mut s = String::from("freq_hz");
+    for (name, _) in columns {
+        s.push(',');
+        s.push_str(name);
+    }
+    s.push('\n');
+    for (i, f) in freqs.iter().enumerate() {
+        s.push_str(&format!("{f:e}"));
+        for (_, v) in columns {
+            s.push_str(&format!(",{:e}", v[i]));
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,769 @@
+//! The paper's injection experiments (E1-E4): a common runner and one file
+//! per experiment.
+//!
+//! Each experiment runs the closed loop of every requested scheme (in
+//! parallel, one scheme per task) driven by the scenario's noise
+//! ("degraded stability" thrust noise) and sine injections, then writes in
+//! the output directory:
+//!
+//! - `<scheme>.mcap`: commands, TM positions, S/C attitude, sensors, control
+//!   errors and injections at `--log-rate-hz`;
+//! - `asd.csv`: `freq_hz` then one `<scheme>/<output>` column per analysed output;
+//! - `summary.json`: per scheme, output and injection line the least-squares
+//!   amplitude, the ASD at the line, the median ASD of the neighbouring bins
+//!   (`floor_asd`), their ratio and the analytic amplitude from the
+//!   frequency response; the band RMS over 1-100 mHz;
+//! - one SVG per analysed output (ASD, one trace per scheme), and time
+//!   series where the experiment asks for them.
+//!
+//! The noise streams depend only on (seed, channel): every scheme sees the
+//! same noise, and the files are the same bytes for any `--threads`. The
+//! loop starts at rest and the noise stationary, so each run first settles
+//! for three time constants of its slowest mode (logged, not analysed;
+//! `settling_s` in the summary), then runs `--duration-s`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_noise::{fit_sinusoid, median, Welch, WelchConfig, Window};
+use dfacs_output::plot::{asd_plot, time_plot, Trace};
+use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::log::{log_meta, logged_outputs, StepLog};
+use crate::record::{summary_json, ScenarioRecord};
+use crate::run::{step_in_chunks, Observer, RunConfig};
+
+/// One sine injection of an experiment.
+#[derive(Clone, Debug)]
+pub struct Injection {
+    /// Closed-loop input (`inj_F_X`, `guidance_Phi`, ...).
+    pub input: String,
+    /// Axis label for the summary (`X`, `Theta`, ...).
+    pub axis: &'static str,
+    /// Amplitude in the input's unit.
+    pub amplitude: f64,
+    /// Frequency.
+    pub freq_hz: f64,
+}
+
+/// What an experiment runs and analyses.
+#[derive(Clone, Debug)]
+pub struct Spec {
+    /// Name (the subcommand).
+    pub name: &'static str,
+    /// The injections, all at once.
+    pub injections: Vec<Injection>,
+    /// Analysed outputs: (label in CSV/JSON/plots, closed-loop output, unit).
+    pub outputs: Vec<(&'static str, &'static str, &'static str)>,
+    /// Schemes run when `--schemes` is not given.
+    pub default_schemes: Vec<SchemeKind>,
+    /// Default run length.
+    pub duration_s: f64,
+    /// Outputs also plotted as time series (labels).
+    pub time_series: Vec<&'static str>,
+}
+
+/// Records the analysed outputs after settling and logs every step at the
+/// log rate.
+struct RunSink {
+    settle_steps: u64,
+    /// Indices into the selection of the analysed outputs.
+    analysed: Vec<usize>,
+    series: Vec<Vec<f64>>,
+    log: Option<StepLog>,
+}
+
+impl OutputSink for RunSink {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
+        if step >= self.settle_steps {
+            for (s, &i) in self.series.iter_mut().zip(&self.analysed) {
+                s.push(y[(i, 0)]);
+            }
+        }
+        match self.log.as_mut() {
+            Some(log) => log
+                .record(step, y)
+                .map_err(|e| SinkError::new(format!("{e:#}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Whether a run went to its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// Every step was run and analysed.
+    Complete,
+    /// Cancelled: the files hold the run so far.
+    Interrupted,
+}
+
+/// One injected line in one output of one scheme.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LineReport {
+    /// Injected frequency, Hz.
+    pub freq_hz: f64,
+    /// Axis label (`X`, `Theta`, ...).
+    pub axis: String,
+    /// The closed-loop input the sine drives (`inj_F_X`).
+    pub input: String,
+    /// Injected amplitude, in the input's unit.
+    pub injected_amplitude: f64,
+    /// Least-squares amplitude of the line in the output, in its unit.
+    pub amplitude: f64,
+    /// `|H(f)| x injected amplitude` from the exact frequency response.
+    pub analytic_amplitude: f64,
+    /// The ASD at the line (largest of the three bins around it).
+    pub asd_at_line: f64,
+    /// Median ASD of the ten nearest bins away from every line.
+    pub floor_asd: f64,
+    /// `asd_at_line / floor_asd`.
+    pub peak_to_floor: f64,
+}
+
+/// One analysed output of one scheme.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OutputReport {
+    /// The closed-loop output (`tm1_y`, `F_y1`).
+    pub output: String,
+    /// Its unit (`N`, `m`, `rad`).
+    pub unit: String,
+    /// RMS over 1-100 mHz, lines included.
+    pub band_rms_1_100_mhz: f64,
+    /// RMS of the noise floor over 1-100 mHz: the bins within two of a
+    /// line left out, the rest scaled to the band.
+    pub floor_rms_1_100_mhz: f64,
+    /// The same over 15-25 mHz.
+    pub floor_rms_15_25_mhz: f64,
+    /// Every injected line, in injection order.
+    pub injections: Vec<LineReport>,
+}
+
+impl OutputReport {
+    /// The line injected on `axis`, if any.
+    pub fn line(&self, axis: &str) -> Option<&LineReport> {
+        self.injections.iter().find(|l| l.axis == axis)
+    }
+}
+
+/// One scheme's analysed outputs, by label.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SchemeReport {
+    /// Label (`F_y1`, `y1`) to its report.
+    pub outputs: BTreeMap<String, OutputReport>,
+}
+
+/// The Welch estimate behind the spectra.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WelchRecord {
+    /// Window name.
+    pub window: String,
+    /// Samples per segment.
+    pub segment_len: usize,
+    /// Bin width, Hz.
+    pub resolution_hz: f64,
+}
+
+/// The ASDs of every (scheme, output), as `asd.csv` holds them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AsdTable {
+    /// Bin frequencies, Hz.
+    pub freq_hz: Vec<f64>,
+    /// `(<scheme>/<label>, ASD)` columns, in the CSV's order.
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+impl AsdTable {
+    /// The ASD of `label` in `scheme`.
+    pub fn column(&self, scheme: &str, label: &str) -> Option<&[f64]> {
+        let name = format!("{scheme}/{label}");
+        self.columns
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+}
+
+/// The report of a sine-injection experiment (E1-E4): `summary.json` is
+/// its serialisation; the spectra of `asd.csv` ride along in `asd`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SineReport {
+    /// The experiment's name.
+    pub experiment: String,
+    /// Whether the run went to its end.
+    pub status: RunStatus,
+    /// Master seed.
+    pub seed: u64,
+    /// Analysed length, s.
+    pub duration_s: f64,
+    /// Settling before the analysis, s (logged, not analysed).
+    pub settling_s: f64,
+    /// Samples per analysed series.
+    pub samples_analysed: usize,
+    /// Labels no run's scheme ever commands (identically zero, no plot).
+    pub not_plotted_identically_zero: Vec<String>,
+    /// The scenario run.
+    pub scenario: ScenarioRecord,
+    /// The spectral estimate.
+    pub welch: WelchRecord,
+    /// Scheme name to its outputs.
+    pub schemes: BTreeMap<String, SchemeReport>,
+    /// The ASD columns of `asd.csv` (not in `summary.json`).
+    #[serde(skip)]
+    pub asd: AsdTable,
+}
+
+impl SineReport {
+    /// The report of `label` in `scheme`.
+    pub fn output(&self, scheme: &str, label: &str) -> Option<&OutputReport> {
+        self.schemes.get(scheme)?.outputs.get(label)
+    }
+}
+
+/// The result of one scheme's run.
+struct SchemeRun {
+    kind: SchemeKind,
+    series: Vec<Vec<f64>>,
+    analytic: Vec<Vec<f64>>,
+    interrupted: bool,
+}
+
+/// Steps left out of the analysis at the start of a run: the loop starts at
+/// rest while the noise starts stationary, so three time constants of the
+/// slowest (suspension integral) mode are simulated and logged first.
+pub fn settle_steps(scenario: &Scenario) -> u64 {
+    let slowest_s = 1.0
+        / (std::f64::consts::TAU
+            * dfacs_dynamics::control::INTEGRAL_FRACTION
+            * scenario.control.suspension_bandwidth_hz);
+    (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64
+}
+
+/// A sine-injection experiment: where its sines come from in the scenario
+/// and what it analyses.
+pub struct Experiment {
+    /// Name (the subcommand).
+    pub name: &'static str,
+    /// The scenario table of its sines (`experiments.force_injection`).
+    pub table: &'static str,
+    /// The amplitude's key in that table (`amplitude_n`).
+    pub amplitude_key: &'static str,
+    /// The three injected inputs with their axis labels.
+    pub inputs: [(&'static str, &'static str); 3],
+    /// The scenario's `[experiments.*]` table of the sines.
+    pub sines: fn(&Scenario) -> &dfacs_scenario::SineInjection,
+    /// Outputs analysed before the ten suspension commands: (label,
+    /// closed-loop output, unit).
+    pub extra_outputs: &'static [(&'static str, &'static str, &'static str)],
+    /// Schemes run when `--schemes` is not given.
+    pub default_schemes: &'static [SchemeKind],
+    /// Outputs also plotted as time series.
+    pub time_series: &'static [&'static str],
+}
+
+impl Experiment {
+    /// The run's spec from the scenario's `[experiments.*]` sines.
+    pub fn spec(&self, scenario: &Scenario) -> Spec {
+        let sines = (self.sines)(scenario);
+        Spec {
+            name: self.name,
+            injections: self
+                .inputs
+                .iter()
+                .zip(sines.freq_hz)
+                .map(|(&(input, axis), freq_hz)| Injection {
+                    input: input.to_string(),
+                    axis,
+                    amplitude: sines.amplitude,
+                    freq_hz,
+                })
+                .collect(),
+            outputs: self
+                .extra_outputs
+                .iter()
+                .chain(&SUSPENSION_OUTPUTS)
+                .copied()
+                .collect(),
+            default_schemes: self.default_schemes.to_vec(),
+            duration_s: sines.duration_s,
+            time_series: self.time_series.to_vec(),
+        }
+    }
+
+    /// Runs the experiment on `scenario` (its sines, duration and seed),
+    /// writes its files and returns its report.
+    pub fn run(
+        &self,
+        scenario: &Scenario,
+        config: &RunConfig,
+        observer: &dyn Observer,
+    ) -> Result<SineReport> {
+        run_spec(scenario, &self.spec(scenario), config, observer)
+    }
+}
+
+/// The ten suspension commands, with their units.
+pub const SUSPENSION_OUTPUTS: [(&str, &str, &str); 10] = [
+    ("F_y1", "F_y1", "N"),
+    ("F_z1", "F_z1", "N"),
+    ("N_x1", "N_x1", "N m"),
+    ("N_y1", "N_y1", "N m"),
+    ("N_z1", "N_z1", "N m"),
+    ("F_y2", "F_y2", "N"),
+    ("F_z2", "F_z2", "N"),
+    ("N_x2", "N_x2", "N m"),
+    ("N_y2", "N_y2", "N m"),
+    ("N_z2", "N_z2", "N m"),
+];
+
+/// Runs a sine-injection spec end to end on `scenario`: every scheme's
+/// loop built and checked first, then the runs in parallel, then the files.
+pub fn run_spec(
+    scenario: &Scenario,
+    spec: &Spec,
+    config: &RunConfig,
+    observer: &dyn Observer,
+) -> Result<SineReport> {
+    let duration = spec.duration_s;
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let decimation = config.decimation(fs)?;
+    let schemes = config
+        .schemes
+        .clone()
+        .unwrap_or_else(|| spec.default_schemes.clone());
+    let seed = scenario.simulation.seed;
+    prepare_out_dir(&config.out)?;
+    let settle_steps = settle_steps(scenario);
+    let analysed_steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let steps = settle_steps + analysed_steps;
+
+    // Build and check every loop before simulating anything.
+    let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
+        .iter()
+        .map(|&k| Ok((k, ClosedLoop::new(scenario, k)?)))
+        .collect::<Result<_>>()?;
+
+    let pool = config.pool()?;
+    let runs: Vec<SchemeRun> = pool.install(|| {
+        loops
+            .par_iter()
+            .map(|(kind, cl)| {
+                run_scheme(
+                    spec,
+                    scenario,
+                    cl,
+                    *kind,
+                    (settle_steps, steps),
+                    decimation,
+                    config,
+                    observer,
+                )
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
+    let settle_s = settle_steps as f64 * scenario.simulation.dt_s;
+    let written = write_results(
+        spec,
+        scenario,
+        seed,
+        (duration, settle_s),
+        &runs,
+        &config.out,
+    );
+    match written {
+        Err(e) if runs.iter().any(|r| r.interrupted) => bail!(
+            "interrupted: the logs in {} hold the run so far, marked interrupted; no spectra ({e})",
+            config.out.display()
+        ),
+        other => other,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_scheme(
+    spec: &Spec,
+    scenario: &Scenario,
+    cl: &ClosedLoop,
+    kind: SchemeKind,
+    (settle_steps, steps): (u64, u64),
+    decimation: u64,
+    config: &RunConfig,
+    observer: &dyn Observer,
+) -> Result<SchemeRun> {
+    let seed = scenario.simulation.seed;
+    let mut drive = ScenarioDrive::new(cl, scenario, seed, 0, 1, true)?;
+    for inj in &spec.injections {
+        drive.add_sine(cl, &inj.input, inj.amplitude, inj.freq_hz)?;
+    }
+    let names = logged_outputs();
+    let mut selected: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut analysed = Vec::new();
+    for (_, output, _) in &spec.outputs {
+        match selected.iter().position(|n| n == output) {
+            Some(i) => analysed.push(i),
+            None => {
+                selected.push(output);
+                analysed.push(selected.len() - 1);
+            }
+        }
+    }
+    let path = config.out.join(format!("{}.mcap", kind.name()));
+    let meta = log_meta(spec.name, kind.name(), seed, scenario);
+    let sines = drive
+        .sines()
+        .iter()
+        .map(|s| (s.input, s.amplitude, s.freq_hz))
+        .collect();
+    let log = StepLog::create(
+        &path,
+        &meta,
+        (&scenario.attachment_name(), &scenario.text),
+        cl,
+        decimation,
+        sines,
+    )?;
+    let mut sink = RunSink {
+        settle_steps,
+        analysed,
+        series: vec![Vec::with_capacity((steps - settle_steps) as usize); spec.outputs.len()],
+        log: Some(log),
+    };
+    let mut stepper = Stepper::new(cl, &selected, 1)?;
+    let was_interrupted = step_in_chunks(
+        &mut stepper,
+        steps,
+        &mut drive,
+        &mut sink,
+        (kind.name(), observer),
+        Some(&config.cancel),
+    )
+    .with_context(|| format!("writing {}", path.display()))?;
+    let log = sink.log.take().expect("the log is open until here");
+    log.finish(was_interrupted)?;
+    // Analytic line amplitudes from the frequency response.
+    let inputs: Vec<usize> = spec
+        .injections
+        .iter()
+        .map(|i| cl.input(&i.input))
+        .collect::<Result<_, _>>()?;
+    let outputs: Vec<usize> = spec
+        .outputs
+        .iter()
+        .map(|(_, o, _)| cl.output(o))
+        .collect::<Result<_, _>>()?;
+    let analytic = spec
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(o, _)| {
+            spec.injections
+                .iter()
+                .enumerate()
+                .map(|(j, inj)| {
+                    let h = cl.frequency_response(&[inputs[j]], &[outputs[o]], inj.freq_hz);
+                    h[(0, 0)].norm() * inj.amplitude
+                })
+                .collect()
+        })
+        .collect();
+    Ok(SchemeRun {
+        kind,
+        series: sink.series,
+        analytic,
+        interrupted: was_interrupted,
+    })
+}
+
+/// Welch segment length: the finest resolution that keeps four
+/// non-overlapping segments (N/4 samples), provided a segment holds two
+/// periods of the lowest line (so the line falls in its own bins). A sine's
+/// peak-to-floor ratio grows as the square root of the segment length, so
+/// this is the most sensitive choice with a stable floor estimate.
+fn segment_len(samples: usize, lowest_freq_hz: f64, fs_hz: f64) -> Result<usize> {
+    let len = samples / 4;
+    let needed = 2.0 * fs_hz / lowest_freq_hz;
+    if (len as f64) < needed {
+        bail!(
+            "the run holds {samples} samples: too short to resolve the {lowest_freq_hz} Hz line \
+             (four segments of two periods need {:.0} s)",
+            4.0 * needed / fs_hz
+        );
+    }
+    Ok(len.max(16))
+}
+
+/// The ten bins nearest to `k` that are more than three bins (the Hann main
+/// lobe) from every injected line, and not DC.
+fn floor_bins(asd: &[f64], k: usize, lines: &[usize]) -> Vec<f64> {
+    let free = |b: usize| b > 0 && b < asd.len() && lines.iter().all(|&l| b.abs_diff(l) > 3);
+    let mut out = Vec::new();
+    for d in 1..asd.len() {
+        for b in [k.checked_sub(d), Some(k + d)].into_iter().flatten() {
+            if free(b) && out.len() < 10 {
+                out.push(asd[b]);
+            }
+        }
+        if out.len() >= 10 {
+            break;
+        }
+    }
+    out
+}
+
+/// Block means of `block` samples: a low-pass (first null at 1/block) and
+/// thinning for time plots.
+/// Whole blocks only; the series' mean is removed.
+fn thin_series(x: &[f64], y: &[f64], block: usize) -> (Vec<f64>, Vec<f64>) {
+    let block = block.max(1);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let offset = mean(y);
+    (
+        x.chunks_exact(block).map(mean).collect(),
+        y.chunks_exact(block).map(|c| mean(c) - offset).collect(),
+    )
+}
+
+/// A spectrum for plotting: every bin up to `keep`, then power means over
+/// log-spaced groups, about `groups` of them.
+fn thin_spectrum(f: &[f64], asd: &[f64], keep: usize, groups: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = f.len();
+    if n <= keep + groups {
+        return (f.to_vec(), asd.to_vec());
+    }
+    let (mut fx, mut ax) = (f[..keep].to_vec(), asd[..keep].to_vec());
+    let ratio = (n as f64 / keep as f64).powf(1.0 / groups as f64);
+    let mut start = keep;
+    while start < n {
+        let end = ((start as f64 * ratio).ceil() as usize).clamp(start + 1, n);
+        let power = asd[start..end].iter().map(|a| a * a).sum::<f64>() / (end - start) as f64;
+        fx.push(f[start..end].iter().sum::<f64>() / (end - start) as f64);
+        ax.push(power.sqrt());
+        start = end;
+    }
+    (fx, ax)
+}
+
+/// One plot trace per scheme run, labelled with the scheme.
+fn scheme_traces<'a>(runs: &[SchemeRun], curves: &'a [(Vec<f64>, Vec<f64>)]) -> Vec<Trace<'a>> {
+    runs.iter()
+        .zip(curves)
+        .map(|(run, (x, y))| Trace {
+            label: run.kind.name(),
+            x,
+            y,
+        })
+        .collect()
+}
+
+fn write_results(
+    spec: &Spec,
+    scenario: &Scenario,
+    seed: u64,
+    (duration_s, settle_s): (f64, f64),
+    runs: &[SchemeRun],
+    out: &Path,
+) -> Result<SineReport> {
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let samples = runs.iter().map(|r| r.series[0].len()).min().unwrap_or(0);
+    if samples < 64 {
+        bail!("the run is too short for spectra: {samples} samples");
+    }
+    let lowest = spec
+        .injections
+        .iter()
+        .map(|i| i.freq_hz)
+        .fold(f64::INFINITY, f64::min);
+    let welch = Welch::new(
+        WelchConfig::new(Window::Hann, segment_len(samples, lowest, fs)?),
+        fs,
+    )?;
+    let freqs = welch.freq_hz();
+    let df = freqs[1] - freqs[0];
+    let line_bins: Vec<usize> = spec
+        .injections
+        .iter()
+        .map(|i| (i.freq_hz / df).round() as usize)
+        .collect();
+
+    let mut csv = String::from("freq_hz");
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let mut schemes = BTreeMap::new();
+    let mut names = Vec::new();
+    for run in runs {
+        let mut outputs = BTreeMap::new();
+        for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+            let x = &run.series[o][..samples];
+            let spectrum = welch.estimate(x)?;
+            let asd = spectrum.asd();
+            let band_rms = (freqs
+                .iter()
+                .zip(&spectrum.psd)
+                .filter(|(f, _)| (1e-3..=0.1).contains(*f))
+                .map(|(_, p)| p * df)
+                .sum::<f64>())
+            .sqrt();
+            // The noise floor's RMS over a band: the bins within two of a
+            // line (the Hann main lobe) left out, the rest scaled up to
+            // the band's width.
+            let floor_rms = |lo: f64, hi: f64| -> f64 {
+                let in_band: Vec<(usize, f64)> = freqs
+                    .iter()
+                    .zip(&spectrum.psd)
+                    .enumerate()
+                    .filter(|(_, (f, _))| (lo..=hi).contains(*f))
+                    .map(|(i, (_, p))| (i, *p))
+                    .collect();
+                let kept: Vec<f64> = in_band
+                    .iter()
+                    .filter(|(i, _)| line_bins.iter().all(|&k| i.abs_diff(k) > 2))
+                    .map(|(_, p)| *p)
+                    .collect();
+                if kept.is_empty() {
+                    return f64::NAN;
+                }
+                let scale = in_band.len() as f64 / kept.len() as f64;
+                (kept.iter().sum::<f64>() * df * scale).sqrt()
+            };
+            let mut lines = Vec::new();
+            for (j, inj) in spec.injections.iter().enumerate() {
+                let k = line_bins[j];
+                let fit = fit_sinusoid(x, fs, inj.freq_hz, true)?;
+                let floor = median(floor_bins(&asd, k, &line_bins));
+                // The line need not be bin-centred: its peak is the largest of
+                // the three bins around it.
+                let at_line = (k.saturating_sub(1)..=k + 1)
+                    .filter_map(|b| asd.get(b).copied())
+                    .fold(f64::NAN, f64::max);
+                lines.push(LineReport {
+                    freq_hz: inj.freq_hz,
+                    axis: inj.axis.to_string(),
+                    input: inj.input.clone(),
+                    injected_amplitude: inj.amplitude,
+                    amplitude: fit.amplitude,
+                    analytic_amplitude: run.analytic[o][j],
+                    asd_at_line: at_line,
+                    floor_asd: floor,
+                    peak_to_floor: at_line / floor,
+                });
+            }
+            outputs.insert(
+                label.to_string(),
+                OutputReport {
+                    output: spec.outputs[o].1.to_string(),
+                    unit: unit.to_string(),
+                    band_rms_1_100_mhz: band_rms,
+                    floor_rms_1_100_mhz: floor_rms(1e-3, 0.1),
+                    floor_rms_15_25_mhz: floor_rms(0.015, 0.025),
+                    injections: lines,
+                },
+            );
+            let name = format!("{}/{}", run.kind.name(), label);
+            csv.push_str(&format!(",{name}"));
+            names.push(name);
+            columns.push(asd);
+        }
+        schemes.insert(run.kind.name().to_string(), SchemeReport { outputs });
+    }
+    csv.push('\n');
+    for (k, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!("{f:e}"));
+        for c in &columns {
+            csv.push_str(&format!(",{:e}", c[k]));
+        }
+        csv.push('\n');
+    }
+    write_whole(&out.join("asd.csv"), csv.as_bytes())?;
+
+    // Plots: one ASD per output, traces per scheme; time series if asked.
+    // Spectra keep every bin up to 2000 then log-spaced power means.
+    let n_out = spec.outputs.len();
+    // An output no run's scheme ever commands (simple's F_z1) is identically
+    // zero: nothing sits on log axes, so it gets no plot (listed in the summary).
+    let mut not_plotted = Vec::new();
+    for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+        if runs.iter().all(|r| r.series[o].iter().all(|v| *v == 0.0)) {
+            not_plotted.push(*label);
+            continue;
+        }
+        let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
+            .map(|r| thin_spectrum(&freqs[1..], &columns[r * n_out + o][1..], 2000, 1000))
+            .collect();
+        let traces = scheme_traces(runs, &thinned);
+        asd_plot(
+            &out.join(format!("asd_{label}.svg")),
+            &format!("{}: {label}", spec.name),
+            &format!("ASD of {label} [{unit}/sqrt(Hz)]"),
+            &traces,
+        )?;
+        if spec.time_series.contains(label) {
+            // Block means over a tenth of the fastest line's period (at most
+            // 4000 points): the lines pass, the broadband noise is averaged down.
+            let highest = spec
+                .injections
+                .iter()
+                .map(|i| i.freq_hz)
+                .fold(0.0, f64::max);
+            let block = samples
+                .div_ceil(4000)
+                .max((fs / (10.0 * highest)).round() as usize);
+            let t: Vec<f64> = (0..samples).map(|n| n as f64 / fs).collect();
+            let thinned: Vec<(Vec<f64>, Vec<f64>)> = runs
+                .iter()
+                .map(|run| thin_series(&t, &run.series[o][..samples], block))
+                .collect();
+            let traces = scheme_traces(runs, &thinned);
+            time_plot(
+                &out.join(format!("time_{label}.svg")),
+                &format!(
+                    "{}: {label} minus its mean, means over {:.0} s (t from the end of settling)",
+                    spec.name,
+                    block as f64 / fs
+                ),
+                &format!("{label} [{unit}]"),
+                &traces,
+            )?;
+        }
+    }
+
+    let interrupted = runs.iter().any(|r| r.interrupted);
+    let report = SineReport {
+        experiment: spec.name.to_string(),
+        status: if interrupted {
+            RunStatus::Interrupted
+        } else {
+            RunStatus::Complete
+        },
+        seed,
+        duration_s,
+        settling_s: settle_s,
+        samples_analysed: samples,
+        not_plotted_identically_zero: not_plotted.iter().map(|l| l.to_string()).collect(),
+        scenario: ScenarioRecord::of(scenario),
+        welch: WelchRecord {
+            window: "hann".to_string(),
+            segment_len: welch.config().segment_len,
+            resolution_hz: df,
+        },
+        schemes,
+        asd: AsdTable {
+            freq_hz: freqs.to_vec(),
+            columns: names.into_iter().zip(columns).collect(),
+        },
+    };
+    write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
+    if interrupted {
+        bail!(
+            "interrupted: the files in {} hold the run so far, marked interrupted",
+            out.display()
+        );
+    }
+    Ok(report)
+}

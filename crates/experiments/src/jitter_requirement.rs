@@ -1,0 +1,258 @@
+//! E5 `dfacs jitter-requirement`: TM1-to-S/C jitter along Z (`tm1_z`) and
+//! about Z (`tm1_phi`) for nominal and "degraded stability" thrust noise,
+//! the exact budget and a time-domain run overlaid, against the scenario's
+//! requirement curves (a stand-in: the `lisainstrument` jitter defaults).
+//! Also the thrust-noise factors that bring each jitter up to its curve at
+//! 20 mHz, the paper's calibration of the degraded case (4.5 on forces,
+//! 2.5 on torques): with `S = S_thrust + S_other` at 20 mHz,
+//! `factor = sqrt((req^2 - S_other) / S_thrust)`.
+
+use anyhow::{bail, Result};
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_noise::{Welch, WelchConfig, Window};
+use nalgebra::DMatrix;
+use serde_json::json;
+
+use dfacs_output::plot::{asd_plot_with_reference, Trace};
+use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_scenario::Scenario;
+
+use crate::budget::contributions;
+use crate::injection::settle_steps;
+use crate::run::{step_in_chunks, Observer, RunConfig};
+
+/// The calibration frequency.
+const CALIBRATION_HZ: f64 = 0.02;
+
+struct Keep {
+    skip: u64,
+    series: Vec<Vec<f64>>,
+}
+
+impl OutputSink for Keep {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
+        if step >= self.skip {
+            for (i, s) in self.series.iter_mut().enumerate() {
+                s.push(y[(i, 0)]);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs the experiment.
+pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> Result<()> {
+    let c = config;
+    let kind = match c.schemes.as_deref() {
+        None => SchemeKind::Optimal,
+        Some([k]) => *k,
+        Some(_) => bail!("--schemes: jitter-requirement runs one scheme"),
+    };
+    let duration = scenario.simulation.duration_s;
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("--duration-s {duration}: expected a positive duration in s");
+    }
+    let seed = scenario.simulation.seed;
+    prepare_out_dir(&c.out)?;
+    let cl = ClosedLoop::new(scenario, kind)?;
+    let rq = &scenario.requirements;
+    let outputs: [(&str, &str, &str); 2] = [("Z", "tm1_z", "m"), ("Phi", "tm1_phi", "rad")];
+    let requirement = |axis: &str, f: f64| match axis {
+        "Z" => rq.jitter_longitudinal_m_per_sqrt_hz,
+        _ => rq.jitter_angular_asd(f),
+    };
+    let fs = scenario.simulation.dfacs_rate_hz;
+    let (f_lo, f_hi) = (1e-4, 0.45 * fs);
+    let n_freq = 300;
+    let freqs: Vec<f64> = (0..n_freq)
+        .map(|k| f_lo * (f_hi / f_lo).powf(k as f64 / (n_freq - 1) as f64))
+        .collect();
+
+    // Exact budgets, nominal and degraded; calibration at 20 mHz.
+    let mut budgets = Vec::new();
+    let mut calibration = serde_json::Map::new();
+    let mut at_20 = serde_json::Map::new();
+    for (axis, output, _) in outputs {
+        let o = cl.output(output)?;
+        for degraded in [false, true] {
+            let (_, psd) = contributions(&cl, scenario, o, &freqs, degraded)?;
+            budgets.push(
+                psd.iter()
+                    .map(|r| r.iter().sum::<f64>().sqrt())
+                    .collect::<Vec<f64>>(),
+            );
+            let (names, p20) = contributions(&cl, scenario, o, &[CALIBRATION_HZ], degraded)?;
+            let total: f64 = p20[0].iter().sum();
+            at_20.insert(
+                format!("{axis}_{}", if degraded { "degraded" } else { "nominal" }),
+                json!({ "budget_asd": total.sqrt(), "requirement": requirement(axis, CALIBRATION_HZ) }),
+            );
+            if !degraded {
+                let prefix = if axis == "Z" {
+                    "thrust_F_"
+                } else {
+                    "thrust_N_"
+                };
+                let thrust: f64 = names
+                    .iter()
+                    .zip(&p20[0])
+                    .filter(|(n, _)| n.starts_with(prefix))
+                    .map(|(_, p)| p)
+                    .sum();
+                let other = total - thrust;
+                let req2 = requirement(axis, CALIBRATION_HZ).powi(2);
+                let factor = if req2 > other && thrust > 0.0 {
+                    ((req2 - other) / thrust).sqrt()
+                } else {
+                    f64::NAN
+                };
+                let key = if axis == "Z" {
+                    "force_factor"
+                } else {
+                    "torque_factor"
+                };
+                calibration.insert(key.into(), json!(factor));
+                if factor.is_nan() {
+                    calibration.insert(
+                        format!("{key}_reason"),
+                        json!("the non-thrust noise alone exceeds the requirement at 20 mHz"),
+                    );
+                }
+                calibration.insert(
+                    format!("{key}_thrust_fraction_at_20_mhz"),
+                    json!(thrust / total),
+                );
+            }
+        }
+    }
+    calibration.insert("freq_hz".into(), json!(CALIBRATION_HZ));
+    calibration.insert(
+        "paper".into(),
+        json!({ "force_factor": 4.5, "torque_factor": 2.5 }),
+    );
+
+    // Time domain, nominal and degraded, same noise streams.
+    let settle = settle_steps(scenario);
+    let steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let names: Vec<&str> = outputs.iter().map(|o| o.1).collect();
+    let welch = Welch::new(
+        WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
+        fs,
+    )?;
+    let mut measured = Vec::new();
+    for degraded in [false, true] {
+        let mut drive = ScenarioDrive::new(&cl, scenario, seed, 0, 1, degraded)?;
+        let mut keep = Keep {
+            skip: settle,
+            series: vec![Vec::with_capacity(steps as usize); names.len()],
+        };
+        let task = if degraded { "degraded" } else { "nominal" };
+        let cancelled = step_in_chunks(
+            &mut Stepper::new(&cl, &names, 1)?,
+            settle + steps,
+            &mut drive,
+            &mut keep,
+            (task, observer),
+            Some(&c.cancel),
+        )?;
+        if cancelled {
+            bail!("interrupted: nothing written to {}", c.out.display());
+        }
+        for s in &keep.series {
+            measured.push(welch.estimate(s)?);
+        }
+    }
+
+    let wf = welch.freq_hz();
+    let k20 = (CALIBRATION_HZ / (wf[1] - wf[0])).round() as usize;
+    for (i, (axis, _, _)) in outputs.iter().enumerate() {
+        for (case, label) in ["nominal", "degraded"].iter().enumerate() {
+            // Mean PSD over the 11 bins around 20 mHz (a smoother estimate).
+            let psd = &measured[case * 2 + i].psd;
+            let mean = psd[k20 - 5..=k20 + 5].iter().sum::<f64>() / 11.0;
+            if let Some(entry) = at_20.get_mut(&format!("{axis}_{label}")) {
+                entry["time_domain_asd"] = json!(mean.sqrt());
+            }
+        }
+    }
+
+    // CSV of the budgets and requirement; plots.
+    let mut csv = String::from(
+        "freq_hz,Z_nominal,Z_degraded,Z_requirement,Phi_nominal,Phi_degraded,Phi_requirement\n",
+    );
+    for (k, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!(
+            "{f:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            budgets[0][k],
+            budgets[1][k],
+            requirement("Z", *f),
+            budgets[2][k],
+            budgets[3][k],
+            requirement("Phi", *f)
+        ));
+    }
+    write_whole(&c.out.join("budget.csv"), csv.as_bytes())?;
+    for (i, (axis, output, unit)) in outputs.iter().enumerate() {
+        let td: Vec<Vec<f64>> = [0, 1]
+            .iter()
+            .map(|case| measured[case * 2 + i].asd())
+            .collect();
+        let req: Vec<f64> = freqs.iter().map(|&f| requirement(axis, f)).collect();
+        let traces = [
+            Trace {
+                label: "budget, nominal",
+                x: &freqs,
+                y: &budgets[2 * i],
+            },
+            Trace {
+                label: "budget, degraded",
+                x: &freqs,
+                y: &budgets[2 * i + 1],
+            },
+            Trace {
+                label: "time domain, nominal",
+                x: &wf[1..],
+                y: &td[0][1..],
+            },
+            Trace {
+                label: "time domain, degraded",
+                x: &wf[1..],
+                y: &td[1][1..],
+            },
+        ];
+        asd_plot_with_reference(
+            &c.out.join(format!("jitter_{axis}.svg")),
+            &format!("TM1-to-S/C jitter {output} ({kind}), requirement stand-in dashed"),
+            &format!("ASD of {output} [{unit}/sqrt(Hz)]"),
+            &traces,
+            Some(Trace {
+                label: "requirement (stand-in)",
+                x: &freqs,
+                y: &req,
+            }),
+        )?;
+    }
+    let summary = json!({
+        "experiment": "jitter-requirement",
+        "status": "complete",
+        "scheme": kind.name(),
+        "seed": seed,
+        "duration_s": duration,
+        "settling_s": settle as f64 * scenario.simulation.dt_s,
+        "scenario": crate::record::ScenarioRecord::of(scenario),
+        "outputs": { "Z": "tm1_z", "Phi": "tm1_phi" },
+        "requirement": {
+            "source": "stand-in: lisainstrument jitter defaults",
+            "longitudinal_m_per_sqrt_hz": rq.jitter_longitudinal_m_per_sqrt_hz,
+            "angular_rad_per_sqrt_hz": rq.jitter_angular_rad_per_sqrt_hz,
+            "angular_corner_hz": rq.jitter_angular_corner_hz,
+        },
+        "at_20_mhz": at_20,
+        "calibration": calibration,
+    });
+    write_whole(
+        &c.out.join("summary.json"),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )
+}

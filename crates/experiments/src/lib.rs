@@ -1,0 +1,43 @@
+//! The paper's experiments on a dfacs scenario, as library calls.
+//!
+//! | | module | what it runs |
+//! | --- | --- | --- |
+//! | E1 | [`force_injection`] | sines of force on the S/C; the suspension commands of every scheme |
+//! | E2 | [`torque_injection`] | sines of torque on the S/C |
+//! | E3 | [`guidance`] | attitude-guidance sines: the TMs must still follow |
+//! | E4 | [`control_performance`] | TM-to-S/C jitter of the simple and optimal schemes |
+//! | E5 | [`jitter_requirement`] | S/C jitter against the requirement, exact budget and time domain |
+//! | E6 | [`crosstalk`] | actuation cross-talk into the TM x axes, open and closed loop |
+//! | E7 | [`estimator_run`] | the differential-acceleration estimator on a 0.1 pN sine |
+//! | E8 | [`opening_angle`] | the 60-deg optimal scheme on plants at other opening angles |
+//! | | [`budget`] | the exact noise budget of any closed-loop output |
+//!
+//! Every experiment takes a validated [`Scenario`](dfacs_scenario::Scenario)
+//! (the run length, seed, sines and geometry are the scenario's: change
+//! them with `Scenario::with_overrides`, so the files record the run that
+//! happened), a [`RunConfig`] (output directory, schemes, threads, log
+//! rate, a [`Cancel`] token) and an [`Observer`] that hears its progress.
+//! It writes its files into `config.out` through `dfacs-output`: MCAP logs,
+//! `asd.csv`, `summary.json`, SVG figures. The noise streams depend only
+//! on (seed, channel), so the files are the same bytes for any thread count.
+
+pub mod budget;
+pub mod control_performance;
+pub mod crosstalk;
+pub mod estimator_run;
+pub mod force_injection;
+pub mod guidance;
+pub mod injection;
+pub mod jitter_requirement;
+pub mod log;
+pub mod opening_angle;
+pub mod record;
+pub mod run;
+pub mod torque_injection;
+
+pub use injection::{
+    settle_steps, AsdTable, Experiment, Injection, LineReport, OutputReport, RunStatus,
+    SchemeReport, SineReport, Spec, WelchRecord, SUSPENSION_OUTPUTS,
+};
+pub use record::{summary_json, ScenarioRecord};
+pub use run::{step_in_chunks, Cancel, Observer, RunConfig, Silent};

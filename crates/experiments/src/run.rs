@@ -1,0 +1,153 @@
+//! What every experiment shares: its run configuration, the observer that
+//! hears its progress, the cancellation token, and the one stepping loop
+//! that runs a loop in chunks between progress reports and cancellation
+//! checks.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{bail, Result};
+use dfacs_dynamics::{InputSource, OutputSink, Stepper};
+use dfacs_geometry::SchemeKind;
+
+/// Steps between two progress reports and cancellation checks.
+pub const CHUNK_STEPS: u64 = 10_000;
+
+/// A cancellation token: cheap to clone, shared by every run it is given
+/// to. A run checks it between chunks of steps and finishes its files
+/// marked interrupted.
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// A token nobody has cancelled.
+    pub fn new() -> Cancel {
+        Cancel::default()
+    }
+
+    /// Asks every run holding this token to stop at its next check.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether [`cancel`](Self::cancel) was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
+/// Hears a run's progress: one task per scheme run (named by the scheme)
+/// or per campaign. Called from worker threads, hence `Sync`; every method
+/// defaults to doing nothing.
+pub trait Observer: Sync {
+    /// A task of `total` units (steps, realisations) starts.
+    fn started(&self, task: &str, total: u64) {
+        let _ = (task, total);
+    }
+    /// `done` units of `task` are done.
+    fn advanced(&self, task: &str, done: u64) {
+        let _ = (task, done);
+    }
+    /// `task` ended (completed, cancelled or failed).
+    fn finished(&self, task: &str) {
+        let _ = task;
+    }
+    /// A stage of a longer job begins (`E1 force-injection ...`).
+    fn note(&self, message: &str) {
+        let _ = message;
+    }
+}
+
+/// An observer that ignores everything.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+
+impl Observer for Silent {}
+
+/// How an experiment runs: where it writes, which schemes, how many
+/// threads, the log rate. Everything physical (run length, seed, sines,
+/// geometry) is the scenario's: change it with
+/// [`Scenario::with_overrides`](dfacs_scenario::Scenario::with_overrides),
+/// so the files record the run that happened.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// Output directory (created if missing, checked writable before any
+    /// simulation).
+    pub out: PathBuf,
+    /// Schemes to run (default: the experiment's).
+    pub schemes: Option<Vec<SchemeKind>>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Rate of the MCAP logs, Hz.
+    pub log_rate_hz: f64,
+    /// Stops the run between chunks; the files are finished marked interrupted.
+    pub cancel: Cancel,
+}
+
+impl RunConfig {
+    /// The scenario's defaults, 1 Hz logs, into `out`.
+    pub fn new(out: impl Into<PathBuf>) -> RunConfig {
+        RunConfig {
+            out: out.into(),
+            schemes: None,
+            threads: None,
+            log_rate_hz: 1.0,
+            cancel: Cancel::new(),
+        }
+    }
+
+    /// The worker pool of `threads` threads (all cores by default).
+    pub fn pool(&self) -> Result<rayon::ThreadPool> {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads.unwrap_or(0))
+            .build()
+            .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
+    }
+
+    /// The log decimation (loop steps per logged step) at `fs_hz`.
+    pub fn decimation(&self, fs_hz: f64) -> Result<u64> {
+        if !(self.log_rate_hz.is_finite() && self.log_rate_hz > 0.0) {
+            bail!(
+                "--log-rate-hz {}: expected a positive rate in Hz",
+                self.log_rate_hz
+            );
+        }
+        Ok(((fs_hz / self.log_rate_hz).round() as u64).max(1))
+    }
+}
+
+/// Runs `steps` steps in chunks of [`CHUNK_STEPS`], reporting progress of
+/// `task` to `observer` after each and checking `cancel` (when given)
+/// before each. Returns whether the run was cancelled; a sink's error or a
+/// non-finite output stops it with an error.
+pub fn step_in_chunks(
+    stepper: &mut Stepper,
+    steps: u64,
+    source: &mut impl InputSource,
+    sink: &mut impl OutputSink,
+    (task, observer): (&str, &dyn Observer),
+    cancel: Option<&Cancel>,
+) -> Result<bool> {
+    observer.started(task, steps);
+    let mut done = 0;
+    let mut cancelled = false;
+    let result = loop {
+        if done >= steps {
+            break Ok(());
+        }
+        if cancel.is_some_and(Cancel::is_cancelled) {
+            cancelled = true;
+            break Ok(());
+        }
+        let n = CHUNK_STEPS.min(steps - done);
+        if let Err(e) = stepper.run(n, source, sink) {
+            break Err(e);
+        }
+        done += n;
+        observer.advanced(task, done);
+    };
+    observer.finished(task);
+    result?;
+    Ok(cancelled)
+}

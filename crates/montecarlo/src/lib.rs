@@ -1,0 +1,692 @@
+//! Monte Carlo campaigns over a scenario's `[montecarlo]` dispersions, as
+//! library calls: [`run`] (what `dfacs montecarlo` does, configured by a
+//! [`CampaignConfig`]) and [`merge`] (`dfacs merge`). This crate owns the
+//! plan (works, header, the realisations' draws), applying dispersions,
+//! the works ([`work`]), batching, the records and the files made from
+//! them ([`records`]), shards, merge, resume and the logs of chosen
+//! realisations ([`log`]).
+//!
+//! Realisation `i` draws each dispersed parameter from the stream
+//! `stream_rng(seed, i, "dispersion:<path>")`, applies the draws to the
+//! scenario file's value tree and validates it again, reads the applied
+//! values back from the validated scenario, builds and checks the closed
+//! loop, then evaluates the campaign's work ([`work::Work`]); its noise
+//! streams are `stream_rng(seed, i, <channel>)`. Nothing depends on the
+//! thread count, the batch a realisation ran in, or the shard, so any
+//! split of the indices gives the same records, and every output file is a
+//! function of the records ([`records::write_outputs`]).
+//!
+//! Time-domain work runs `batch` realisations at a time; the
+//! realisations of a batch with identical closed loops step together in one
+//! [`dfacs_dynamics::Stepper`] (each with its own noise drive), the others
+//! alone. A realisation's bits do not depend on its batch (the
+//! stepper's lanes never interact). Spectra are streamed (Welch segment by segment): memory per
+//! realisation in flight is a few segments per output. Records (a few
+//! numbers per realisation plus its coarse ASDs) are kept until the end.
+//!
+//! Shards: `shard = (K, M)` runs the indices `i` with `i % M == K`. The
+//! config's [`Cancel`] token (Ctrl-C or SIGTERM in the binary, or
+//! `stop_after`) lets the realisations in flight finish, then writes the
+//! files marked partial; the files are also rewritten every
+//! `checkpoint_s` while running. `resume = DIR` runs the indices of DIR's
+//! shard not yet recorded there.
+
+pub mod log;
+pub mod records;
+pub mod work;
+
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use dfacs_dynamics::ClosedLoop;
+use dfacs_experiments::{Cancel, Observer};
+use dfacs_geometry::SchemeKind;
+use dfacs_noise::{standard_normal, stream_rng};
+use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_scenario::montecarlo::{read_back, Campaign};
+use dfacs_scenario::Scenario;
+use rand::Rng;
+use rayon::prelude::*;
+
+use records::{Header, Record};
+use work::{Domain, TimeSettings, Work};
+
+/// A campaign run: which scenario and realisations, where to write, how.
+/// Flags of `dfacs montecarlo` map one to one onto these fields.
+#[derive(Clone, Debug)]
+pub struct CampaignConfig {
+    /// Scenario file with a `[montecarlo]` section (default: the resumed directory's copy).
+    pub scenario: Option<PathBuf>,
+    /// Number of realisations of the whole campaign.
+    pub realizations: Option<u64>,
+    /// Run only the indices i with i % M == K: `(K, M)`.
+    pub shard: Option<(u64, u64)>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Run realisation I alone ([`Outcome::row`] is its CSV row; `out` is written if given).
+    pub only: Option<u64>,
+    /// Continue the campaign recorded in this directory (written back to it).
+    pub resume: Option<PathBuf>,
+    /// Campaign seed (default: the scenario's montecarlo.seed).
+    pub seed: Option<u64>,
+    /// Output directory.
+    pub out: Option<PathBuf>,
+    /// Realisations to log as `realization-<i>.mcap` (time-domain work).
+    pub log_realizations: Vec<u64>,
+    /// Rate of the MCAP logs, Hz.
+    pub log_rate_hz: f64,
+    /// Seconds between checkpoints of the files while running.
+    pub checkpoint_s: f64,
+    /// Testing: behave as if cancelled once this many realisations are done.
+    pub stop_after: Option<usize>,
+    /// Stops the campaign: realisations in flight finish, files are written marked partial.
+    pub cancel: Cancel,
+}
+
+impl CampaignConfig {
+    /// `realizations` of the campaign in `scenario` into `out`; every other
+    /// field at its default (all threads, 1 Hz logs of nothing, 60 s checkpoints).
+    pub fn new(scenario: impl Into<PathBuf>, realizations: u64, out: impl Into<PathBuf>) -> Self {
+        CampaignConfig {
+            scenario: Some(scenario.into()),
+            realizations: Some(realizations),
+            shard: None,
+            threads: None,
+            only: None,
+            resume: None,
+            seed: None,
+            out: Some(out.into()),
+            log_realizations: Vec::new(),
+            log_rate_hz: 1.0,
+            checkpoint_s: 60.0,
+            stop_after: None,
+            cancel: Cancel::new(),
+        }
+    }
+}
+
+/// What a campaign run produced besides its files.
+#[derive(Clone, Debug, Default)]
+pub struct Outcome {
+    /// With [`CampaignConfig::only`]: the realisation's CSV row (with header).
+    pub row: Option<String>,
+}
+
+/// Parses `K/M` (shard `K` of `M`).
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (k, m) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: expected K/M"))?;
+    let (k, m): (u64, u64) = (
+        k.trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: expected K/M"))?,
+        m.trim()
+            .parse()
+            .map_err(|_| format!("`{s}`: expected K/M"))?,
+    );
+    if m == 0 || k >= m {
+        return Err(format!("`{s}`: expected 0 <= K < M"));
+    }
+    Ok((k, m))
+}
+
+/// A loaded campaign and what every realisation needs.
+struct Plan {
+    base: Scenario,
+    campaign: Campaign,
+    works: Vec<Work>,
+    kind: SchemeKind,
+    header: Header,
+    time: Option<TimeSettings>,
+    cache: work::GeneratorCache,
+}
+
+impl Plan {
+    fn new(base: Scenario, seed: Option<u64>, n: u64, shard: Option<(u64, u64)>) -> Result<Plan> {
+        let Some(mut campaign) = base.montecarlo.clone() else {
+            bail!(
+                "{}: no [montecarlo] section: expected a campaign (see the Monte Carlo section of GUIDE.md)",
+                base.source
+            );
+        };
+        if let Some(s) = seed {
+            campaign.seed = s;
+        }
+        let fail = |key: String, message: String| -> anyhow::Error {
+            anyhow::anyhow!("{}: {key}: {message}", base.source)
+        };
+        let mut works = Vec::new();
+        for (k, name) in campaign.work.iter().enumerate() {
+            match Work::parse(name) {
+                Some(w) if !works.contains(&w) => works.push(w),
+                Some(_) => {
+                    return Err(fail(
+                        format!("montecarlo.work[{k}] = \"{name}\""),
+                        "listed twice".into(),
+                    ))
+                }
+                None => {
+                    return Err(fail(
+                        format!("montecarlo.work[{k}] = \"{name}\""),
+                        format!("expected one of {}", Work::NAMES.join(", ")),
+                    ))
+                }
+            }
+        }
+        let kind: SchemeKind = campaign.scheme.parse().map_err(anyhow::Error::msg)?;
+        let needs_outputs = works.iter().any(|w| {
+            !matches!(
+                w,
+                Work::IsolationResidual | Work::Crosstalk | Work::Estimator
+            )
+        });
+        if needs_outputs && campaign.outputs.is_empty() {
+            return Err(fail(
+                "montecarlo.outputs".into(),
+                "empty: expected the closed-loop outputs of the band-RMS work".into(),
+            ));
+        }
+        // Output names against the nominal loop (assembled without the
+        // stability check: the names do not depend on the values).
+        let scheme = dfacs_geometry::Scheme::build(kind, &base.geometry);
+        let cl = ClosedLoop::assemble(&base, &scheme, &base.geometry)?;
+        for (k, o) in campaign.outputs.iter().enumerate() {
+            if cl.output(o).is_err() {
+                return Err(fail(
+                    format!("montecarlo.outputs[{k}] = \"{o}\""),
+                    "unknown output: expected a closed-loop output (see `dfacs model`), \
+                     e.g. tm1_x, F_y1, sc_Phi"
+                        .into(),
+                ));
+            }
+        }
+        if works.contains(&Work::Estimator) {
+            let f = base.experiments.estimator_freq_hz;
+            if campaign.duration_s * f < 4.0 {
+                return Err(fail(
+                    "montecarlo.duration_s".into(),
+                    format!(
+                        "{} s: the estimator work needs at least four periods of the \
+                         {f} Hz injection (experiments.estimator.freq_hz): {} s",
+                        campaign.duration_s,
+                        4.0 / f
+                    ),
+                ));
+            }
+        }
+        let time_works: Vec<Work> = works
+            .iter()
+            .copied()
+            .filter(|w| w.domain() == Domain::Time)
+            .collect();
+        if time_works.len() > 1 {
+            return Err(fail(
+                "montecarlo.work".into(),
+                "more than one time-domain work: expected at most one of noise_rms, \
+                 force_injection, torque_injection, guidance, estimator"
+                    .into(),
+            ));
+        }
+        let time = time_works
+            .first()
+            .map(|&w| TimeSettings::new(&campaign, w, &base));
+        let header = Header {
+            scenario_name: base.name.clone(),
+            scenario_hash: base.hash(),
+            n_realizations: n,
+            seed: campaign.seed,
+            work: campaign.work.clone(),
+            params: campaign
+                .dispersions
+                .iter()
+                .map(|d| d.path.clone())
+                .collect(),
+            distributions: campaign
+                .dispersions
+                .iter()
+                .map(|d| d.distribution.name().to_string())
+                .collect(),
+            metrics: works
+                .iter()
+                .flat_map(|w| w.metric_names(&campaign))
+                .collect(),
+            asd_outputs: time.as_ref().map(|t| t.asd_names()).unwrap_or_default(),
+            asd_freq_hz: match &time {
+                Some(t) => t.asd_freqs(&base)?,
+                None => Vec::new(),
+            },
+            shard: shard.map(|(k, m)| format!("{k}/{m}")),
+        };
+        Ok(Plan {
+            base,
+            campaign,
+            works,
+            kind,
+            header,
+            time,
+            cache: work::GeneratorCache::default(),
+        })
+    }
+
+    /// The drawn values of realisation `index`.
+    fn draws(&self, index: u64) -> std::result::Result<Vec<f64>, String> {
+        self.campaign
+            .dispersions
+            .iter()
+            .map(|d| {
+                let rng = RefCell::new(stream_rng(
+                    self.campaign.seed,
+                    index,
+                    &format!("dispersion:{}", d.path),
+                ));
+                d.distribution
+                    .sample(&mut || rng.borrow_mut().random::<f64>(), &mut || {
+                        standard_normal(&mut *rng.borrow_mut())
+                    })
+                    .ok_or_else(|| format!("{}: no draw inside the truncation interval", d.path))
+            })
+            .collect()
+    }
+
+    /// Everything but the time-domain work of realisation `index`: the
+    /// record so far, and for a realisation that still has time-domain work
+    /// to do, its scenario and loop.
+    fn prepare(&self, index: u64) -> (Record, Option<(Scenario, ClosedLoop)>) {
+        let n_params = self.campaign.dispersions.len();
+        let mut record = Record {
+            index,
+            failure: None,
+            params: vec![None; n_params],
+            metrics: vec![None; self.header.metrics.len()],
+            asd: Vec::new(),
+        };
+        // No file name in the reason: rows must not depend on where the
+        // scenario was read from (a resumed run reads DIR/scenario.toml).
+        let scenario = match self.draws(index).and_then(|v| {
+            self.campaign.apply(&v).map_err(|e| match e.key {
+                Some(k) => format!("invalid scenario: {k}: {}", e.message),
+                None => format!("invalid scenario: {}", e.message),
+            })
+        }) {
+            Ok(s) => s,
+            Err(e) => {
+                record.failure = Some(e);
+                return (record, None);
+            }
+        };
+        for (p, d) in record.params.iter_mut().zip(&self.campaign.dispersions) {
+            *p = read_back(&scenario, &d.path);
+        }
+        let cl = match ClosedLoop::new(&scenario, self.kind) {
+            Ok(cl) => cl,
+            Err(e) => {
+                record.failure = Some(e.to_string());
+                return (record, None);
+            }
+        };
+        let mut m = 0;
+        for w in &self.works {
+            let names = w.metric_names(&self.campaign).len();
+            if w.domain() == Domain::Frequency {
+                match w.evaluate(&self.campaign, &scenario, &cl, &self.cache) {
+                    Ok(values) => {
+                        for (slot, v) in record.metrics[m..m + names].iter_mut().zip(values) {
+                            *slot = Some(v);
+                        }
+                    }
+                    Err(e) => {
+                        record.failure = Some(format!("{e:#}"));
+                        record.metrics.iter_mut().for_each(|v| *v = None);
+                        return (record, None);
+                    }
+                }
+            }
+            m += names;
+        }
+        if self.time.is_some() {
+            (record, Some((scenario, cl)))
+        } else {
+            (record, None)
+        }
+    }
+
+    /// Runs a unit of indices (one batch) to records.
+    fn run_unit(&self, indices: &[u64]) -> Vec<Record> {
+        let prepared: Vec<_> = indices.iter().map(|&i| self.prepare(i)).collect();
+        let Some(time) = &self.time else {
+            return prepared.into_iter().map(|(r, _)| r).collect();
+        };
+        let mut records: Vec<Record> = Vec::with_capacity(prepared.len());
+        let mut pending: Vec<(usize, Scenario, ClosedLoop)> = Vec::new();
+        for (k, (r, rest)) in prepared.into_iter().enumerate() {
+            records.push(r);
+            if let Some((s, cl)) = rest {
+                pending.push((k, s, cl));
+            }
+        }
+        // Group identical loops; each group steps together.
+        let mut used = vec![false; pending.len()];
+        let offset: usize = self
+            .works
+            .iter()
+            .take_while(|w| w.domain() != Domain::Time)
+            .map(|w| w.metric_names(&self.campaign).len())
+            .sum();
+        for a in 0..pending.len() {
+            if used[a] {
+                continue;
+            }
+            let cl = &pending[a].2;
+            let group: Vec<usize> = (a..pending.len())
+                .filter(|&b| {
+                    let o = &pending[b].2;
+                    !used[b] && o.a == cl.a && o.b == cl.b && o.c == cl.c && o.d == cl.d
+                })
+                .collect();
+            for &b in &group {
+                used[b] = true;
+            }
+            let members: Vec<(u64, &Scenario)> = group
+                .iter()
+                .map(|&b| (records[pending[b].0].index, &pending[b].1))
+                .collect();
+            match work::run_time_domain(time, cl, &members, &self.cache) {
+                Ok(results) => {
+                    for (&b, res) in group.iter().zip(results) {
+                        let r = &mut records[pending[b].0];
+                        for (slot, v) in r.metrics[offset..offset + res.rms.len()]
+                            .iter_mut()
+                            .zip(&res.rms)
+                        {
+                            *slot = Some(*v);
+                        }
+                        r.asd = res.asd;
+                    }
+                }
+                Err(e) => {
+                    for &b in &group {
+                        let r = &mut records[pending[b].0];
+                        r.failure = Some(format!("time-domain run: {e:#}"));
+                        r.metrics.iter_mut().for_each(|v| *v = None);
+                    }
+                }
+            }
+        }
+        records
+    }
+}
+
+fn load_header(dir: &Path) -> Result<Header> {
+    let path = dir.join("campaign.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a campaign header", path.display()))
+}
+
+/// Runs a campaign (`dfacs montecarlo`): its files go to `config.out` (or
+/// the resumed directory); `observer` hears the realisations done (task
+/// `montecarlo`). A cancelled or stopped campaign writes its files marked
+/// partial and returns an error saying how to resume.
+pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> {
+    let args = config;
+    let mut existing = BTreeMap::new();
+    let (scenario, out, n, shard, seed) = if let Some(dir) = &args.resume {
+        let header = load_header(dir)?;
+        let path = args
+            .scenario
+            .clone()
+            .unwrap_or_else(|| dir.join("scenario.toml"));
+        let scenario = Scenario::load(&path)?;
+        if scenario.hash() != header.scenario_hash {
+            bail!(
+                "--resume {}: {} is not the scenario of this campaign",
+                dir.display(),
+                path.display()
+            );
+        }
+        if args
+            .realizations
+            .is_some_and(|n| n != header.n_realizations)
+        {
+            bail!(
+                "--resume {}: the campaign has {} realisations",
+                dir.display(),
+                header.n_realizations
+            );
+        }
+        let shard = header
+            .shard
+            .as_deref()
+            .map(parse_shard)
+            .transpose()
+            .map_err(anyhow::Error::msg)?;
+        if args.shard.is_some() && args.shard != shard {
+            bail!(
+                "--resume {}: --shard differs from the campaign's",
+                dir.display()
+            );
+        }
+        let out = args.out.clone().unwrap_or_else(|| dir.clone());
+        let seed = args.seed.unwrap_or(header.seed);
+        let plan_check = Plan::new(scenario.clone(), Some(seed), header.n_realizations, shard)?;
+        if !plan_check.header.same_campaign(&header) {
+            bail!(
+                "--resume {}: the campaign differs from the recorded one",
+                dir.display()
+            );
+        }
+        existing = records::read_records(dir, &header)?;
+        (
+            scenario,
+            Some(out),
+            header.n_realizations,
+            shard,
+            Some(seed),
+        )
+    } else {
+        let Some(path) = &args.scenario else {
+            bail!("--scenario FILE: expected a scenario with a [montecarlo] section");
+        };
+        let scenario = Scenario::load(path)?;
+        let Some(n) = args.realizations else {
+            bail!("--realizations N: expected the number of realisations");
+        };
+        if args.out.is_none() && args.only.is_none() {
+            bail!("--out DIR: expected an output directory");
+        }
+        (scenario, args.out.clone(), n, args.shard, args.seed)
+    };
+    if n == 0 {
+        bail!("--realizations 0: expected at least one realisation");
+    }
+    let plan = Plan::new(scenario, seed, n, shard)?;
+    if let Some(dir) = &out {
+        prepare_out_dir(dir)?;
+    }
+    if !args.log_realizations.is_empty() {
+        if plan.time.is_none() {
+            bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
+        }
+        if !(args.log_rate_hz.is_finite() && args.log_rate_hz > 0.0) {
+            bail!(
+                "--log-rate-hz {}: expected a positive rate",
+                args.log_rate_hz
+            );
+        }
+        if out.is_none() {
+            bail!("--log-realizations: expected --out DIR for the logs");
+        }
+    }
+
+    if let Some(i) = args.only {
+        if i >= n {
+            bail!("--only {i}: expected an index below {n}");
+        }
+        let record = plan.run_unit(&[i]).remove(0);
+        let row = records::single_row(&plan.header, &record);
+        if let Some(dir) = &out {
+            let mut one = BTreeMap::new();
+            one.insert(i, record);
+            write_dir(dir, &plan, &one)?;
+            write_logs(dir, &plan, args, &[i], &one)?;
+        }
+        return Ok(Outcome { row: Some(row) });
+    }
+
+    let todo: Vec<u64> = (0..n)
+        .filter(|i| shard.is_none_or(|(k, m)| i % m == k))
+        .filter(|i| !existing.contains_key(i))
+        .collect();
+    let unit = if plan.time.is_some() {
+        plan.campaign.batch
+    } else {
+        1
+    };
+    let units: Vec<&[u64]> = todo.chunks(unit).collect();
+    observer.started("montecarlo", todo.len() as u64);
+    let flag = &args.cancel;
+    let done = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let dir = out.expect("an output directory outside --only");
+    // Records so far; written out every --checkpoint-s so a killed run
+    // (SIGKILL, a node lost) resumes from there.
+    let state = Mutex::new((existing, Instant::now()));
+    let checkpoint_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    pool.install(|| {
+        units.par_iter().for_each(|u| {
+            if flag.is_cancelled() {
+                return;
+            }
+            let recs = plan.run_unit(u);
+            let total = done.fetch_add(recs.len(), Ordering::SeqCst) + recs.len();
+            observer.advanced("montecarlo", total as u64);
+            if args.stop_after.is_some_and(|k| total >= k) {
+                flag.cancel();
+            }
+            let mut guard = state.lock().expect("records lock");
+            let (all, last) = &mut *guard;
+            for r in recs {
+                all.insert(r.index, r);
+            }
+            if last.elapsed().as_secs_f64() > args.checkpoint_s {
+                if let Err(e) = write_dir(&dir, &plan, all) {
+                    checkpoint_error
+                        .lock()
+                        .expect("error lock")
+                        .get_or_insert(e);
+                }
+                *last = Instant::now();
+            }
+        })
+    });
+    observer.finished("montecarlo");
+    if let Some(e) = checkpoint_error.into_inner().expect("error lock") {
+        return Err(e.context("writing a checkpoint"));
+    }
+    let all = state.into_inner().expect("records lock").0;
+    write_dir(&dir, &plan, &all)?;
+    write_logs(&dir, &plan, args, &todo, &all)?;
+    let expected = match shard {
+        None => n,
+        Some((k, m)) => (0..n).filter(|i| i % m == k).count() as u64,
+    };
+    if (all.len() as u64) < expected {
+        // Files are complete and marked partial; the exit status says so.
+        bail!(
+            "interrupted: {} of {expected} realisations recorded in {} (partial); \
+             continue with --resume {}",
+            all.len(),
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(Outcome::default())
+}
+
+/// MCAP logs of the `--log-realizations` among `ran` that succeeded.
+fn write_logs(
+    dir: &Path,
+    plan: &Plan,
+    args: &CampaignConfig,
+    ran: &[u64],
+    recorded: &BTreeMap<u64, Record>,
+) -> Result<()> {
+    let Some(time) = &plan.time else {
+        return Ok(());
+    };
+    for &i in &args.log_realizations {
+        let succeeded = recorded.get(&i).is_some_and(|r| r.failure.is_none());
+        if !succeeded || !ran.contains(&i) || args.cancel.is_cancelled() {
+            continue;
+        }
+        if let (record, Some((scenario, cl))) = plan.prepare(i) {
+            if record.failure.is_none() {
+                log::write_log(dir, i, &scenario, &cl, time, &plan.cache, args.log_rate_hz)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn write_dir(dir: &Path, plan: &Plan, records: &BTreeMap<u64, Record>) -> Result<()> {
+    write_whole(&dir.join("scenario.toml"), plan.base.text.as_bytes())?;
+    records::write_outputs(dir, &plan.header, records)
+}
+
+/// Merges shard directories written by `dfacs montecarlo --shard` into
+/// `out` (`dfacs merge`); returns the numbers of realisations recorded and
+/// of the campaign (fewer recorded: the merged files are marked partial).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(u64, u64)> {
+    if dirs.is_empty() {
+        bail!("merge: expected at least one shard directory");
+    }
+    let mut header: Option<Header> = None;
+    let mut scenario_text: Option<Vec<u8>> = None;
+    let mut all: BTreeMap<u64, Record> = BTreeMap::new();
+    for dir in dirs {
+        let h = load_header(dir)?;
+        if let Some(first) = &header {
+            if !first.same_campaign(&h) {
+                bail!(
+                    "{}: not the same campaign as {}",
+                    dir.display(),
+                    dirs[0].display()
+                );
+            }
+        }
+        let text = std::fs::read(dir.join("scenario.toml"))
+            .with_context(|| format!("cannot read {}", dir.join("scenario.toml").display()))?;
+        for (index, r) in records::read_records(dir, &h)? {
+            if let Some(old) = all.get(&index) {
+                if *old != r {
+                    bail!(
+                        "{}: realisation {index} differs from another shard's",
+                        dir.display()
+                    );
+                }
+            }
+            all.insert(index, r);
+        }
+        scenario_text.get_or_insert(text);
+        header.get_or_insert(h);
+    }
+    let mut header = header.expect("at least one directory");
+    header.shard = None;
+    prepare_out_dir(out)?;
+    write_whole(
+        &out.join("scenario.toml"),
+        &scenario_text.expect("at least one directory"),
+    )?;
+    records::write_outputs(out, &header, &all)?;
+    Ok((all.len() as u64, header.n_realizations))
+}

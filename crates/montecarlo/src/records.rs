@@ -1,0 +1,390 @@
+//! Per-realisation records and the files made from them.
+//!
+//! Every output file of a campaign directory is a function of the set of
+//! records and the campaign header alone ([`write_outputs`]), so a run, a
+//! resumed run and a merge of shards that hold the same records write the
+//! same bytes. Floats are written with `{:e}` (shortest round-trip form),
+//! so reading a record back gives the same `f64`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use dfacs_output::plot::{asd_plot, histogram, Trace};
+use dfacs_output::write_whole;
+
+/// The campaign a directory belongs to (`campaign.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Scenario name.
+    pub scenario_name: String,
+    /// Hash of the scenario text.
+    pub scenario_hash: String,
+    /// Total number of realisations of the campaign.
+    pub n_realizations: u64,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Work names.
+    pub work: Vec<String>,
+    /// Dispersed parameter paths (`param:` columns).
+    pub params: Vec<String>,
+    /// Their distributions (names).
+    pub distributions: Vec<String>,
+    /// Metric names (`metric:` columns).
+    pub metrics: Vec<String>,
+    /// Outputs with an ASD record (time-domain work), may be empty.
+    pub asd_outputs: Vec<String>,
+    /// Frequencies of the coarse ASD grid, Hz.
+    pub asd_freq_hz: Vec<f64>,
+    /// `K/M` of a shard, `None` for a whole campaign.
+    pub shard: Option<String>,
+}
+
+impl Header {
+    /// Whether two headers describe the same campaign (shard aside).
+    pub fn same_campaign(&self, other: &Header) -> bool {
+        Header {
+            shard: None,
+            ..self.clone()
+        } == Header {
+            shard: None,
+            ..other.clone()
+        }
+    }
+}
+
+/// One realisation's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// Realisation index.
+    pub index: u64,
+    /// `None` when it succeeded, else why it failed.
+    pub failure: Option<String>,
+    /// Applied parameter values read back from the validated scenario.
+    pub params: Vec<Option<f64>>,
+    /// Metric values (all `None` for a failure).
+    pub metrics: Vec<Option<f64>>,
+    /// Coarse ASD per ASD output (empty for a failure or without time-domain work).
+    pub asd: Vec<Vec<f64>>,
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:e}")).unwrap_or_default()
+}
+
+fn parse_num(s: &str, what: &str) -> Result<Option<f64>> {
+    if s.is_empty() {
+        return Ok(None);
+    }
+    s.parse::<f64>()
+        .map(Some)
+        .with_context(|| format!("{what}: `{s}` is not a number"))
+}
+
+/// A failure reason as one quoted CSV field.
+fn quote(reason: &str) -> String {
+    let clean: String = reason
+        .chars()
+        .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
+        .collect();
+    format!("\"{}\"", clean.replace('"', "\"\""))
+}
+
+/// The header line of `realizations.csv`.
+fn csv_header(h: &Header) -> String {
+    let mut s = String::from("index,status");
+    for p in &h.params {
+        s.push_str(&format!(",param:{p}"));
+    }
+    for m in &h.metrics {
+        s.push_str(&format!(",metric:{m}"));
+    }
+    s.push_str(",reason\n");
+    s
+}
+
+/// One row of `realizations.csv`.
+pub fn csv_row(r: &Record) -> String {
+    let mut s = format!(
+        "{},{}",
+        r.index,
+        if r.failure.is_some() { "failed" } else { "ok" }
+    );
+    for p in &r.params {
+        s.push(',');
+        s.push_str(&num(*p));
+    }
+    for m in &r.metrics {
+        s.push(',');
+        s.push_str(&num(*m));
+    }
+    s.push(',');
+    if let Some(reason) = &r.failure {
+        s.push_str(&quote(reason));
+    }
+    s.push('\n');
+    s
+}
+
+/// `realizations.csv` of `records` (sorted by index).
+pub fn realizations_csv(h: &Header, records: &BTreeMap<u64, Record>) -> String {
+    let mut s = csv_header(h);
+    for r in records.values() {
+        s.push_str(&csv_row(r));
+    }
+    s
+}
+
+/// Header and row of one record, as `--only` prints them.
+pub fn single_row(h: &Header, r: &Record) -> String {
+    csv_header(h) + &csv_row(r)
+}
+
+/// Reads the records of a campaign directory.
+pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
+    let path = dir.join("realizations.csv");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(csv_header(h).trim_end()) {
+        bail!(
+            "{}: the header does not match the campaign in campaign.json",
+            path.display()
+        );
+    }
+    let np = h.params.len();
+    let nm = h.metrics.len();
+    let mut out = BTreeMap::new();
+    for (k, line) in lines.enumerate() {
+        let what = format!("{} line {}", path.display(), k + 2);
+        let fields: Vec<&str> = line.splitn(3 + np + nm, ',').collect();
+        if fields.len() != 3 + np + nm {
+            bail!("{what}: expected {} fields", 3 + np + nm);
+        }
+        let index: u64 = fields[0]
+            .parse()
+            .with_context(|| format!("{what}: bad index"))?;
+        let reason = fields[2 + np + nm];
+        let failure = match fields[1] {
+            "ok" => None,
+            "failed" => Some(
+                reason
+                    .strip_prefix('"')
+                    .and_then(|r| r.strip_suffix('"'))
+                    .unwrap_or(reason)
+                    .replace("\"\"", "\""),
+            ),
+            other => bail!("{what}: status `{other}`: expected ok or failed"),
+        };
+        let params = fields[2..2 + np]
+            .iter()
+            .map(|f| parse_num(f, &what))
+            .collect::<Result<_>>()?;
+        let metrics = fields[2 + np..2 + np + nm]
+            .iter()
+            .map(|f| parse_num(f, &what))
+            .collect::<Result<_>>()?;
+        out.insert(
+            index,
+            Record {
+                index,
+                failure,
+                params,
+                metrics,
+                asd: Vec::new(),
+            },
+        );
+    }
+    if !h.asd_outputs.is_empty() {
+        let path = dir.join("asd_records.csv");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        for (k, line) in text.lines().skip(1).enumerate() {
+            let what = format!("{} line {}", path.display(), k + 2);
+            let mut fields = line.split(',');
+            let index: u64 = fields
+                .next()
+                .unwrap_or_default()
+                .parse()
+                .with_context(|| format!("{what}: bad index"))?;
+            let output = fields.next().unwrap_or_default();
+            let values: Vec<f64> = fields
+                .map(|f| parse_num(f, &what).map(|v| v.unwrap_or(f64::NAN)))
+                .collect::<Result<_>>()?;
+            let Some(o) = h.asd_outputs.iter().position(|n| n == output) else {
+                bail!("{what}: output `{output}` is not in the campaign");
+            };
+            // The two files are renamed one after the other: a run killed
+            // in between leaves ASDs of realisations not yet listed.
+            let Some(r) = out.get_mut(&index) else {
+                continue;
+            };
+            if r.asd.len() != o {
+                bail!("{what}: ASD rows out of order");
+            }
+            r.asd.push(values);
+        }
+        // ... or realisations listed without their ASDs: run them again.
+        out.retain(|_, r| r.failure.is_some() || r.asd.len() == h.asd_outputs.len());
+    }
+    Ok(out)
+}
+
+/// Quantile `p` (0..1) of sorted `v`, linear between closest ranks (type 7).
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let (k, frac) = (h.floor() as usize, h - h.floor());
+    if k + 1 < sorted.len() && frac > 0.0 {
+        sorted[k] + frac * (sorted[k + 1] - sorted[k])
+    } else {
+        sorted[k]
+    }
+}
+
+/// Percentiles of the summary and the ASD bands.
+pub const PERCENTILES: [f64; 5] = [5.0, 25.0, 50.0, 75.0, 95.0];
+
+/// Writes every output file of a campaign directory from its records.
+pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) -> Result<()> {
+    write_whole(
+        &dir.join("campaign.json"),
+        (serde_json::to_string_pretty(h)? + "\n").as_bytes(),
+    )?;
+    write_whole(
+        &dir.join("realizations.csv"),
+        realizations_csv(h, records).as_bytes(),
+    )?;
+    let failed = records.values().filter(|r| r.failure.is_some()).count();
+    let complete = records.len() as u64 == h.n_realizations;
+    let mut metrics = serde_json::Map::new();
+    for (m, name) in h.metrics.iter().enumerate() {
+        let mut v: Vec<f64> = records
+            .values()
+            .filter_map(|r| r.metrics[m])
+            .filter(|v| v.is_finite())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let mut entry = serde_json::Map::new();
+        entry.insert("count".into(), json!(v.len()));
+        if !v.is_empty() {
+            for p in PERCENTILES {
+                entry.insert(format!("p{p}"), json!(quantile(&v, p / 100.0)));
+            }
+            entry.insert("min".into(), json!(v[0]));
+            entry.insert("max".into(), json!(v[v.len() - 1]));
+        }
+        metrics.insert(name.clone(), serde_json::Value::Object(entry));
+        histogram(
+            &dir.join(format!("hist_{}.svg", file_safe(name))),
+            &format!("{} over {} realisations", name, v.len()),
+            name,
+            &v,
+        )?;
+    }
+    let summary = json!({
+        "scenario": { "name": h.scenario_name, "hash": h.scenario_hash },
+        "seed": h.seed,
+        "n_realizations": h.n_realizations,
+        "recorded": records.len(),
+        "failed": failed,
+        "partial": !complete,
+        "work": h.work,
+        "dispersions": h.params.iter().zip(&h.distributions)
+            .map(|(p, d)| json!({ "path": p, "distribution": d })).collect::<Vec<_>>(),
+        "metrics": metrics,
+    });
+    write_whole(
+        &dir.join("summary.json"),
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+    )?;
+    if h.asd_outputs.is_empty() {
+        return Ok(());
+    }
+    // Per-realisation ASDs (so shards merge exactly), then the bands.
+    let mut rec = String::from("index,output");
+    for f in &h.asd_freq_hz {
+        rec.push_str(&format!(",{f:e}"));
+    }
+    rec.push('\n');
+    for r in records.values() {
+        for (o, asd) in r.asd.iter().enumerate() {
+            rec.push_str(&format!("{},{}", r.index, h.asd_outputs[o]));
+            for v in asd {
+                rec.push_str(&format!(",{v:e}"));
+            }
+            rec.push('\n');
+        }
+    }
+    write_whole(&dir.join("asd_records.csv"), rec.as_bytes())?;
+    let mut bands_csv = String::from("freq_hz");
+    for o in &h.asd_outputs {
+        for p in PERCENTILES {
+            bands_csv.push_str(&format!(",{o}:p{p}"));
+        }
+    }
+    bands_csv.push('\n');
+    let mut bands: Vec<Vec<Vec<f64>>> = Vec::new();
+    for o in 0..h.asd_outputs.len() {
+        let spectra: Vec<&[f64]> = records
+            .values()
+            .filter(|r| r.asd.len() > o)
+            .map(|r| r.asd[o].as_slice())
+            .collect();
+        if spectra.is_empty() {
+            bands.push(vec![vec![f64::NAN; h.asd_freq_hz.len()]; PERCENTILES.len()]);
+            continue;
+        }
+        bands.push(
+            PERCENTILES
+                .iter()
+                .map(|&p| dfacs_noise::percentile_band(&spectra, p))
+                .collect::<Result<_, _>>()?,
+        );
+    }
+    for (k, f) in h.asd_freq_hz.iter().enumerate() {
+        bands_csv.push_str(&format!("{f:e}"));
+        for b in &bands {
+            for p in b {
+                bands_csv.push_str(&format!(",{:e}", p[k]));
+            }
+        }
+        bands_csv.push('\n');
+    }
+    write_whole(&dir.join("asd_bands.csv"), bands_csv.as_bytes())?;
+    for (o, b) in h.asd_outputs.iter().zip(&bands) {
+        let labels: Vec<String> = PERCENTILES.iter().map(|p| format!("{p} %")).collect();
+        let traces: Vec<Trace> = labels
+            .iter()
+            .zip(b)
+            .map(|(label, y)| Trace {
+                label,
+                x: &h.asd_freq_hz,
+                y,
+            })
+            .collect();
+        if b[2].iter().any(|v| v.is_finite() && *v > 0.0) {
+            asd_plot(
+                &dir.join(format!("asd_bands_{}.svg", file_safe(o))),
+                &format!("{o}: ASD percentiles over realisations"),
+                &format!("ASD of {o}"),
+                &traces,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,659 @@
+//! Per-realisation work of a campaign: the metric sets.
+//!
+//! Each [`Work`] variant names its metrics ([`Work::metric_names`]) and says
+//! whether it is evaluated from the exact frequency response of one
+//! realisation ([`Domain::Frequency`], [`Work::evaluate`]) or from a noise
+//! run of the batched time-domain engine ([`Domain::Time`],
+//! [`run_time_domain`]). Adding a metric set (e.g. the E6 cross-talk
+//! ratios) is one more variant: its name in [`Work::parse`], its metric
+//! names and a branch of [`Work::evaluate`].
+
+use anyhow::{anyhow, Result};
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use dfacs_dynamics::{ClosedLoop, DynamicsError, OutputSink, ScenarioDrive, SinkError, Stepper};
+use dfacs_geometry::{Scheme, SchemeKind};
+use dfacs_noise::{CornerNoise, Welch, WelchConfig, Window};
+use dfacs_scenario::montecarlo::Campaign;
+use dfacs_scenario::Scenario;
+use nalgebra::DMatrix;
+
+use dfacs_experiments::SUSPENSION_OUTPUTS;
+
+/// Where a metric set is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Domain {
+    /// From the closed-loop frequency response, one realisation at a time.
+    Frequency,
+    /// From a noise run of the batched time-domain engine.
+    Time,
+}
+
+/// A per-realisation metric set (`montecarlo.work` in the scenario).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// `budget_rms`: band RMS of each of `montecarlo.outputs` from the exact
+    /// noise budget (trapezoid over `frequency_points` log-spaced
+    /// frequencies of the band). Metrics `budget_rms:<output>`.
+    BudgetRms,
+    /// `isolation_residual`: E8's isolation residual of the optimal scheme
+    /// built for `experiments.opening_angle.scheme_angle_deg` on the
+    /// realisation's plant, the largest over the ten suspension outputs and
+    /// the E1/E2 S/C force and torque sines of `|H_optimal| / |H_simple|`.
+    /// Metric `isolation_residual`.
+    IsolationResidual,
+    /// `noise_rms`: a noise run (settling, then `duration_s`) of the batched
+    /// engine; band RMS of each of `montecarlo.outputs` from a streaming
+    /// Welch estimate (`segment_len`, Hann, half overlap; each bin's value
+    /// taken over its width, integrated over exactly the band), and each output's
+    /// ASD for `asd_bands.csv`. Metrics `noise_rms:<output>`.
+    NoiseRms,
+    /// `force_injection`: E1 in a campaign. The noise run of `noise_rms`
+    /// with the scenario's `[experiments.force_injection]` sines on the S/C
+    /// along X, Y, Z; the amplitude of each line in each of
+    /// `montecarlo.outputs` by streaming lock-in (`2/N |sum y e^{-j w t}|`
+    /// over the analysed samples). Metrics `force_injection:<output>@F_X`
+    /// (`@F_Y`, `@F_Z`).
+    ForceInjection,
+    /// `torque_injection`: E2 in a campaign, as `force_injection` with the
+    /// `[experiments.torque_injection]` torque sines about X, Y, Z. Metrics
+    /// `torque_injection:<output>@N_X` (`@N_Y`, `@N_Z`).
+    TorqueInjection,
+    /// `guidance`: E3 in a campaign, as `force_injection` with the
+    /// `[experiments.guidance]` attitude-guidance sines. Metrics
+    /// `guidance:<output>@Theta` (`@H`, `@Phi`).
+    Guidance,
+    /// `estimator`: E7 in a campaign. Each realisation's
+    /// `[experiments.estimator]` sine on TM1 along x1 over its noise, for
+    /// `duration_s` after settling, analysed as `dfacs estimator-run` does
+    /// (the same code: realisation `i` of a campaign without dispersions is
+    /// `dfacs estimator-run --seed <campaign seed>` with stream index `i`).
+    /// Metrics `estimator:tm<k>_amplitude_ratio`, `_tracking_limit_hz`,
+    /// `_noise_over_requirement`; ASD bands of each TM's estimate and
+    /// `Delta a_true` on the LPSD grid.
+    Estimator,
+    /// `crosstalk`: E6's open-loop cross-talk of the realisation's loop (S/C
+    /// jitter at the requirement curves through its controller), every
+    /// coefficient together (coherent total), over the TM acceleration
+    /// requirement. Metrics `crosstalk:tm<k>_max_10_100_mhz` and
+    /// `crosstalk:tm<k>_at_30_mhz`.
+    Crosstalk,
+}
+
+impl Work {
+    /// Every work name, for error messages.
+    pub const NAMES: &'static [&'static str] = &[
+        "budget_rms",
+        "isolation_residual",
+        "noise_rms",
+        "force_injection",
+        "torque_injection",
+        "guidance",
+        "estimator",
+        "crosstalk",
+    ];
+
+    /// The work called `name` in the scenario.
+    pub fn parse(name: &str) -> Option<Work> {
+        match name {
+            "budget_rms" => Some(Work::BudgetRms),
+            "isolation_residual" => Some(Work::IsolationResidual),
+            "noise_rms" => Some(Work::NoiseRms),
+            "force_injection" => Some(Work::ForceInjection),
+            "torque_injection" => Some(Work::TorqueInjection),
+            "guidance" => Some(Work::Guidance),
+            "estimator" => Some(Work::Estimator),
+            "crosstalk" => Some(Work::Crosstalk),
+            _ => None,
+        }
+    }
+
+    /// Where it is evaluated.
+    pub fn domain(self) -> Domain {
+        match self {
+            Work::BudgetRms | Work::IsolationResidual | Work::Crosstalk => Domain::Frequency,
+            Work::NoiseRms
+            | Work::ForceInjection
+            | Work::TorqueInjection
+            | Work::Guidance
+            | Work::Estimator => Domain::Time,
+        }
+    }
+
+    /// A sine work's name and its three (input, line label) pairs.
+    fn lines(self) -> Option<(&'static str, [(&'static str, &'static str); 3])> {
+        match self {
+            Work::ForceInjection => Some((
+                "force_injection",
+                [("inj_F_X", "F_X"), ("inj_F_Y", "F_Y"), ("inj_F_Z", "F_Z")],
+            )),
+            Work::TorqueInjection => Some((
+                "torque_injection",
+                [("inj_N_X", "N_X"), ("inj_N_Y", "N_Y"), ("inj_N_Z", "N_Z")],
+            )),
+            Work::Guidance => Some((
+                "guidance",
+                [
+                    ("guidance_Theta", "Theta"),
+                    ("guidance_H", "H"),
+                    ("guidance_Phi", "Phi"),
+                ],
+            )),
+            _ => None,
+        }
+    }
+
+    /// Its metric names (the `metric:<name>` columns).
+    pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
+        match self {
+            Work::BudgetRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("budget_rms:{o}"))
+                .collect(),
+            Work::IsolationResidual => vec!["isolation_residual".into()],
+            Work::Crosstalk => ["tm1", "tm2"]
+                .iter()
+                .flat_map(|tm| {
+                    [
+                        format!("crosstalk:{tm}_max_10_100_mhz"),
+                        format!("crosstalk:{tm}_at_30_mhz"),
+                    ]
+                })
+                .collect(),
+            Work::NoiseRms => campaign
+                .outputs
+                .iter()
+                .map(|o| format!("noise_rms:{o}"))
+                .collect(),
+            Work::Estimator => dfacs_experiments::estimator_run::campaign_metric_names(),
+            Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
+                let (name, lines) = self.lines().expect("a sine work");
+                campaign
+                    .outputs
+                    .iter()
+                    .flat_map(|o| lines.iter().map(move |(_, l)| format!("{name}:{o}@{l}")))
+                    .collect()
+            }
+        }
+    }
+
+    /// Evaluates a frequency-domain metric set on one realisation whose
+    /// closed loop (`scheme` built for the scenario's geometry) is `cl`;
+    /// noise generators come from `cache`.
+    pub fn evaluate(
+        self,
+        campaign: &Campaign,
+        scenario: &Scenario,
+        cl: &ClosedLoop,
+        cache: &GeneratorCache,
+    ) -> Result<Vec<f64>> {
+        match self {
+            Work::BudgetRms => {
+                let [lo, hi] = campaign.band_hz;
+                let n = campaign.frequency_points;
+                let freqs: Vec<f64> = (0..n)
+                    .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+                    .collect();
+                // The exact budget of every output at once: the response
+                // from each noise input times its generator's exact PSD.
+                let sources = dfacs_experiments::budget::Sources::with_generators(
+                    cl,
+                    scenario,
+                    campaign.degraded,
+                    |ch, fs, f_low| cache.get(ch, fs, f_low),
+                )?;
+                let outputs = campaign
+                    .outputs
+                    .iter()
+                    .map(|o| cl.output(o))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let total: Vec<Vec<f64>> = freqs
+                    .iter()
+                    .map(|&f| {
+                        let g = sources.gains(cl, &outputs, f);
+                        (0..outputs.len())
+                            .map(|o| {
+                                (0..sources.names.len())
+                                    .map(|j| g[(o, j)] * sources.psd(j, f))
+                                    .sum()
+                            })
+                            .collect()
+                    })
+                    .collect();
+                Ok((0..outputs.len())
+                    .map(|o| {
+                        let power: f64 = (1..n)
+                            .map(|k| {
+                                0.5 * (total[k][o] + total[k - 1][o]) * (freqs[k] - freqs[k - 1])
+                            })
+                            .sum();
+                        power.sqrt()
+                    })
+                    .collect())
+            }
+            Work::IsolationResidual => {
+                let ex = &scenario.experiments;
+                let design = scenario
+                    .geometry
+                    .with_opening_angle_deg(ex.scheme_angle_deg)?;
+                let plant = &scenario.geometry;
+                let optimal = Scheme::build(SchemeKind::Optimal, &design);
+                let simple = Scheme::build(SchemeKind::Simple, &design);
+                let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
+                let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
+                let mut injections: Vec<(String, f64)> = Vec::new();
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.force_injection.freq_hz) {
+                    injections.push((format!("inj_F_{axis}"), f));
+                }
+                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.torque_injection.freq_hz) {
+                    injections.push((format!("inj_N_{axis}"), f));
+                }
+                let mut worst: f64 = 0.0;
+                for (_, output, _) in SUSPENSION_OUTPUTS {
+                    worst = worst.max(dfacs_experiments::opening_angle::residual(
+                        &cl_opt,
+                        &cl_sim,
+                        output,
+                        &injections,
+                    )?);
+                }
+                Ok(vec![worst])
+            }
+            Work::Crosstalk => {
+                use dfacs_experiments::crosstalk as xt;
+                let freqs = xt::grid(xt::BAND_HZ.0, xt::BAND_HZ.1, 60);
+                let requirement: Vec<f64> = freqs
+                    .iter()
+                    .map(|&f| scenario.requirements.tm_acceleration.asd(f))
+                    .collect();
+                let open = xt::open_loop_of(cl, scenario, &freqs)?;
+                Ok(open
+                    .total
+                    .iter()
+                    .flat_map(|total| {
+                        [
+                            xt::band_max(&freqs, total, &requirement).0,
+                            xt::at_peak(&freqs, total, &requirement),
+                        ]
+                    })
+                    .collect())
+            }
+            Work::NoiseRms
+            | Work::ForceInjection
+            | Work::TorqueInjection
+            | Work::Guidance
+            | Work::Estimator => Err(anyhow!("a time-domain work")),
+        }
+    }
+}
+
+/// Settings of the time-domain work shared by every realisation.
+#[derive(Clone, Debug)]
+pub struct TimeSettings {
+    /// Outputs analysed.
+    pub outputs: Vec<String>,
+    /// Band of the RMS, Hz.
+    pub band_hz: [f64; 2],
+    /// Welch segment length.
+    pub segment_len: usize,
+    /// Analysed steps.
+    pub steps: u64,
+    /// Settling time (`None`: three slowest time constants of each loop).
+    pub settle_s: Option<f64>,
+    /// "Degraded stability" thrust noise.
+    pub degraded: bool,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Bin edges of the coarse ASD grid, as Welch-bin index ranges.
+    pub coarse: Vec<(usize, usize)>,
+    /// The work.
+    pub work: Work,
+    /// Seconds analysed (after settling).
+    pub duration_s: f64,
+}
+
+impl TimeSettings {
+    /// Settings from the campaign; `fs_hz` of the base scenario.
+    pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
+        let fs_hz = base.simulation.dfacs_rate_hz;
+        let l = campaign.segment_len;
+        TimeSettings {
+            outputs: campaign.outputs.clone(),
+            band_hz: campaign.band_hz,
+            segment_len: l,
+            steps: (campaign.duration_s * fs_hz).round() as u64,
+            settle_s: campaign.settle_s,
+            degraded: campaign.degraded,
+            seed: campaign.seed,
+            coarse: coarse_grid(l),
+            work,
+            duration_s: campaign.duration_s,
+        }
+    }
+
+    /// The sines a realisation of `scenario` carries: (input, amplitude,
+    /// frequency) from its own `[experiments]` tables, so a dispersed
+    /// amplitude or frequency is the one applied. For the sine works their
+    /// line amplitudes are the metrics.
+    pub fn sines(&self, scenario: &Scenario) -> Vec<(String, f64, f64)> {
+        let ex = &scenario.experiments;
+        if self.work == Work::Estimator {
+            return vec![(
+                dfacs_experiments::estimator_run::INJECTION_INPUT.to_string(),
+                ex.estimator_force_amplitude_n,
+                ex.estimator_freq_hz,
+            )];
+        }
+        let table = match self.work {
+            Work::ForceInjection => &ex.force_injection,
+            Work::TorqueInjection => &ex.torque_injection,
+            Work::Guidance => &ex.guidance,
+            _ => return Vec::new(),
+        };
+        let (_, lines) = self.work.lines().expect("a sine work");
+        lines
+            .iter()
+            .zip(table.freq_hz)
+            .map(|((input, _), f)| (input.to_string(), table.amplitude, f))
+            .collect()
+    }
+
+    /// Settling steps of a realisation of `scenario`.
+    pub fn settle_steps(&self, scenario: &Scenario) -> u64 {
+        match self.settle_s {
+            Some(s) => (s * scenario.simulation.dfacs_rate_hz).round() as u64,
+            None => dfacs_experiments::settle_steps(scenario),
+        }
+    }
+
+    /// Names of the spectra recorded per realisation (`asd_bands.csv`).
+    pub fn asd_names(&self) -> Vec<String> {
+        match self.work {
+            Work::Estimator => dfacs_experiments::estimator_run::CAMPAIGN_SPECTRA
+                .map(String::from)
+                .to_vec(),
+            _ => self.outputs.clone(),
+        }
+    }
+
+    /// Frequencies of the recorded spectra: the coarse Welch grid, or for
+    /// `estimator` the LPSD grid of its 1 Hz series (settling as `base`'s).
+    pub fn asd_freqs(&self, base: &Scenario) -> Result<Vec<f64>> {
+        match self.work {
+            Work::Estimator => dfacs_experiments::estimator_run::campaign_freqs(
+                self.settle_steps(base),
+                self.duration_s,
+                base.simulation.dt_s,
+            ),
+            _ => Ok(self.coarse_freqs(base.simulation.dfacs_rate_hz)),
+        }
+    }
+
+    /// Frequencies of the coarse ASD grid: the mean of each group's bins.
+    pub fn coarse_freqs(&self, fs_hz: f64) -> Vec<f64> {
+        let df = fs_hz / self.segment_len as f64;
+        self.coarse
+            .iter()
+            .map(|&(a, b)| 0.5 * (a + b - 1) as f64 * df)
+            .collect()
+    }
+}
+
+/// Groups of Welch bins `1 ..= L/2` about ten per decade: bin ranges
+/// `[a, b)`, the first groups single bins.
+fn coarse_grid(segment_len: usize) -> Vec<(usize, usize)> {
+    let last = segment_len / 2 + 1;
+    let mut out = Vec::new();
+    let mut a = 1usize;
+    while a < last {
+        let b = ((a as f64 * 10f64.powf(0.1)).ceil() as usize)
+            .max(a + 1)
+            .min(last);
+        out.push((a, b));
+        a = b;
+    }
+    out
+}
+
+/// What a time-domain run gives one realisation: its metrics and the
+/// coarse-grid ASD per output.
+pub struct TimeResult {
+    /// Band RMS per output, or with sines the line amplitudes (output-major).
+    pub rms: Vec<f64>,
+    /// Coarse ASD per output.
+    pub asd: Vec<Vec<f64>>,
+}
+
+/// Noise generators by shape, built once per campaign: fitting a
+/// generator's filter costs far more than cloning it.
+#[derive(Default)]
+pub struct GeneratorCache {
+    map: Mutex<HashMap<[u64; 5], Option<CornerNoise>>>,
+}
+
+impl GeneratorCache {
+    fn get(
+        &self,
+        ch: &dfacs_scenario::NoiseChannel,
+        fs_hz: f64,
+        f_low_hz: f64,
+    ) -> Result<Option<CornerNoise>> {
+        let s = ch.shape;
+        let key = [s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz].map(f64::to_bits);
+        if let Some(g) = self.map.lock().expect("cache lock").get(&key) {
+            return Ok(g.clone());
+        }
+        let g = dfacs_dynamics::generator(ch, fs_hz, f_low_hz)?;
+        self.map.lock().expect("cache lock").insert(key, g.clone());
+        Ok(g)
+    }
+}
+
+/// The scenario noise of each realisation of a batch, in its own column
+/// (channel `c` of realisation `i` is `stream_rng(seed, i, c)` through the
+/// channel's generator, as in every dfacs run), with each member's sines
+/// `(input, amplitude, frequency)` on its own column.
+pub(crate) fn batch_drive(
+    cl: &ClosedLoop,
+    members: &[(u64, &Scenario)],
+    sines: &[Vec<(String, f64, f64)>],
+    seed: u64,
+    degraded: bool,
+    cache: &GeneratorCache,
+) -> Result<ScenarioDrive> {
+    let mut drive =
+        ScenarioDrive::for_members(cl, members, seed, degraded, &mut |ch, fs, f_low| {
+            cache
+                .get(ch, fs, f_low)
+                .map_err(|e| DynamicsError::Noise(format!("{e:#}")))
+        })?;
+    for (column, list) in sines.iter().enumerate() {
+        for (input, amplitude, freq_hz) in list {
+            drive.add_sine_to(cl, column, input, *amplitude, *freq_hz)?;
+        }
+    }
+    Ok(drive)
+}
+
+/// Streaming Welch of every (output, realisation): a ring of one segment
+/// and the running sum of segment periodograms; no series is kept.
+struct WelchSink {
+    welch: Welch,
+    /// Realisations analysed: the first columns of the batch.
+    realizations: usize,
+    settle: u64,
+    shift: usize,
+    len: usize,
+    /// `rings[o * R + r]`.
+    rings: Vec<Vec<f64>>,
+    sums: Vec<Vec<f64>>,
+    seg: Vec<f64>,
+    samples: usize,
+    segments: usize,
+    /// Lock-in: lines per realisation, the angular frequency of each
+    /// (realisation, line) at `r * n_lines + l`, and per (output,
+    /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
+    n_lines: usize,
+    lines_rad_per_s: Vec<f64>,
+    /// Per line, the last frequency evaluated this step and its `sin_cos`.
+    phases: Vec<(f64, (f64, f64))>,
+    dt_s: f64,
+    lock_in: Vec<(f64, f64)>,
+}
+
+impl OutputSink for WelchSink {
+    fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
+        if step < self.settle {
+            return Ok(());
+        }
+        let r_count = self.realizations;
+        let n_lines = self.n_lines;
+        if n_lines > 0 {
+            let t = step as f64 * self.dt_s;
+            // Line l's sin_cos is reused from the previous realisation when
+            // its frequency is the same (the usual case; a dispersed
+            // frequency gives each realisation its own).
+            self.phases.iter_mut().for_each(|p| p.0 = f64::NAN);
+            for r in 0..r_count {
+                for l in 0..n_lines {
+                    let w = self.lines_rad_per_s[r * n_lines + l];
+                    if self.phases[l].0 != w {
+                        self.phases[l] = (w, (w * t).sin_cos());
+                    }
+                    let (s, c) = self.phases[l].1;
+                    for o in 0..y.nrows() {
+                        let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
+                        acc.0 += y[(o, r)] * c;
+                        acc.1 += y[(o, r)] * s;
+                    }
+                }
+            }
+        }
+        let pos = self.samples % self.len;
+        for o in 0..y.nrows() {
+            for r in 0..r_count {
+                self.rings[o * r_count + r][pos] = y[(o, r)];
+            }
+        }
+        self.samples += 1;
+        if self.samples >= self.len && (self.samples - self.len) % self.shift == 0 {
+            let start = self.samples % self.len;
+            for (ring, sum) in self.rings.iter().zip(self.sums.iter_mut()) {
+                self.seg[..self.len - start].copy_from_slice(&ring[start..]);
+                self.seg[self.len - start..].copy_from_slice(&ring[..start]);
+                let s = self.welch.estimate(&self.seg).map_err(SinkError::new)?;
+                for (a, p) in sum.iter_mut().zip(&s.psd) {
+                    *a += p;
+                }
+            }
+            self.segments += 1;
+        }
+        Ok(())
+    }
+}
+
+/// Runs the noise of `members` (realisation index and scenario, all with
+/// the closed loop `cl`) together through the batched engine.
+pub fn run_time_domain(
+    settings: &TimeSettings,
+    cl: &ClosedLoop,
+    members: &[(u64, &Scenario)],
+    cache: &GeneratorCache,
+) -> Result<Vec<TimeResult>> {
+    let first = members[0].1;
+    let fs = first.simulation.dfacs_rate_hz;
+    let settle = settings.settle_steps(first);
+    let sines: Vec<Vec<(String, f64, f64)>> =
+        members.iter().map(|(_, s)| settings.sines(s)).collect();
+    let mut source = batch_drive(cl, members, &sines, settings.seed, settings.degraded, cache)?;
+    if settings.work == Work::Estimator {
+        let scenarios: Vec<&Scenario> = members.iter().map(|(_, s)| *s).collect();
+        return Ok(dfacs_experiments::estimator_run::campaign_run(
+            cl,
+            &scenarios,
+            &mut source,
+            settings.duration_s,
+            settle,
+        )?
+        .into_iter()
+        .map(|r| TimeResult {
+            rms: r.metrics,
+            asd: r.asd,
+        })
+        .collect());
+    }
+    let l = settings.segment_len;
+    let config = WelchConfig::new(Window::Hann, l);
+    let welch = Welch::new(config, fs)?;
+    let shift = l - config.overlap_len;
+    let r_count = members.len();
+    let n_out = settings.outputs.len();
+    let n_lines = sines[0].len();
+    let mut sink = WelchSink {
+        welch,
+        realizations: r_count,
+        settle,
+        shift,
+        len: l,
+        rings: vec![vec![0.0; l]; n_out * r_count],
+        sums: vec![vec![0.0; l / 2 + 1]; n_out * r_count],
+        seg: vec![0.0; l],
+        samples: 0,
+        segments: 0,
+        n_lines,
+        phases: vec![(f64::NAN, (0.0, 0.0)); n_lines],
+        lines_rad_per_s: sines
+            .iter()
+            .flatten()
+            .map(|s| std::f64::consts::TAU * s.2)
+            .collect(),
+        dt_s: cl.dt_s,
+        lock_in: vec![(0.0, 0.0); n_out * r_count * n_lines],
+    };
+    let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
+    let mut stepper = Stepper::new(cl, &names, r_count)?;
+    stepper.run(settle + settings.steps, &mut source, &mut sink)?;
+    let k = sink.segments.max(1) as f64;
+    let df = fs / l as f64;
+    let [lo, hi] = settings.band_hz;
+    Ok((0..r_count)
+        .map(|r| {
+            let psd = |o: usize| -> Vec<f64> {
+                sink.sums[o * r_count + r].iter().map(|s| s / k).collect()
+            };
+            let mut rms = Vec::with_capacity(n_out);
+            let mut asd = Vec::with_capacity(n_out);
+            for o in 0..n_out {
+                let p = psd(o);
+                // The estimate is constant over each bin's width: integrate
+                // it over exactly [lo, hi].
+                let power: f64 = p
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let f = i as f64 * df;
+                        let overlap = (hi.min(f + 0.5 * df) - lo.max(f - 0.5 * df)).max(0.0);
+                        v * overlap
+                    })
+                    .sum();
+                if n_lines == 0 {
+                    rms.push(power.sqrt());
+                }
+                for l in 0..n_lines {
+                    let (re, im) = sink.lock_in[(o * r_count + r) * n_lines + l];
+                    rms.push(2.0 / sink.samples.max(1) as f64 * re.hypot(im));
+                }
+                asd.push(
+                    settings
+                        .coarse
+                        .iter()
+                        .map(|&(a, b)| (p[a..b].iter().sum::<f64>() / (b - a) as f64).sqrt())
+                        .collect(),
+                );
+            }
+            TimeResult { rms, asd }
+        })
+        .collect())
+}

@@ -1,0 +1,22 @@
+//! Writers of dfacs runs, usable without the `dfacs` binary.
+//!
+//! This crate owns every file format dfacs writes:
+//!
+//! - [`mcap`]: the MCAP step log (seven protobuf topics per step, the
+//!   scenario attached, a `dfacs` metadata record) and its generic reader
+//!   ([`mcap::read_field`], [`mcap::read_metadata`]);
+//! - [`plot`]: SVG figures (log-log ASDs, linear time series), the same
+//!   bytes for the same input;
+//! - [`files`]: whole-or-absent writes (`<path>.partial`, then a rename)
+//!   and output-directory checks;
+//! - [`json`]: JSON documents laid out one key per line.
+//!
+//! Every writer either leaves a complete file under its final name or
+//! none: a reader never sees half a file.
+
+pub mod files;
+pub mod json;
+pub mod mcap;
+pub mod plot;
+
+pub use files::{partial_path, prepare_out_dir, write_whole};
