@@ -18,15 +18,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use dfacs_experiments::crosstalk::{CrosstalkReport, TmCrosstalk};
+use dfacs_experiments::estimator_run::EstimatorReport;
+use dfacs_experiments::jitter_requirement::JitterReport;
+use dfacs_experiments::opening_angle::{OpeningAngleReport, ResidualRow};
 use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
     opening_angle, torque_injection, Cancel, Experiment, LineReport, Observer, OutputReport,
     RunConfig, SineReport,
 };
+use dfacs_montecarlo::records::{CampaignSummary, MetricQuantiles};
 use dfacs_montecarlo::CampaignConfig;
 use dfacs_output::{prepare_out_dir, write_whole};
 use dfacs_scenario::{Override, Scenario};
-use serde_json::Value;
 
 /// What `dfacs reproduce` runs and where.
 #[derive(Clone, Debug)]
@@ -159,7 +163,7 @@ fn run_campaign(
     toml: &str,
     realizations: u64,
     observer: &dyn Observer,
-) -> Result<()> {
+) -> Result<CampaignSummary> {
     let dir = args.out.join(name);
     prepare_out_dir(&dir)?;
     let path = args.out.join(format!("{name}.toml"));
@@ -170,57 +174,55 @@ fn run_campaign(
         cancel: args.cancel.clone(),
         ..CampaignConfig::new(path, realizations, dir)
     };
-    dfacs_montecarlo::run(&config, observer)?;
-    Ok(())
+    dfacs_montecarlo::run(&config, observer)?
+        .summary
+        .ok_or_else(|| anyhow::anyhow!("internal: the campaign {name} wrote no summary"))
 }
 
-/// The campaign's quantiles as report lines.
-fn campaign_lines(out: &Path) -> Result<Vec<String>> {
-    let s = read_summary(&out.join("campaign"))?;
+/// The campaigns' quantiles as report lines.
+fn campaign_lines(s: &CampaignSummary, e7: &CampaignSummary) -> Vec<String> {
+    let q = |m: &MetricQuantiles, pick: fn(&MetricQuantiles) -> Option<f64>| {
+        pick(m).unwrap_or(f64::NAN)
+    };
     let mut lines = vec![format!(
         "{} realisations ({} failed): opening angle U(59, 61) deg; C_xy, C_xz ~ N(1e-3, 3e-4), C_xphi ~ N(5e-3, 1.5e-3) m/rad, truncated at 0; simple scheme for the cross-talk.",
-        num(&s["n_realizations"]),
-        num(&s["failed"])
+        s.n_realizations,
+        s.failed
     )];
-    if let Some(metrics) = s["metrics"].as_object() {
-        for (name, q) in metrics {
-            let scale = if name.starts_with("crosstalk") || name == "isolation_residual" {
-                100.0
-            } else {
-                1.0
-            };
-            lines.push(format!(
-                "`{name}` (%): 5 % {:.3}, 25 % {:.3}, median {:.3}, 75 % {:.3}, 95 % {:.3}",
-                scale * num(&q["p5"]),
-                scale * num(&q["p25"]),
-                scale * num(&q["p50"]),
-                scale * num(&q["p75"]),
-                scale * num(&q["p95"]),
-            ));
-        }
+    for (name, m) in &s.metrics {
+        let scale = if name.starts_with("crosstalk") || name == "isolation_residual" {
+            100.0
+        } else {
+            1.0
+        };
+        lines.push(format!(
+            "`{name}` (%): 5 % {:.3}, 25 % {:.3}, median {:.3}, 75 % {:.3}, 95 % {:.3}",
+            scale * q(m, |m| m.p5),
+            scale * q(m, |m| m.p25),
+            scale * q(m, |m| m.p50),
+            scale * q(m, |m| m.p75),
+            scale * q(m, |m| m.p95),
+        ));
     }
-    let e7 = read_summary(&out.join("campaign-e7"))?;
     lines.push(format!(
         "E7 campaign (`campaign-e7/`): {} noise realisations ({} failed) of `dfacs estimator-run`, optimal scheme.",
-        num(&e7["n_realizations"]),
-        num(&e7["failed"])
+        e7.n_realizations,
+        e7.failed
     ));
-    if let Some(metrics) = e7["metrics"].as_object() {
-        for (name, q) in metrics {
-            let (scale, unit) = if name.ends_with("_hz") {
-                (1e3, " (mHz)")
-            } else {
-                (1.0, "")
-            };
-            lines.push(format!(
-                "`{name}`{unit}: 5 % {:.3}, median {:.3}, 95 % {:.3}",
-                scale * num(&q["p5"]),
-                scale * num(&q["p50"]),
-                scale * num(&q["p95"]),
-            ));
-        }
+    for (name, m) in &e7.metrics {
+        let (scale, unit) = if name.ends_with("_hz") {
+            (1e3, " (mHz)")
+        } else {
+            (1.0, "")
+        };
+        lines.push(format!(
+            "`{name}`{unit}: 5 % {:.3}, median {:.3}, 95 % {:.3}",
+            scale * q(m, |m| m.p5),
+            scale * q(m, |m| m.p50),
+            scale * q(m, |m| m.p95),
+        ));
     }
-    Ok(lines)
+    lines
 }
 
 /// The sine experiment of a step, if it is one.
@@ -237,11 +239,7 @@ fn sine_experiment(name: &str) -> Option<&'static Experiment> {
 
 /// Runs one step on the embedded scenario; in quick mode its run length
 /// is a scenario edit (recorded in its files) and its logs are thinned.
-fn run_step(
-    args: &ReproduceConfig,
-    step: &Step,
-    observer: &dyn Observer,
-) -> Result<Option<SineReport>> {
+fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Result<StepReport> {
     let config = RunConfig {
         out: args.out.join(step.name),
         schemes: None,
@@ -262,16 +260,20 @@ fn run_step(
     };
     let scenario = Scenario::nominal().with_overrides(&edits)?;
     if let Some(experiment) = sines {
-        return experiment.run(&scenario, &config, observer).map(Some);
+        let report = experiment.run(&scenario, &config, observer)?;
+        return Ok(StepReport::Sine(Box::new(report)));
     }
-    match step.name {
-        "jitter-requirement" => jitter_requirement::run(&scenario, &config, observer),
-        "crosstalk" => crosstalk::run(&scenario, &config, crosstalk::POINTS),
-        "estimator-run" => estimator_run::run(&scenario, &config, observer),
-        "opening-angle" => opening_angle::run(&scenario, &config),
+    Ok(match step.name {
+        "jitter-requirement" => {
+            StepReport::Jitter(jitter_requirement::run(&scenario, &config, observer)?)
+        }
+        "crosstalk" => {
+            StepReport::Crosstalk(crosstalk::run(&scenario, &config, crosstalk::POINTS)?)
+        }
+        "estimator-run" => StepReport::Estimator(estimator_run::run(&scenario, &config, observer)?),
+        "opening-angle" => StepReport::OpeningAngle(opening_angle::run(&scenario, &config)?),
         other => unreachable!("unknown step {other}"),
-    }?;
-    Ok(None)
+    })
 }
 
 /// A claim of the paper, its measured figure and the checks behind the verdict.
@@ -329,17 +331,6 @@ fn max_of(values: impl IntoIterator<Item = f64>) -> f64 {
     } else {
         f64::NAN
     }
-}
-
-fn read_summary(dir: &Path) -> Result<Value> {
-    let path = dir.join("summary.json");
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or(f64::NAN)
 }
 
 /// The injection lines of one output of one scheme in an E1-E4 report.
@@ -626,11 +617,14 @@ fn e4(s: &SineReport) -> Claim {
     }
 }
 
-fn e5(s: &Value) -> Claim {
-    let cal = &s["calibration"];
-    let (f, t) = (num(&cal["force_factor"]), num(&cal["torque_factor"]));
+fn e5(s: &JitterReport) -> Claim {
+    let cal = &s.calibration;
+    let (f, t) = (cal.force_factor, cal.torque_factor);
     let near = |v: f64, paper: f64| v.is_finite() && v / paper < 1.5 && paper / v < 1.5;
-    let z = num(&s["at_20_mhz"]["Z_nominal"]["budget_asd"]);
+    let z = s
+        .at_20_mhz
+        .get("Z_nominal")
+        .map_or(f64::NAN, |a| a.budget_asd);
     Claim {
         label: "E5",
         experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
@@ -646,34 +640,37 @@ fn e5(s: &Value) -> Claim {
     }
 }
 
-fn e6(s: &Value) -> Claim {
-    let tm = |scheme: &str, k: &str| &s["schemes"][scheme][k];
+fn e6(s: &CrosstalkReport) -> Claim {
+    let tm = |scheme: &str, k: &str| s.schemes.get(scheme).and_then(|t| t.get(k));
+    let total = |t: Option<&TmCrosstalk>, pick: fn(&TmCrosstalk) -> Option<f64>| {
+        t.and_then(pick).unwrap_or(f64::NAN)
+    };
     let mut parts = Vec::new();
     let mut suppressed = true;
     let mut near_paper = true;
     for k in ["tm1", "tm2"] {
         let simple = tm("simple", k);
         let opt = tm("optimal", k);
-        let at30 = num(&simple["total_ratio_at_30_mhz"]);
+        let at30 = total(simple, |t| t.total_ratio_at_30_mhz);
         parts.push(format!(
             "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
              largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz, peak over 1-100 mHz {:.1} % at {:.1} mHz; \
              optimal max {:.1e}",
-            100.0 * num(&simple["total_max_ratio_10_100_mhz"]),
-            1e3 * num(&simple["total_freq_of_max_hz"]),
-            simple["dominant"].as_str().unwrap_or("-"),
-            100.0 * num(&simple["max_ratio_10_100_mhz"]),
+            100.0 * total(simple, |t| t.total_max_ratio_10_100_mhz),
+            1e3 * total(simple, |t| t.total_freq_of_max_hz),
+            simple.and_then(|t| t.dominant.as_deref()).unwrap_or("-"),
+            100.0 * simple.map_or(f64::NAN, |t| t.max_ratio_10_100_mhz),
             100.0 * at30,
-            100.0 * num(&simple["total_peak_ratio_1_100_mhz"]),
-            1e3 * num(&simple["total_peak_freq_hz"]),
-            num(&opt["total_max_ratio_10_100_mhz"]),
+            100.0 * total(simple, |t| t.total_peak_ratio_1_100_mhz),
+            1e3 * total(simple, |t| t.total_peak_freq_hz),
+            total(opt, |t| t.total_max_ratio_10_100_mhz),
         ));
-        suppressed &= num(&opt["total_ratio_at_30_mhz"]) <= 1e-6 * at30;
+        suppressed &= total(opt, |t| t.total_ratio_at_30_mhz) <= 1e-6 * at30;
         near_paper &= at30 > 0.05 && at30 < 0.2;
     }
     let dominant_ok = ["tm1", "tm2"].iter().all(|k| {
         matches!(
-            tm("simple", k)["dominant"].as_str(),
+            tm("simple", k).and_then(|t| t.dominant.as_deref()),
             Some("C_xz") | Some("C_xphi")
         )
     });
@@ -692,12 +689,23 @@ fn e6(s: &Value) -> Claim {
 
 /// E7 from the single run (`dfacs estimator-run`, the figures) and the
 /// verdict from the campaign's medians over independent noise.
-fn e7(s: &Value, campaign: &Value) -> Claim {
-    let ratio = num(&s["amplitude_ratio"]);
-    let limit = num(&s["tracking_limit_hz"]);
-    let noise = num(&s["noise_over_requirement"]);
-    let q = |metric: &str, p: &str| num(&campaign["metrics"][format!("estimator:tm1_{metric}")][p]);
-    let n = num(&campaign["recorded"]);
+fn e7(s: &EstimatorReport, campaign: &CampaignSummary) -> Claim {
+    let ratio = s.amplitude_ratio;
+    let limit = s.tracking_limit_hz;
+    let noise = s.noise_over_requirement;
+    let q = |metric: &str, p: &str| {
+        campaign
+            .metrics
+            .get(&format!("estimator:tm1_{metric}"))
+            .and_then(|m| match p {
+                "p5" => m.p5,
+                "p50" => m.p50,
+                "p95" => m.p95,
+                _ => None,
+            })
+            .unwrap_or(f64::NAN)
+    };
+    let n = campaign.recorded;
     let (m_ratio, m_limit, m_noise) = (
         q("amplitude_ratio", "p50"),
         q("tracking_limit_hz", "p50"),
@@ -711,7 +719,7 @@ fn e7(s: &Value, campaign: &Value) -> Claim {
             "seed {}: amplitude ratio {ratio:.3}, tracking limit {:.2} mHz, noise / requirement {noise:.1}; \
              median (5-95 %) over {n} noise realisations: {m_ratio:.3} ({:.3}-{:.3}), {:.2} ({:.2}-{:.2}) mHz, \
              {m_noise:.1} ({:.1}-{:.1})",
-            num(&s["seed"]),
+            s.seed,
             limit * 1e3,
             q("amplitude_ratio", "p5"),
             q("amplitude_ratio", "p95"),
@@ -735,43 +743,22 @@ fn e7(s: &Value, campaign: &Value) -> Claim {
     }
 }
 
-fn e8(s: &Value) -> Claim {
+fn e8(s: &OpeningAngleReport) -> Claim {
     // The largest residual over the rows at `angles` whose output starts
     // with one of `outputs` (NaN if none).
-    let worst = |key: &str, angles: &[f64], outputs: &[&str]| {
-        let rows = s[key].as_array().map(Vec::as_slice).unwrap_or_default();
-        max_of(
-            rows.iter()
-                .filter(|r| {
-                    angles
-                        .iter()
-                        .any(|x| (num(&r["plant_angle_deg"]) - x).abs() < 1e-9)
-                        && outputs
-                            .iter()
-                            .any(|o| r["output"].as_str().is_some_and(|n| n.starts_with(o)))
-                })
-                .map(|r| num(&r["residual"])),
-        )
+    let worst = |rows: &[ResidualRow], angles: &[f64], outputs: &[&str]| {
+        OpeningAngleReport::worst(rows, angles, outputs).map_or(f64::NAN, |r| r.residual)
     };
     let all = ["F_", "N_"];
-    let one_deg = worst("residuals", &[59.0, 61.0], &all);
-    let half_deg = worst("residuals", &[59.5, 60.5], &all);
-    let forces = worst("residuals", &[59.0, 61.0], &["F_"]);
-    let rebuilt = worst("rebuilt_for_plant_angle", &[59.0, 59.5, 60.5, 61.0], &all);
-    let worst_output = s["residuals"]
-        .as_array()
-        .and_then(|rows| {
-            rows.iter()
-                .filter(|r| num(&r["residual"]) == one_deg)
-                .map(|r| {
-                    format!(
-                        "{} at {} deg",
-                        r["output"].as_str().unwrap_or("?"),
-                        num(&r["plant_angle_deg"])
-                    )
-                })
-                .next()
-        })
+    let one_deg = worst(&s.residuals, &[59.0, 61.0], &all);
+    let half_deg = worst(&s.residuals, &[59.5, 60.5], &all);
+    let forces = worst(&s.residuals, &[59.0, 61.0], &["F_"]);
+    let rebuilt = worst(&s.rebuilt_for_plant_angle, &[59.0, 59.5, 60.5, 61.0], &all);
+    let worst_output = s
+        .residuals
+        .iter()
+        .find(|r| r.residual == one_deg)
+        .map(|r| format!("{} at {} deg", r.output, r.plant_angle_deg))
         .unwrap_or_else(|| "-".into());
     Claim {
         label: "E8",
@@ -792,26 +779,52 @@ fn e8(s: &Value) -> Claim {
     }
 }
 
-/// The reports of the sine experiments (E1-E4), in step order.
-struct SineReports {
-    force: SineReport,
-    torque: SineReport,
-    guidance: SineReport,
-    control: SineReport,
+/// Every experiment's report, as the report's claims read them.
+pub struct Reports {
+    /// E1.
+    pub force_injection: SineReport,
+    /// E2.
+    pub torque_injection: SineReport,
+    /// E3.
+    pub guidance: SineReport,
+    /// E4.
+    pub control_performance: SineReport,
+    /// E5.
+    pub jitter_requirement: JitterReport,
+    /// E6.
+    pub crosstalk: CrosstalkReport,
+    /// E7.
+    pub estimator_run: EstimatorReport,
+    /// E8.
+    pub opening_angle: OpeningAngleReport,
+    /// The report's campaign (cross-talk ratio and isolation residual).
+    pub campaign: CampaignSummary,
+    /// E7 over independent noise realisations.
+    pub campaign_e7: CampaignSummary,
 }
 
-fn claims(out: &Path, sines: &SineReports) -> Result<Vec<Claim>> {
-    let s = |name: &str| read_summary(&out.join(name));
-    Ok(vec![
-        e1(&sines.force),
-        e2(&sines.torque),
-        e3(&sines.guidance),
-        e4(&sines.control),
-        e5(&s("jitter-requirement")?),
-        e6(&s("crosstalk")?),
-        e7(&s("estimator-run")?, &s("campaign-e7")?),
-        e8(&s("opening-angle")?),
-    ])
+/// One step's report.
+enum StepReport {
+    Sine(Box<SineReport>),
+    Jitter(JitterReport),
+    Crosstalk(CrosstalkReport),
+    Estimator(EstimatorReport),
+    OpeningAngle(OpeningAngleReport),
+}
+
+/// The claims of the paper, each with its checks and verdict, from the
+/// experiments' reports.
+pub fn claims(r: &Reports) -> Vec<Claim> {
+    vec![
+        e1(&r.force_injection),
+        e2(&r.torque_injection),
+        e3(&r.guidance),
+        e4(&r.control_performance),
+        e5(&r.jitter_requirement),
+        e6(&r.crosstalk),
+        e7(&r.estimator_run, &r.campaign_e7),
+        e8(&r.opening_angle),
+    ]
 }
 
 /// The SVG files of one experiment directory, sorted.
@@ -956,19 +969,55 @@ fn write_reports(
     write_whole(&out.join("report.html"), html.as_bytes())
 }
 
+/// The reports of the steps, in [`STEPS`] order, and the campaigns'.
+fn collect(
+    steps: Vec<StepReport>,
+    campaign: CampaignSummary,
+    campaign_e7: CampaignSummary,
+) -> Result<Reports> {
+    let mismatch = || anyhow::anyhow!("internal: the steps' reports are not E1-E8 in order");
+    let mut it = steps.into_iter();
+    let mut sine = || match it.next() {
+        Some(StepReport::Sine(r)) => Ok(*r),
+        _ => Err(mismatch()),
+    };
+    let (force_injection, torque_injection, guidance, control_performance) =
+        (sine()?, sine()?, sine()?, sine()?);
+    match (it.next(), it.next(), it.next(), it.next()) {
+        (
+            Some(StepReport::Jitter(jitter_requirement)),
+            Some(StepReport::Crosstalk(crosstalk)),
+            Some(StepReport::Estimator(estimator_run)),
+            Some(StepReport::OpeningAngle(opening_angle)),
+        ) => Ok(Reports {
+            force_injection,
+            torque_injection,
+            guidance,
+            control_performance,
+            jitter_requirement,
+            crosstalk,
+            estimator_run,
+            opening_angle,
+            campaign,
+            campaign_e7,
+        }),
+        _ => Err(mismatch()),
+    }
+}
+
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md` and `report.html`; returns the claims with their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
     prepare_out_dir(&args.out)?;
     let mut timings = Vec::new();
     let start = Instant::now();
-    let mut sine_reports = Vec::new();
+    let mut step_reports = Vec::new();
     for step in &STEPS {
         let t = Instant::now();
         observer.note(&format!("{} {} ...", step.label, step.name));
         let report = run_step(args, step, observer)
             .with_context(|| format!("{} {}", step.label, step.name))?;
-        sine_reports.extend(report);
+        step_reports.push(report);
         timings.push((
             format!("{} {}", step.label, step.name),
             t.elapsed().as_secs_f64(),
@@ -981,7 +1030,8 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
     } else {
         CAMPAIGN_REALIZATIONS
     };
-    run_campaign(args, "campaign", CAMPAIGN_TOML, n, observer).context("the report's campaign")?;
+    let campaign = run_campaign(args, "campaign", CAMPAIGN_TOML, n, observer)
+        .context("the report's campaign")?;
     timings.push(("campaign".into(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
     observer.note("E7 campaign ...");
@@ -999,7 +1049,7 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         (true, Some(d)) => d,
         _ => Scenario::nominal().experiments.estimator_duration_s,
     };
-    run_campaign(
+    let campaign_e7 = run_campaign(
         args,
         "campaign-e7",
         &e7_campaign_toml(duration_s),
@@ -1009,17 +1059,9 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
     .context("the E7 campaign")?;
     timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
-    let [force, torque, guidance, control]: [SineReport; 4] = sine_reports
-        .try_into()
-        .map_err(|_| anyhow::anyhow!("internal: expected the reports of E1-E4"))?;
-    let sines = SineReports {
-        force,
-        torque,
-        guidance,
-        control,
-    };
-    let claims = claims(&args.out, &sines)?;
-    let campaign = campaign_lines(&args.out)?;
+    let reports = collect(step_reports, campaign, campaign_e7)?;
+    let claims = claims(&reports);
+    let campaign = campaign_lines(&reports.campaign, &reports.campaign_e7);
     write_reports(&args.out, &claims, &campaign, &timings, args.quick)?;
     Ok(claims)
 }

@@ -44,12 +44,15 @@ use dfacs_geometry::{Command, SchemeKind, Sensitivity, TestMass, TmAxis};
 use dfacs_scenario::Scenario;
 use nalgebra::{Complex, DMatrix};
 use rayon::prelude::*;
-use serde_json::{json, Map, Value};
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 use dfacs_output::plot::{asd_plot_with_reference, Trace};
 use dfacs_output::{prepare_out_dir, write_whole};
 
 use crate::budget::Sources;
+use crate::injection::RunStatus;
+use crate::record::{summary_json, ScenarioRecord};
 use crate::run::RunConfig;
 
 /// Frequencies of the default grid.
@@ -269,14 +272,100 @@ pub fn grid(f_lo: f64, f_hi: f64, points: usize) -> Vec<f64> {
     f
 }
 
+/// One coefficient's cross-talk over the requirement.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CoefficientRatio {
+    /// Largest `ASD / requirement` over 10-100 mHz.
+    pub max_ratio_10_100_mhz: f64,
+    /// Where it is, Hz.
+    pub freq_of_max_hz: f64,
+    /// `ASD / requirement` at 30 mHz.
+    pub ratio_at_30_mhz: f64,
+}
+
+/// One TM's cross-talk over the requirement, per coefficient and (open
+/// loop, coefficients together) in total.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TmCrosstalk {
+    /// The largest single coefficient's maximum over 10-100 mHz.
+    pub max_ratio_10_100_mhz: f64,
+    /// That coefficient (`None`: every contribution is rounding).
+    pub dominant: Option<String>,
+    /// All coefficients together: maximum over 10-100 mHz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_max_ratio_10_100_mhz: Option<f64>,
+    /// Where it is, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_freq_of_max_hz: Option<f64>,
+    /// All together: the peak over 1-100 mHz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_peak_ratio_1_100_mhz: Option<f64>,
+    /// Where it is, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_peak_freq_hz: Option<f64>,
+    /// All together at 30 mHz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_ratio_at_30_mhz: Option<f64>,
+    /// Per coefficient (`C_xy`, ...).
+    pub coefficients: BTreeMap<String, CoefficientRatio>,
+}
+
+/// The coefficients used and their conventions.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CoefficientsRecord {
+    /// `F_x = C_xy F_y`.
+    #[serde(rename = "C_xy")]
+    pub c_xy: f64,
+    /// `F_x = C_xz F_z`.
+    #[serde(rename = "C_xz")]
+    pub c_xz: f64,
+    /// Angular coefficients, m/rad.
+    #[serde(rename = "C_xtheta_m_per_rad")]
+    pub c_xtheta_m_per_rad: f64,
+    /// See `C_xtheta_m_per_rad`.
+    #[serde(rename = "C_xeta_m_per_rad")]
+    pub c_xeta_m_per_rad: f64,
+    /// See `C_xtheta_m_per_rad`.
+    #[serde(rename = "C_xphi_m_per_rad")]
+    pub c_xphi_m_per_rad: f64,
+    /// How an angular coefficient acts.
+    pub angular_convention: String,
+    /// How a linear coefficient acts.
+    pub convention: String,
+}
+
+/// E6's report: `summary.json` is its serialisation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CrosstalkReport {
+    /// `crosstalk`.
+    pub experiment: String,
+    /// Always complete (frequency domain).
+    pub status: RunStatus,
+    /// The scenario run.
+    pub scenario: ScenarioRecord,
+    /// The coefficients.
+    pub coefficients: CoefficientsRecord,
+    /// What drives the open-loop cross-talk.
+    pub jitter_input: String,
+    /// The band of the maxima, Hz.
+    pub band_hz: [f64; 2],
+    /// Open loop: scheme -> `tm1`/`tm2` -> cross-talk.
+    pub schemes: BTreeMap<String, BTreeMap<String, TmCrosstalk>>,
+    /// Closed loop: scheme -> TM -> noise case (`nominal`, `degraded`,
+    /// `jitter_degraded`) -> cross-talk (coefficients one at a time: no totals).
+    pub closed_loop: BTreeMap<String, BTreeMap<String, BTreeMap<String, TmCrosstalk>>>,
+    /// The paper's claim.
+    pub paper: String,
+}
+
 /// The per-TM summary of one set of contributions.
 fn tm_summary(
     freqs: &[f64],
     requirement: &[f64],
     per_coefficient: &[Vec<f64>],
     total: &[f64],
-) -> Value {
-    let mut coefficients = Map::new();
+) -> TmCrosstalk {
+    let mut coefficients = BTreeMap::new();
     let mut dominant = ("", 0.0);
     for ((name, _), asd) in COEFFICIENTS.iter().zip(per_coefficient) {
         let (max, f_max) = band_max(freqs, asd, requirement);
@@ -285,11 +374,11 @@ fn tm_summary(
         }
         coefficients.insert(
             name.to_string(),
-            json!({
-                "max_ratio_10_100_mhz": max,
-                "freq_of_max_hz": f_max,
-                "ratio_at_30_mhz": at_peak(freqs, asd, requirement),
-            }),
+            CoefficientRatio {
+                max_ratio_10_100_mhz: max,
+                freq_of_max_hz: f_max,
+                ratio_at_30_mhz: at_peak(freqs, asd, requirement),
+            },
         );
     }
     let (max, f_max) = band_max(freqs, total, requirement);
@@ -297,22 +386,22 @@ fn tm_summary(
     // jitter input puts the band maximum on its lower edge; below 1 mHz the
     // angular jitter curve rises as f^-2 and the ratio with it).
     let (peak, f_peak) = max_between(freqs, total, requirement, (1e-3, 0.1));
-    json!({
-        "max_ratio_10_100_mhz": dominant.1,
+    TmCrosstalk {
+        max_ratio_10_100_mhz: dominant.1,
         // Below this the contributions are rounding: no coefficient dominates.
-        "dominant": if dominant.1 > NUMERICAL_NOISE_RATIO { Value::from(dominant.0) } else { Value::Null },
-        "total_max_ratio_10_100_mhz": max,
-        "total_freq_of_max_hz": f_max,
-        "total_peak_ratio_1_100_mhz": peak,
-        "total_peak_freq_hz": f_peak,
-        "total_ratio_at_30_mhz": at_peak(freqs, total, requirement),
-        "coefficients": coefficients,
-    })
+        dominant: (dominant.1 > NUMERICAL_NOISE_RATIO).then(|| dominant.0.to_string()),
+        total_max_ratio_10_100_mhz: Some(max),
+        total_freq_of_max_hz: Some(f_max),
+        total_peak_ratio_1_100_mhz: Some(peak),
+        total_peak_freq_hz: Some(f_peak),
+        total_ratio_at_30_mhz: Some(at_peak(freqs, total, requirement)),
+        coefficients,
+    }
 }
 
 /// Runs the experiment on `scenario` over `points` log-spaced frequencies
 /// from 0.1 mHz to 0.45 times the loop rate (the default is [`POINTS`]).
-pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()> {
+pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<CrosstalkReport> {
     let c = config;
     if points < 2 {
         anyhow::bail!("--points {points}: expected at least 2");
@@ -382,11 +471,11 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()>
     )?;
 
     // Summary.
-    let mut schemes = Map::new();
-    let mut closed_summary = Map::new();
+    let mut schemes = BTreeMap::new();
+    let mut closed_summary = BTreeMap::new();
     for (i, kind) in kinds.iter().enumerate() {
-        let mut tms = Map::new();
-        let mut closed_tms = Map::new();
+        let mut tms = BTreeMap::new();
+        let mut closed_tms = BTreeMap::new();
         for tm in TestMass::BOTH {
             let k = tm.index();
             tms.insert(
@@ -398,7 +487,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()>
                     &open[i].total[k],
                 ),
             );
-            let mut per_noise = Map::new();
+            let mut per_noise = BTreeMap::new();
             type Pick = fn(&ClosedLoopPart, usize) -> &Vec<f64>;
             let picks: [(&str, Pick); 3] = [
                 ("nominal", |p, k| &p.nominal[k]),
@@ -407,44 +496,56 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()>
             ];
             for (label, pick) in picks {
                 let per: Vec<Vec<f64>> = closed[i].iter().map(|p| pick(p, k).clone()).collect();
-                let mut s = tm_summary(&freqs, &requirement, &per, &per[0]);
-                if let Value::Object(map) = &mut s {
-                    // Coefficients act one at a time here: no coherent total.
-                    map.retain(|key, _| !key.starts_with("total"));
-                }
-                per_noise.insert(label.into(), s);
+                let s = tm_summary(&freqs, &requirement, &per, &per[0]);
+                // Coefficients act one at a time here: no coherent total.
+                let s = TmCrosstalk {
+                    total_max_ratio_10_100_mhz: None,
+                    total_freq_of_max_hz: None,
+                    total_peak_ratio_1_100_mhz: None,
+                    total_peak_freq_hz: None,
+                    total_ratio_at_30_mhz: None,
+                    ..s
+                };
+                per_noise.insert(label.to_string(), s);
             }
-            closed_tms.insert(format!("tm{}", tm.number()), Value::Object(per_noise));
+            closed_tms.insert(format!("tm{}", tm.number()), per_noise);
         }
-        schemes.insert(kind.name().into(), Value::Object(tms));
-        closed_summary.insert(kind.name().into(), Value::Object(closed_tms));
+        schemes.insert(kind.name().to_string(), tms);
+        closed_summary.insert(kind.name().to_string(), closed_tms);
     }
     let ct = &scenario.crosstalk;
-    let summary = json!({
-        "experiment": "crosstalk",
-        "status": "complete",
-        "scenario": crate::record::ScenarioRecord::of(scenario),
-        "coefficients": {
-            "C_xy": ct.c_xy, "C_xz": ct.c_xz,
-            "C_xtheta_m_per_rad": ct.c_xtheta_m_per_rad,
-            "C_xeta_m_per_rad": ct.c_xeta_m_per_rad,
-            "C_xphi_m_per_rad": ct.c_xphi_m_per_rad,
-            "angular_convention": match ct.angular_convention {
-                dfacs_scenario::AngularCrosstalk::ForcePerTorque => "force_per_torque: F_x = C N_j / (1 m)",
-                dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration => "acceleration_per_angular_acceleration: a_x = C N_j / I_j",
-            },
-            "convention": "F_x = C F_j for j = y, z",
+    let report = CrosstalkReport {
+        experiment: "crosstalk".to_string(),
+        status: RunStatus::Complete,
+        scenario: ScenarioRecord::of(scenario),
+        coefficients: CoefficientsRecord {
+            c_xy: ct.c_xy,
+            c_xz: ct.c_xz,
+            c_xtheta_m_per_rad: ct.c_xtheta_m_per_rad,
+            c_xeta_m_per_rad: ct.c_xeta_m_per_rad,
+            c_xphi_m_per_rad: ct.c_xphi_m_per_rad,
+            angular_convention: match ct.angular_convention {
+                dfacs_scenario::AngularCrosstalk::ForcePerTorque => {
+                    "force_per_torque: F_x = C N_j / (1 m)"
+                }
+                dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration => {
+                    "acceleration_per_angular_acceleration: a_x = C N_j / I_j"
+                }
+            }
+            .to_string(),
+            convention: "F_x = C F_j for j = y, z".to_string(),
         },
-        "jitter_input": "S/C translation X, Y, Z at requirements.jitter_longitudinal, rotation at requirements.jitter_angular, uncorrelated; TMs inertial",
-        "band_hz": [BAND_HZ.0, BAND_HZ.1],
-        "schemes": schemes,
-        "closed_loop": closed_summary,
-        "paper": "simple: up to ~10 % of the TM acceleration requirement near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
-    });
-    write_whole(
-        &c.out.join("summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )?;
+        jitter_input: "S/C translation X, Y, Z at requirements.jitter_longitudinal, rotation at \
+                       requirements.jitter_angular, uncorrelated; TMs inertial"
+            .to_string(),
+        band_hz: [BAND_HZ.0, BAND_HZ.1],
+        schemes,
+        closed_loop: closed_summary,
+        paper: "simple: up to ~10 % of the TM acceleration requirement near 30 mHz, C_xz and \
+                C_xphi dominating; optimal: numerical noise"
+            .to_string(),
+    };
+    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
 
     // Plots.
     let req_trace = Trace {
@@ -502,7 +603,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<()>
             Some(req_trace),
         )?;
     }
-    Ok(())
+    Ok(report)
 }
 
 /// One trace per (label, curve), all on `freqs`.

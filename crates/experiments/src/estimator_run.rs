@@ -51,14 +51,92 @@ use dfacs_geometry::{
 use dfacs_noise::{lpsd, LpsdConfig, Window};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
-use serde_json::json;
+use serde::Serialize;
 
 use dfacs_output::plot::{asd_plot_with_reference, time_plot, Trace};
 use dfacs_output::{prepare_out_dir, write_whole};
 
-use crate::injection::settle_steps;
+use crate::injection::{settle_steps, RunStatus};
 use crate::log::{log_meta, logged_outputs, StepLog};
+use crate::record::{summary_json, ScenarioRecord};
 use crate::run::{step_in_chunks, Cancel, Observer, RunConfig, Silent};
+
+/// One TM's E7 metrics.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimatorTmReport {
+    /// The TM (1 or 2).
+    pub tm: u8,
+    /// Fitted estimate amplitude over the injected acceleration.
+    pub amplitude_ratio: f64,
+    /// Fitted amplitude of the estimate at the line, m/s^2.
+    pub fitted_amplitude_m_per_s2: f64,
+    /// Fitted amplitude of the true differential acceleration, m/s^2.
+    pub truth_fitted_amplitude_m_per_s2: f64,
+    /// Highest frequency below which the estimate's ASD stays within x2 of the truth's, Hz.
+    pub tracking_limit_hz: f64,
+    /// Median estimate ASD over the requirement below the tracking limit (line left out).
+    pub noise_over_requirement: f64,
+    /// Bins behind that median.
+    pub noise_over_requirement_bins: usize,
+}
+
+/// The injected force sine.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimatorInjection {
+    /// The closed-loop input (`inj_F_x1`).
+    pub input: String,
+    /// Force amplitude, N.
+    pub amplitude_n: f64,
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// The TM acceleration it makes, m/s^2.
+    pub acceleration_m_per_s2: f64,
+}
+
+/// The paper's E7 figures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimatorPaper {
+    /// Tracking limit, Hz.
+    pub tracking_limit_hz: f64,
+    /// Noise over requirement.
+    pub noise_over_requirement: String,
+}
+
+/// E7's report: `summary.json` is its serialisation (TM1's metrics also at
+/// the top level).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EstimatorReport {
+    /// `estimator-run`.
+    pub experiment: String,
+    /// Complete (an interrupted run is an error, with no analysis).
+    pub status: RunStatus,
+    /// The scheme.
+    pub scheme: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Analysed length, s.
+    pub duration_s: f64,
+    /// The scenario run.
+    pub scenario: ScenarioRecord,
+    /// The injected sine.
+    pub injection: EstimatorInjection,
+    /// TM1's amplitude ratio.
+    pub amplitude_ratio: f64,
+    /// TM1's tracking limit, Hz.
+    pub tracking_limit_hz: f64,
+    /// TM1's noise over the requirement.
+    pub noise_over_requirement: f64,
+    /// TM1's metrics.
+    pub tm1: EstimatorTmReport,
+    /// TM2's metrics.
+    pub tm2: EstimatorTmReport,
+    /// How the estimate is formed.
+    pub differentiation: String,
+    /// The spectral estimator.
+    pub spectra: String,
+    /// The paper's figures.
+    pub paper: EstimatorPaper,
+}
 
 /// The input the injected force sine drives (TM1 along x1).
 pub const INJECTION_INPUT: &str = "inj_F_x1";
@@ -694,7 +772,11 @@ fn tracking_limit(freqs: &[f64], est: &[f64], truth: &[f64], factor: f64) -> f64
 
 /// Runs the experiment on `scenario` (`[experiments.estimator]`, one scheme:
 /// optimal unless `config.schemes` names another).
-pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> Result<()> {
+pub fn run(
+    scenario: &Scenario,
+    config: &RunConfig,
+    observer: &dyn Observer,
+) -> Result<EstimatorReport> {
     let c = config;
     let ex = &scenario.experiments;
     let kind = match c.schemes.as_deref() {
@@ -765,7 +847,7 @@ fn analyse(
     freq_hz: f64,
     run: &Run,
     out: &Path,
-) -> Result<()> {
+) -> Result<EstimatorReport> {
     let fs = 1.0 / BLOCK_S;
     let m = scenario.test_mass.mass_kg;
     let injected = amplitude / m;
@@ -856,42 +938,47 @@ fn analyse(
             freq_hz,
             injected,
         );
-        metrics.push(json!({
-            "tm": tm.number(),
-            "amplitude_ratio": m.amplitude_ratio,
-            "fitted_amplitude_m_per_s2": m.fitted_amplitude,
-            "truth_fitted_amplitude_m_per_s2": m.truth_fitted_amplitude,
-            "tracking_limit_hz": m.tracking_limit_hz,
-            "noise_over_requirement": m.noise_over_requirement,
-            "noise_over_requirement_bins": m.bins,
-        }));
+        metrics.push(EstimatorTmReport {
+            tm: tm.number(),
+            amplitude_ratio: m.amplitude_ratio,
+            fitted_amplitude_m_per_s2: m.fitted_amplitude,
+            truth_fitted_amplitude_m_per_s2: m.truth_fitted_amplitude,
+            tracking_limit_hz: m.tracking_limit_hz,
+            noise_over_requirement: m.noise_over_requirement,
+            noise_over_requirement_bins: m.bins,
+        });
     }
-    let summary = json!({
-        "experiment": "estimator-run",
-        "status": "complete",
-        "scheme": kind.name(),
-        "seed": seed,
-        "duration_s": duration,
-        "scenario": crate::record::ScenarioRecord::of(scenario),
-        "injection": {
-            "input": INJECTION_INPUT,
-            "amplitude_n": amplitude,
-            "freq_hz": freq_hz,
-            "acceleration_m_per_s2": injected,
+    let [tm1, tm2]: [EstimatorTmReport; 2] = metrics
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("internal: expected both TMs' metrics"))?;
+    let report = EstimatorReport {
+        experiment: "estimator-run".to_string(),
+        status: RunStatus::Complete,
+        scheme: kind.name().to_string(),
+        seed,
+        duration_s: duration,
+        scenario: ScenarioRecord::of(scenario),
+        injection: EstimatorInjection {
+            input: INJECTION_INPUT.to_string(),
+            amplitude_n: amplitude,
+            freq_hz,
+            acceleration_m_per_s2: injected,
         },
-        "amplitude_ratio": metrics[0]["amplitude_ratio"],
-        "tracking_limit_hz": metrics[0]["tracking_limit_hz"],
-        "noise_over_requirement": metrics[0]["noise_over_requirement"],
-        "tm1": metrics[0],
-        "tm2": metrics[1],
-        "differentiation": "central second difference at the DFACS rate, held quantities as two-sample means; three cascaded 1 s moving averages, sampled at 1 Hz",
-        "spectra": "LPSD, Blackman-Harris 92 dB, Jdes 300, Kdes 50",
-        "paper": { "tracking_limit_hz": 6e-4, "noise_over_requirement": "5-6" },
-    });
-    write_whole(
-        &out.join("summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )?;
+        amplitude_ratio: tm1.amplitude_ratio,
+        tracking_limit_hz: tm1.tracking_limit_hz,
+        noise_over_requirement: tm1.noise_over_requirement,
+        tm1,
+        tm2,
+        differentiation: "central second difference at the DFACS rate, held quantities as \
+                          two-sample means; three cascaded 1 s moving averages, sampled at 1 Hz"
+            .to_string(),
+        spectra: "LPSD, Blackman-Harris 92 dB, Jdes 300, Kdes 50".to_string(),
+        paper: EstimatorPaper {
+            tracking_limit_hz: 6e-4,
+            noise_over_requirement: "5-6".to_string(),
+        },
+    };
+    write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
 
     // Plots.
     for tm in TestMass::BOTH {
@@ -957,7 +1044,7 @@ fn analyse(
             },
         ],
     )?;
-    Ok(())
+    Ok(report)
 }
 
 #[cfg(test)]

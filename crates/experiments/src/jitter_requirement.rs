@@ -12,18 +12,104 @@ use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{Welch, WelchConfig, Window};
 use nalgebra::DMatrix;
-use serde_json::json;
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 use dfacs_output::plot::{asd_plot_with_reference, Trace};
 use dfacs_output::{prepare_out_dir, write_whole};
 use dfacs_scenario::Scenario;
 
 use crate::budget::contributions;
-use crate::injection::settle_steps;
+use crate::injection::{settle_steps, RunStatus};
+use crate::record::{summary_json, ScenarioRecord};
 use crate::run::{step_in_chunks, Observer, RunConfig};
 
 /// The calibration frequency.
 const CALIBRATION_HZ: f64 = 0.02;
+
+/// The jitter of one output in one noise case at the calibration frequency.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JitterAt {
+    /// The exact budget's ASD.
+    pub budget_asd: f64,
+    /// The requirement curve there.
+    pub requirement: f64,
+    /// The time-domain ASD (mean PSD over 11 bins around the frequency).
+    pub time_domain_asd: f64,
+}
+
+/// The thrust-noise factors that bring the nominal jitter to the
+/// requirement at the calibration frequency.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Calibration {
+    /// The calibration frequency, Hz.
+    pub freq_hz: f64,
+    /// Factor on the thrust forces (NaN: the non-thrust noise alone exceeds the curve).
+    pub force_factor: f64,
+    /// Why there is no force factor, if there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_factor_reason: Option<String>,
+    /// Thrust forces' share of the nominal Z power there.
+    pub force_factor_thrust_fraction_at_20_mhz: f64,
+    /// Factor on the thrust torques.
+    pub torque_factor: f64,
+    /// Why there is no torque factor, if there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_factor_reason: Option<String>,
+    /// Thrust torques' share of the nominal Phi power there.
+    pub torque_factor_thrust_fraction_at_20_mhz: f64,
+    /// The paper's degraded factors.
+    pub paper: PaperFactors,
+}
+
+/// The paper's degraded-stability factors.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PaperFactors {
+    /// On the forces.
+    pub force_factor: f64,
+    /// On the torques.
+    pub torque_factor: f64,
+}
+
+/// The requirement curves used.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RequirementRecord {
+    /// Where the curves come from.
+    pub source: String,
+    /// Longitudinal jitter, m/sqrt(Hz).
+    pub longitudinal_m_per_sqrt_hz: f64,
+    /// Angular jitter above its corner, rad/sqrt(Hz).
+    pub angular_rad_per_sqrt_hz: f64,
+    /// The angular curve's corner, Hz.
+    pub angular_corner_hz: f64,
+}
+
+/// E5's report: `summary.json` is its serialisation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JitterReport {
+    /// `jitter-requirement`.
+    pub experiment: String,
+    /// Complete (an interrupted run is an error).
+    pub status: RunStatus,
+    /// The scheme.
+    pub scheme: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Analysed length, s.
+    pub duration_s: f64,
+    /// Settling before the analysis, s.
+    pub settling_s: f64,
+    /// The scenario run.
+    pub scenario: ScenarioRecord,
+    /// Axis label to closed-loop output (`Z` -> `tm1_z`).
+    pub outputs: BTreeMap<String, String>,
+    /// The requirement curves.
+    pub requirement: RequirementRecord,
+    /// `<axis>_<nominal|degraded>` at 20 mHz.
+    pub at_20_mhz: BTreeMap<String, JitterAt>,
+    /// The factors at 20 mHz.
+    pub calibration: Calibration,
+}
 
 struct Keep {
     skip: u64,
@@ -42,7 +128,11 @@ impl OutputSink for Keep {
 }
 
 /// Runs the experiment.
-pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> Result<()> {
+pub fn run(
+    scenario: &Scenario,
+    config: &RunConfig,
+    observer: &dyn Observer,
+) -> Result<JitterReport> {
     let c = config;
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
@@ -71,8 +161,9 @@ pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> 
 
     // Exact budgets, nominal and degraded; calibration at 20 mHz.
     let mut budgets = Vec::new();
-    let mut calibration = serde_json::Map::new();
-    let mut at_20 = serde_json::Map::new();
+    // (factor, reason, thrust fraction) of the forces (Z) and torques (Phi).
+    let mut factors: Vec<(f64, Option<String>, f64)> = Vec::new();
+    let mut at_20: BTreeMap<String, JitterAt> = BTreeMap::new();
     for (axis, output, _) in outputs {
         let o = cl.output(output)?;
         for degraded in [false, true] {
@@ -86,7 +177,11 @@ pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> 
             let total: f64 = p20[0].iter().sum();
             at_20.insert(
                 format!("{axis}_{}", if degraded { "degraded" } else { "nominal" }),
-                json!({ "budget_asd": total.sqrt(), "requirement": requirement(axis, CALIBRATION_HZ) }),
+                JitterAt {
+                    budget_asd: total.sqrt(),
+                    requirement: requirement(axis, CALIBRATION_HZ),
+                    time_domain_asd: f64::NAN,
+                },
             );
             if !degraded {
                 let prefix = if axis == "Z" {
@@ -107,30 +202,30 @@ pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> 
                 } else {
                     f64::NAN
                 };
-                let key = if axis == "Z" {
-                    "force_factor"
-                } else {
-                    "torque_factor"
-                };
-                calibration.insert(key.into(), json!(factor));
-                if factor.is_nan() {
-                    calibration.insert(
-                        format!("{key}_reason"),
-                        json!("the non-thrust noise alone exceeds the requirement at 20 mHz"),
-                    );
-                }
-                calibration.insert(
-                    format!("{key}_thrust_fraction_at_20_mhz"),
-                    json!(thrust / total),
-                );
+                let reason = factor.is_nan().then(|| {
+                    "the non-thrust noise alone exceeds the requirement at 20 mHz".to_string()
+                });
+                factors.push((factor, reason, thrust / total));
             }
         }
     }
-    calibration.insert("freq_hz".into(), json!(CALIBRATION_HZ));
-    calibration.insert(
-        "paper".into(),
-        json!({ "force_factor": 4.5, "torque_factor": 2.5 }),
-    );
+    let [(force_factor, force_reason, force_fraction), (torque_factor, torque_reason, torque_fraction)]: [(f64, Option<String>, f64); 2] =
+        factors
+            .try_into()
+            .map_err(|_| anyhow::anyhow!("internal: expected the force and torque factors"))?;
+    let calibration = Calibration {
+        freq_hz: CALIBRATION_HZ,
+        force_factor,
+        force_factor_reason: force_reason,
+        force_factor_thrust_fraction_at_20_mhz: force_fraction,
+        torque_factor,
+        torque_factor_reason: torque_reason,
+        torque_factor_thrust_fraction_at_20_mhz: torque_fraction,
+        paper: PaperFactors {
+            force_factor: 4.5,
+            torque_factor: 2.5,
+        },
+    };
 
     // Time domain, nominal and degraded, same noise streams.
     let settle = settle_steps(scenario);
@@ -172,7 +267,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> 
             let psd = &measured[case * 2 + i].psd;
             let mean = psd[k20 - 5..=k20 + 5].iter().sum::<f64>() / 11.0;
             if let Some(entry) = at_20.get_mut(&format!("{axis}_{label}")) {
-                entry["time_domain_asd"] = json!(mean.sqrt());
+                entry.time_domain_asd = mean.sqrt();
             }
         }
     }
@@ -233,26 +328,27 @@ pub fn run(scenario: &Scenario, config: &RunConfig, observer: &dyn Observer) -> 
             }),
         )?;
     }
-    let summary = json!({
-        "experiment": "jitter-requirement",
-        "status": "complete",
-        "scheme": kind.name(),
-        "seed": seed,
-        "duration_s": duration,
-        "settling_s": settle as f64 * scenario.simulation.dt_s,
-        "scenario": crate::record::ScenarioRecord::of(scenario),
-        "outputs": { "Z": "tm1_z", "Phi": "tm1_phi" },
-        "requirement": {
-            "source": "stand-in: lisainstrument jitter defaults",
-            "longitudinal_m_per_sqrt_hz": rq.jitter_longitudinal_m_per_sqrt_hz,
-            "angular_rad_per_sqrt_hz": rq.jitter_angular_rad_per_sqrt_hz,
-            "angular_corner_hz": rq.jitter_angular_corner_hz,
+    let report = JitterReport {
+        experiment: "jitter-requirement".to_string(),
+        status: RunStatus::Complete,
+        scheme: kind.name().to_string(),
+        seed,
+        duration_s: duration,
+        settling_s: settle as f64 * scenario.simulation.dt_s,
+        scenario: ScenarioRecord::of(scenario),
+        outputs: outputs
+            .iter()
+            .map(|(axis, output, _)| (axis.to_string(), output.to_string()))
+            .collect(),
+        requirement: RequirementRecord {
+            source: "stand-in: lisainstrument jitter defaults".to_string(),
+            longitudinal_m_per_sqrt_hz: rq.jitter_longitudinal_m_per_sqrt_hz,
+            angular_rad_per_sqrt_hz: rq.jitter_angular_rad_per_sqrt_hz,
+            angular_corner_hz: rq.jitter_angular_corner_hz,
         },
-        "at_20_mhz": at_20,
-        "calibration": calibration,
-    });
-    write_whole(
-        &c.out.join("summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )
+        at_20_mhz: at_20,
+        calibration,
+    };
+    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    Ok(report)
 }

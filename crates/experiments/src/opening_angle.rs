@@ -10,13 +10,74 @@
 use anyhow::{bail, Result};
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Scheme, SchemeKind};
-use serde_json::json;
+use serde::Serialize;
 
 use dfacs_output::{prepare_out_dir, write_whole};
 use dfacs_scenario::Scenario;
 
-use crate::injection::SUSPENSION_OUTPUTS;
+use crate::injection::{RunStatus, SUSPENSION_OUTPUTS};
+use crate::record::{summary_json, ScenarioRecord};
 use crate::run::RunConfig;
+
+/// One suspension output's isolation residual on one plant.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResidualRow {
+    /// The angle the scheme was built for, deg (absent for the rebuilt scheme).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scheme_angle_deg: Option<f64>,
+    /// The plant's opening angle, deg.
+    pub plant_angle_deg: f64,
+    /// The suspension output (`F_y1`).
+    pub output: String,
+    /// Worst `|H(scheme)| / |H(simple)|` over the injections.
+    pub residual: f64,
+}
+
+/// One injected line of the residual.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InjectionRecord {
+    /// The closed-loop input (`inj_F_X`).
+    pub input: String,
+    /// Its frequency, Hz.
+    pub freq_hz: f64,
+}
+
+/// E8's report: `summary.json` is its serialisation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OpeningAngleReport {
+    /// `opening-angle`.
+    pub experiment: String,
+    /// Always complete (no time domain).
+    pub status: RunStatus,
+    /// The scenario run.
+    pub scenario: ScenarioRecord,
+    /// The lines the residual is the worst over.
+    pub injections: Vec<InjectionRecord>,
+    /// The scheme built for `scheme_angle_deg` on every plant angle.
+    pub residuals: Vec<ResidualRow>,
+    /// The scheme rebuilt for each plant's own angle (zero to rounding).
+    pub rebuilt_for_plant_angle: Vec<ResidualRow>,
+    /// The paper's figure.
+    pub paper: String,
+}
+
+impl OpeningAngleReport {
+    /// The row of largest residual among `rows` at `angles` (deg) whose
+    /// output starts with one of `prefixes` (`F_`, `N_`); `None` if no row
+    /// matches. A NaN residual counts as the largest (it sorts last).
+    pub fn worst<'a>(
+        rows: &'a [ResidualRow],
+        angles: &[f64],
+        prefixes: &[&str],
+    ) -> Option<&'a ResidualRow> {
+        rows.iter()
+            .filter(|r| {
+                angles.iter().any(|a| (r.plant_angle_deg - a).abs() < 1e-9)
+                    && prefixes.iter().any(|p| r.output.starts_with(p))
+            })
+            .max_by(|a, b| a.residual.total_cmp(&b.residual))
+    }
+}
 
 /// Worst `|H(scheme)| / |H(simple)|` of `output` over the injections.
 pub fn residual(
@@ -42,7 +103,7 @@ pub fn residual(
 }
 
 /// Runs the experiment.
-pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<()> {
+pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport> {
     let c = config;
     prepare_out_dir(&c.out)?;
     let ex = &scenario.experiments;
@@ -78,32 +139,37 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<()> {
         for (label, output, _) in SUSPENSION_OUTPUTS {
             let r = residual(&cl_opt, &cl_sim, output, &injections)?;
             let r_exact = residual(&cl_exact, &cl_sim_exact, output, &injections)?;
-            residuals.push(json!({
-                "scheme_angle_deg": ex.scheme_angle_deg,
-                "plant_angle_deg": angle,
-                "output": label,
-                "residual": r,
-            }));
-            exact.push(json!({
-                "plant_angle_deg": angle,
-                "output": label,
-                "residual": r_exact,
-            }));
+            residuals.push(ResidualRow {
+                scheme_angle_deg: Some(ex.scheme_angle_deg),
+                plant_angle_deg: angle,
+                output: label.to_string(),
+                residual: r,
+            });
+            exact.push(ResidualRow {
+                scheme_angle_deg: None,
+                plant_angle_deg: angle,
+                output: label.to_string(),
+                residual: r_exact,
+            });
             csv.push_str(&format!("{angle},{label},{r:e},{r_exact:e}\n"));
         }
     }
     write_whole(&c.out.join("residuals.csv"), csv.as_bytes())?;
-    let summary = json!({
-        "experiment": "opening-angle",
-        "status": "complete",
-        "scenario": crate::record::ScenarioRecord::of(scenario),
-        "injections": injections.iter().map(|(i, f)| json!({ "input": i, "freq_hz": f })).collect::<Vec<_>>(),
-        "residuals": residuals,
-        "rebuilt_for_plant_angle": exact,
-        "paper": "about 2 % at +/-1 deg",
-    });
-    write_whole(
-        &c.out.join("summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-    )
+    let report = OpeningAngleReport {
+        experiment: "opening-angle".to_string(),
+        status: RunStatus::Complete,
+        scenario: ScenarioRecord::of(scenario),
+        injections: injections
+            .iter()
+            .map(|(input, freq_hz)| InjectionRecord {
+                input: input.clone(),
+                freq_hz: *freq_hz,
+            })
+            .collect(),
+        residuals,
+        rebuilt_for_plant_angle: exact,
+        paper: "about 2 % at +/-1 deg".to_string(),
+    };
+    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    Ok(report)
 }

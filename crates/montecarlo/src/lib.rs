@@ -115,6 +115,10 @@ impl CampaignConfig {
 pub struct Outcome {
     /// With [`CampaignConfig::only`]: the realisation's CSV row (with header).
     pub row: Option<String>,
+    /// The summary written last (`summary.json`), if files were written.
+    pub summary: Option<records::CampaignSummary>,
+    /// The records, by realisation index.
+    pub records: BTreeMap<u64, Record>,
 }
 
 /// Parses `K/M` (shard `K` of `M`).
@@ -531,13 +535,18 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         }
         let record = plan.run_unit(&[i]).remove(0);
         let row = records::single_row(&plan.header, &record);
+        let mut one = BTreeMap::new();
+        one.insert(i, record);
+        let mut summary = None;
         if let Some(dir) = &out {
-            let mut one = BTreeMap::new();
-            one.insert(i, record);
-            write_dir(dir, &plan, &one)?;
+            summary = Some(write_dir(dir, &plan, &one)?);
             write_logs(dir, &plan, args, &[i], &one)?;
         }
-        return Ok(Outcome { row: Some(row) });
+        return Ok(Outcome {
+            row: Some(row),
+            summary,
+            records: one,
+        });
     }
 
     let todo: Vec<u64> = (0..n)
@@ -579,7 +588,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
                 all.insert(r.index, r);
             }
             if last.elapsed().as_secs_f64() > args.checkpoint_s {
-                if let Err(e) = write_dir(&dir, &plan, all) {
+                if let Err(e) = write_dir(&dir, &plan, all).map(|_| ()) {
                     checkpoint_error
                         .lock()
                         .expect("error lock")
@@ -594,7 +603,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         return Err(e.context("writing a checkpoint"));
     }
     let all = state.into_inner().expect("records lock").0;
-    write_dir(&dir, &plan, &all)?;
+    let summary = write_dir(&dir, &plan, &all)?;
     write_logs(&dir, &plan, args, &todo, &all)?;
     let expected = match shard {
         None => n,
@@ -610,7 +619,11 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             dir.display()
         );
     }
-    Ok(Outcome::default())
+    Ok(Outcome {
+        row: None,
+        summary: Some(summary),
+        records: all,
+    })
 }
 
 /// MCAP logs of the `--log-realizations` among `ran` that succeeded.
@@ -638,7 +651,11 @@ fn write_logs(
     Ok(())
 }
 
-fn write_dir(dir: &Path, plan: &Plan, records: &BTreeMap<u64, Record>) -> Result<()> {
+fn write_dir(
+    dir: &Path,
+    plan: &Plan,
+    records: &BTreeMap<u64, Record>,
+) -> Result<records::CampaignSummary> {
     write_whole(&dir.join("scenario.toml"), plan.base.text.as_bytes())?;
     records::write_outputs(dir, &plan.header, records)
 }

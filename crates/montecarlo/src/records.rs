@@ -11,7 +11,6 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 
 use dfacs_output::plot::{asd_plot, histogram, Trace};
 use dfacs_output::write_whole;
@@ -247,8 +246,83 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 /// Percentiles of the summary and the ASD bands.
 pub const PERCENTILES: [f64; 5] = [5.0, 25.0, 50.0, 75.0, 95.0];
 
-/// Writes every output file of a campaign directory from its records.
-pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) -> Result<()> {
+/// The quantiles of one metric over the recorded realisations (finite
+/// values only; no quantiles when there are none).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricQuantiles {
+    /// Finite values recorded.
+    pub count: usize,
+    /// 5th percentile (type 7).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p5: Option<f64>,
+    /// 25th percentile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p25: Option<f64>,
+    /// Median.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p50: Option<f64>,
+    /// 75th percentile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p75: Option<f64>,
+    /// 95th percentile.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p95: Option<f64>,
+    /// Smallest value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min: Option<f64>,
+    /// Largest value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+}
+
+/// The campaign's scenario in its summary.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct CampaignScenario {
+    /// The scenario's name.
+    pub name: String,
+    /// Its hash.
+    pub hash: String,
+}
+
+/// One dispersed parameter.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct DispersionRecord {
+    /// Its key path.
+    pub path: String,
+    /// Its distribution's name.
+    pub distribution: String,
+}
+
+/// A campaign's `summary.json`: counts and per-metric quantiles.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CampaignSummary {
+    /// The scenario.
+    pub scenario: CampaignScenario,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Realisations of the whole campaign.
+    pub n_realizations: u64,
+    /// Realisations recorded here.
+    pub recorded: usize,
+    /// Recorded realisations that failed.
+    pub failed: usize,
+    /// Fewer recorded than the campaign has.
+    pub partial: bool,
+    /// The works.
+    pub work: Vec<String>,
+    /// The dispersed parameters.
+    pub dispersions: Vec<DispersionRecord>,
+    /// Metric name to its quantiles.
+    pub metrics: BTreeMap<String, MetricQuantiles>,
+}
+
+/// Writes every output file of a campaign directory from its records;
+/// returns the summary.
+pub fn write_outputs(
+    dir: &Path,
+    h: &Header,
+    records: &BTreeMap<u64, Record>,
+) -> Result<CampaignSummary> {
     write_whole(
         &dir.join("campaign.json"),
         (serde_json::to_string_pretty(h)? + "\n").as_bytes(),
@@ -259,7 +333,7 @@ pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) ->
     )?;
     let failed = records.values().filter(|r| r.failure.is_some()).count();
     let complete = records.len() as u64 == h.n_realizations;
-    let mut metrics = serde_json::Map::new();
+    let mut metrics = BTreeMap::new();
     for (m, name) in h.metrics.iter().enumerate() {
         let mut v: Vec<f64> = records
             .values()
@@ -267,16 +341,21 @@ pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) ->
             .filter(|v| v.is_finite())
             .collect();
         v.sort_by(f64::total_cmp);
-        let mut entry = serde_json::Map::new();
-        entry.insert("count".into(), json!(v.len()));
-        if !v.is_empty() {
-            for p in PERCENTILES {
-                entry.insert(format!("p{p}"), json!(quantile(&v, p / 100.0)));
-            }
-            entry.insert("min".into(), json!(v[0]));
-            entry.insert("max".into(), json!(v[v.len() - 1]));
-        }
-        metrics.insert(name.clone(), serde_json::Value::Object(entry));
+        let q = |p: f64| (!v.is_empty()).then(|| quantile(&v, p / 100.0));
+        let [p5, p25, p50, p75, p95] = PERCENTILES.map(q);
+        metrics.insert(
+            name.clone(),
+            MetricQuantiles {
+                count: v.len(),
+                p5,
+                p25,
+                p50,
+                p75,
+                p95,
+                min: v.first().copied(),
+                max: v.last().copied(),
+            },
+        );
         histogram(
             &dir.join(format!("hist_{}.svg", file_safe(name))),
             &format!("{} over {} realisations", name, v.len()),
@@ -284,24 +363,34 @@ pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) ->
             &v,
         )?;
     }
-    let summary = json!({
-        "scenario": { "name": h.scenario_name, "hash": h.scenario_hash },
-        "seed": h.seed,
-        "n_realizations": h.n_realizations,
-        "recorded": records.len(),
-        "failed": failed,
-        "partial": !complete,
-        "work": h.work,
-        "dispersions": h.params.iter().zip(&h.distributions)
-            .map(|(p, d)| json!({ "path": p, "distribution": d })).collect::<Vec<_>>(),
-        "metrics": metrics,
-    });
+    let summary = CampaignSummary {
+        scenario: CampaignScenario {
+            name: h.scenario_name.clone(),
+            hash: h.scenario_hash.clone(),
+        },
+        seed: h.seed,
+        n_realizations: h.n_realizations,
+        recorded: records.len(),
+        failed,
+        partial: !complete,
+        work: h.work.clone(),
+        dispersions: h
+            .params
+            .iter()
+            .zip(&h.distributions)
+            .map(|(p, d)| DispersionRecord {
+                path: p.clone(),
+                distribution: d.clone(),
+            })
+            .collect(),
+        metrics,
+    };
     write_whole(
         &dir.join("summary.json"),
-        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+        &dfacs_experiments::summary_json(&summary)?,
     )?;
     if h.asd_outputs.is_empty() {
-        return Ok(());
+        return Ok(summary);
     }
     // Per-realisation ASDs (so shards merge exactly), then the bands.
     let mut rec = String::from("index,output");
@@ -374,7 +463,7 @@ pub fn write_outputs(dir: &Path, h: &Header, records: &BTreeMap<u64, Record>) ->
             )?;
         }
     }
-    Ok(())
+    Ok(summary)
 }
 
 fn file_safe(name: &str) -> String {

@@ -137,21 +137,24 @@ pub struct PlainArgs {
 pub fn run_jitter_requirement(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
     let scenario = c.scenario(Some("simulation.duration_s"), Vec::new())?;
-    jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))
+    jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    Ok(())
 }
 
 /// E7 `dfacs estimator-run` (`--duration-s` edits `experiments.estimator.duration_s`).
 pub fn run_estimator(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
     let scenario = c.scenario(Some("experiments.estimator.duration_s"), Vec::new())?;
-    estimator_run::run(&scenario, &c.config(), &Bars::new(c.quiet))
+    estimator_run::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    Ok(())
 }
 
 /// E8 `dfacs opening-angle`.
 pub fn run_opening_angle(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
     let scenario = c.scenario(None, Vec::new())?;
-    opening_angle::run(&scenario, &c.config())
+    opening_angle::run(&scenario, &c.config())?;
+    Ok(())
 }
 
 /// Arguments of `dfacs crosstalk`.
@@ -168,7 +171,8 @@ pub struct CrosstalkArgs {
 pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
     let c = &args.common;
     let scenario = c.scenario(None, Vec::new())?;
-    crosstalk::run(&scenario, &c.config(), args.points)
+    crosstalk::run(&scenario, &c.config(), args.points)?;
+    Ok(())
 }
 
 /// Arguments of `dfacs budget`.
