@@ -419,3 +419,56 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
     assert_eq!(html.matches("<figure><svg").count(), svgs);
     assert!(!html.contains("<?xml"));
 }
+
+/// A flag that changes the physics is a scenario edit: the log's attached
+/// scenario, its hash in the metadata and `summary.json` all describe the
+/// run that happened, so re-running from the log gives the same run.
+#[test]
+fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
+    let dir = std::env::temp_dir().join(format!("dfacs-cli-override-{}", std::process::id()));
+    let out = dfacs(&[
+        "force-injection",
+        "--opening-angle-deg",
+        "62",
+        "--duration-s",
+        "1000",
+        "--schemes",
+        "optimal",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    stdout(&out);
+    let log = dir.join("optimal.mcap");
+    let bytes = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let attachment = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert_eq!(attachment.name, "nominal.toml");
+    let text = String::from_utf8(attachment.data.to_vec()).unwrap();
+    let attached = Scenario::from_toml("attached.toml", &text).unwrap();
+    assert!((attached.geometry.opening_angle_deg() - 62.0).abs() < 1e-12);
+    assert_eq!(attached.experiments.force_injection.duration_s, 1000.0);
+    // Everything else is the nominal scenario's.
+    let nominal = Scenario::nominal();
+    assert_eq!(attached.noise, nominal.noise);
+    assert_eq!(attached.control, nominal.control);
+
+    let meta = dfacs::output::mcap::read_metadata(&log).unwrap();
+    let hash = dfacs_scenario::text_hash(&text);
+    assert_eq!(meta["scenario_hash"], hash);
+    assert_ne!(hash, nominal.hash());
+    assert_eq!(
+        meta["scenario_overrides"],
+        "geometry.opening_angle_deg = 62.0; experiments.force_injection.duration_s = 1000.0"
+    );
+
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["scenario"]["hash"], hash.as_str());
+    assert_eq!(
+        s["scenario"]["overrides"][0],
+        "geometry.opening_angle_deg = 62.0"
+    );
+    assert_eq!(s["duration_s"], 1000.0);
+    std::fs::remove_dir_all(&dir).ok();
+}

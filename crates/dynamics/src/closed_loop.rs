@@ -169,6 +169,11 @@ pub struct ClosedLoop {
     pub state_groups: Vec<Option<LoopGroup>>,
     /// The scheme the controller uses.
     pub scheme: SchemeKind,
+    /// The geometry the plant was built from (the true S/C).
+    pub plant_geometry: Geometry,
+    /// The geometry the scheme and the on-board attitude determination
+    /// were designed for (the plant's own unless built with another).
+    pub design_geometry: Geometry,
     /// The MIMO controller, sensors to commands, as its pieces.
     pub controller: Controller,
     /// The same loop as a chain of sparse factors, for structured stepping
@@ -824,6 +829,8 @@ impl ClosedLoop {
             outputs: out.into_iter().map(|(n, _)| n).collect(),
             state_groups,
             scheme: scheme.kind(),
+            plant_geometry: plant_geometry.clone(),
+            design_geometry: scheme.design().clone(),
             controller: Controller {
                 coordinates_from_sensors: s_rows,
                 decouple,

@@ -446,3 +446,65 @@ fn opening_angle_residual_in_time_domain_matches_the_frequency_response() {
         "time domain {residual_t} vs frequency response {residual_f}"
     );
 }
+
+/// A loop remembers what it was built from: the plant's geometry and the
+/// geometry its scheme was designed for (E8 runs a 60-deg scheme on a
+/// 61-deg plant), so no caller has to carry them beside it.
+#[test]
+fn a_loop_keeps_its_plant_and_design_geometry() {
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    assert_eq!(cl.plant_geometry, s.geometry);
+    assert_eq!(cl.design_geometry, s.geometry);
+    let plant = s.geometry.with_opening_angle_deg(61.0).unwrap();
+    let scheme = dfacs_geometry::Scheme::build(SchemeKind::Optimal, &s.geometry);
+    let cl = ClosedLoop::with_scheme(&s, &scheme, &plant).unwrap();
+    assert!((cl.plant_geometry.opening_angle_deg() - 61.0).abs() < 1e-12);
+    assert!((cl.design_geometry.opening_angle_deg() - 60.0).abs() < 1e-12);
+}
+
+/// A sink that fails stops the run at that step, with the step named and
+/// the sink's message kept; the steps before it were delivered.
+#[test]
+fn a_failing_sink_stops_the_run_at_its_step() {
+    struct FailAt(u64, Vec<u64>);
+    impl dfacs_dynamics::OutputSink for FailAt {
+        fn accept(
+            &mut self,
+            step: u64,
+            _y: &DMatrix<f64>,
+        ) -> Result<(), dfacs_dynamics::SinkError> {
+            if step == self.0 {
+                return Err(dfacs_dynamics::SinkError::new("disk full"));
+            }
+            self.1.push(step);
+            Ok(())
+        }
+    }
+    let s = Scenario::nominal();
+    let cl = ClosedLoop::new(&s, SchemeKind::Simple).unwrap();
+    let mut source = |_: u64, _: &mut DMatrix<f64>| {};
+    for dense in [false, true] {
+        let mut sink = FailAt(7, Vec::new());
+        let e = if dense {
+            dfacs_dynamics::DenseStepper::new(&cl, &["F_y1"], 1)
+                .unwrap()
+                .run(20, &mut source, &mut sink)
+                .unwrap_err()
+        } else {
+            Stepper::new(&cl, &["F_y1"], 1)
+                .unwrap()
+                .run(20, &mut source, &mut sink)
+                .unwrap_err()
+        };
+        assert_eq!(
+            e,
+            DynamicsError::Sink {
+                step: 7,
+                message: "disk full".into()
+            }
+        );
+        assert_eq!(e.to_string(), "step 7: disk full");
+        assert_eq!(sink.1, (0..7).collect::<Vec<u64>>());
+    }
+}

@@ -18,8 +18,47 @@
 //! happened), a [`RunConfig`] (output directory, schemes, threads, log
 //! rate, a [`Cancel`] token) and an [`Observer`] that hears its progress.
 //! It writes its files into `config.out` through `dfacs-output`: MCAP logs,
-//! `asd.csv`, `summary.json`, SVG figures. The noise streams depend only
-//! on (seed, channel), so the files are the same bytes for any thread count.
+//! `asd.csv`, `summary.json`, SVG figures; and returns its typed report
+//! (`summary.json` is the report's serialisation). The noise streams
+//! depend only on (seed, channel), so the files are the same bytes for any
+//! thread count.
+//!
+//! E1 on the nominal scenario, then a physical fact read off its report:
+//!
+//! ```
+//! use dfacs_experiments::{force_injection, RunConfig, Silent};
+//! use dfacs_geometry::SchemeKind;
+//! use dfacs_scenario::{Override, Scenario};
+//!
+//! # fn main() -> anyhow::Result<()> {
+//! // 1000 s analysed (the scenario says 20 000 s): an edit of the scenario,
+//! // so the logs and summary.json record it.
+//! let scenario = Scenario::nominal().with_overrides(&[Override::float(
+//!     "experiments.force_injection.duration_s",
+//!     1000.0,
+//!     "example",
+//! )])?;
+//! let out = std::env::temp_dir().join(format!("dfacs-doc-e1-{}", std::process::id()));
+//! let config = RunConfig {
+//!     schemes: Some(vec![SchemeKind::Simple, SchemeKind::Optimal]),
+//!     ..RunConfig::new(&out)
+//! };
+//! let report = force_injection::EXPERIMENT.run(&scenario, &config, &Silent)?;
+//!
+//! // The simple scheme's F_y1 responds to the S/C force along Y; the
+//! // optimal scheme's exact response is rounding next to it.
+//! let exact = |scheme: &str| {
+//!     let line = report.output(scheme, "F_y1").and_then(|o| o.line("Y"));
+//!     line.expect("F_y1 is analysed").analytic_amplitude
+//! };
+//! assert!(exact("simple") > 1e-14); // N, from a 1 uN force on 2000 kg
+//! assert!(exact("optimal") < 1e-9 * exact("simple"));
+//! assert_eq!(report.scenario.overrides.len(), 1);
+//! assert!(out.join("optimal.mcap").exists() && out.join("summary.json").exists());
+//! # std::fs::remove_dir_all(&out).ok();
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod budget;
 pub mod control_performance;

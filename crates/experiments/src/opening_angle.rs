@@ -79,6 +79,21 @@ impl OpeningAngleReport {
     }
 }
 
+/// The lines the residual is the worst over: the S/C force and torque
+/// sines of E1 and E2, as (closed-loop input, Hz).
+pub fn residual_injections(scenario: &Scenario) -> Vec<(String, f64)> {
+    let ex = &scenario.experiments;
+    let forces = ["X", "Y", "Z"]
+        .iter()
+        .zip(ex.force_injection.freq_hz)
+        .map(|(axis, f)| (format!("inj_F_{axis}"), f));
+    let torques = ["X", "Y", "Z"]
+        .iter()
+        .zip(ex.torque_injection.freq_hz)
+        .map(|(axis, f)| (format!("inj_N_{axis}"), f));
+    forces.chain(torques).collect()
+}
+
 /// Worst `|H(scheme)| / |H(simple)|` of `output` over the injections.
 pub fn residual(
     scheme: &ClosedLoop,
@@ -116,13 +131,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
             scenario.source
         );
     }
-    let mut injections: Vec<(String, f64)> = Vec::new();
-    for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.force_injection.freq_hz) {
-        injections.push((format!("inj_F_{axis}"), f));
-    }
-    for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.torque_injection.freq_hz) {
-        injections.push((format!("inj_N_{axis}"), f));
-    }
+    let injections = residual_injections(scenario);
     let optimal = Scheme::build(SchemeKind::Optimal, &design);
     let simple = Scheme::build(SchemeKind::Simple, &design);
     let mut residuals = Vec::new();

@@ -30,6 +30,41 @@
 //! files marked partial; the files are also rewritten every
 //! `checkpoint_s` while running. `resume = DIR` runs the indices of DIR's
 //! shard not yet recorded there.
+//!
+//! A 16-realisation campaign from code: the 60-deg optimal scheme's
+//! isolation residual while the opening angle breathes by +/-1 deg.
+//!
+//! ```
+//! use dfacs_experiments::Silent;
+//! use dfacs_montecarlo::{run, CampaignConfig};
+//!
+//! # fn main() -> anyhow::Result<()> {
+//! let dir = std::env::temp_dir().join(format!("dfacs-doc-mc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! let campaign = r#"
+//! [montecarlo]
+//! seed = 7
+//! work = ["isolation_residual"]
+//!
+//! [[montecarlo.dispersion]]
+//! path = "geometry.opening_angle_deg"
+//! distribution = "uniform"
+//! low = 59.0
+//! high = 61.0
+//! "#;
+//! let file = dir.join("campaign.toml");
+//! std::fs::write(&file, format!("{}{campaign}", dfacs_scenario::NOMINAL_TOML))?;
+//!
+//! let outcome = run(&CampaignConfig::new(&file, 16, dir.join("out")), &Silent)?;
+//! let summary = outcome.summary.expect("files were written");
+//! assert_eq!((summary.recorded, summary.failed), (16, 0));
+//! // Percent level at up to 1 deg of angle error (the paper: about 2 %).
+//! let residual = &summary.metrics["isolation_residual"];
+//! assert!(residual.p50.unwrap() > 1e-3 && residual.p95.unwrap() < 0.05);
+//! # std::fs::remove_dir_all(&dir).ok();
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod log;
 pub mod records;

@@ -243,13 +243,7 @@ impl Work {
                 let simple = Scheme::build(SchemeKind::Simple, &design);
                 let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
                 let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
-                let mut injections: Vec<(String, f64)> = Vec::new();
-                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.force_injection.freq_hz) {
-                    injections.push((format!("inj_F_{axis}"), f));
-                }
-                for (axis, f) in ["X", "Y", "Z"].iter().zip(ex.torque_injection.freq_hz) {
-                    injections.push((format!("inj_N_{axis}"), f));
-                }
+                let injections = dfacs_experiments::opening_angle::residual_injections(scenario);
                 let mut worst: f64 = 0.0;
                 for (_, output, _) in SUSPENSION_OUTPUTS {
                     worst = worst.max(dfacs_experiments::opening_angle::residual(

@@ -26,18 +26,46 @@
 //! inputs (no wall-clock time, single-threaded zstd at a fixed level).
 //!
 //! Times are integer nanoseconds: derive them as `k * dt_ns`, not from an
-//! accumulated `f64`, so they are exact and strictly increasing. (The example
-//! is `ignore`d: a binary crate has no doctests; the unit tests run it.)
+//! accumulated `f64`, so they are exact and strictly increasing.
 //!
-//! ```ignore
-//! # fn demo(meta: &LogMeta, rec: &StepRecord) -> anyhow::Result<()> {
-//! let mut log = McapLog::create(Path::new("run.mcap"), meta, "nominal.toml", "dt_s = 0.1\n")?;
+//! ```
+//! use dfacs_output::mcap::{read_field, read_metadata, LogMeta, McapLog, StepRecord, TOPICS};
+//!
+//! # fn main() -> anyhow::Result<()> {
+//! let dir = std::env::temp_dir().join(format!("dfacs-doc-mcap-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! let meta = LogMeta {
+//!     experiment: "example".into(),
+//!     scheme: "optimal".into(),
+//!     seed: 1,
+//!     scenario_name: "nominal".into(),
+//!     scenario_hash: "fnv1a64:0".into(),
+//!     scenario_overrides: Vec::new(),
+//!     dfacs_version: "0.1.0".into(),
+//! };
+//! let mut log = McapLog::create(&dir.join("run.mcap"), &meta, "nominal.toml", "name = \"x\"\n")?;
+//! // One value per label of each topic: commands, tm1, tm2, S/C, sensors, ...
+//! let mut v: Vec<Vec<f64>> = TOPICS.iter().map(|(_, _, l)| vec![0.0; l.len()]).collect();
 //! for k in 0..10u64 {
-//!     log.write_step(k, k * 100_000_000, rec)?;
+//!     v[4][3] = 1e-9 * k as f64; // x1_ifo, m
+//!     let rec = StepRecord {
+//!         commands: &v[0],
+//!         tm1: &v[1],
+//!         tm2: &v[2],
+//!         spacecraft: &v[3],
+//!         sensors: &v[4],
+//!         control_errors: &v[5],
+//!         injections: &v[6],
+//!     };
+//!     log.write_step(k, k * 100_000_000, &rec)?; // 10 Hz
 //! }
 //! let path = log.finish()?; // run.mcap, status = "complete"
 //! let (t_ns, x1) = read_field(&path, "/dfacs/sensors", "x1_ifo")?;
-//! # Ok(()) }
+//! assert_eq!((t_ns[9], x1[9]), (900_000_000, 1e-9 * 9.0)); // exact round trip
+//! assert_eq!(read_metadata(&path)?["status"], "complete");
+//! # std::fs::remove_dir_all(&dir).ok();
+//! # Ok(())
+//! # }
 //! ```
 
 use std::borrow::Cow;

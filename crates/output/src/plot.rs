@@ -8,11 +8,19 @@
 //! written to `<path>.partial` and renamed, so a half-written figure never
 //! carries the final name, and the same input always gives the same bytes.
 //!
-//! ```ignore
+//! ```
+//! use dfacs_output::plot::{asd_plot, Trace};
+//!
+//! # fn main() -> anyhow::Result<()> {
 //! let f_hz: Vec<f64> = (1..=1000).map(|i| 1e-4 * i as f64).collect();
 //! let asd: Vec<f64> = f_hz.iter().map(|f| 1e-15 / f).collect();
-//! let trace = plot::Trace { label: "x1_ifo", x: &f_hz, y: &asd };
-//! plot::asd_plot(Path::new("x1.svg"), "TM1 along x", "ASD (m/sqrt(Hz))", &[trace])?;
+//! let trace = Trace { label: "x1_ifo", x: &f_hz, y: &asd };
+//! let path = std::env::temp_dir().join(format!("dfacs-doc-x1-{}.svg", std::process::id()));
+//! asd_plot(&path, "TM1 along x", "ASD (m/sqrt(Hz))", &[trace])?;
+//! assert!(std::fs::read_to_string(&path)?.contains("<svg"));
+//! # std::fs::remove_file(&path).ok();
+//! # Ok(())
+//! # }
 //! ```
 
 use std::ffi::OsString;
