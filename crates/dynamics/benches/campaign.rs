@@ -19,7 +19,7 @@
 //! realisation, i.e. `1000 * 10 / (realisations per second)` seconds.
 //!
 //! ```text
-//! CARGO_TARGET_DIR=/work/target-bench cargo bench -p dfacs-dynamics --bench campaign
+//! cargo bench -p dfacs-dynamics --bench campaign
 //! ```
 
 use std::hint::black_box;

@@ -8,7 +8,7 @@
 //! of each call that is not the `C X + D` contraction.
 //!
 //! ```text
-//! CARGO_TARGET_DIR=/work/target-bench cargo bench -p dfacs-dynamics --bench freqresp
+//! cargo bench -p dfacs-dynamics --bench freqresp
 //! ```
 
 use std::hint::black_box;

@@ -34,7 +34,7 @@
 //! sink sums every output so nothing is optimised away.
 //!
 //! ```text
-//! CARGO_TARGET_DIR=/work/target-bench cargo bench -p dfacs-dynamics --bench step
+//! cargo bench -p dfacs-dynamics --bench step
 //! ```
 
 use std::hint::black_box;
