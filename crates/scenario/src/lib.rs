@@ -15,6 +15,22 @@
 //! assert!(err.to_string().contains("expected 50..70 deg"));
 //! ```
 //!
+//! A change of the physics is an edit of the file's value tree, validated
+//! again ([`Scenario::with_overrides`]): the edited scenario's text, hash
+//! and [`Scenario::overrides`] describe the run, so logs that attach it
+//! can be re-run.
+//!
+//! ```
+//! use dfacs_scenario::{Override, Scenario};
+//!
+//! let nominal = Scenario::nominal();
+//! let edit = Override::float("geometry.opening_angle_deg", 61.0, "--opening-angle-deg");
+//! let s = nominal.with_overrides(&[edit]).unwrap();
+//! assert!((s.geometry.opening_angle_deg() - 61.0).abs() < 1e-12);
+//! assert_ne!(s.hash(), nominal.hash());
+//! assert_eq!(s.overrides, ["geometry.opening_angle_deg = 61.0"]);
+//! ```
+//!
 //! The nominal LISA scenario is embedded ([`NOMINAL_TOML`],
 //! [`Scenario::nominal`]); `scenarios/lpf.toml` carries LISA Pathfinder mass
 //! properties.
