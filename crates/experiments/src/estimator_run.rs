@@ -57,7 +57,7 @@ use dfacs_output::plot::{asd_plot_with_reference, time_plot, Trace};
 use dfacs_output::{prepare_out_dir, write_whole};
 
 use crate::injection::{settle_steps, RunStatus};
-use crate::log::{log_meta, logged_outputs, StepLog};
+use crate::log::{logged_outputs, StepLog};
 use crate::record::{summary_json, ScenarioRecord};
 use crate::run::{step_in_chunks, Cancel, Observer, RunConfig, Silent};
 
@@ -805,20 +805,7 @@ pub fn run(
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
 
     let path = c.out.join(format!("{}.mcap", kind.name()));
-    let meta = log_meta("estimator-run", kind.name(), seed, scenario);
-    let sines = drive
-        .sines()
-        .iter()
-        .map(|s| (s.input, s.amplitude, s.freq_hz))
-        .collect();
-    let log = StepLog::create(
-        &path,
-        &meta,
-        (&scenario.attachment_name(), &scenario.text),
-        &cl,
-        decimation,
-        sines,
-    )?;
+    let log = StepLog::for_run(&c.out, "estimator-run", (&cl, scenario), &drive, decimation)?;
     let mode = RunMode {
         log: Some(log),
         observer,

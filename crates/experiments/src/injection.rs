@@ -36,7 +36,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::log::{log_meta, logged_outputs, StepLog};
+use crate::log::{logged_outputs, StepLog};
 use crate::record::{summary_json, ScenarioRecord};
 use crate::run::{step_in_chunks, Observer, RunConfig};
 
@@ -416,20 +416,7 @@ fn run_scheme(
         }
     }
     let path = config.out.join(format!("{}.mcap", kind.name()));
-    let meta = log_meta(spec.name, kind.name(), seed, scenario);
-    let sines = drive
-        .sines()
-        .iter()
-        .map(|s| (s.input, s.amplitude, s.freq_hz))
-        .collect();
-    let log = StepLog::create(
-        &path,
-        &meta,
-        (&scenario.attachment_name(), &scenario.text),
-        cl,
-        decimation,
-        sines,
-    )?;
+    let log = StepLog::for_run(&config.out, spec.name, (cl, scenario), &drive, decimation)?;
     let mut sink = RunSink {
         settle_steps,
         analysed,

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use dfacs_dynamics::ClosedLoop;
+use dfacs_dynamics::{ClosedLoop, ScenarioDrive};
 use dfacs_geometry::{Command, SensorChannel, TmAxis};
 use dfacs_output::mcap::{LogMeta, McapLog, StepRecord, TOPICS};
 use dfacs_scenario::Scenario;
@@ -91,6 +91,33 @@ impl StepLog {
             dt_s: cl.dt_s,
             scratch: Default::default(),
         })
+    }
+
+    /// The log of one scheme's run of `experiment` in `out`:
+    /// `<out>/<scheme>.mcap`, the scenario attached, the sines of `drive`
+    /// in the injections topic, one step in `decimation`.
+    pub fn for_run(
+        out: &Path,
+        experiment: &str,
+        (cl, scenario): (&ClosedLoop, &Scenario),
+        drive: &ScenarioDrive,
+        decimation: u64,
+    ) -> Result<StepLog> {
+        let scheme = cl.scheme.name();
+        let meta = log_meta(experiment, scheme, scenario.simulation.seed, scenario);
+        let sines = drive
+            .sines()
+            .iter()
+            .map(|s| (s.input, s.amplitude, s.freq_hz))
+            .collect();
+        StepLog::create(
+            &out.join(format!("{scheme}.mcap")),
+            &meta,
+            (&scenario.attachment_name(), &scenario.text),
+            cl,
+            decimation,
+            sines,
+        )
     }
 
     /// Logs step `step` if it falls on the log rate; `y`'s column 0 starts
