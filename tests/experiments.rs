@@ -221,3 +221,37 @@ fn a_scheme_that_never_commands_an_output_runs_alone() {
     assert!(!dir.join("asd_F_z1.svg").exists());
     assert!(dir.join("asd_F_y1.svg").is_file());
 }
+
+#[test]
+fn the_other_subcommands_map_their_flags() {
+    // E5-E8 run as library calls in crates/experiments/tests/claims.rs;
+    // here their flags reach the library, refused before any simulation.
+    let dir = out_dir("flags");
+    let out = dir.to_str().unwrap();
+    for (args, expected) in [
+        (
+            // --duration-s is E7's experiments.estimator.duration_s.
+            vec!["estimator-run", "--duration-s", "100"],
+            "--duration-s 100: expected at least four periods of the 0.0001 Hz injection",
+        ),
+        (
+            vec!["jitter-requirement", "--schemes", "simple,optimal"],
+            "--schemes: jitter-requirement runs one scheme",
+        ),
+        (
+            vec!["crosstalk", "--points", "1"],
+            "--points 1: expected at least 2",
+        ),
+        (
+            vec!["opening-angle", "--duration-s", "5"],
+            "--duration-s: this experiment has no run length",
+        ),
+    ] {
+        let mut all = args.clone();
+        all.extend(["--out", out, "--quiet"]);
+        let result = dfacs(&all);
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(!result.status.success(), "{args:?} succeeded");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+}
