@@ -48,7 +48,10 @@ use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, SinkErr
 use dfacs_geometry::{
     AccelerationEstimator, Command, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
 };
-use dfacs_noise::{lpsd, LpsdConfig, Window};
+use dfacs_noise::{
+    cascaded_mean_taps, fit_sinusoid_with_quadratic_trend, lpsd, remove_linear_trend, Butterworth3,
+    LpsdConfig, Window,
+};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 use serde_json::json;
@@ -65,7 +68,10 @@ pub const INJECTION_INPUT: &str = "inj_F_x1";
 
 /// Samples averaged into one analysed sample (1 s at 10 Hz).
 const BLOCK_S: f64 = 1.0;
-/// Low-pass corner and order of the time-series plot (the paper's).
+/// Cascaded `BLOCK_S` means of the anti-alias filter.
+const MEANS: usize = 3;
+/// Corner of the third-order Butterworth low-pass of the amplitude fit and
+/// the time-series plot (the paper's).
 const LOWPASS_HZ: f64 = 2e-3;
 /// Tracking tolerance: estimate ASD within this factor of the truth's.
 const TRACKING_FACTOR: f64 = 2.0;
@@ -141,27 +147,12 @@ struct EstimatorSink {
     series: Vec<[Series; 2]>,
 }
 
-/// The taps of three cascaded `block`-sample moving averages (sum 1).
-fn cascaded_means(block: usize) -> Vec<f64> {
-    let boxcar = vec![1.0 / block as f64; block];
-    let convolve = |a: &[f64], b: &[f64]| {
-        let mut out = vec![0.0; a.len() + b.len() - 1];
-        for (i, x) in a.iter().enumerate() {
-            for (j, y) in b.iter().enumerate() {
-                out[i + j] += x * y;
-            }
-        }
-        out
-    };
-    convolve(&convolve(&boxcar, &boxcar), &boxcar)
-}
-
 /// Analysed (1 s) samples [`EstimatorSink`] makes from a run of `steps`
 /// steps settling for `settle` steps: quantities exist from step
 /// `max(settle + 1, 2)` (a second difference needs the two steps before),
 /// one output per `block` once the `3 block - 2` tap filter is full.
 fn analysed_samples(steps: u64, settle: u64, block: usize) -> usize {
-    let taps = 3 * block as u64 - 2;
+    let taps = (MEANS * (block - 1) + 1) as u64;
     let computed = steps.saturating_sub((settle + 1).max(2));
     if computed < taps {
         0
@@ -178,10 +169,10 @@ impl EstimatorSink {
         settle_steps: u64,
         block: usize,
         full: bool,
-    ) -> Self {
-        let kernel = cascaded_means(block);
+    ) -> Result<Self> {
+        let kernel = cascaded_mean_taps(block, MEANS)?;
         let columns = terms.len();
-        EstimatorSink {
+        Ok(EstimatorSink {
             log,
             dt_s,
             settle_steps,
@@ -195,7 +186,7 @@ impl EstimatorSink {
             computed: 0,
             series: vec![Default::default(); columns],
             terms,
-        }
+        })
     }
 
     /// The six quantities of `terms` for column `col` at the middle sample
@@ -396,7 +387,7 @@ fn simulate(
     }
     let dt = cl.dt_s;
     let block = ((BLOCK_S / dt).round() as usize).max(1);
-    let mut sink = EstimatorSink::new(mode.log, terms_per_column, dt, settle, block, mode.full);
+    let mut sink = EstimatorSink::new(mode.log, terms_per_column, dt, settle, block, mode.full)?;
     let names: Vec<&str> = selected.iter().map(String::as_str).collect();
     let mut stepper = Stepper::new(cl, &names, scenarios.len())?;
     let was_interrupted = step_in_chunks(
@@ -451,7 +442,7 @@ fn tm_metrics(
     (freqs, est_asd, truth_asd): (&[f64], &[f64], &[f64]),
     freq_hz: f64,
     injected: f64,
-) -> TmMetrics {
+) -> Result<TmMetrics> {
     let fs = 1.0 / BLOCK_S;
     let req = &scenario.requirements.tm_acceleration;
     // Fitted on the low-passed series (the rectangular window of a plain
@@ -461,11 +452,14 @@ fn tm_metrics(
     // The filter starts at rest: its turn-on transient (the estimate is
     // a second difference, so the first samples act as a step of their
     // running sum) is left out.
-    let gain = lowpass_gain(freq_hz, LOWPASS_HZ, fs);
-    let skip = lowpass_settle_samples(fs);
+    let lowpass = Butterworth3::new(LOWPASS_HZ, fs)?;
+    let gain = lowpass.gain(freq_hz);
+    let skip = lowpass.settle_samples();
     let fit_lowpassed = |x: &[f64]| {
-        let y = lowpass(x, LOWPASS_HZ, fs);
-        sine_with_trend(&y[skip.min(y.len())..], fs, freq_hz) / gain
+        let y = lowpass.filter(x);
+        fit_sinusoid_with_quadratic_trend(&y[skip.min(y.len())..], fs, freq_hz)
+            .map_or(f64::NAN, |fit| fit.amplitude)
+            / gain
     };
     let fit = fit_lowpassed(estimate);
     let limit = tracking_limit(freqs, est_asd, truth_asd, TRACKING_FACTOR);
@@ -476,14 +470,14 @@ fn tm_metrics(
         .filter(|(f, _)| **f <= limit && (**f / freq_hz).ln().abs() > 1.5f64.ln())
         .map(|(f, a)| a / req.asd(*f))
         .collect();
-    TmMetrics {
+    Ok(TmMetrics {
         amplitude_ratio: fit / injected,
         fitted_amplitude: fit,
         truth_fitted_amplitude: fit_lowpassed(truth),
         tracking_limit_hz: limit,
         bins: ratios.len(),
         noise_over_requirement: dfacs_noise::median(ratios),
-    }
+    })
 }
 
 /// Metric names of E7 in a campaign (`estimator:<name>`), in the order
@@ -574,7 +568,7 @@ pub fn campaign_run(
                     (&est.freq_hz, &e, &t),
                     ex.estimator_freq_hz,
                     injected,
-                );
+                )?;
                 metrics.extend([
                     m.amplitude_ratio,
                     m.tracking_limit_hz,
@@ -584,98 +578,6 @@ pub fn campaign_run(
             }
             Ok(CampaignResult { metrics, asd })
         })
-        .collect()
-}
-
-/// Third-order Butterworth low-pass (bilinear, prewarped), applied forward from rest.
-fn lowpass(x: &[f64], corner_hz: f64, fs_hz: f64) -> Vec<f64> {
-    let k = (std::f64::consts::PI * corner_hz / fs_hz).tan();
-    // First-order section 1/(s+1) and biquad 1/(s^2+s+1), s = (1/k)(z-1)/(z+1).
-    let (b1, a1) = {
-        let n = k / (1.0 + k);
-        ([n, n], (k - 1.0) / (k + 1.0))
-    };
-    let (b2, a2) = {
-        let d = 1.0 + k + k * k;
-        let n = k * k / d;
-        (
-            [n, 2.0 * n, n],
-            [2.0 * (k * k - 1.0) / d, (1.0 - k + k * k) / d],
-        )
-    };
-    let mut out = Vec::with_capacity(x.len());
-    // Start at rest: a steady start on the first (noisy) sample would ring
-    // through the series.
-    let x0 = 0.0;
-    let (mut x1, mut y1) = (x0, x0);
-    let (mut u1, mut u2, mut v1, mut v2) = (x0, x0, x0, x0);
-    for &xn in x {
-        let yn = b1[0] * xn + b1[1] * x1 - a1 * y1;
-        x1 = xn;
-        y1 = yn;
-        let vn = b2[0] * yn + b2[1] * u1 + b2[2] * u2 - a2[0] * v1 - a2[1] * v2;
-        u2 = u1;
-        u1 = yn;
-        v2 = v1;
-        v1 = vn;
-        out.push(vn);
-    }
-    out
-}
-
-/// Amplitude of the `freq_hz` sine in `x` (sampled at `fs_hz`), fitted by
-/// least squares together with a quadratic trend (time scaled to [-1, 1]).
-fn sine_with_trend(x: &[f64], fs_hz: f64, freq_hz: f64) -> f64 {
-    let n = x.len();
-    let w = std::f64::consts::TAU * freq_hz / fs_hz;
-    let half = (n as f64 - 1.0) / 2.0;
-    let basis = |i: usize| {
-        let u = (i as f64 - half) / half.max(1.0);
-        let (sn, cs) = (w * i as f64).sin_cos();
-        nalgebra::Vector5::new(cs, sn, 1.0, u, u * u)
-    };
-    let mut normal = nalgebra::Matrix5::<f64>::zeros();
-    let mut rhs = nalgebra::Vector5::<f64>::zeros();
-    for (i, v) in x.iter().enumerate() {
-        let b = basis(i);
-        normal += b * b.transpose();
-        rhs += b * *v;
-    }
-    match normal.lu().solve(&rhs) {
-        Some(c) => c[0].hypot(c[1]),
-        None => f64::NAN,
-    }
-}
-
-/// Samples of [`lowpass`] output left out after its start from rest: ten
-/// time constants of the corner, `10 / (2 pi f_c)` (800 s at 2 mHz).
-fn lowpass_settle_samples(fs_hz: f64) -> usize {
-    (10.0 / (std::f64::consts::TAU * LOWPASS_HZ) * fs_hz).ceil() as usize
-}
-
-/// `|H|` of [`lowpass`] at `freq_hz`: `1 / sqrt(1 + (w / w_c)^6)` with the
-/// bilinear frequency warping.
-fn lowpass_gain(freq_hz: f64, corner_hz: f64, fs_hz: f64) -> f64 {
-    let w = (std::f64::consts::PI * freq_hz / fs_hz).tan()
-        / (std::f64::consts::PI * corner_hz / fs_hz).tan();
-    1.0 / (1.0 + w.powi(6)).sqrt()
-}
-
-/// `x` minus its least-squares straight line.
-fn detrend(x: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
-    let mean_t = (n - 1.0) / 2.0;
-    let mean_x = x.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (i, v) in x.iter().enumerate() {
-        let t = i as f64 - mean_t;
-        sxy += t * (v - mean_x);
-        sxx += t * t;
-    }
-    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    x.iter()
-        .enumerate()
-        .map(|(i, v)| v - mean_x - slope * (i as f64 - mean_t))
         .collect()
 }
 
@@ -855,7 +757,7 @@ fn analyse(
             (&freqs, &est, &truth),
             freq_hz,
             injected,
-        );
+        )?;
         metrics.push(json!({
             "tm": tm.number(),
             "amplitude_ratio": m.amplitude_ratio,
@@ -924,8 +826,9 @@ fn analyse(
     let t: Vec<f64> = (0..s.estimate.len())
         .map(|i| i as f64 * BLOCK_S + centre_s)
         .collect();
-    let skip = lowpass_settle_samples(fs).min(t.len());
-    let prepare = |x: &[f64]| detrend(&lowpass(x, LOWPASS_HZ, fs)[skip..]);
+    let lowpass = Butterworth3::new(LOWPASS_HZ, fs)?;
+    let skip = lowpass.settle_samples().min(t.len());
+    let prepare = |x: &[f64]| remove_linear_trend(&lowpass.filter(x)[skip..]);
     let t = &t[skip..];
     let (e, d, a) = (
         prepare(&s.estimate),
@@ -1081,26 +984,6 @@ mod tests {
                 );
             }
         }
-    }
-
-    #[test]
-    fn lowpass_passes_dc_and_cuts_above_its_corner() {
-        let fs = 1.0;
-        let dc = lowpass(&vec![2.0; 5000], 2e-3, fs);
-        assert!((dc[4999] - 2.0).abs() < 1e-9);
-        let f = 0.05;
-        let x: Vec<f64> = (0..20000)
-            .map(|i| (std::f64::consts::TAU * f * i as f64).sin())
-            .collect();
-        let y = lowpass(&x, 2e-3, fs);
-        // |H| = 1/sqrt(1 + (f/fc)^6) ~ (fc/f)^3 = 6.4e-5 (bilinear: a little less).
-        let amplitude = sine_with_trend(&y[10000..], fs, f);
-        let gain = lowpass_gain(f, 2e-3, fs);
-        assert!(
-            (amplitude / gain - 1.0).abs() < 1e-6,
-            "{amplitude:e} vs {gain:e}"
-        );
-        assert!(gain < 1e-4 && gain > 1e-5);
     }
 
     #[test]

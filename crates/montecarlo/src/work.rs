@@ -14,7 +14,7 @@ use std::sync::Mutex;
 
 use dfacs_dynamics::{ClosedLoop, DynamicsError, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::{Scheme, SchemeKind};
-use dfacs_noise::{CornerNoise, Welch, WelchConfig, Window};
+use dfacs_noise::{CornerNoise, LockIn, StreamingWelch, WelchConfig, Window};
 use dfacs_scenario::montecarlo::Campaign;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
@@ -477,30 +477,18 @@ pub(crate) fn batch_drive(
     Ok(drive)
 }
 
-/// Streaming Welch of every (output, realisation): a ring of one segment
-/// and the running sum of segment periodograms; no series is kept.
+/// Feeds every (output, realisation) after settling to a streaming Welch
+/// estimate and, with sines, a lock-in on each realisation's lines; no
+/// series is kept.
 struct WelchSink {
-    welch: Welch,
+    /// Channel `o * R + r`: output `o` of realisation `r`.
+    welch: StreamingWelch,
+    /// Group `r`: realisation `r`'s lines, channel `o` its output `o`.
+    lock_in: LockIn,
     /// Realisations analysed: the first columns of the batch.
     realizations: usize,
     settle: u64,
-    shift: usize,
-    len: usize,
-    /// `rings[o * R + r]`.
-    rings: Vec<Vec<f64>>,
-    sums: Vec<Vec<f64>>,
-    seg: Vec<f64>,
-    samples: usize,
-    segments: usize,
-    /// Lock-in: lines per realisation, the angular frequency of each
-    /// (realisation, line) at `r * n_lines + l`, and per (output,
-    /// realisation, line) the sums of `y cos(w t)`, `y sin(w t)`.
-    n_lines: usize,
-    lines_rad_per_s: Vec<f64>,
-    /// Per line, the last frequency evaluated this step and its `sin_cos`.
-    phases: Vec<(f64, (f64, f64))>,
     dt_s: f64,
-    lock_in: Vec<(f64, f64)>,
 }
 
 impl OutputSink for WelchSink {
@@ -509,47 +497,9 @@ impl OutputSink for WelchSink {
             return Ok(());
         }
         let r_count = self.realizations;
-        let n_lines = self.n_lines;
-        if n_lines > 0 {
-            let t = step as f64 * self.dt_s;
-            // Line l's sin_cos is reused from the previous realisation when
-            // its frequency is the same (the usual case; a dispersed
-            // frequency gives each realisation its own).
-            self.phases.iter_mut().for_each(|p| p.0 = f64::NAN);
-            for r in 0..r_count {
-                for l in 0..n_lines {
-                    let w = self.lines_rad_per_s[r * n_lines + l];
-                    if self.phases[l].0 != w {
-                        self.phases[l] = (w, (w * t).sin_cos());
-                    }
-                    let (s, c) = self.phases[l].1;
-                    for o in 0..y.nrows() {
-                        let acc = &mut self.lock_in[(o * r_count + r) * n_lines + l];
-                        acc.0 += y[(o, r)] * c;
-                        acc.1 += y[(o, r)] * s;
-                    }
-                }
-            }
-        }
-        let pos = self.samples % self.len;
-        for o in 0..y.nrows() {
-            for r in 0..r_count {
-                self.rings[o * r_count + r][pos] = y[(o, r)];
-            }
-        }
-        self.samples += 1;
-        if self.samples >= self.len && (self.samples - self.len) % self.shift == 0 {
-            let start = self.samples % self.len;
-            for (ring, sum) in self.rings.iter().zip(self.sums.iter_mut()) {
-                self.seg[..self.len - start].copy_from_slice(&ring[start..]);
-                self.seg[self.len - start..].copy_from_slice(&ring[..start]);
-                let s = self.welch.estimate(&self.seg).map_err(SinkError::new)?;
-                for (a, p) in sum.iter_mut().zip(&s.psd) {
-                    *a += p;
-                }
-            }
-            self.segments += 1;
-        }
+        self.lock_in
+            .push_with(step as f64 * self.dt_s, |o, r| y[(o, r)]);
+        self.welch.push_with(|c| y[(c / r_count, c % r_count)]);
         Ok(())
     }
 }
@@ -585,48 +535,31 @@ pub fn run_time_domain(
         .collect());
     }
     let l = settings.segment_len;
-    let config = WelchConfig::new(Window::Hann, l);
-    let welch = Welch::new(config, fs)?;
-    let shift = l - config.overlap_len;
     let r_count = members.len();
     let n_out = settings.outputs.len();
     let n_lines = sines[0].len();
+    let line_freqs: Vec<Vec<f64>> = sines
+        .iter()
+        .map(|list| list.iter().map(|s| s.2).collect())
+        .collect();
     let mut sink = WelchSink {
-        welch,
+        welch: StreamingWelch::new(WelchConfig::new(Window::Hann, l), fs, n_out * r_count)?,
+        lock_in: LockIn::new(n_out, &line_freqs)?,
         realizations: r_count,
         settle,
-        shift,
-        len: l,
-        rings: vec![vec![0.0; l]; n_out * r_count],
-        sums: vec![vec![0.0; l / 2 + 1]; n_out * r_count],
-        seg: vec![0.0; l],
-        samples: 0,
-        segments: 0,
-        n_lines,
-        phases: vec![(f64::NAN, (0.0, 0.0)); n_lines],
-        lines_rad_per_s: sines
-            .iter()
-            .flatten()
-            .map(|s| std::f64::consts::TAU * s.2)
-            .collect(),
         dt_s: cl.dt_s,
-        lock_in: vec![(0.0, 0.0); n_out * r_count * n_lines],
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
     let mut stepper = Stepper::new(cl, &names, r_count)?;
     stepper.run(settle + settings.steps, &mut source, &mut sink)?;
-    let k = sink.segments.max(1) as f64;
     let df = fs / l as f64;
     let [lo, hi] = settings.band_hz;
     Ok((0..r_count)
         .map(|r| {
-            let psd = |o: usize| -> Vec<f64> {
-                sink.sums[o * r_count + r].iter().map(|s| s / k).collect()
-            };
             let mut rms = Vec::with_capacity(n_out);
             let mut asd = Vec::with_capacity(n_out);
             for o in 0..n_out {
-                let p = psd(o);
+                let p = sink.welch.psd(o * r_count + r);
                 // The estimate is constant over each bin's width: integrate
                 // it over exactly [lo, hi].
                 let power: f64 = p
@@ -641,9 +574,8 @@ pub fn run_time_domain(
                 if n_lines == 0 {
                     rms.push(power.sqrt());
                 }
-                for l in 0..n_lines {
-                    let (re, im) = sink.lock_in[(o * r_count + r) * n_lines + l];
-                    rms.push(2.0 / sink.samples.max(1) as f64 * re.hypot(im));
+                for line in 0..n_lines {
+                    rms.push(sink.lock_in.amplitude(o, r, line));
                 }
                 asd.push(
                     settings

@@ -68,6 +68,14 @@ pub enum NoiseError {
         /// Human-readable description of the accepted range.
         expected: &'static str,
     },
+    /// An option the estimator does not offer.
+    #[error("{name}: {reason}")]
+    Unsupported {
+        /// Parameter name.
+        name: &'static str,
+        /// What is supported instead.
+        reason: &'static str,
+    },
 }
 
 /// Check that `value` is finite and strictly positive.

@@ -13,6 +13,11 @@
 //!   name); [`NoiseBank`] fills blocks of many named channels.
 //! * [`Welch`], [`lpsd()`], [`fit_sinusoid`], [`percentile_band`]: spectra with
 //!   per-bin confidence intervals, injection amplitudes, Monte Carlo bands.
+//! * [`StreamingWelch`], [`LockIn`]: the Welch PSD and line amplitudes of
+//!   series fed a sample at a time, none kept.
+//! * [`Butterworth3`], [`cascaded_mean_taps`], [`remove_linear_trend`],
+//!   [`fit_sinusoid_with_quadratic_trend`]: low-pass and anti-alias
+//!   filters, detrending, a line's amplitude under a drifting trend.
 //!
 //! ```
 //! use dfacs_noise::{stream_rng, CornerNoise, Welch, WelchConfig, Window};
@@ -32,22 +37,26 @@
 
 pub mod bank;
 pub mod error;
+pub mod filter;
 pub mod lpsd;
 pub mod sine;
 pub mod source;
 pub mod stats;
 pub mod stream;
+pub mod streaming;
 pub mod welch;
 pub mod window;
 
 pub use bank::NoiseBank;
 pub use error::NoiseError;
+pub use filter::{cascaded_mean_taps, remove_linear_trend, Butterworth3};
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig, LpsdSpectrum};
-pub use sine::{fit_sinusoid, SineFit};
+pub use sine::{fit_sinusoid, fit_sinusoid_with_quadratic_trend, SineFit, SineTrendFit};
 pub use source::{CornerNoise, Slope, StateSpace};
 pub use stats::{chi2_interval_factors, chi2_quantile, digamma, median, percentile_band};
 pub use stream::{
     fill_normal_lanes, fill_standard_normal, standard_normal, stream_key, stream_rng, StreamRng,
 };
+pub use streaming::{LockIn, StreamingWelch};
 pub use welch::{Average, Detrend, Spectrum, Welch, WelchConfig};
 pub use window::Window;

@@ -187,6 +187,8 @@ pub struct Welch {
     config: WelchConfig,
     fs_hz: f64,
     window: Vec<f64>,
+    /// Density scale `1 / (fs sum w^2)`.
+    scale: f64,
     fft: Arc<dyn Fft<f64>>,
 }
 
@@ -218,13 +220,93 @@ impl Welch {
             });
         }
         let window = config.window.coefficients(config.segment_len);
+        let energy: f64 = window.iter().map(|w| w * w).sum();
+        let scale = 1.0 / (fs_hz * energy);
         let fft = FftPlanner::new().plan_fft_forward(config.segment_len);
         Ok(Self {
             config,
             fs_hz,
             window,
+            scale,
             fft,
         })
+    }
+
+    /// The sample rate, Hz.
+    pub fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
+    /// Samples between consecutive segment starts, `L - overlap`.
+    pub fn shift(&self) -> usize {
+        self.config.segment_len - self.config.overlap_len
+    }
+
+    /// FFT buffer and scratch for [`Welch::periodogram_each`].
+    pub(crate) fn buffers(&self) -> (Vec<Complex64>, Vec<Complex64>) {
+        (
+            vec![Complex64::new(0.0, 0.0); self.config.segment_len],
+            vec![Complex64::new(0.0, 0.0); self.fft.get_inplace_scratch_len()],
+        )
+    }
+
+    /// The one-sided, density-scaled periodogram of one segment `seg`
+    /// (detrended in place first), handed bin by bin to `each(bin, psd)`.
+    pub(crate) fn periodogram_each(
+        &self,
+        seg: &mut [f64],
+        buf: &mut [Complex64],
+        scratch: &mut [Complex64],
+        mut each: impl FnMut(usize, f64),
+    ) {
+        let l = self.config.segment_len;
+        let nb = l / 2 + 1;
+        detrend_in_place(seg, self.config.detrend);
+        for ((b, v), w) in buf.iter_mut().zip(&*seg).zip(&self.window) {
+            *b = Complex64::new(v * w, 0.0);
+        }
+        self.fft.process_with_scratch(buf, scratch);
+        for (i, b) in buf[..nb].iter().enumerate() {
+            let one_sided = if i == 0 || (l % 2 == 0 && i == l / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            each(i, b.norm_sqr() * self.scale * one_sided);
+        }
+    }
+
+    /// The [`Spectrum`] of the per-bin `psd` averaged over `k` segments:
+    /// its frequencies, degrees of freedom and leakage flags.
+    pub(crate) fn spectrum_of(&self, psd: Vec<f64>, k: usize) -> Spectrum {
+        let l = self.config.segment_len;
+        let nb = l / 2 + 1;
+        // DOF: mean of k overlapped segments; a median keeps (ln 2)^2 of it
+        // (asymptotic variance of the sample median of exponentials,
+        // 1 / (k (ln 2)^2) relative, against 1 / k for the mean). DC and
+        // Nyquist are real-valued: half the degrees of freedom.
+        let mut nu = overlapped_dof(&self.window, k, self.shift());
+        if self.config.average == Average::Median {
+            nu *= std::f64::consts::LN_2.powi(2);
+        }
+        let min_bin = self.config.window.min_bin();
+        let dof = (0..nb)
+            .map(|i| {
+                if i == 0 || (l % 2 == 0 && i == l / 2) {
+                    0.5 * nu
+                } else {
+                    nu
+                }
+            })
+            .collect();
+        let valid = (0..nb).map(|i| i >= min_bin).collect();
+        Spectrum {
+            freq_hz: self.freq_hz(),
+            psd,
+            dof,
+            valid,
+            segments: k,
+        }
     }
 
     /// The configuration.
@@ -250,11 +332,9 @@ impl Welch {
                 expected: format!(">= segment_len = {l}"),
             });
         }
-        let step = l - self.config.overlap_len;
+        let step = self.shift();
         let k = (x.len() - l) / step + 1;
         let nb = l / 2 + 1;
-        let energy: f64 = self.window.iter().map(|w| w * w).sum();
-        let scale = 1.0 / (self.fs_hz * energy);
         let median = self.config.average == Average::Median;
         let mut all = if median {
             vec![0.0; k * nb]
@@ -263,28 +343,16 @@ impl Welch {
         };
         let mut acc = vec![0.0; nb];
         let mut seg = vec![0.0; l];
-        let mut buf = vec![Complex64::new(0.0, 0.0); l];
-        let mut scratch = vec![Complex64::new(0.0, 0.0); self.fft.get_inplace_scratch_len()];
+        let (mut buf, mut scratch) = self.buffers();
         for s in 0..k {
             seg.copy_from_slice(&x[s * step..s * step + l]);
-            detrend_in_place(&mut seg, self.config.detrend);
-            for ((b, v), w) in buf.iter_mut().zip(&seg).zip(&self.window) {
-                *b = Complex64::new(v * w, 0.0);
-            }
-            self.fft.process_with_scratch(&mut buf, &mut scratch);
-            for (i, b) in buf[..nb].iter().enumerate() {
-                let one_sided = if i == 0 || (l % 2 == 0 && i == l / 2) {
-                    1.0
-                } else {
-                    2.0
-                };
-                let p = b.norm_sqr() * scale * one_sided;
+            self.periodogram_each(&mut seg, &mut buf, &mut scratch, |i, p| {
                 if median {
                     all[i * k + s] = p;
                 } else {
                     acc[i] += p;
                 }
-            }
+            });
         }
         let psd: Vec<f64> = if median {
             let bias = median_bias(k);
@@ -302,32 +370,7 @@ impl Welch {
         } else {
             acc.iter().map(|a| a / k as f64).collect()
         };
-        // DOF: mean of k overlapped segments; a median keeps (ln 2)^2 of it
-        // (asymptotic variance of the sample median of exponentials,
-        // 1 / (k (ln 2)^2) relative, against 1 / k for the mean). DC and
-        // Nyquist are real-valued: half the degrees of freedom.
-        let mut nu = overlapped_dof(&self.window, k, step);
-        if median {
-            nu *= std::f64::consts::LN_2.powi(2);
-        }
-        let min_bin = self.config.window.min_bin();
-        let dof = (0..nb)
-            .map(|i| {
-                if i == 0 || (l % 2 == 0 && i == l / 2) {
-                    0.5 * nu
-                } else {
-                    nu
-                }
-            })
-            .collect();
-        let valid = (0..nb).map(|i| i >= min_bin).collect();
-        Ok(Spectrum {
-            freq_hz: self.freq_hz(),
-            psd,
-            dof,
-            valid,
-            segments: k,
-        })
+        Ok(self.spectrum_of(psd, k))
     }
 }
 
