@@ -472,3 +472,31 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
     assert_eq!(s["duration_s"], 1000.0);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Run options that cannot give a faithful folder are refused before
+/// anything is written: the same scheme twice (two runs into one log), a
+/// log rate above the loop's or one that does not divide it, a run whose
+/// series would not fit in memory.
+#[test]
+fn impossible_run_options_are_refused_before_writing() {
+    let dir = std::env::temp_dir().join(format!("dfacs-cli-refused-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["--schemes", "simple,simple"], "`simple` is listed twice"),
+        (&["--log-rate-hz", "20"], "at most the loop rate, 10 Hz"),
+        (&["--log-rate-hz", "3"], "divides the loop rate 10 Hz"),
+        (&["--log-rate-hz", "1e-300"], "at least 1e-6 Hz"),
+        (&["--duration-s", "1e9"], "GB are available"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["force-injection", "--quiet", "--out", d];
+        args.extend_from_slice(extra);
+        let out = dfacs(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(expected),
+            "{extra:?}: {stderr}"
+        );
+        assert!(!dir.exists(), "{extra:?}: the folder was created");
+    }
+}

@@ -864,23 +864,41 @@ impl ClosedLoop {
             })
     }
 
-    /// Eigenvalues of the state matrix.
-    pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
-        eigenvalues(&self.a)
+    /// Eigenvalues of the state matrix (an error if the iteration does not
+    /// converge, as on a matrix with non-finite or wildly scaled entries).
+    pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, DynamicsError> {
+        eigenvalues(&self.a).map_err(|e| {
+            DynamicsError::Numerical(format!(
+                "the {} closed loop's eigenvalues: {e}",
+                self.scheme.name()
+            ))
+        })
     }
 
-    /// The largest eigenvalue magnitude, with its eigenvalue.
-    pub fn worst_eigenvalue(&self) -> Complex<f64> {
-        self.eigenvalues()
+    /// The eigenvalue of largest magnitude.
+    pub fn worst_eigenvalue(&self) -> Result<Complex<f64>, DynamicsError> {
+        Ok(self
+            .eigenvalues()?
             .into_iter()
             .max_by(|a, b| a.norm().total_cmp(&b.norm()))
-            .expect("the loop has states")
+            .expect("the loop has states"))
     }
 
     /// Errors unless every eigenvalue is strictly inside the unit circle
-    /// (margin 1e-10), naming the worst one and the loop group it lives in.
+    /// (margin 1e-10), naming the worst one and the loop group it lives in;
+    /// a state matrix that is not finite, or whose eigenvalues do not
+    /// converge, is an error too.
     pub fn check_stability(&self) -> Result<(), DynamicsError> {
-        let worst = self.worst_eigenvalue();
+        if let Some(k) = self.a.iter().position(|v| !v.is_finite()) {
+            let n = self.a.nrows();
+            return Err(DynamicsError::Numerical(format!(
+                "the {} closed loop's state matrix is not finite (state `{}`): the scenario's \
+                 masses, inertias or bandwidths are out of scale",
+                self.scheme.name(),
+                self.states[k % n]
+            )));
+        }
+        let worst = self.worst_eigenvalue()?;
         if worst.norm() < 1.0 - 1e-10 {
             return Ok(());
         }
@@ -973,12 +991,12 @@ impl ClosedLoop {
 /// Eigenvalues of a real square matrix, by faer's Hessenberg-QR
 /// eigenvalue solver (nalgebra's real Schur iteration does not converge on
 /// the closed loop, whose states mix m, rad and controller units).
-pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, String> {
     let n = a.nrows();
     let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-    m.eigenvalues()
-        .expect("the Hessenberg QR iteration converges")
+    Ok(m.eigenvalues()
+        .map_err(|e| format!("the Hessenberg QR iteration does not converge ({e:?})"))?
         .into_iter()
         .map(|z| Complex::new(z.re, z.im))
-        .collect()
+        .collect())
 }

@@ -11,7 +11,7 @@
 //! use dfacs_scenario::Scenario;
 //!
 //! let cl = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal)?;
-//! assert!(cl.worst_eigenvalue().norm() < 1.0);
+//! assert!(cl.worst_eigenvalue().unwrap().norm() < 1.0);
 //! let (inj, fy1) = (cl.input("inj_F_X")?, cl.output("F_y1")?);
 //! // The optimal suspension does not respond to a S/C force.
 //! let h = cl.frequency_response(&[inj], &[fy1], 0.01)[(0, 0)];
@@ -52,6 +52,10 @@ pub enum DynamicsError {
         /// The scheme.
         scheme: &'static str,
     },
+    /// A numerical method failed (an eigenvalue iteration that does not
+    /// converge, a state matrix that is not finite).
+    #[error("{0}")]
+    Numerical(String),
     /// A noise generator could not be built from the scenario.
     #[error("noise: {0}")]
     Noise(String),

@@ -359,7 +359,7 @@ fn every_shipped_loop_is_stable() {
     for s in [Scenario::nominal(), lpf] {
         for kind in SchemeKind::ALL {
             let cl = ClosedLoop::new(&s, kind).unwrap();
-            let worst = cl.worst_eigenvalue().norm();
+            let worst = cl.worst_eigenvalue().unwrap().norm();
             println!(
                 "{} {kind}: {} states, worst |z| = {worst:.8}",
                 s.name,

@@ -407,13 +407,11 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         anyhow::bail!("--points {points}: expected at least 2");
     }
     prepare_out_dir(&c.out)?;
-    let kinds = c.schemes.clone().unwrap_or_else(|| {
-        vec![
-            SchemeKind::Simple,
-            SchemeKind::Optimal,
-            SchemeKind::OptimalNoLever,
-        ]
-    });
+    let kinds = c.schemes_or(&[
+        SchemeKind::Simple,
+        SchemeKind::Optimal,
+        SchemeKind::OptimalNoLever,
+    ])?;
     let fs = scenario.simulation.dfacs_rate_hz;
     let freqs = grid(1e-4, 0.45 * fs, points);
     let requirement: Vec<f64> = freqs

@@ -697,6 +697,11 @@ pub fn run(
     }
     let decimation = c.decimation(scenario.simulation.dfacs_rate_hz)?;
     let seed = scenario.simulation.seed;
+    // Both TMs' six series at 1 s, kept to the end of the run.
+    crate::run::check_memory(
+        8.0 * 12.0 * duration / BLOCK_S,
+        &format!("estimator-run: a {duration} s run"),
+    )?;
     prepare_out_dir(&c.out)?;
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation.dt_s;

@@ -38,7 +38,7 @@ use serde::Serialize;
 
 use crate::log::{logged_outputs, StepLog};
 use crate::record::{summary_json, ScenarioRecord};
-use crate::run::{step_in_chunks, Observer, RunConfig};
+use crate::run::{check_memory, step_in_chunks, Observer, RunConfig};
 
 /// One sine injection of an experiment.
 #[derive(Clone, Debug)]
@@ -335,15 +335,16 @@ pub fn run_spec(
     let duration = spec.duration_s;
     let fs = scenario.simulation.dfacs_rate_hz;
     let decimation = config.decimation(fs)?;
-    let schemes = config
-        .schemes
-        .clone()
-        .unwrap_or_else(|| spec.default_schemes.clone());
+    let schemes = config.schemes_or(&spec.default_schemes)?;
     let seed = scenario.simulation.seed;
-    prepare_out_dir(&config.out)?;
     let settle_steps = settle_steps(scenario);
     let analysed_steps = (duration / scenario.simulation.dt_s).round() as u64;
     let steps = settle_steps + analysed_steps;
+    check_memory(
+        8.0 * analysed_steps as f64 * (spec.outputs.len() * schemes.len()) as f64,
+        &format!("{}: a {duration} s run", spec.name),
+    )?;
+    prepare_out_dir(&config.out)?;
 
     // Build and check every loop before simulating anything.
     let loops: Vec<(SchemeKind, ClosedLoop)> = schemes

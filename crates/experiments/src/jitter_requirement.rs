@@ -231,6 +231,10 @@ pub fn run(
     let settle = settle_steps(scenario);
     let steps = (duration / scenario.simulation.dt_s).round() as u64;
     let names: Vec<&str> = outputs.iter().map(|o| o.1).collect();
+    crate::run::check_memory(
+        8.0 * steps as f64 * names.len() as f64,
+        &format!("jitter-requirement: a {duration} s run"),
+    )?;
     let welch = Welch::new(
         WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
         fs,

@@ -105,16 +105,67 @@ impl RunConfig {
             .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
     }
 
-    /// The log decimation (loop steps per logged step) at `fs_hz`.
+    /// The log decimation (loop steps per logged step) at the loop rate
+    /// `fs_hz`: the log rate must divide the loop rate (a log cannot be
+    /// faster than the loop, nor keep every 2.5th step).
     pub fn decimation(&self, fs_hz: f64) -> Result<u64> {
-        if !(self.log_rate_hz.is_finite() && self.log_rate_hz > 0.0) {
+        let rate = self.log_rate_hz;
+        let ratio = fs_hz / rate;
+        // Below 1e-6 Hz (a message every 11.6 days) a log is empty.
+        if !(rate.is_finite() && rate >= 1e-6 && ratio >= 1.0 - 1e-9) {
             bail!(
-                "--log-rate-hz {}: expected a positive rate in Hz",
-                self.log_rate_hz
+                "--log-rate-hz {rate}: expected a rate of at least 1e-6 Hz and at most the loop \
+                 rate, {fs_hz} Hz"
             );
         }
-        Ok(((fs_hz / self.log_rate_hz).round() as u64).max(1))
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+            bail!(
+                "--log-rate-hz {rate}: expected a rate that divides the loop rate {fs_hz} Hz \
+                 (e.g. {fs_hz}, {}, {} Hz)",
+                fs_hz / 10.0,
+                fs_hz / 100.0
+            );
+        }
+        Ok(ratio.round().max(1.0) as u64)
     }
+
+    /// The schemes to run: `config.schemes`, or `default`; the same scheme
+    /// twice is refused (two runs would write one log).
+    pub fn schemes_or(&self, default: &[SchemeKind]) -> Result<Vec<SchemeKind>> {
+        let schemes = self.schemes.clone().unwrap_or_else(|| default.to_vec());
+        for (i, k) in schemes.iter().enumerate() {
+            if schemes[..i].contains(k) {
+                bail!("--schemes: `{}` is listed twice", k.name());
+            }
+        }
+        if schemes.is_empty() {
+            bail!("--schemes: expected at least one scheme");
+        }
+        Ok(schemes)
+    }
+}
+
+/// Refuses a run whose series would need more than the memory available
+/// (`MemAvailable` of /proc/meminfo, 16 GiB where it cannot be read),
+/// before anything is allocated: `bytes` of `what`.
+pub fn check_memory(bytes: f64, what: &str) -> Result<()> {
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|m| {
+            m.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(16.0 * (1u64 << 30) as f64, |kb| kb * 1024.0);
+    if !(bytes.is_finite() && bytes <= available) {
+        bail!(
+            "{what} would need {:.1} GB in memory, {:.1} GB are available: expected a shorter run",
+            bytes / 1e9,
+            available / 1e9
+        );
+    }
+    Ok(())
 }
 
 /// Runs `steps` steps in chunks of [`CHUNK_STEPS`], reporting progress of

@@ -395,6 +395,39 @@ impl Plan {
         }
     }
 
+    /// Runs a unit of indices (one batch) to records, whatever happens: a
+    /// panic in the batch reruns its members one by one (their bits do not
+    /// depend on the batch), and a member that panics alone is a `failed`
+    /// record naming the panic. The campaign goes on.
+    fn run_unit_guarded(&self, indices: &[u64]) -> Vec<Record> {
+        let attempt = |ix: &[u64]| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run_unit(ix)))
+        };
+        match attempt(indices) {
+            Ok(records) => records,
+            Err(_) => indices
+                .iter()
+                .map(|&i| match attempt(&[i]) {
+                    Ok(mut r) => r.remove(0),
+                    Err(panic) => {
+                        let what = panic
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_else(|| "unknown".into());
+                        Record {
+                            index: i,
+                            failure: Some(format!("internal error (a panic): {what}")),
+                            params: vec![None; self.campaign.dispersions.len()],
+                            metrics: vec![None; self.header.metrics.len()],
+                            asd: Vec::new(),
+                        }
+                    }
+                })
+                .collect(),
+        }
+    }
+
     /// Runs a unit of indices (one batch) to records.
     fn run_unit(&self, indices: &[u64]) -> Vec<Record> {
         let prepared: Vec<_> = indices.iter().map(|&i| self.prepare(i)).collect();
@@ -568,7 +601,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         if i >= n {
             bail!("--only {i}: expected an index below {n}");
         }
-        let record = plan.run_unit(&[i]).remove(0);
+        let record = plan.run_unit_guarded(&[i]).remove(0);
         let row = records::single_row(&plan.header, &record);
         let mut one = BTreeMap::new();
         one.insert(i, record);
@@ -611,7 +644,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             if flag.is_cancelled() {
                 return;
             }
-            let recs = plan.run_unit(u);
+            let recs = plan.run_unit_guarded(u);
             let total = done.fetch_add(recs.len(), Ordering::SeqCst) + recs.len();
             observer.advanced("montecarlo", total as u64);
             if args.stop_after.is_some_and(|k| total >= k) {

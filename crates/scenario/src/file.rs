@@ -60,6 +60,7 @@ pub struct SpacecraftFile {
     /// Total mass.
     pub mass_kg: f64,
     /// Inertia tensor about the centre of mass, B axes (rows).
+    #[serde(deserialize_with = "exact::matrix")]
     pub inertia_kg_m2: [[f64; 3]; 3],
 }
 
@@ -80,8 +81,10 @@ pub struct GeometryFile {
     /// MOSA opening angle phi_m.
     pub opening_angle_deg: f64,
     /// Housing 1 centre in B, from the S/C centre of mass.
+    #[serde(deserialize_with = "exact::array")]
     pub housing1_from_com_m: [f64; 3],
     /// Housing 2 centre in B, from the S/C centre of mass.
+    #[serde(deserialize_with = "exact::array")]
     pub housing2_from_com_m: [f64; 3],
 }
 
@@ -141,8 +144,10 @@ pub struct IfoNoiseFile {
 #[serde(deny_unknown_fields)]
 pub struct GrsNoiseFile {
     /// Floors along x, y, z (both TMs).
+    #[serde(deserialize_with = "exact::array")]
     pub position_floor_m_per_sqrt_hz: [f64; 3],
     /// Floors about theta, eta, phi (both TMs).
+    #[serde(deserialize_with = "exact::array")]
     pub angle_floor_rad_per_sqrt_hz: [f64; 3],
     /// Corner of every GRS channel.
     pub corner_hz: f64,
@@ -167,8 +172,10 @@ pub struct LdwsNoiseFile {
 #[serde(deny_unknown_fields)]
 pub struct ThrustNoiseFile {
     /// Force floors along X, Y, Z.
+    #[serde(deserialize_with = "exact::array")]
     pub force_floor_n_per_sqrt_hz: [f64; 3],
     /// Torque floors about X, Y, Z.
+    #[serde(deserialize_with = "exact::array")]
     pub torque_floor_n_m_per_sqrt_hz: [f64; 3],
     /// Corner of every thrust channel.
     pub corner_hz: f64,
@@ -185,8 +192,10 @@ pub struct ThrustNoiseFile {
 #[serde(deny_unknown_fields)]
 pub struct SuspensionNoiseFile {
     /// Force floors along y and z (both TMs).
+    #[serde(deserialize_with = "exact::array")]
     pub force_floor_n_per_sqrt_hz: [f64; 2],
     /// Torque floors about x, y, z (both TMs).
+    #[serde(deserialize_with = "exact::array")]
     pub torque_floor_n_m_per_sqrt_hz: [f64; 3],
     /// Corner of every suspension channel.
     pub corner_hz: f64,
@@ -224,10 +233,10 @@ pub struct StiffnessFile {
 #[serde(deny_unknown_fields)]
 pub struct TmStiffnessFile {
     /// Diagonal (x, y, z, theta, eta, phi).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option_array")]
     pub diagonal_per_s2: Option<[f64; 6]>,
     /// Full matrix (rows x, y, z, theta, eta, phi), instead of the diagonal.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::option_matrix")]
     pub matrix_per_s2: Option<[[f64; 6]; 6]>,
 }
 
@@ -301,6 +310,7 @@ pub struct ForceInjectionFile {
     /// Amplitude of each sine.
     pub amplitude_n: f64,
     /// Frequency of the sine along X, Y, Z.
+    #[serde(deserialize_with = "exact::array")]
     pub freq_hz: [f64; 3],
     /// Length of the run.
     pub duration_s: f64,
@@ -313,6 +323,7 @@ pub struct TorqueInjectionFile {
     /// Amplitude of each sine.
     pub amplitude_n_m: f64,
     /// Frequency of the sine about X, Y, Z.
+    #[serde(deserialize_with = "exact::array")]
     pub freq_hz: [f64; 3],
     /// Length of the run.
     pub duration_s: f64,
@@ -325,6 +336,7 @@ pub struct GuidanceFile {
     /// Amplitude of each sine.
     pub amplitude_rad: f64,
     /// Frequency of the sine about X, Y, Z.
+    #[serde(deserialize_with = "exact::array")]
     pub freq_hz: [f64; 3],
     /// Length of the run.
     pub duration_s: f64,
@@ -350,4 +362,48 @@ pub struct OpeningAngleFile {
     pub scheme_angle_deg: f64,
     /// Plant opening angles to test it on.
     pub plant_angles_deg: Vec<f64>,
+}
+
+/// Fixed-size arrays that refuse a wrong number of elements: serde's own
+/// array impls stop reading after `N` and drop the rest silently.
+pub(crate) mod exact {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    fn sized<'de, D: Deserializer<'de>, T, const N: usize>(v: Vec<T>) -> Result<[T; N], D::Error> {
+        let len = v.len();
+        v.try_into()
+            .map_err(|_| D::Error::invalid_length(len, &format!("exactly {N} values").as_str()))
+    }
+
+    /// `[f64; N]` from an array of exactly `N` numbers.
+    pub fn array<'de, D: Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+        sized::<D, f64, N>(Vec::deserialize(d)?)
+    }
+
+    /// `[[f64; C]; R]` from exactly `R` rows of exactly `C` numbers.
+    pub fn matrix<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
+        d: D,
+    ) -> Result<[[f64; C]; R], D::Error> {
+        let rows: Vec<Vec<f64>> = Vec::deserialize(d)?;
+        let rows = rows
+            .into_iter()
+            .map(|r| sized::<D, f64, C>(r))
+            .collect::<Result<Vec<_>, _>>()?;
+        sized::<D, [f64; C], R>(rows)
+    }
+
+    /// [`array`], optional.
+    pub fn option_array<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[f64; N]>, D::Error> {
+        array(d).map(Some)
+    }
+
+    /// [`matrix`], optional.
+    pub fn option_matrix<'de, D: Deserializer<'de>, const R: usize, const C: usize>(
+        d: D,
+    ) -> Result<Option<[[f64; C]; R]>, D::Error> {
+        matrix(d).map(Some)
+    }
 }

@@ -50,7 +50,7 @@ pub struct MonteCarloFile {
     #[serde(default)]
     pub outputs: Vec<String>,
     /// Band of the band-RMS metrics, Hz (default: 1e-3 to 0.1 Hz).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::file::exact::option_array")]
     pub band_hz: Option<[f64; 2]>,
     /// "Degraded stability" thrust noise.
     #[serde(default)]
@@ -174,6 +174,27 @@ impl Distribution {
         }
     }
 
+    /// The value below which a fraction `q` of draws falls (the truncated
+    /// normal: the normal's quantile clamped to the interval, a probe).
+    pub fn quantile(&self, q: f64) -> f64 {
+        let z = normal_quantile(q);
+        match *self {
+            Distribution::Fixed { value } => value,
+            Distribution::Uniform { low, high } => low + (high - low) * q,
+            Distribution::Normal { mean, sigma } => mean + sigma * z,
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => (mean + sigma * z).clamp(low, high),
+            Distribution::LogUniform { low, high } => {
+                let (a, b) = (low.ln(), high.ln());
+                (a + (b - a) * q).exp()
+            }
+        }
+    }
+
     /// The name used in the file.
     pub fn name(&self) -> &'static str {
         match self {
@@ -259,6 +280,41 @@ pub(crate) fn parse_path(path: &str) -> Option<Path> {
         out.push((name.to_string(), indices));
     }
     Some(out)
+}
+
+/// The standard normal CDF (Abramowitz and Stegun 7.1.26 for erf,
+/// absolute error below 1.5e-7: enough to tell an empty interval).
+fn normal_cdf(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-z * z).exp();
+    if x >= 0.0 {
+        0.5 * (1.0 + erf)
+    } else {
+        0.5 * (1.0 - erf)
+    }
+}
+
+/// The standard normal quantile at the probes' levels (5, 25, 75, 95 %;
+/// the median 0), by bisection of [`normal_cdf`] elsewhere.
+fn normal_quantile(q: f64) -> f64 {
+    let (mut lo, mut hi) = (-10.0, 10.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if normal_cdf(mid) < q {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The value at `path` in `table`, mutable.
@@ -709,7 +765,7 @@ impl Campaign {
                 integer,
             });
         }
-        Ok(Campaign {
+        let campaign = Campaign {
             seed: raw.seed.unwrap_or(base.simulation.seed),
             work: raw.work.clone(),
             scheme,
@@ -724,7 +780,79 @@ impl Campaign {
             dispersions,
             base: table,
             source: source.to_string(),
-        })
+        };
+        campaign.check_support(base, &|k| {
+            error(
+                format!("montecarlo.dispersion[{k}]"),
+                dispersion_line(text, k, None),
+                String::new(),
+            )
+        })?;
+        Ok(campaign)
+    }
+
+    /// Refuses a dispersion no realisation could use: a truncated normal
+    /// whose interval holds (almost) no probability mass, or a
+    /// distribution whose bulk (its 5, 25, 75 and 95 % quantiles) lies
+    /// wholly where the key does not validate. A distribution that only
+    /// partly leaves the valid range is accepted: those draws become
+    /// `failed` rows.
+    fn check_support(
+        &self,
+        base: &Scenario,
+        at: &dyn Fn(usize) -> ScenarioError,
+    ) -> Result<(), ScenarioError> {
+        let base_values: Vec<f64> = self
+            .dispersions
+            .iter()
+            .map(|d| read_back(base, &d.path).unwrap_or(f64::NAN))
+            .collect();
+        for (k, d) in self.dispersions.iter().enumerate() {
+            let refuse = |message: String| {
+                let mut e = at(k);
+                e.message = message;
+                e
+            };
+            if let Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } = d.distribution
+            {
+                let mass = normal_cdf((high - mean) / sigma) - normal_cdf((low - mean) / sigma);
+                if mass.is_nan() || mass < 10.0 / TRUNCATED_NORMAL_TRIES as f64 {
+                    return Err(refuse(format!(
+                        "the interval [{low}, {high}] holds a fraction {mass:.1e} of N({mean}, \
+                         {sigma}): expected an interval where the normal has mass"
+                    )));
+                }
+            }
+            let mut last_error = None;
+            let mut any_valid = false;
+            for q in [0.05, 0.25, 0.75, 0.95] {
+                let mut values = base_values.clone();
+                values[k] = d.distribution.quantile(q);
+                match self.apply(&values) {
+                    Ok(_) => {
+                        any_valid = true;
+                        break;
+                    }
+                    Err(e) => last_error = Some((values[k], e)),
+                }
+            }
+            if let (false, Some((v, e))) = (any_valid, last_error) {
+                return Err(refuse(format!(
+                    "no draw of this {} distribution is a valid {}: at its 95 % quantile {v}, {}",
+                    d.distribution.name(),
+                    d.path,
+                    e.to_string()
+                        .split_once(": ")
+                        .map_or(e.to_string(), |(_, rest)| rest.to_string())
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The scenario with `values[k]` written at `dispersions[k].path`,

@@ -133,32 +133,74 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        if value.is_finite() && value > 0.0 {
-            Ok(value)
-        } else {
-            self.fail(key, value, &format!("a positive finite value in {unit}"))
-        }
-    }
-
-    fn non_negative(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(value)
-        } else {
-            self.fail(
-                key,
-                value,
-                &format!("a non-negative finite value in {unit}"),
-            )
-        }
-    }
-
     fn finite(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
         if value.is_finite() {
             Ok(value)
         } else {
             self.fail(key, value, &format!("a finite value in {unit}"))
         }
+    }
+
+    /// A noise floor: non-negative, at most 1 in its SI unit per sqrt(Hz)
+    /// (no sensor or actuator of the model is within orders of magnitude
+    /// of it; the PSD, its square, must stay far from overflow).
+    fn floor(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        self.range(
+            key,
+            value,
+            0.0,
+            1.0,
+            &format!("a floor between 0 and 1 {unit}"),
+        )
+    }
+
+    /// A noise corner: above the noise low-frequency limit (below it the
+    /// generators are flat) and below the Nyquist frequency.
+    fn corner(&self, key: &str, value: f64, (f_low_hz, nyquist_hz): (f64, f64)) -> Check<f64> {
+        if value.is_finite() && value > f_low_hz && value < nyquist_hz {
+            Ok(value)
+        } else {
+            self.fail(
+                key,
+                value,
+                &format!(
+                    "a corner in Hz above simulation.noise_low_freq_limit_hz = {f_low_hz} Hz \
+                     and below the Nyquist frequency {nyquist_hz} Hz"
+                ),
+            )
+        }
+    }
+
+    /// A requirement level: positive, at most 1 in its SI unit per sqrt(Hz).
+    fn requirement(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        if value.is_finite() && value > 0.0 && value <= 1.0 {
+            Ok(value)
+        } else {
+            self.fail(key, value, &format!("a level above 0 and at most 1 {unit}"))
+        }
+    }
+
+    /// A sine amplitude: non-negative, at most 1 in its SI unit (the model
+    /// is linearised about rest).
+    fn amplitude(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
+        self.range(
+            key,
+            value,
+            0.0,
+            1.0,
+            &format!("an amplitude between 0 and 1 {unit} (the loop is linearised)"),
+        )
+    }
+
+    /// A run length: at least one sample, at most 1e9 s (32 years).
+    fn duration(&self, key: &str, value: f64, dt_s: f64) -> Check<f64> {
+        self.range(
+            key,
+            value,
+            dt_s,
+            1e9,
+            &format!("a duration between one sample ({dt_s} s) and 1e9 s"),
+        )
     }
 
     fn slope(&self, key: &str, value: f64) -> Check<f64> {
@@ -192,11 +234,11 @@ impl Checker<'_> {
         floor: (&str, f64),
         corner: (&str, f64),
         slope: (&str, f64),
-        unit: &str,
+        (unit, band): (&str, (f64, f64)),
     ) -> Check<NoiseShape> {
         Ok(NoiseShape {
-            floor: self.non_negative(&format!("{prefix}.{}", floor.0), floor.1, unit)?,
-            corner_hz: self.positive(&format!("{prefix}.{}", corner.0), corner.1, "Hz")?,
+            floor: self.floor(&format!("{prefix}.{}", floor.0), floor.1, unit)?,
+            corner_hz: self.corner(&format!("{prefix}.{}", corner.0), corner.1, band)?,
             slope: self.slope(&format!("{prefix}.{}", slope.0), slope.1)?,
         })
     }
@@ -233,29 +275,43 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let simulation = Simulation {
         dfacs_rate_hz: rate,
         dt_s: 1.0 / rate,
-        duration_s: c.range(
-            "simulation.duration_s",
-            sim.duration_s,
-            1.0 / rate,
-            1e9,
-            "a duration in s of at least one sample",
-        )?,
+        duration_s: c.duration("simulation.duration_s", sim.duration_s, 1.0 / rate)?,
         seed: sim.seed,
-        noise_low_freq_limit_hz: c.frequency(
+        // Below 1e-9 Hz (32 years a cycle) a 1/f^2 generator's gain
+        // overflows before the first sample.
+        noise_low_freq_limit_hz: c.range(
             "simulation.noise_low_freq_limit_hz",
             sim.noise_low_freq_limit_hz,
-            nyquist,
+            1e-9,
+            0.5 * nyquist,
+            &format!(
+                "a frequency between 1e-9 Hz and half the Nyquist frequency, {} Hz",
+                0.5 * nyquist
+            ),
         )?,
     };
+    let band = (simulation.noise_low_freq_limit_hz, nyquist);
 
     let sc = &raw.spacecraft;
     let spacecraft = MassProperties {
-        mass_kg: c.positive("spacecraft.mass_kg", sc.mass_kg, "kg")?,
+        mass_kg: c.range(
+            "spacecraft.mass_kg",
+            sc.mass_kg,
+            10.0,
+            1e5,
+            "a spacecraft mass between 10 and 100 000 kg (LISA Pathfinder 423 kg, LISA about 2000 kg)",
+        )?,
         inertia_kg_m2: inertia(&c, "spacecraft.inertia_kg_m2", &sc.inertia_kg_m2)?,
     };
 
     let tm = &raw.test_masses;
-    let tm_mass = c.positive("test_masses.mass_kg", tm.mass_kg, "kg")?;
+    let tm_mass = c.range(
+        "test_masses.mass_kg",
+        tm.mass_kg,
+        1e-3,
+        100.0,
+        "a test-mass mass between 0.001 and 100 kg (LISA 1.93 kg)",
+    )?;
     let side = c.range(
         "test_masses.side_m",
         tm.side_m,
@@ -301,20 +357,26 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
 
     let ctl = &raw.control;
     let control = Control {
-        drag_free_bandwidth_hz: c.positive(
+        drag_free_bandwidth_hz: c.range(
             "control.drag_free_bandwidth_hz",
             ctl.drag_free_bandwidth_hz,
-            "Hz",
+            1e-6,
+            nyquist,
+            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
         )?,
-        attitude_bandwidth_hz: c.positive(
+        attitude_bandwidth_hz: c.range(
             "control.attitude_bandwidth_hz",
             ctl.attitude_bandwidth_hz,
-            "Hz",
+            1e-6,
+            nyquist,
+            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
         )?,
-        suspension_bandwidth_hz: c.positive(
+        suspension_bandwidth_hz: c.range(
             "control.suspension_bandwidth_hz",
             ctl.suspension_bandwidth_hz,
-            "Hz",
+            1e-6,
+            nyquist,
+            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
         )?,
         computation_delay_samples: if ctl.computation_delay_samples <= 1 {
             ctl.computation_delay_samples
@@ -330,7 +392,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let n = &raw.noise;
     let ifo = &n.ifo;
     let grs = &n.grs;
-    let grs_corner = c.positive("noise.grs.corner_hz", grs.corner_hz, "Hz")?;
+    let grs_corner = c.corner("noise.grs.corner_hz", grs.corner_hz, band)?;
     let grs_slope = c.slope("noise.grs.slope", grs.slope)?;
     let mut grs_shapes = [NoiseShape {
         floor: 0.0,
@@ -338,19 +400,19 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         slope: grs_slope,
     }; 6];
     for i in 0..3 {
-        grs_shapes[i].floor = c.non_negative(
+        grs_shapes[i].floor = c.floor(
             &indexed("noise.grs.position_floor_m_per_sqrt_hz", i),
             grs.position_floor_m_per_sqrt_hz[i],
             "m/sqrt(Hz)",
         )?;
-        grs_shapes[i + 3].floor = c.non_negative(
+        grs_shapes[i + 3].floor = c.floor(
             &indexed("noise.grs.angle_floor_rad_per_sqrt_hz", i),
             grs.angle_floor_rad_per_sqrt_hz[i],
             "rad/sqrt(Hz)",
         )?;
     }
     let th = &n.thrust;
-    let th_corner = c.positive("noise.thrust.corner_hz", th.corner_hz, "Hz")?;
+    let th_corner = c.corner("noise.thrust.corner_hz", th.corner_hz, band)?;
     let th_slope = c.slope("noise.thrust.slope", th.slope)?;
     let mut thrust_force = [NoiseShape {
         floor: 0.0,
@@ -359,19 +421,19 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     }; 3];
     let mut thrust_torque = thrust_force;
     for i in 0..3 {
-        thrust_force[i].floor = c.non_negative(
+        thrust_force[i].floor = c.floor(
             &indexed("noise.thrust.force_floor_n_per_sqrt_hz", i),
             th.force_floor_n_per_sqrt_hz[i],
             "N/sqrt(Hz)",
         )?;
-        thrust_torque[i].floor = c.non_negative(
+        thrust_torque[i].floor = c.floor(
             &indexed("noise.thrust.torque_floor_n_m_per_sqrt_hz", i),
             th.torque_floor_n_m_per_sqrt_hz[i],
             "N m/sqrt(Hz)",
         )?;
     }
     let su = &n.suspension;
-    let su_corner = c.positive("noise.suspension.corner_hz", su.corner_hz, "Hz")?;
+    let su_corner = c.corner("noise.suspension.corner_hz", su.corner_hz, band)?;
     let su_slope = c.slope("noise.suspension.slope", su.slope)?;
     let mut suspension_force = [NoiseShape {
         floor: 0.0,
@@ -384,27 +446,28 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         slope: su_slope,
     }; 3];
     for (i, shape) in suspension_force.iter_mut().enumerate() {
-        shape.floor = c.non_negative(
+        shape.floor = c.floor(
             &indexed("noise.suspension.force_floor_n_per_sqrt_hz", i),
             su.force_floor_n_per_sqrt_hz[i],
             "N/sqrt(Hz)",
         )?;
     }
     for (i, shape) in suspension_torque.iter_mut().enumerate() {
-        shape.floor = c.non_negative(
+        shape.floor = c.floor(
             &indexed("noise.suspension.torque_floor_n_m_per_sqrt_hz", i),
             su.torque_floor_n_m_per_sqrt_hz[i],
             "N m/sqrt(Hz)",
         )?;
     }
-    let tm_acceleration = acceleration_shape(&c, "noise.tm_acceleration", &n.tm_acceleration)?;
+    let tm_acceleration =
+        acceleration_shape(&c, "noise.tm_acceleration", &n.tm_acceleration, band)?;
     let noise = Noise {
         ifo_x: c.shape(
             "noise.ifo",
             ("x_floor_m_per_sqrt_hz", ifo.x_floor_m_per_sqrt_hz),
             ("x_corner_hz", ifo.x_corner_hz),
             ("x_slope", ifo.x_slope),
-            "m/sqrt(Hz)",
+            ("m/sqrt(Hz)", band),
         )?,
         ifo_angle: c.shape(
             "noise.ifo",
@@ -414,7 +477,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             ),
             ("angle_corner_hz", ifo.angle_corner_hz),
             ("angle_slope", ifo.angle_slope),
-            "rad/sqrt(Hz)",
+            ("rad/sqrt(Hz)", band),
         )?,
         grs: grs_shapes,
         ldws: c.shape(
@@ -425,7 +488,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             ),
             ("corner_hz", n.ldws.corner_hz),
             ("slope", n.ldws.slope),
-            "rad/sqrt(Hz)",
+            ("rad/sqrt(Hz)", band),
         )?,
         thrust_force,
         thrust_torque,
@@ -480,20 +543,20 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let rq = &raw.requirements;
     let requirements = Requirements {
         tm_acceleration,
-        jitter_longitudinal_m_per_sqrt_hz: c.positive(
+        jitter_longitudinal_m_per_sqrt_hz: c.requirement(
             "requirements.jitter_longitudinal_m_per_sqrt_hz",
             rq.jitter_longitudinal_m_per_sqrt_hz,
             "m/sqrt(Hz)",
         )?,
-        jitter_angular_rad_per_sqrt_hz: c.positive(
+        jitter_angular_rad_per_sqrt_hz: c.requirement(
             "requirements.jitter_angular_rad_per_sqrt_hz",
             rq.jitter_angular_rad_per_sqrt_hz,
             "rad/sqrt(Hz)",
         )?,
-        jitter_angular_corner_hz: c.positive(
+        jitter_angular_corner_hz: c.corner(
             "requirements.jitter_angular_corner_hz",
             rq.jitter_angular_corner_hz,
-            "Hz",
+            band,
         )?,
     };
 
@@ -508,13 +571,13 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             freqs[i] = c.frequency(&indexed(&format!("{prefix}.freq_hz"), i), *f, nyquist)?;
         }
         Ok(SineInjection {
-            amplitude: c.non_negative(
+            amplitude: c.amplitude(
                 &format!("{prefix}.{}", amplitude.0),
                 amplitude.1,
                 amplitude.2,
             )?,
             freq_hz: freqs,
-            duration_s: c.positive(&format!("{prefix}.duration_s"), duration_s, "s")?,
+            duration_s: c.duration(&format!("{prefix}.duration_s"), duration_s, 1.0 / rate)?,
         })
     };
     let fi = &ex.force_injection;
@@ -551,13 +614,17 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             &gu.freq_hz,
             gu.duration_s,
         )?,
-        estimator_force_amplitude_n: c.non_negative(
+        estimator_force_amplitude_n: c.amplitude(
             "experiments.estimator.force_amplitude_n",
             es.force_amplitude_n,
             "N",
         )?,
         estimator_freq_hz: c.frequency("experiments.estimator.freq_hz", es.freq_hz, nyquist)?,
-        estimator_duration_s: c.positive("experiments.estimator.duration_s", es.duration_s, "s")?,
+        estimator_duration_s: c.duration(
+            "experiments.estimator.duration_s",
+            es.duration_s,
+            1.0 / rate,
+        )?,
         scheme_angle_deg: c.range(
             "experiments.opening_angle.scheme_angle_deg",
             oa.scheme_angle_deg,
@@ -604,9 +671,10 @@ fn acceleration_shape(
     c: &Checker,
     prefix: &str,
     f: &crate::file::TmAccelerationFile,
+    band: (f64, f64),
 ) -> Check<AccelerationShape> {
-    let low = c.positive(&format!("{prefix}.low_corner_hz"), f.low_corner_hz, "Hz")?;
-    let high = c.positive(&format!("{prefix}.high_corner_hz"), f.high_corner_hz, "Hz")?;
+    let low = c.corner(&format!("{prefix}.low_corner_hz"), f.low_corner_hz, band)?;
+    let high = c.corner(&format!("{prefix}.high_corner_hz"), f.high_corner_hz, band)?;
     if high <= low {
         return c.fail(
             &format!("{prefix}.high_corner_hz"),
@@ -615,7 +683,7 @@ fn acceleration_shape(
         );
     }
     Ok(AccelerationShape {
-        floor_m_per_s2_per_sqrt_hz: c.non_negative(
+        floor_m_per_s2_per_sqrt_hz: c.floor(
             &format!("{prefix}.floor_m_per_s2_per_sqrt_hz"),
             f.floor_m_per_s2_per_sqrt_hz,
             "m s^-2/sqrt(Hz)",
@@ -640,11 +708,12 @@ fn inertia(c: &Checker, key: &str, rows: &[[f64; 3]; 3]) -> Check<Matrix3<f64>> 
         ));
     }
     let eigen = m.symmetric_eigenvalues();
-    if eigen.iter().any(|&l| l <= 0.0) {
+    if eigen.iter().any(|&l| !(1e-2..=1e7).contains(&l)) {
         return Err(c.error(
             key,
             format!(
-                "eigenvalues {:?}: expected a positive-definite inertia tensor",
+                "eigenvalues {:?}: expected a positive-definite inertia tensor with principal \
+                 moments between 0.01 and 1e7 kg m^2",
                 eigen.as_slice()
             ),
         ));

@@ -244,3 +244,134 @@ proptest! {
         }
     }
 }
+
+/// Values that used to be accepted silently (or crash later) are refused at
+/// load, naming the key and the physical range.
+#[test]
+fn physical_ranges_refuse_absurd_values_by_key() {
+    let cases = [
+        (
+            "mass_kg = 2000.0",
+            "mass_kg = 1.0e12",
+            "spacecraft.mass_kg = 1000000000000",
+            "between 10 and 100 000 kg",
+        ),
+        (
+            "mass_kg = 1.928",
+            "mass_kg = 1.0e-12",
+            "test_masses.mass_kg",
+            "between 0.001 and 100 kg",
+        ),
+        (
+            "x_corner_hz = 1.0e-3",
+            "x_corner_hz = 6.0",
+            "noise.ifo.x_corner_hz = 6",
+            "below the Nyquist frequency 5 Hz",
+        ),
+        (
+            "noise_low_freq_limit_hz = 5.0e-7",
+            "noise_low_freq_limit_hz = 1.0e-300",
+            "simulation.noise_low_freq_limit_hz",
+            "between 1e-9 Hz",
+        ),
+        (
+            "x_floor_m_per_sqrt_hz = 1.0e-12",
+            "x_floor_m_per_sqrt_hz = 1.0e300",
+            "noise.ifo.x_floor_m_per_sqrt_hz",
+            "between 0 and 1",
+        ),
+        (
+            "amplitude_n = 1.0e-6",
+            "amplitude_n = 1.0e300",
+            "experiments.force_injection.amplitude_n",
+            "linearised",
+        ),
+        (
+            "jitter_longitudinal_m_per_sqrt_hz = 2.0e-9",
+            "jitter_longitudinal_m_per_sqrt_hz = 1.0e300",
+            "requirements.jitter_longitudinal_m_per_sqrt_hz",
+            "at most 1",
+        ),
+        (
+            "drag_free_bandwidth_hz = 0.2",
+            "drag_free_bandwidth_hz = 1.0e300",
+            "control.drag_free_bandwidth_hz",
+            "Nyquist",
+        ),
+        (
+            "freq_hz = [0.01, 0.02, 0.03]",
+            "freq_hz = [0.01, 0.02, 0.03, 0.04]",
+            "experiments.force_injection.freq_hz",
+            "expected exactly 3 values",
+        ),
+        (
+            "housing1_from_com_m = [0.433, 0.250, 0.012]",
+            "housing1_from_com_m = [0.433, 0.250, 0.012, 1.0]",
+            "geometry.housing1_from_com_m",
+            "expected exactly 3 values",
+        ),
+        (
+            "  [-5.0, 2.0, 1800.0],\n",
+            "  [-5.0, 2.0, 1800.0],\n  [0.0, 0.0, 1.0],\n",
+            "spacecraft.inertia_kg_m2",
+            "expected exactly 3 values",
+        ),
+        (
+            "[1020.0, 3.0, -5.0]",
+            "[1020.0, 3.0, -5.0, 0.0]",
+            "spacecraft.inertia_kg_m2",
+            "expected exactly 3 values",
+        ),
+    ];
+    for (from, to, key, expected) in cases {
+        let e = message(nominal_with(from, to));
+        assert!(
+            e.starts_with("bad.toml: ") && e.contains(key) && e.contains(expected),
+            "{to}: {e}"
+        );
+    }
+    // The plant angles are a list of any length.
+    let s = nominal_with(
+        "plant_angles_deg = [59.0, 59.5, 60.5, 61.0]",
+        "plant_angles_deg = [59.0, 59.5, 60.5, 61.0, 62.0]",
+    )
+    .unwrap();
+    assert_eq!(s.experiments.plant_angles_deg.len(), 5);
+}
+
+/// A dispersion no realisation could use is refused at load; one that
+/// only partly leaves the key's range is accepted (those draws fail).
+#[test]
+fn dispersions_without_valid_draws_are_refused() {
+    let campaign = |dispersion: &str| {
+        let text = format!(
+            "{NOMINAL_TOML}\n[montecarlo]\nwork = [\"isolation_residual\"]\n\n[[montecarlo.dispersion]]\n{dispersion}\n"
+        );
+        Scenario::from_toml("mc.toml", &text)
+    };
+    // A truncation interval 500 sigma from the mean holds no mass.
+    let e = message(campaign(
+        "path = \"crosstalk.c_xz\"\ndistribution = \"truncated_normal\"\nmean = 1.0e-3\nsigma = 1.0e-4\nlow = 0.05\nhigh = 0.06",
+    ));
+    assert!(
+        e.contains("montecarlo.dispersion[0]") && e.contains("holds a fraction"),
+        "{e}"
+    );
+    // Every quantile outside 50..70 deg.
+    let e = message(campaign(
+        "path = \"geometry.opening_angle_deg\"\ndistribution = \"uniform\"\nlow = 80.0\nhigh = 90.0",
+    ));
+    assert!(
+        e.contains("montecarlo.dispersion[0]")
+            && e.contains(
+                "no draw of this uniform distribution is a valid geometry.opening_angle_deg"
+            )
+            && e.contains("expected 50..70 deg"),
+        "{e}"
+    );
+    // Partly outside: accepted.
+    campaign(
+        "path = \"geometry.opening_angle_deg\"\ndistribution = \"uniform\"\nlow = 60.0\nhigh = 76.0",
+    )
+    .unwrap();
+}

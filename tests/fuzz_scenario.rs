@@ -1,0 +1,311 @@
+//! Hostile scenario values, generated from the shipped files rather than
+//! listed by hand: every numeric leaf of `scenarios/nominal.toml` and of the
+//! `[montecarlo]` section of `scenarios/montecarlo.toml` (arrays element by
+//! element) set to NaN, +-inf, -1, 0, 1e-300 and 1e300, and every array
+//! given one element too many.
+//!
+//! Each case must end in one of two ways, never a panic:
+//! - refused at load, the error naming the key that was changed;
+//! - accepted, and then a usable loop: both schemes' closed loops build (or
+//!   refuse cleanly, e.g. as unstable), every noise generator builds, a
+//!   short noisy run and the exact frequency response stay finite.
+//!
+//! A silent acceptance fails the test too: an accepted value whose run is
+//! not finite, an accepted non-finite value or 1e300 (nothing in this model
+//! is 1e300 in SI units), or an accepted array with an element too many
+//! (only `experiments.opening_angle.plant_angles_deg` is a list of any
+//! length).
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
+use dfacs_geometry::SchemeKind;
+use dfacs_scenario::{Scenario, NOMINAL_TOML};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+/// The one array of the schema whose length is free.
+const VARIABLE_LENGTH: &str = "experiments.opening_angle.plant_angles_deg";
+
+/// The values every numeric key is tried with.
+const HOSTILE: [f64; 7] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    -1.0,
+    0.0,
+    1e-300,
+    1e300,
+];
+
+/// A leaf of the value tree: its path (`noise.grs.corner_hz`,
+/// `spacecraft.inertia_kg_m2[0][1]`) and whether it is an array (to lengthen).
+#[derive(Clone, Debug)]
+struct Leaf {
+    path: Vec<Step>,
+    array: bool,
+}
+
+#[derive(Clone, Debug)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+impl Leaf {
+    fn name(&self) -> String {
+        let mut s = String::new();
+        for step in &self.path {
+            match step {
+                Step::Key(k) if s.is_empty() => s.push_str(k),
+                Step::Key(k) => {
+                    s.push('.');
+                    s.push_str(k);
+                }
+                Step::Index(i) => s.push_str(&format!("[{i}]")),
+            }
+        }
+        s
+    }
+
+    /// The key as errors name it: the path without array indices.
+    fn key(&self) -> String {
+        self.name()
+            .split('[')
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    }
+}
+
+/// Numeric leaves and numeric arrays below `value` (tables of arrays of
+/// tables, the dispersions, are walked too).
+fn leaves(value: &toml::Value, path: Vec<Step>, out: &mut Vec<Leaf>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let mut p = path.clone();
+                p.push(Step::Key(k.clone()));
+                leaves(v, p, out);
+            }
+        }
+        toml::Value::Array(a) => {
+            let numeric = a.iter().all(|v| {
+                matches!(
+                    v,
+                    toml::Value::Float(_) | toml::Value::Integer(_) | toml::Value::Array(_)
+                )
+            });
+            if numeric && !a.is_empty() && !path_is_dispersion(&path) {
+                out.push(Leaf {
+                    path: path.clone(),
+                    array: true,
+                });
+            }
+            for (i, v) in a.iter().enumerate() {
+                let mut p = path.clone();
+                p.push(Step::Index(i));
+                leaves(v, p, out);
+            }
+        }
+        toml::Value::Float(_) | toml::Value::Integer(_) => out.push(Leaf { path, array: false }),
+        _ => {}
+    }
+}
+
+/// `montecarlo.dispersion` is an array of tables, not a numeric array.
+fn path_is_dispersion(path: &[Step]) -> bool {
+    matches!(path.last(), Some(Step::Key(k)) if k == "dispersion")
+}
+
+fn slot<'a>(table: &'a mut toml::Table, path: &[Step]) -> &'a mut toml::Value {
+    let (Step::Key(first), rest) = path.split_first().expect("a path") else {
+        panic!("a path starts with a key");
+    };
+    let mut v = table.get_mut(first).expect("the leaf exists");
+    for step in rest {
+        v = match (step, v) {
+            (Step::Key(k), toml::Value::Table(t)) => t.get_mut(k).expect("the leaf exists"),
+            (Step::Index(i), toml::Value::Array(a)) => &mut a[*i],
+            _ => panic!("the path follows the tree"),
+        };
+    }
+    v
+}
+
+/// A sink that only checks outputs stay finite (the stepper itself stops
+/// at a non-finite output with an error).
+struct Finite;
+
+impl OutputSink for Finite {
+    fn accept(&mut self, _step: u64, _y: &DMatrix<f64>) -> Result<(), SinkError> {
+        Ok(())
+    }
+}
+
+/// Why an accepted scenario is not usable, if it is not.
+fn unusable(s: &Scenario) -> Option<String> {
+    // The optimal scheme's loop holds every sensor and actuator path the
+    // simple one does (and more), so one scheme suffices here.
+    for kind in [SchemeKind::Optimal] {
+        // An unstable loop is a clean refusal, not a failure of this test.
+        let Ok(cl) = ClosedLoop::new(s, kind) else {
+            continue;
+        };
+        let mut drive = match ScenarioDrive::new(&cl, s, 1, 0, 1, true) {
+            Ok(d) => d,
+            Err(e) => return Some(format!("{kind:?}: noise: {e}")),
+        };
+        let outputs = ["F_y1", "tm1_x", "sc_Phi", "x1_ifo"];
+        let mut stepper = Stepper::new(&cl, &outputs, 1).expect("known outputs");
+        if let Err(e) = stepper.run(200, &mut drive, &mut Finite) {
+            return Some(format!("{kind:?}: 200 noisy steps: {e}"));
+        }
+        let inputs: Vec<usize> = (0..cl.inputs.len()).collect();
+        let outs: Vec<usize> = outputs
+            .iter()
+            .map(|o| cl.output(o).expect("known"))
+            .collect();
+        for f in [1e-4, 0.4 * s.simulation.dfacs_rate_hz] {
+            let h = cl.frequency_response(&inputs, &outs, f);
+            if h.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
+                return Some(format!("{kind:?}: non-finite frequency response at {f} Hz"));
+            }
+        }
+    }
+    None
+}
+
+enum Outcome {
+    Refused,
+    Usable,
+    Panicked(String),
+    SilentlyAccepted(String),
+    RefusedWithoutKey(String),
+}
+
+/// How a case must end: `absurd` cases may not be accepted at all.
+fn try_case(text: &str, key: &str, absurd: bool) -> Outcome {
+    let run = catch_unwind(AssertUnwindSafe(|| {
+        match Scenario::from_toml("fuzz.toml", text) {
+            Err(e) => {
+                let message = e.to_string();
+                if message.contains(key) {
+                    Outcome::Refused
+                } else {
+                    Outcome::RefusedWithoutKey(message)
+                }
+            }
+            Ok(_) if absurd => Outcome::SilentlyAccepted("accepted".into()),
+            Ok(s) => match unusable(&s) {
+                None => Outcome::Usable,
+                Some(why) => Outcome::SilentlyAccepted(why),
+            },
+        }
+    }));
+    match run {
+        Ok(o) => o,
+        Err(p) => Outcome::Panicked(
+            p.downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default(),
+        ),
+    }
+}
+
+/// A case: its name, the key changed, whether any acceptance is wrong, and
+/// the scenario text.
+type Case = (String, String, bool, String);
+
+/// The cases of one file.
+fn cases(source: &str) -> Vec<Case> {
+    let table: toml::Table = source.parse().expect("a shipped scenario parses");
+    let mut all = Vec::new();
+    leaves(&toml::Value::Table(table.clone()), Vec::new(), &mut all);
+    let mut out = Vec::new();
+    for leaf in &all {
+        let name = leaf.name();
+        if leaf.array {
+            let mut t = table.clone();
+            if let toml::Value::Array(a) = slot(&mut t, &leaf.path) {
+                let extra = a[0].clone();
+                a.push(extra);
+            }
+            let absurd = leaf.key() != VARIABLE_LENGTH;
+            out.push((
+                format!("{name} + one element"),
+                leaf.key(),
+                absurd,
+                toml::to_string(&t).unwrap(),
+            ));
+            continue;
+        }
+        for v in HOSTILE {
+            let mut t = table.clone();
+            let s = slot(&mut t, &leaf.path);
+            *s = match s {
+                // An integer key (seed, delay, batch, points) cannot hold a
+                // float: TOML refuses that at parse time, which this test
+                // also covers.
+                toml::Value::Integer(_) if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e18 => {
+                    toml::Value::Integer(v as i64)
+                }
+                _ => toml::Value::Float(v),
+            };
+            // A bound of 1e300 on a dispersion is a distribution without
+            // that bound, not a value of 1e300: its campaign's own support
+            // check decides.
+            let bound = name.starts_with("montecarlo.dispersion");
+            let absurd = !v.is_finite() || (v.abs() >= 1e300 && !bound);
+            out.push((
+                format!("{name} = {v:e}"),
+                leaf.key(),
+                absurd,
+                toml::to_string(&t).unwrap(),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn hostile_scenario_values_are_refused_by_key_or_run_cleanly() {
+    let montecarlo = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/montecarlo.toml"
+    ))
+    .unwrap();
+    let mut all = cases(NOMINAL_TOML);
+    // Only the campaign's own keys: the rest is the nominal file again.
+    all.extend(
+        cases(&montecarlo)
+            .into_iter()
+            .filter(|(name, _, _, _)| name.starts_with("montecarlo")),
+    );
+    // Panics are expected to be caught here; keep their messages off stderr.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let outcomes: Vec<(&String, Outcome)> = all
+        .par_iter()
+        .map(|(name, key, absurd, text)| (name, try_case(text, key, *absurd)))
+        .collect();
+    let mut failures = Vec::new();
+    let (mut refused, mut usable) = (0, 0);
+    for (name, outcome) in outcomes {
+        match outcome {
+            Outcome::Refused => refused += 1,
+            Outcome::Usable => usable += 1,
+            Outcome::Panicked(m) => failures.push(format!("PANIC {name}: {m}")),
+            Outcome::SilentlyAccepted(m) => failures.push(format!("ACCEPTED {name}: {m}")),
+            Outcome::RefusedWithoutKey(m) => failures.push(format!("NO KEY {name}: {m}")),
+        }
+    }
+    std::panic::set_hook(hook);
+    eprintln!(
+        "fuzz_scenario: {} cases: {refused} refused naming the key, {usable} usable, {} failures",
+        all.len(),
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
