@@ -500,3 +500,65 @@ fn impossible_run_options_are_refused_before_writing() {
         assert!(!dir.exists(), "{extra:?}: the folder was created");
     }
 }
+
+/// A folder is one run's: a second run into it while the first is writing
+/// is refused, naming the process; a folder of another experiment's
+/// results is refused unless `--overwrite`; re-running the same
+/// experiment replaces its own results.
+#[test]
+fn run_folders_are_locked_and_keep_their_owner() {
+    let dir = std::env::temp_dir().join(format!("dfacs-cli-owner-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    stdout(&dfacs(&["opening-angle", "--out", d]));
+    stdout(&dfacs(&["opening-angle", "--out", d]));
+    let refused = dfacs(&["crosstalk", "--points", "20", "--out", d]);
+    let e = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success()
+            && e.contains("results of `opening-angle`")
+            && e.contains("--overwrite"),
+        "{e}"
+    );
+    stdout(&dfacs(&[
+        "crosstalk",
+        "--points",
+        "20",
+        "--overwrite",
+        "--out",
+        d,
+    ]));
+
+    // A long run holds the folder; a second one is refused while it lives.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(["force-injection", "--quiet", "--overwrite", "--out", d])
+        .spawn()
+        .unwrap();
+    let lock = dir.join(".dfacs.lock");
+    for _ in 0..500 {
+        if lock.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(lock.exists(), "the first run took no lock");
+    let second = dfacs(&["force-injection", "--quiet", "--out", d]);
+    let e = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        !second.status.success()
+            && e.contains("another dfacs run")
+            && e.contains(&first.id().to_string()),
+        "{e}"
+    );
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // Killed, its lock is stale and taken over.
+    stdout(&dfacs(&[
+        "crosstalk",
+        "--points",
+        "20",
+        "--overwrite",
+        "--out",
+        d,
+    ]));
+    std::fs::remove_dir_all(&dir).ok();
+}

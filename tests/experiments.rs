@@ -161,8 +161,10 @@ fn ctrl_c_finishes_the_logs_marked_interrupted() {
             "--quiet",
             "--schemes",
             "optimal",
+            // Long enough never to finish before the interrupt, short
+            // enough for the memory check (5e7 steps of 10 outputs, 4 GB).
             "--duration-s",
-            "100000000",
+            "5000000",
         ])
         .spawn()
         .unwrap();

@@ -164,8 +164,8 @@ fn run_campaign(
     realizations: u64,
     observer: &dyn Observer,
 ) -> Result<CampaignSummary> {
+    // The campaign creates and locks its own folder.
     let dir = args.out.join(name);
-    prepare_out_dir(&dir)?;
     let path = args.out.join(format!("{name}.toml"));
     let text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
     write_whole(&path, text.as_bytes())?;
@@ -246,6 +246,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         threads: args.threads,
         log_rate_hz: if args.quick { 0.01 } else { 1.0 },
         cancel: args.cancel.clone(),
+        overwrite: false,
     };
     let sines = sine_experiment(step.name);
     let duration_key = match (sines, step.name) {
@@ -1008,7 +1009,7 @@ fn collect(
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md` and `report.html`; returns the claims with their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
-    prepare_out_dir(&args.out)?;
+    let _out = prepare_out_dir(&args.out)?;
     let mut timings = Vec::new();
     let start = Instant::now();
     let mut step_reports = Vec::new();

@@ -48,7 +48,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use dfacs_output::plot::{asd_plot_with_reference, Trace};
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 
 use crate::budget::Sources;
 use crate::injection::RunStatus;
@@ -406,7 +406,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
     if points < 2 {
         anyhow::bail!("--points {points}: expected at least 2");
     }
-    prepare_out_dir(&c.out)?;
+    let _out = c.open_out("crosstalk")?;
     let kinds = c.schemes_or(&[
         SchemeKind::Simple,
         SchemeKind::Optimal,

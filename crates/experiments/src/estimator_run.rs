@@ -57,7 +57,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use dfacs_output::plot::{asd_plot_with_reference, time_plot, Trace};
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 
 use crate::injection::{settle_steps, RunStatus};
 use crate::log::{logged_outputs, StepLog};
@@ -702,7 +702,7 @@ pub fn run(
         8.0 * 12.0 * duration / BLOCK_S,
         &format!("estimator-run: a {duration} s run"),
     )?;
-    prepare_out_dir(&c.out)?;
+    let _out = c.open_out("estimator-run")?;
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation.dt_s;
     let settle = settle_steps(scenario);

@@ -30,7 +30,7 @@ use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{fit_sinusoid, median, Welch, WelchConfig, Window};
 use dfacs_output::plot::{asd_plot, time_plot, Trace};
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -344,7 +344,7 @@ pub fn run_spec(
         8.0 * analysed_steps as f64 * (spec.outputs.len() * schemes.len()) as f64,
         &format!("{}: a {duration} s run", spec.name),
     )?;
-    prepare_out_dir(&config.out)?;
+    let _out = config.open_out(spec.name)?;
 
     // Build and check every loop before simulating anything.
     let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
@@ -379,9 +379,16 @@ pub fn run_spec(
         &runs,
         &config.out,
     );
+    let interrupted = runs.iter().any(|r| r.interrupted);
     match written {
-        Err(e) if runs.iter().any(|r| r.interrupted) => bail!(
+        Err(e) if interrupted => bail!(
             "interrupted: the logs in {} hold the run so far, marked interrupted; no spectra ({e})",
+            config.out.display()
+        ),
+        Ok(report) if interrupted => bail!(
+            "interrupted after {:.0} s of the {duration} s analysed: the logs, asd.csv, the \
+             plots and summary.json in {} cover the run so far, marked interrupted",
+            report.duration_s,
             config.out.display()
         ),
         other => other,
@@ -730,7 +737,12 @@ fn write_results(
             RunStatus::Complete
         },
         seed,
-        duration_s,
+        // What was analysed: the requested length, or less if cut short.
+        duration_s: if interrupted {
+            samples as f64 / fs
+        } else {
+            duration_s
+        },
         settling_s: settle_s,
         samples_analysed: samples,
         not_plotted_identically_zero: not_plotted.iter().map(|l| l.to_string()).collect(),
@@ -747,11 +759,5 @@ fn write_results(
         },
     };
     write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
-    if interrupted {
-        bail!(
-            "interrupted: the files in {} hold the run so far, marked interrupted",
-            out.display()
-        );
-    }
     Ok(report)
 }

@@ -16,7 +16,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use dfacs_output::plot::{asd_plot_with_reference, Trace};
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
 
 use crate::budget::contributions;
@@ -144,7 +144,7 @@ pub fn run(
         bail!("--duration-s {duration}: expected a positive duration in s");
     }
     let seed = scenario.simulation.seed;
-    prepare_out_dir(&c.out)?;
+    let _out = c.open_out("jitter-requirement")?;
     let cl = ClosedLoop::new(scenario, kind)?;
     let rq = &scenario.requirements;
     let outputs: [(&str, &str, &str); 2] = [("Z", "tm1_z", "m"), ("Phi", "tm1_phi", "rad")];

@@ -12,7 +12,7 @@ use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Scheme, SchemeKind};
 use serde::Serialize;
 
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
 
 use crate::injection::{RunStatus, SUSPENSION_OUTPUTS};
@@ -120,7 +120,7 @@ pub fn residual(
 /// Runs the experiment.
 pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport> {
     let c = config;
-    prepare_out_dir(&c.out)?;
+    let _out = c.open_out("opening-angle")?;
     let ex = &scenario.experiments;
     let design = scenario
         .geometry

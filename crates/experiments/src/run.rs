@@ -83,6 +83,8 @@ pub struct RunConfig {
     pub log_rate_hz: f64,
     /// Stops the run between chunks; the files are finished marked interrupted.
     pub cancel: Cancel,
+    /// Write into a folder that holds another experiment's results.
+    pub overwrite: bool,
 }
 
 impl RunConfig {
@@ -94,7 +96,17 @@ impl RunConfig {
             threads: None,
             log_rate_hz: 1.0,
             cancel: Cancel::new(),
+            overwrite: false,
         }
+    }
+
+    /// Locks `out` for the run `experiment` (created if missing, checked
+    /// writable; a folder another run holds, or one holding another
+    /// experiment's results without `overwrite`, is refused).
+    pub fn open_out(&self, experiment: &str) -> Result<dfacs_output::RunDir> {
+        let held = dfacs_output::prepare_out_dir(&self.out)?;
+        dfacs_output::check_owner(&self.out, experiment, self.overwrite)?;
+        Ok(held)
     }
 
     /// The worker pool of `threads` threads (all cores by default).

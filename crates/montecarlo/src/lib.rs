@@ -121,6 +121,8 @@ pub struct CampaignConfig {
     pub stop_after: Option<usize>,
     /// Stops the campaign: realisations in flight finish, files are written marked partial.
     pub cancel: Cancel,
+    /// Write into a folder that holds another campaign's or experiment's results.
+    pub overwrite: bool,
 }
 
 impl CampaignConfig {
@@ -141,6 +143,7 @@ impl CampaignConfig {
             checkpoint_s: 60.0,
             stop_after: None,
             cancel: Cancel::new(),
+            overwrite: false,
         }
     }
 }
@@ -494,6 +497,41 @@ impl Plan {
     }
 }
 
+/// Locks the campaign's folder and refuses one holding other results
+/// (another campaign's `campaign.json`, an experiment's `summary.json`)
+/// unless resuming it or `overwrite`; a fresh folder gets the campaign's
+/// header and scenario at once, so a run killed before its first
+/// checkpoint can still be resumed.
+fn open_campaign_dir(
+    dir: &Path,
+    plan: &Plan,
+    args: &CampaignConfig,
+) -> Result<dfacs_output::RunDir> {
+    let held = prepare_out_dir(dir)?;
+    if args.resume.is_none() && !args.overwrite {
+        match load_header(dir) {
+            Ok(h) if !h.same_campaign(&plan.header) => bail!(
+                "--out {}: the folder holds another campaign (campaign.json): expected an empty \
+                 folder or this campaign's (pass --overwrite to replace it, or --resume to \
+                 continue it)",
+                dir.display()
+            ),
+            Ok(_) => {}
+            Err(_) => dfacs_output::check_owner(dir, "montecarlo", false).or_else(|e| {
+                if dir.join("summary.json").exists() {
+                    Err(e)
+                } else {
+                    Ok(())
+                }
+            })?,
+        }
+    }
+    if args.resume.is_none() && args.only.is_none() {
+        write_dir(dir, plan, &BTreeMap::new())?;
+    }
+    Ok(held)
+}
+
 fn load_header(dir: &Path) -> Result<Header> {
     let path = dir.join("campaign.json");
     let text = std::fs::read_to_string(&path)
@@ -579,9 +617,11 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         bail!("--realizations 0: expected at least one realisation");
     }
     let plan = Plan::new(scenario, seed, n, shard)?;
-    if let Some(dir) = &out {
-        prepare_out_dir(dir)?;
-    }
+    // Held to the end: a second run into the same folder is refused.
+    let _held = match &out {
+        Some(dir) => Some(open_campaign_dir(dir, &plan, args)?),
+        None => None,
+    };
     if !args.log_realizations.is_empty() {
         if plan.time.is_none() {
             bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
@@ -767,7 +807,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(u64, u64)> {
     }
     let mut header = header.expect("at least one directory");
     header.shard = None;
-    prepare_out_dir(out)?;
+    let _held = prepare_out_dir(out)?;
     write_whole(
         &out.join("scenario.toml"),
         &scenario_text.expect("at least one directory"),

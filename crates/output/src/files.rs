@@ -27,15 +27,113 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
         .with_context(|| format!("cannot rename {} to {}", partial.display(), path.display()))
 }
 
-/// Creates `dir` and checks it is writable, before any simulation.
-pub fn prepare_out_dir(dir: &Path) -> Result<()> {
+/// The name of the lock file a run holds in its output folder.
+pub const LOCK_FILE: &str = ".dfacs.lock";
+
+/// An output folder held by one run until dropped: created, checked
+/// writable, and locked against a second run (in this process or another)
+/// by `<dir>/.dfacs.lock`, which holds the owner's process id. A lock left
+/// by a process that no longer exists (killed) is taken over.
+#[must_use = "the folder is unlocked when the RunDir is dropped"]
+#[derive(Debug)]
+pub struct RunDir {
+    lock: PathBuf,
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        std::fs::remove_file(&self.lock).ok();
+    }
+}
+
+/// Whether process `pid` is alive (Linux: `/proc/<pid>`; elsewhere every
+/// recorded owner counts as alive).
+fn alive(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.exists() || proc.join(pid.to_string()).exists()
+}
+
+/// Creates `dir`, checks it is writable and locks it for this run, before
+/// any simulation; a folder another live run holds is refused, naming the
+/// process.
+pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
-    let probe = dir.join(".dfacs-write-test");
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
-    std::fs::remove_file(&probe).ok();
-    Ok(())
+    let lock = dir.join(LOCK_FILE);
+    for _ in 0..2 {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&lock)
+        {
+            Ok(mut f) => {
+                f.write_all(std::process::id().to_string().as_bytes())
+                    .with_context(|| {
+                        format!("--out {}: the directory is not writable", dir.display())
+                    })?;
+                return Ok(RunDir { lock });
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let owner = std::fs::read_to_string(&lock)
+                    .ok()
+                    .and_then(|t| t.trim().parse::<u32>().ok());
+                match owner {
+                    Some(pid) if alive(pid) => anyhow::bail!(
+                        "--out {}: another dfacs run (process {pid}) is writing there: wait \
+                         for it or choose another folder",
+                        dir.display()
+                    ),
+                    // Left by a run that was killed: take it over.
+                    _ => {
+                        std::fs::remove_file(&lock).ok();
+                    }
+                }
+            }
+            Err(e) => {
+                return Err(e).with_context(|| {
+                    format!("--out {}: the directory is not writable", dir.display())
+                })
+            }
+        }
+    }
+    anyhow::bail!(
+        "--out {}: cannot take the folder's lock {}",
+        dir.display(),
+        lock.display()
+    )
+}
+
+/// Refuses to write `kind`'s results (an experiment's name) into `dir` if
+/// it holds another experiment's (`summary.json` says which), unless
+/// `overwrite`. A folder of the same experiment is rewritten: re-running a
+/// command replaces its own results.
+pub fn check_owner(dir: &Path, kind: &str, overwrite: bool) -> Result<()> {
+    if overwrite {
+        return Ok(());
+    }
+    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return Ok(());
+    };
+    let owner = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| {
+            v.get("experiment")
+                .and_then(|e| e.as_str())
+                .map(String::from)
+        });
+    match owner {
+        Some(o) if o == kind => Ok(()),
+        Some(o) => anyhow::bail!(
+            "--out {}: the folder holds the results of `{o}`: expected an empty folder or one \
+             of `{kind}` (pass --overwrite to replace them)",
+            dir.display()
+        ),
+        None => anyhow::bail!(
+            "--out {}: the folder holds a summary.json that is not an experiment's: expected \
+             an empty folder or one of `{kind}` (pass --overwrite to replace it)",
+            dir.display()
+        ),
+    }
 }
 
 #[cfg(test)]
@@ -45,7 +143,7 @@ mod tests {
     #[test]
     fn a_whole_write_leaves_no_partial_and_replaces_the_old_file() {
         let dir = std::env::temp_dir().join(format!("dfacs-files-{}", std::process::id()));
-        prepare_out_dir(&dir).unwrap();
+        let _lock = prepare_out_dir(&dir).unwrap();
         let path = dir.join("a.csv");
         write_whole(&path, b"old").unwrap();
         write_whole(&path, b"new,1\n").unwrap();
@@ -56,6 +154,42 @@ mod tests {
             write_whole(&dir.join("no/such/b.csv"), b"").unwrap_err()
         );
         assert!(e.contains("b.csv.partial"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_folder_is_held_by_one_run_and_freed_when_it_ends() {
+        let dir = std::env::temp_dir().join(format!("dfacs-lock-{}", std::process::id()));
+        let held = prepare_out_dir(&dir).unwrap();
+        let e = prepare_out_dir(&dir).unwrap_err().to_string();
+        assert!(
+            e.contains("another dfacs run") && e.contains(&std::process::id().to_string()),
+            "{e}"
+        );
+        drop(held);
+        assert!(!dir.join(LOCK_FILE).exists());
+        // A lock left by a dead process is taken over (pid 2^31 - 2 is not alive).
+        std::fs::write(dir.join(LOCK_FILE), "2147483646").unwrap();
+        let again = prepare_out_dir(&dir).unwrap();
+        drop(again);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_folder_of_another_experiment_is_refused_unless_overwritten() {
+        let dir = std::env::temp_dir().join(format!("dfacs-owner-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        check_owner(&dir, "guidance", false).unwrap();
+        std::fs::write(dir.join("summary.json"), r#"{"experiment": "crosstalk"}"#).unwrap();
+        check_owner(&dir, "crosstalk", false).unwrap();
+        let e = check_owner(&dir, "guidance", false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("results of `crosstalk`") && e.contains("--overwrite"),
+            "{e}"
+        );
+        check_owner(&dir, "guidance", true).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

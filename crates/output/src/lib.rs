@@ -19,4 +19,4 @@ pub mod json;
 pub mod mcap;
 pub mod plot;
 
-pub use files::{partial_path, prepare_out_dir, write_whole};
+pub use files::{check_owner, partial_path, prepare_out_dir, write_whole, RunDir};

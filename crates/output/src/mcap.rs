@@ -636,6 +636,39 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
     Ok((times, values))
 }
 
+/// Reads the whole file once and checks its integrity: every chunk's CRC
+/// (of its uncompressed records), the data section's and the summary
+/// section's CRCs, the record framing and both magics. A corrupt or cut
+/// file is an error naming the file and the byte offset reached.
+pub fn verify(path: &Path) -> Result<()> {
+    use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let mut file = open(path)?;
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true),
+    );
+    let mut offset = 0u64;
+    while let Some(event) = reader.next_event() {
+        let event = event.map_err(|e| {
+            anyhow!(
+                "{}: corrupt MCAP file (read up to byte {offset}): {e}",
+                path.display()
+            )
+        })?;
+        if let LinearReadEvent::ReadRequest(need) = event {
+            let buf = reader.insert(need);
+            let n = file
+                .read(buf)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            reader.notify_read(n);
+            offset += n as u64;
+        }
+    }
+    Ok(())
+}
+
 /// The `dfacs` metadata record (experiment, scheme, seed, scenario_name,
 /// scenario_hash, dfacs_version, status, steps), found through the summary.
 pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
@@ -977,6 +1010,24 @@ mod tests {
         let path = log.finish().unwrap();
         let (times, _) = read_field(&path, "/dfacs/commands", "N_X").unwrap();
         assert!(times.is_empty());
+    }
+
+    #[test]
+    fn a_flipped_bit_anywhere_in_the_data_is_refused_by_verify() {
+        let dir = TempDir::new("flipped");
+        let path = write(&dir.0.join("run.mcap"), 300).finish().unwrap();
+        verify(&path).unwrap();
+        let good = std::fs::read(&path).unwrap();
+        // Flip one bit in a compressed chunk, in the middle of the file.
+        let mut bad = good.clone();
+        let k = good.len() / 2;
+        bad[k] ^= 0x10;
+        std::fs::write(&path, &bad).unwrap();
+        let e = format!("{:#}", verify(&path).unwrap_err());
+        assert!(e.contains("run.mcap") && e.contains("corrupt MCAP"), "{e}");
+        // And a file cut short.
+        std::fs::write(&path, &good[..good.len() - 100]).unwrap();
+        assert!(verify(&path).is_err());
     }
 
     #[test]

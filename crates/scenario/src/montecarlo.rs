@@ -1000,14 +1000,16 @@ mod tests {
             );
         }
         // What a campaign does apply stays dispersable.
-        for path in [
-            "experiments.estimator.freq_hz",
-            "experiments.force_injection.freq_hz[2]",
-            "simulation.noise_low_freq_limit_hz",
+        // (The low-frequency limit must stay below every noise corner, the
+        // lowest at 0.5 mHz.)
+        for (path, value) in [
+            ("experiments.estimator.freq_hz", 1.0e-3),
+            ("experiments.force_injection.freq_hz[2]", 1.0e-3),
+            ("simulation.noise_low_freq_limit_hz", 1.0e-4),
         ] {
             campaign(&format!(
                 "[[montecarlo.dispersion]]\npath = \"{path}\"\n\
-                 distribution = \"fixed\"\nvalue = 1.0e-3\n"
+                 distribution = \"fixed\"\nvalue = {value:e}\n"
             ))
             .unwrap_or_else(|e| panic!("{path}: {e}"));
         }

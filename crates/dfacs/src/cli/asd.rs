@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::ValueEnum;
 use dfacs::noise::{lpsd, LpsdConfig, Welch, WelchConfig, Window};
-use dfacs::output::mcap::{read_field, read_metadata};
+use dfacs::output::mcap::{read_field, read_metadata, verify};
 use dfacs::output::write_whole;
 
 /// Spectral estimators.
@@ -38,6 +38,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
+    verify(&args.file)?;
     let (times_ns, values) = read_field(&args.file, &args.topic, &args.field)?;
     let status = read_metadata(&args.file)?.get("status").cloned();
     if status.as_deref() != Some("complete") {

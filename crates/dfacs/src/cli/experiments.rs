@@ -39,6 +39,9 @@ pub struct CommonArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Write into a folder that holds another experiment's results.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// Parses a scheme name.
@@ -71,6 +74,7 @@ impl CommonArgs {
             threads: self.threads,
             log_rate_hz: self.log_rate_hz,
             cancel: cancel_token(),
+            overwrite: self.overwrite,
         }
     }
 }

@@ -47,6 +47,9 @@ pub struct Args {
     /// Seconds between checkpoints of the files while running.
     #[arg(long, hide = true, default_value_t = 60.0, value_name = "S")]
     pub checkpoint_s: f64,
+    /// Write into a folder that holds another campaign's or experiment's results.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Testing: behave as if interrupted once this many realisations are done.
     #[arg(long, hide = true, value_name = "K")]
     pub stop_after: Option<usize>,
@@ -79,6 +82,7 @@ pub fn run(args: &Args) -> Result<()> {
         checkpoint_s: args.checkpoint_s,
         stop_after: args.stop_after,
         cancel: cancel_token(),
+        overwrite: args.overwrite,
     };
     let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
     if let Some(row) = outcome.row {
