@@ -234,7 +234,7 @@ fn the_other_subcommands_map_their_flags() {
         (
             // --duration-s is E7's experiments.estimator.duration_s.
             vec!["estimator-run", "--duration-s", "100"],
-            "--duration-s 100: expected at least four periods of the 0.0001 Hz injection",
+            "experiments.estimator.duration_s = 100 (--duration-s): expected at least four periods of the 0.0001 Hz injection",
         ),
         (
             vec!["jitter-requirement", "--schemes", "simple,optimal"],
@@ -247,6 +247,18 @@ fn the_other_subcommands_map_their_flags() {
         (
             vec!["opening-angle", "--duration-s", "5"],
             "--duration-s: this experiment has no run length",
+        ),
+        (
+            vec!["opening-angle", "--opening-angle-deg", "59"],
+            "--opening-angle-deg: opening-angle's plants are at experiments.opening_angle.plant_angles_deg",
+        ),
+        (
+            vec!["crosstalk", "--seed", "3"],
+            "--seed: crosstalk runs no noise",
+        ),
+        (
+            vec!["crosstalk", "--log-rate-hz", "7"],
+            "--log-rate-hz: crosstalk writes no MCAP log",
         ),
     ] {
         let mut all = args.clone();

@@ -169,9 +169,12 @@ fn run_campaign(
     let path = args.out.join(format!("{name}.toml"));
     let text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
     write_whole(&path, text.as_bytes())?;
+    // The folder is the report's: a quick run's campaign (fewer
+    // realisations, shorter E7) is replaced by a full one and back.
     let config = CampaignConfig {
         threads: args.threads,
         cancel: args.cancel.clone(),
+        overwrite: true,
         ..CampaignConfig::new(path, realizations, dir)
     };
     dfacs_montecarlo::run(&config, observer)?
@@ -244,7 +247,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         out: args.out.join(step.name),
         schemes: None,
         threads: args.threads,
-        log_rate_hz: if args.quick { 0.01 } else { 1.0 },
+        log_rate_hz: args.quick.then_some(0.01),
         cancel: args.cancel.clone(),
         overwrite: false,
     };

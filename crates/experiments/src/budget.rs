@@ -35,6 +35,8 @@ pub struct BudgetConfig {
     pub points: usize,
     /// Output directory for budget.csv, budget.svg and summary.json.
     pub out: PathBuf,
+    /// Write into a folder that holds another experiment's results.
+    pub overwrite: bool,
 }
 
 /// The scenario's noise sources as closed-loop inputs with their generators
@@ -142,12 +144,8 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
     if args.points < 2 {
         bail!("--points {}: expected at least 2", args.points);
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| {
-        anyhow::anyhow!(
-            "--out {}: cannot create the directory: {e}",
-            args.out.display()
-        )
-    })?;
+    let _out = dfacs_output::prepare_out_dir(&args.out)?;
+    dfacs_output::check_owner(&args.out, "budget", args.overwrite)?;
 
     let freqs: Vec<f64> = (0..args.points)
         .map(|k| f_min * (f_max / f_min).powf(k as f64 / (args.points - 1) as f64))
@@ -212,6 +210,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
         .map(|&j| json!({ "source": names[j], "rms": whole[j].sqrt() }))
         .collect();
     let summary = json!({
+        "experiment": "budget",
         "output": args.output,
         "scheme": args.scheme.name(),
         "degraded": args.degraded,

@@ -313,7 +313,7 @@ impl OutputSink for EstimatorSink {
             // One output per `block` inputs once the filter is full; output
             // j is centred on input sample (j + 1.5) block - 1 after settling.
             let full = self.computed >= taps as u64;
-            if full && (self.computed - taps as u64) % self.block as u64 == 0 {
+            if full && (self.computed - taps as u64).is_multiple_of(self.block as u64) {
                 for col in 0..columns {
                     for k in 0..2 {
                         let mut v = [0.0; 6];
@@ -690,8 +690,9 @@ pub fn run(
     let freq_hz = ex.estimator_freq_hz;
     if !(duration.is_finite() && duration * freq_hz >= 4.0) {
         bail!(
-            "--duration-s {duration}: expected at least four periods of the {freq_hz} Hz \
-             injection ({} s)",
+            "{}: experiments.estimator.duration_s = {duration} (--duration-s): expected at \
+             least four periods of the {freq_hz} Hz injection, {} s",
+            scenario.source,
             4.0 / freq_hz
         );
     }

@@ -428,7 +428,10 @@ fn run_scheme(
     let mut sink = RunSink {
         settle_steps,
         analysed,
-        series: vec![Vec::with_capacity((steps - settle_steps) as usize); spec.outputs.len()],
+        // (`vec![v; n]` clones `v` without its capacity.)
+        series: (0..spec.outputs.len())
+            .map(|_| Vec::with_capacity((steps - settle_steps) as usize))
+            .collect(),
         log: Some(log),
     };
     let mut stepper = Stepper::new(cl, &selected, 1)?;

@@ -140,9 +140,10 @@ pub fn run(
         Some(_) => bail!("--schemes: jitter-requirement runs one scheme"),
     };
     let duration = scenario.simulation.duration_s;
-    if !(duration.is_finite() && duration > 0.0) {
-        bail!("--duration-s {duration}: expected a positive duration in s");
-    }
+    crate::run::check_memory(
+        8.0 * 2.0 * (duration / scenario.simulation.dt_s),
+        &format!("jitter-requirement: a {duration} s run"),
+    )?;
     let seed = scenario.simulation.seed;
     let _out = c.open_out("jitter-requirement")?;
     let cl = ClosedLoop::new(scenario, kind)?;
@@ -231,10 +232,6 @@ pub fn run(
     let settle = settle_steps(scenario);
     let steps = (duration / scenario.simulation.dt_s).round() as u64;
     let names: Vec<&str> = outputs.iter().map(|o| o.1).collect();
-    crate::run::check_memory(
-        8.0 * steps as f64 * names.len() as f64,
-        &format!("jitter-requirement: a {duration} s run"),
-    )?;
     let welch = Welch::new(
         WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
         fs,
@@ -244,7 +241,10 @@ pub fn run(
         let mut drive = ScenarioDrive::new(&cl, scenario, seed, 0, 1, degraded)?;
         let mut keep = Keep {
             skip: settle,
-            series: vec![Vec::with_capacity(steps as usize); names.len()],
+            // (`vec![v; n]` clones `v` without its capacity.)
+            series: (0..names.len())
+                .map(|_| Vec::with_capacity(steps as usize))
+                .collect(),
         };
         let task = if degraded { "degraded" } else { "nominal" };
         let cancelled = step_in_chunks(

@@ -60,6 +60,8 @@
 //! # }
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod budget;
 pub mod control_performance;
 pub mod crosstalk;

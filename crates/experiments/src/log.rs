@@ -123,7 +123,7 @@ impl StepLog {
     /// Logs step `step` if it falls on the log rate; `y`'s column 0 starts
     /// with [`logged_outputs`].
     pub fn record(&mut self, step: u64, y: &DMatrix<f64>) -> Result<()> {
-        if step % self.decimation != 0 {
+        if !step.is_multiple_of(self.decimation) {
             return Ok(());
         }
         let mut start = 0;

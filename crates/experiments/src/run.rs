@@ -79,8 +79,10 @@ pub struct RunConfig {
     pub schemes: Option<Vec<SchemeKind>>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
-    /// Rate of the MCAP logs, Hz.
-    pub log_rate_hz: f64,
+    /// Rate of the MCAP logs, Hz, dividing the loop rate (`None`: 1 Hz, or
+    /// the loop rate over the smallest integer that brings it to 1 Hz or
+    /// below).
+    pub log_rate_hz: Option<f64>,
     /// Stops the run between chunks; the files are finished marked interrupted.
     pub cancel: Cancel,
     /// Write into a folder that holds another experiment's results.
@@ -94,7 +96,7 @@ impl RunConfig {
             out: out.into(),
             schemes: None,
             threads: None,
-            log_rate_hz: 1.0,
+            log_rate_hz: None,
             cancel: Cancel::new(),
             overwrite: false,
         }
@@ -118,27 +120,9 @@ impl RunConfig {
     }
 
     /// The log decimation (loop steps per logged step) at the loop rate
-    /// `fs_hz`: the log rate must divide the loop rate (a log cannot be
-    /// faster than the loop, nor keep every 2.5th step).
+    /// `fs_hz` ([`log_decimation`]).
     pub fn decimation(&self, fs_hz: f64) -> Result<u64> {
-        let rate = self.log_rate_hz;
-        let ratio = fs_hz / rate;
-        // Below 1e-6 Hz (a message every 11.6 days) a log is empty.
-        if !(rate.is_finite() && rate >= 1e-6 && ratio >= 1.0 - 1e-9) {
-            bail!(
-                "--log-rate-hz {rate}: expected a rate of at least 1e-6 Hz and at most the loop \
-                 rate, {fs_hz} Hz"
-            );
-        }
-        if (ratio - ratio.round()).abs() > 1e-9 * ratio {
-            bail!(
-                "--log-rate-hz {rate}: expected a rate that divides the loop rate {fs_hz} Hz \
-                 (e.g. {fs_hz}, {}, {} Hz)",
-                fs_hz / 10.0,
-                fs_hz / 100.0
-            );
-        }
-        Ok(ratio.round().max(1.0) as u64)
+        log_decimation(self.log_rate_hz, fs_hz)
     }
 
     /// The schemes to run: `config.schemes`, or `default`; the same scheme
@@ -155,6 +139,34 @@ impl RunConfig {
         }
         Ok(schemes)
     }
+}
+
+/// Loop steps per logged step for a log at `log_rate_hz` of a loop at
+/// `fs_hz`: the log rate must divide the loop rate (a log cannot be faster
+/// than the loop, nor keep every 2.5th step) and be at least 1e-6 Hz.
+/// `None`: 1 Hz, or the loop rate over the smallest integer that brings it
+/// to 1 Hz or below.
+pub fn log_decimation(log_rate_hz: Option<f64>, fs_hz: f64) -> Result<u64> {
+    let Some(rate) = log_rate_hz else {
+        return Ok(fs_hz.ceil().max(1.0) as u64);
+    };
+    let ratio = fs_hz / rate;
+    // Below 1e-6 Hz (a message every 11.6 days) a log is empty.
+    if !(rate.is_finite() && rate >= 1e-6 && ratio >= 1.0 - 1e-9) {
+        bail!(
+            "--log-rate-hz {rate}: expected a rate of at least 1e-6 Hz and at most the loop \
+             rate, {fs_hz} Hz"
+        );
+    }
+    if (ratio - ratio.round()).abs() > 1e-9 * ratio {
+        bail!(
+            "--log-rate-hz {rate}: expected a rate that divides the loop rate {fs_hz} Hz \
+             (e.g. {fs_hz}, {}, {} Hz)",
+            fs_hz / 10.0,
+            fs_hz / 100.0
+        );
+    }
+    Ok(ratio.round().max(1.0) as u64)
 }
 
 /// Refuses a run whose series would need more than the memory available

@@ -33,7 +33,7 @@ impl TempDir {
     /// experiment's default when `None`).
     fn config(&self, log_rate_hz: f64, schemes: Option<&[SchemeKind]>) -> RunConfig {
         RunConfig {
-            log_rate_hz,
+            log_rate_hz: Some(log_rate_hz),
             schemes: schemes.map(<[SchemeKind]>::to_vec),
             ..RunConfig::new(&self.0)
         }

@@ -211,7 +211,7 @@ fn estimator_reduces_to_paper_coefficients_at_60_deg() {
         let got = e.channel_weight(ch);
         assert!((got - v).abs() < 1e-12, "{:?} {ch}: {got} vs {v}", e.tm);
     };
-    // TM1: x1 - 4/5 x2 - sqrt(3)/5 y1 - 2 sqrt(3)/5 y2, lever terms of PHYSICS.md section 5.
+    // TM1: x1 - 4/5 x2 - sqrt(3)/5 y1 - 2 sqrt(3)/5 y2, plus the lever-arm terms of the estimator.
     expect(&tm1, S::X1Ifo, 1.0);
     expect(&tm1, S::X2Ifo, -0.8);
     expect(&tm1, S::Y1Grs, -r3 / 5.0);

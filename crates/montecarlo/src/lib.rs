@@ -66,6 +66,8 @@
 //! # }
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod log;
 pub mod records;
 pub mod work;
@@ -113,8 +115,9 @@ pub struct CampaignConfig {
     pub out: Option<PathBuf>,
     /// Realisations to log as `realization-<i>.mcap` (time-domain work).
     pub log_realizations: Vec<u64>,
-    /// Rate of the MCAP logs, Hz.
-    pub log_rate_hz: f64,
+    /// Rate of the MCAP logs, Hz, dividing the loop rate (`None`: 1 Hz or
+    /// the nearest slower divisor, see `dfacs_experiments::run::log_decimation`).
+    pub log_rate_hz: Option<f64>,
     /// Seconds between checkpoints of the files while running.
     pub checkpoint_s: f64,
     /// Testing: behave as if cancelled once this many realisations are done.
@@ -139,7 +142,7 @@ impl CampaignConfig {
             seed: None,
             out: Some(out.into()),
             log_realizations: Vec::new(),
-            log_rate_hz: 1.0,
+            log_rate_hz: None,
             checkpoint_s: 60.0,
             stop_after: None,
             cancel: Cancel::new(),
@@ -516,14 +519,15 @@ fn open_campaign_dir(
                  continue it)",
                 dir.display()
             ),
+            // The same campaign again: `--only` would replace its records
+            // with one; a full run recomputes them all (same bytes).
+            Ok(_) if args.only.is_some() && dir.join("realizations.csv").exists() => bail!(
+                "--out {}: the folder holds this campaign's records: `--only` would replace them \
+                 with one realisation (choose another folder, pass --overwrite, or --resume it)",
+                dir.display()
+            ),
             Ok(_) => {}
-            Err(_) => dfacs_output::check_owner(dir, "montecarlo", false).or_else(|e| {
-                if dir.join("summary.json").exists() {
-                    Err(e)
-                } else {
-                    Ok(())
-                }
-            })?,
+            Err(_) => dfacs_output::check_owner(dir, "montecarlo", false)?,
         }
     }
     if args.resume.is_none() && args.only.is_none() {
@@ -617,21 +621,14 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         bail!("--realizations 0: expected at least one realisation");
     }
     let plan = Plan::new(scenario, seed, n, shard)?;
-    // Held to the end: a second run into the same folder is refused.
-    let _held = match &out {
-        Some(dir) => Some(open_campaign_dir(dir, &plan, args)?),
-        None => None,
-    };
     if !args.log_realizations.is_empty() {
         if plan.time.is_none() {
             bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
         }
-        if !(args.log_rate_hz.is_finite() && args.log_rate_hz > 0.0) {
-            bail!(
-                "--log-rate-hz {}: expected a positive rate",
-                args.log_rate_hz
-            );
-        }
+        dfacs_experiments::run::log_decimation(
+            args.log_rate_hz,
+            plan.base.simulation.dfacs_rate_hz,
+        )?;
         if out.is_none() {
             bail!("--log-realizations: expected --out DIR for the logs");
         }
@@ -641,6 +638,15 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         if i >= n {
             bail!("--only {i}: expected an index below {n}");
         }
+    }
+    // Every option checked: now the folder. Held to the end: a second run
+    // into the same folder is refused.
+    let _held = match &out {
+        Some(dir) => Some(open_campaign_dir(dir, &plan, args)?),
+        None => None,
+    };
+
+    if let Some(i) = args.only {
         let record = plan.run_unit_guarded(&[i]).remove(0);
         let row = records::single_row(&plan.header, &record);
         let mut one = BTreeMap::new();

@@ -35,7 +35,7 @@ pub fn write_log(
     cl: &ClosedLoop,
     settings: &TimeSettings,
     cache: &GeneratorCache,
-    log_rate_hz: f64,
+    log_rate_hz: Option<f64>,
 ) -> Result<PathBuf> {
     let fs = scenario.simulation.dfacs_rate_hz;
     let settle = settings.settle_steps(scenario);
@@ -57,7 +57,7 @@ pub fn write_log(
         &meta,
         (&format!("realization-{index}.toml"), &scenario.text),
         cl,
-        ((fs / log_rate_hz).round() as u64).max(1),
+        dfacs_experiments::run::log_decimation(log_rate_hz, fs)?,
         sines,
     )?;
     let mut sink = LogSink(log);

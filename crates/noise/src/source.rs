@@ -713,7 +713,7 @@ impl CornerNoise {
     /// `order * lanes` long.
     pub fn filter_lanes(&self, states: &mut [f64], lanes: usize, white: &mut [f64]) {
         assert!(
-            lanes > 0 && white.len() % lanes == 0,
+            lanes > 0 && white.len().is_multiple_of(lanes),
             "white is steps x lanes"
         );
         assert_eq!(

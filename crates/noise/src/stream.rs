@@ -459,7 +459,7 @@ fn fill_normal_lanes_body(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64])
 /// If `rngs` is empty or `out.len()` is not a multiple of `rngs.len()`.
 pub fn fill_normal_lanes(rngs: &mut [StreamRng], out: &mut [f64]) {
     assert!(
-        !rngs.is_empty() && out.len() % rngs.len() == 0,
+        !rngs.is_empty() && out.len().is_multiple_of(rngs.len()),
         "out is steps x lanes"
     );
     let z = ziggurat();

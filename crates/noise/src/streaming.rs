@@ -106,7 +106,7 @@ impl StreamingWelch {
             self.rings[c * l + pos] = sample(c);
         }
         self.samples += 1;
-        if self.samples >= l && (self.samples - l) % self.welch.shift() == 0 {
+        if self.samples >= l && (self.samples - l).is_multiple_of(self.welch.shift()) {
             // The oldest sample sits in the slot written next.
             let start = self.samples % l;
             let nb = l / 2 + 1;

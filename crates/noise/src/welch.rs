@@ -267,7 +267,7 @@ impl Welch {
         }
         self.fft.process_with_scratch(buf, scratch);
         for (i, b) in buf[..nb].iter().enumerate() {
-            let one_sided = if i == 0 || (l % 2 == 0 && i == l / 2) {
+            let one_sided = if i == 0 || (l.is_multiple_of(2) && i == l / 2) {
                 1.0
             } else {
                 2.0
@@ -292,7 +292,7 @@ impl Welch {
         let min_bin = self.config.window.min_bin();
         let dof = (0..nb)
             .map(|i| {
-                if i == 0 || (l % 2 == 0 && i == l / 2) {
+                if i == 0 || (l.is_multiple_of(2) && i == l / 2) {
                     0.5 * nu
                 } else {
                     nu

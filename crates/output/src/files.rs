@@ -31,76 +31,74 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
 pub const LOCK_FILE: &str = ".dfacs.lock";
 
 /// An output folder held by one run until dropped: created, checked
-/// writable, and locked against a second run (in this process or another)
-/// by `<dir>/.dfacs.lock`, which holds the owner's process id. A lock left
-/// by a process that no longer exists (killed) is taken over.
+/// writable, and locked against a second run (in this process or another,
+/// on this machine or another sharing the file system) by an advisory
+/// lock on `<dir>/.dfacs.lock`, which names its owner (host and process).
+/// The operating system releases the lock when the owner ends, killed or
+/// not, so a crashed run never blocks its folder.
 #[must_use = "the folder is unlocked when the RunDir is dropped"]
 #[derive(Debug)]
 pub struct RunDir {
+    file: Option<std::fs::File>,
     lock: PathBuf,
 }
 
 impl Drop for RunDir {
     fn drop(&mut self) {
+        // Remove the file while still holding the lock, then release it.
         std::fs::remove_file(&self.lock).ok();
+        drop(self.file.take());
     }
 }
 
-/// Whether process `pid` is alive (Linux: `/proc/<pid>`; elsewhere every
-/// recorded owner counts as alive).
-fn alive(pid: u32) -> bool {
-    let proc = Path::new("/proc");
-    !proc.exists() || proc.join(pid.to_string()).exists()
+/// This machine's name, as the lock file records it.
+fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "unknown host".into())
 }
 
 /// Creates `dir`, checks it is writable and locks it for this run, before
-/// any simulation; a folder another live run holds is refused, naming the
-/// process.
+/// any simulation; a folder another live run holds is refused, naming it.
 pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
     let lock = dir.join(LOCK_FILE);
-    for _ in 0..2 {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&lock)
-        {
-            Ok(mut f) => {
-                f.write_all(std::process::id().to_string().as_bytes())
-                    .with_context(|| {
-                        format!("--out {}: the directory is not writable", dir.display())
-                    })?;
-                return Ok(RunDir { lock });
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let owner = std::fs::read_to_string(&lock)
-                    .ok()
-                    .and_then(|t| t.trim().parse::<u32>().ok());
-                match owner {
-                    Some(pid) if alive(pid) => anyhow::bail!(
-                        "--out {}: another dfacs run (process {pid}) is writing there: wait \
-                         for it or choose another folder",
-                        dir.display()
-                    ),
-                    // Left by a run that was killed: take it over.
-                    _ => {
-                        std::fs::remove_file(&lock).ok();
-                    }
-                }
-            }
-            Err(e) => {
-                return Err(e).with_context(|| {
-                    format!("--out {}: the directory is not writable", dir.display())
-                })
-            }
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&lock)
+        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let owner = std::fs::read_to_string(&lock).unwrap_or_default();
+            let owner = owner.trim();
+            anyhow::bail!(
+                "--out {}: another dfacs run ({}) is writing there: wait for it or choose \
+                 another folder",
+                dir.display(),
+                if owner.is_empty() { "starting" } else { owner }
+            );
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(e).with_context(|| {
+                format!("--out {}: cannot lock {}", dir.display(), lock.display())
+            })
         }
     }
-    anyhow::bail!(
-        "--out {}: cannot take the folder's lock {}",
-        dir.display(),
-        lock.display()
-    )
+    file.set_len(0)
+        .and_then(|_| {
+            file.write_all(format!("process {} on {}", std::process::id(), host()).as_bytes())
+        })
+        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+    Ok(RunDir {
+        file: Some(file),
+        lock,
+    })
 }
 
 /// Refuses to write `kind`'s results (an experiment's name) into `dir` if
@@ -125,12 +123,13 @@ pub fn check_owner(dir: &Path, kind: &str, overwrite: bool) -> Result<()> {
         Some(o) if o == kind => Ok(()),
         Some(o) => anyhow::bail!(
             "--out {}: the folder holds the results of `{o}`: expected an empty folder or one \
-             of `{kind}` (pass --overwrite to replace them)",
+             of `{kind}` (pass --overwrite to write over them; files of theirs this run does \
+             not write stay)",
             dir.display()
         ),
         None => anyhow::bail!(
             "--out {}: the folder holds a summary.json that is not an experiment's: expected \
-             an empty folder or one of `{kind}` (pass --overwrite to replace it)",
+             an empty folder or one of `{kind}` (pass --overwrite to write over it)",
             dir.display()
         ),
     }
@@ -168,8 +167,8 @@ mod tests {
         );
         drop(held);
         assert!(!dir.join(LOCK_FILE).exists());
-        // A lock left by a dead process is taken over (pid 2^31 - 2 is not alive).
-        std::fs::write(dir.join(LOCK_FILE), "2147483646").unwrap();
+        // A lock file left behind (its owner killed) holds no lock: taken over.
+        std::fs::write(dir.join(LOCK_FILE), "process 1 on elsewhere").unwrap();
         let again = prepare_out_dir(&dir).unwrap();
         drop(again);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -14,6 +14,8 @@
 //! Every writer either leaves a complete file under its final name or
 //! none: a reader never sees half a file.
 
+#![warn(missing_docs)]
+
 pub mod files;
 pub mod json;
 pub mod mcap;

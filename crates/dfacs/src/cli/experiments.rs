@@ -33,9 +33,10 @@ pub struct CommonArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Rate of the MCAP logs.
-    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
-    pub log_rate_hz: f64,
+    /// Rate of the MCAP logs, dividing the loop rate (default: 1 Hz, or the
+    /// loop rate over the smallest integer that brings it to 1 Hz or below).
+    #[arg(long, value_name = "HZ")]
+    pub log_rate_hz: Option<f64>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -64,6 +65,20 @@ impl CommonArgs {
         }
         edits.extend(extra);
         self.scenario.load(edits)
+    }
+
+    /// Refuses the flags `experiment` would ignore, so none does nothing:
+    /// `--seed` without noise, `--log-rate-hz` without logs.
+    fn refuse_unused(&self, experiment: &str, noise: bool, logs: bool) -> Result<()> {
+        if !noise && self.seed.is_some() {
+            bail!(
+                "--seed: {experiment} runs no noise (frequency domain), the flag would do nothing"
+            );
+        }
+        if !logs && self.log_rate_hz.is_some() {
+            bail!("--log-rate-hz: {experiment} writes no MCAP log, the flag would do nothing");
+        }
+        Ok(())
     }
 
     /// The run configuration of these flags.
@@ -140,6 +155,7 @@ pub struct PlainArgs {
 /// E5 `dfacs jitter-requirement` (`--duration-s` edits `simulation.duration_s`).
 pub fn run_jitter_requirement(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
+    c.refuse_unused("jitter-requirement", true, false)?;
     let scenario = c.scenario(Some("simulation.duration_s"), Vec::new())?;
     jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
     Ok(())
@@ -156,6 +172,14 @@ pub fn run_estimator(args: &PlainArgs) -> Result<()> {
 /// E8 `dfacs opening-angle`.
 pub fn run_opening_angle(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
+    c.refuse_unused("opening-angle", false, false)?;
+    if c.scenario.opening_angle_deg.is_some() {
+        bail!(
+            "--opening-angle-deg: opening-angle's plants are at \
+             experiments.opening_angle.plant_angles_deg and its scheme at scheme_angle_deg, \
+             the flag would do nothing"
+        );
+    }
     let scenario = c.scenario(None, Vec::new())?;
     opening_angle::run(&scenario, &c.config())?;
     Ok(())
@@ -174,6 +198,7 @@ pub struct CrosstalkArgs {
 /// E6 `dfacs crosstalk`.
 pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
     let c = &args.common;
+    c.refuse_unused("crosstalk", false, false)?;
     let scenario = c.scenario(None, Vec::new())?;
     crosstalk::run(&scenario, &c.config(), args.points)?;
     Ok(())
@@ -205,6 +230,9 @@ pub struct BudgetArgs {
     /// Output directory for budget.csv, budget.svg and summary.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into a folder that holds another experiment's results.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `dfacs budget`.
@@ -220,6 +248,7 @@ pub fn run_budget(args: &BudgetArgs) -> Result<()> {
             freq_max_hz: args.freq_max_hz,
             points: args.points,
             out: args.out.clone(),
+            overwrite: args.overwrite,
         },
     )
 }

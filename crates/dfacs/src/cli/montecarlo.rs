@@ -41,9 +41,10 @@ pub struct Args {
     /// Comma-separated realisations to log as `realization-<i>.mcap` (time-domain work).
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub log_realizations: Vec<u64>,
-    /// Rate of the MCAP logs.
-    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
-    pub log_rate_hz: f64,
+    /// Rate of the MCAP logs, dividing the loop rate (default: 1 Hz, or the
+    /// loop rate over the smallest integer that brings it to 1 Hz or below).
+    #[arg(long, value_name = "HZ")]
+    pub log_rate_hz: Option<f64>,
     /// Seconds between checkpoints of the files while running.
     #[arg(long, hide = true, default_value_t = 60.0, value_name = "S")]
     pub checkpoint_s: f64,

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use dfacs_noise::stream_rng;
 
+use dfacs::scenario::Override;
+
 use super::ScenarioArgs;
 
 /// Arguments of `dfacs noise`.
@@ -39,7 +41,15 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let scenario = args.scenario.load(Vec::new())?;
+    // --seed and --duration-s are scenario edits (validated, recorded).
+    let mut edits = Vec::new();
+    if let Some(seed) = args.seed {
+        edits.push(Override::integer("simulation.seed", seed, "--seed")?);
+    }
+    if let Some(d) = args.duration_s {
+        edits.push(Override::float("simulation.duration_s", d, "--duration-s"));
+    }
+    let scenario = args.scenario.load(edits)?;
     let channels = scenario.noise.channels(args.degraded);
     let Some(channel) = channels.iter().find(|c| c.name == args.channel) else {
         let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
@@ -64,14 +74,16 @@ pub fn run(args: &Args) -> Result<()> {
             csv.push_str(&format!("{f:e},{target:e},{exact:e}\n"));
         }
     } else {
-        let duration = args.duration_s.unwrap_or(scenario.simulation.duration_s);
-        if !(duration.is_finite() && duration > 0.0) {
-            bail!("--duration-s {duration}: expected a positive duration in s");
-        }
+        let duration = scenario.simulation.duration_s;
         let steps = (duration * fs).round() as usize;
+        // The series and its CSV text (about 28 bytes a line).
+        dfacs::experiments::run::check_memory(
+            36.0 * steps as f64,
+            &format!("noise: a {duration} s series"),
+        )?;
         let mut values = vec![0.0; steps];
         if let Some(mut s) = source {
-            let seed = args.seed.unwrap_or(scenario.simulation.seed);
+            let seed = scenario.simulation.seed;
             s.fill(
                 &mut stream_rng(seed, args.realization, &channel.name),
                 &mut values,
