@@ -285,8 +285,15 @@ fn noise_series_are_reproducible_and_model_asd_is_written() {
 
 #[test]
 fn noise_errors_are_clear() {
+    let never = std::env::temp_dir().join("dfacs-never-written.csv");
     expect_failure(
-        &["noise", "--channel", "x9_ifo", "--out", "/tmp/never.csv"],
+        &[
+            "noise",
+            "--channel",
+            "x9_ifo",
+            "--out",
+            never.to_str().unwrap(),
+        ],
         &["unknown noise channel `x9_ifo`", "x1_ifo"],
     );
     expect_failure(

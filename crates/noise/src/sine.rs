@@ -23,14 +23,9 @@ pub struct SineFit {
     pub phase_rad: f64,
 }
 
-/// Fit a sinusoid of frequency `freq_hz` to `x` sampled at `fs_hz`
-/// (first sample at `t = 0`), optionally with a constant offset.
-pub fn fit_sinusoid(
-    x: &[f64],
-    fs_hz: f64,
-    freq_hz: f64,
-    remove_mean: bool,
-) -> Result<SineFit, NoiseError> {
+/// The sample rate and line frequency of a fit: both positive, the line
+/// below the Nyquist frequency.
+fn fit_rates(fs_hz: f64, freq_hz: f64) -> Result<(f64, f64), NoiseError> {
     let fs_hz = positive("fs_hz", fs_hz)?;
     let freq_hz = positive("freq_hz", freq_hz)?;
     if freq_hz >= 0.5 * fs_hz {
@@ -40,6 +35,18 @@ pub fn fit_sinusoid(
             nyquist_hz: 0.5 * fs_hz,
         });
     }
+    Ok((fs_hz, freq_hz))
+}
+
+/// Fit a sinusoid of frequency `freq_hz` to `x` sampled at `fs_hz`
+/// (first sample at `t = 0`), optionally with a constant offset.
+pub fn fit_sinusoid(
+    x: &[f64],
+    fs_hz: f64,
+    freq_hz: f64,
+    remove_mean: bool,
+) -> Result<SineFit, NoiseError> {
+    let (fs_hz, freq_hz) = fit_rates(fs_hz, freq_hz)?;
     if x.len() < 3 {
         return Err(NoiseError::BadLength {
             name: "series length",
@@ -102,15 +109,7 @@ pub fn fit_sinusoid_with_quadratic_trend(
     fs_hz: f64,
     freq_hz: f64,
 ) -> Result<SineTrendFit, NoiseError> {
-    let fs_hz = positive("fs_hz", fs_hz)?;
-    let freq_hz = positive("freq_hz", freq_hz)?;
-    if freq_hz >= 0.5 * fs_hz {
-        return Err(NoiseError::AboveNyquist {
-            name: "freq_hz",
-            value_hz: freq_hz,
-            nyquist_hz: 0.5 * fs_hz,
-        });
-    }
+    let (fs_hz, freq_hz) = fit_rates(fs_hz, freq_hz)?;
     let n = x.len();
     if n < 5 {
         return Err(NoiseError::BadLength {

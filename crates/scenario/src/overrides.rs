@@ -42,10 +42,10 @@ impl Override {
     /// `path = value` (an integer), asked for by `origin`.
     pub fn integer(path: &str, value: u64, origin: &str) -> Result<Override, ScenarioError> {
         let value = i64::try_from(value).map_err(|_| ScenarioError {
-            file: origin.to_string(),
+            file: "command line".to_string(),
             key: Some(path.to_string()),
             line: None,
-            message: format!("{value}: expected an integer below 2^63"),
+            message: format!("{origin} {value}: expected an integer below 2^63"),
         })?;
         Ok(Override {
             path: path.to_string(),

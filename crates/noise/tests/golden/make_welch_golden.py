@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Generate the scipy.signal.welch golden file used by tests/welch_golden.rs.
 
-Run from anywhere: it builds its own virtual environment under /tmp,
+Run from anywhere: it builds its own virtual environment in the system temp folder,
 installs numpy and scipy there, and writes welch_golden.json beside itself.
 
     python3 make_welch_golden.py
@@ -15,10 +15,12 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import venv
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-VENV = "/tmp/dfacs-noise-golden-venv"
+# A throwaway environment with numpy and scipy, in the system temp folder.
+VENV = os.path.join(tempfile.gettempdir(), "dfacs-noise-golden-venv")
 
 
 def ensure_venv():
