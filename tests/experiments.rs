@@ -62,6 +62,53 @@ fn same_seed_gives_the_same_bytes_for_any_thread_count() {
         assert!(x == y, "{file} differs between --threads 1 and 2");
     }
     assert!(!a.join("simple.mcap.partial").exists());
+
+    // `dfacs asd` on the 1 Hz log (settling left out, as in the run) gives
+    // the run's full-rate asd.csv below 0.3 Hz, the log filter's passband.
+    let log_csv = a.join("log_F_y1.csv");
+    let out = dfacs(&[
+        "asd",
+        a.join("simple.mcap").to_str().unwrap(),
+        "--topic",
+        "/dfacs/commands",
+        "--field",
+        "F_y1",
+        "--out",
+        log_csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("(settling) left out"), "{err}");
+    let table = |path: &Path| -> (Vec<String>, Vec<Vec<f64>>) {
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (header, rows)
+    };
+    let (_, log) = table(&log_csv);
+    let (header, full) = table(&a.join("asd.csv"));
+    let col = header.iter().position(|h| h == "simple/F_y1").unwrap();
+    // Bins of the log's coarser spectrum between 0.05 and 0.3 Hz (away from
+    // the 10-30 mHz lines), each against the full-rate bins it spans.
+    let df = log[1][0] - log[0][0];
+    let ratios: Vec<f64> = log
+        .iter()
+        .filter(|r| r[0] >= 0.05 && r[0] <= 0.3)
+        .map(|r| {
+            let near: Vec<f64> = full
+                .iter()
+                .filter(|g| (g[0] - r[0]).abs() <= 0.5 * df)
+                .map(|g| g[col] * g[col])
+                .collect();
+            r[1] * r[1] / (near.iter().sum::<f64>() / near.len() as f64)
+        })
+        .collect();
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    assert!(ratios.len() >= 20, "{}", ratios.len());
+    assert!((mean - 1.0).abs() < 0.15, "log / full-rate PSD {mean}");
 }
 
 #[test]
@@ -97,24 +144,70 @@ fn logs_read_back_with_every_topic_and_schema() {
         "/dfacs/sensors",
         "/dfacs/control_errors",
         "/dfacs/injections",
+        "/dfacs/events",
     ] {
         assert!(topics.contains(&t), "{t} missing from {topics:?}");
     }
     for channel in summary.channels.values() {
         let schema = channel.schema.as_ref().expect("every channel has a schema");
         assert_eq!(schema.encoding, "protobuf");
-        assert!(schema.name.starts_with("dfacs."), "{}", schema.name);
+        let events = channel.topic == "/dfacs/events";
+        assert!(
+            schema.name.starts_with("dfacs.") || (events && schema.name == "foxglove.Log"),
+            "{}",
+            schema.name
+        );
     }
     let stats = summary.stats.as_ref().unwrap();
-    // Settling plus 1000 s at 10 Hz, logged every 5th step, seven topics each.
+    // The metadata says how the loop was sampled: 2 Hz from 10 Hz, through
+    // the anti-alias filter, whose delay ends the log before the run.
+    let meta = dfacs::output::mcap::read_metadata(&path).unwrap();
+    let num = |k: &str| -> f64 { meta[k].parse().unwrap() };
+    assert_eq!(num("settling_s"), s["settling_s"].as_f64().unwrap());
+    assert_eq!((num("dt_s"), num("log_rate_hz")), (0.1, 2.0));
+    assert_eq!(num("duration_s"), 1000.0);
+    assert_eq!(
+        (num("log_filter_passband_hz"), num("log_filter_stopband_hz")),
+        (0.6, 1.0)
+    );
+    let loop_steps = num("loop_steps") as u64;
+    let delay_steps = (num("log_filter_delay_s") / 0.1).round() as u64;
+    // Settling plus 1000 s at 10 Hz (and the run's two extra steps).
     let steps = (s["settling_s"].as_f64().unwrap() / 0.1).round() as u64 + 10_000;
-    assert_eq!(stats.message_count, 7 * steps.div_ceil(5));
+    assert!((steps..steps + 3).contains(&loop_steps), "{loop_steps}");
+    // Sample q is the loop at step 5 q, emitted with step 5 q + delay.
+    let samples = (loop_steps - 1 - delay_steps) / 5 + 1;
+    assert_eq!(num("steps") as u64, samples);
+    // Seven topics of samples, and three events: start, settling, end.
+    assert_eq!(stats.message_count, 7 * samples + 3);
+    // Every channel's sequence counts its messages; times are 0.5 s apart.
+    let mut next: std::collections::BTreeMap<u16, u32> = Default::default();
     let mut last = 0u64;
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let m = message.unwrap();
         assert!(m.log_time >= last, "log times are ordered");
         assert_eq!(m.log_time, m.publish_time);
         last = m.log_time;
+        let seq = next.entry(m.channel.id).or_default();
+        assert_eq!(m.sequence, *seq, "{} has a gap", m.channel.topic);
+        if m.channel.topic != "/dfacs/events" {
+            assert_eq!(m.log_time, u64::from(*seq) * 500_000_000);
+        }
+        *seq += 1;
+    }
+    assert_eq!(next.len(), 8);
+    assert_eq!(
+        next.values().filter(|&&n| u64::from(n) == samples).count(),
+        7
+    );
+    // The Foxglove layout next to the log plots fields the log has.
+    let layout: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("foxglove-layout.json")).unwrap())
+            .unwrap();
+    assert_eq!(layout["layout"], "Tab!dfacs");
+    for (topic, field) in dfacs::output::foxglove::layout_paths() {
+        let (t, v) = dfacs::output::mcap::read_field(&path, topic, field).unwrap();
+        assert_eq!((t.len() as u64, v.len() as u64), (samples, samples));
     }
     // `dfacs asd` reads a logged field back into a spectrum.
     let csv = dir.join("field_asd.csv");

@@ -1,4 +1,4 @@
-//! Compiles `proto/dfacs.proto` with protox (pure Rust, no `protoc`): the
+//! Compiles `proto/dfacs.proto` and `proto/foxglove/Log.proto` with protox (pure Rust, no `protoc`): the
 //! Rust message types come from prost-build, and the encoded
 //! `FileDescriptorSet` (with `google/protobuf/timestamp.proto`) is written to
 //! `OUT_DIR/dfacs_descriptor.bin`, embedded as the MCAP schema data.
@@ -7,12 +7,14 @@ use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("cargo:rerun-if-changed=proto/dfacs.proto");
+    println!("cargo:rerun-if-changed=proto/foxglove/Log.proto");
     println!("cargo:rerun-if-changed=build.rs");
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").ok_or("OUT_DIR not set")?);
 
     let mut compiler = protox::Compiler::new(["proto"])?;
     compiler.include_imports(true).include_source_info(false);
     compiler.open_file("dfacs.proto")?;
+    compiler.open_file("foxglove/Log.proto")?;
     std::fs::write(
         out_dir.join("dfacs_descriptor.bin"),
         compiler.encode_file_descriptor_set(),

@@ -19,7 +19,7 @@
 //! realisation, i.e. `1000 * 10 / (realisations per second)` seconds.
 //!
 //! ```text
-//! cargo bench -p dfacs-dynamics --bench campaign
+//! cargo bench -p dfacs-dynamics --features bench --bench campaign
 //! ```
 
 use std::hint::black_box;

@@ -8,7 +8,7 @@
 //! of each call that is not the `C X + D` contraction.
 //!
 //! ```text
-//! cargo bench -p dfacs-dynamics --bench freqresp
+//! cargo bench -p dfacs-dynamics --features bench --bench freqresp
 //! ```
 
 use std::hint::black_box;

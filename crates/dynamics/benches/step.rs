@@ -34,7 +34,7 @@
 //! sink sums every output so nothing is optimised away.
 //!
 //! ```text
-//! cargo bench -p dfacs-dynamics --bench step
+//! cargo bench -p dfacs-dynamics --features bench --bench step
 //! ```
 
 use std::hint::black_box;

@@ -704,6 +704,7 @@ pub fn run(
         &format!("estimator-run: a {duration} s run"),
     )?;
     let _out = c.open_out("estimator-run")?;
+    crate::log::write_layout(&c.out)?;
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation.dt_s;
     let settle = settle_steps(scenario);
@@ -713,7 +714,14 @@ pub fn run(
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
 
     let path = c.out.join(format!("{}.mcap", kind.name()));
-    let log = StepLog::for_run(&c.out, "estimator-run", (&cl, scenario), &drive, decimation)?;
+    let log = StepLog::for_run(
+        &c.out,
+        "estimator-run",
+        (&cl, scenario),
+        &drive,
+        decimation,
+        (settle, steps),
+    )?;
     let mode = RunMode {
         log: Some(log),
         observer,

@@ -345,6 +345,7 @@ pub fn run_spec(
         &format!("{}: a {duration} s run", spec.name),
     )?;
     let _out = config.open_out(spec.name)?;
+    crate::log::write_layout(&config.out)?;
 
     // Build and check every loop before simulating anything.
     let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
@@ -424,7 +425,14 @@ fn run_scheme(
         }
     }
     let path = config.out.join(format!("{}.mcap", kind.name()));
-    let log = StepLog::for_run(&config.out, spec.name, (cl, scenario), &drive, decimation)?;
+    let log = StepLog::for_run(
+        &config.out,
+        spec.name,
+        (cl, scenario),
+        &drive,
+        decimation,
+        (settle_steps, steps),
+    )?;
     let mut sink = RunSink {
         settle_steps,
         analysed,

@@ -458,3 +458,74 @@ fn estimator_recovers_the_injected_tm1_force() {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
 }
+
+/// The log is a faithful record: the ASD of a field read back from a 1 Hz
+/// log of a 10 Hz loop is the run's full-rate ASD below 0.3 Hz (the
+/// anti-alias filter's passband) within statistical error, where keeping
+/// every tenth step would fold the flat floor in ten times over (3.2x in
+/// ASD, measured before the filter); in the filter's transition band, below
+/// the log's Nyquist frequency, it drops.
+#[test]
+fn a_1_hz_log_has_the_full_rate_spectrum_below_0_3_hz() {
+    use dfacs_noise::{Welch, WelchConfig, Window};
+    use dfacs_output::mcap::{read_field, read_metadata};
+
+    let dir = TempDir::new("log-asd");
+    let sc = scenario(&[Override::float(
+        "experiments.force_injection.duration_s",
+        8000.0,
+        "test",
+    )]);
+    let simple = [SchemeKind::Simple];
+    let s = force_injection::EXPERIMENT
+        .run(&sc, &dir.config(1.0, Some(&simple)), &Silent)
+        .unwrap();
+    let full = s.asd.column("simple", "F_y1").unwrap();
+    let log = dir.path().join("simple.mcap");
+    assert_eq!(read_metadata(&log).unwrap()["log_rate_hz"], "1");
+    let (t_ns, x) = read_field(&log, "/dfacs/commands", "F_y1").unwrap();
+    // The analysed span of the run: the samples from settling on.
+    let first = t_ns.partition_point(|&t| (t as f64) * 1e-9 < s.settling_s);
+    let x = &x[first..];
+    // The log's series is shorter by the filter delay: 8000 s less ~14 s.
+    assert!(x.len() > 7900 && x.len() <= 8000, "{}", x.len());
+    // The same bins as the run's own spectrum: a tenth of its segment.
+    assert_eq!(s.welch.segment_len % 10, 0);
+    let segment = s.welch.segment_len / 10;
+    let w = Welch::new(WelchConfig::new(Window::Hann, segment), 1.0)
+        .unwrap()
+        .estimate(x)
+        .unwrap();
+    let asd_log = w.asd();
+    let lines = [0.01, 0.02, 0.03];
+    let resolution_hz = w.freq_hz[1];
+    let away = |f: f64| lines.iter().all(|l| (f - l).abs() > 8.0 * resolution_hz);
+    let ratios = |lo: f64, hi: f64| -> Vec<f64> {
+        (1..w.freq_hz.len())
+            .filter(|&i| w.freq_hz[i] >= lo && w.freq_hz[i] <= hi && away(w.freq_hz[i]))
+            .map(|i| {
+                assert!((w.freq_hz[i] - s.asd.freq_hz[i]).abs() < 1e-12);
+                (asd_log[i] / full[i]).powi(2)
+            })
+            .collect()
+    };
+    let band = ratios(2e-3, 0.3);
+    let mean = band.iter().sum::<f64>() / band.len() as f64;
+    // Same realisation, same bins, segments 0.9 s apart, but the log ends
+    // the filter delay early and so holds one segment of seven less: a bin
+    // scatters by that segment's weight (up to 2x), the band's mean PSD
+    // ratio is 1 to a per cent (averaged over ~550 bins).
+    println!(
+        "log/full-rate PSD, 2 mHz-0.3 Hz: mean {mean:.4} over {} bins",
+        band.len()
+    );
+    assert!((mean - 1.0).abs() < 0.05, "{mean}");
+    let median = dfacs_noise::median(band.clone());
+    assert!((median - 1.0).abs() < 0.1, "{median}");
+    let outliers = band.iter().filter(|r| !(0.5..2.0).contains(*r)).count();
+    assert!(outliers * 50 <= band.len(), "{outliers} of {}", band.len());
+    // Between 0.42 Hz and the log's Nyquist frequency the filter cuts.
+    let top = ratios(0.42, 0.5);
+    let median = dfacs_noise::median(top);
+    assert!(median < 0.1, "transition band: {median}");
+}

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use dfacs_dynamics::{ClosedLoop, OutputSink, SinkError, Stepper};
-use dfacs_experiments::log::{log_meta, logged_outputs, StepLog};
+use dfacs_experiments::log::{log_meta, logged_outputs, write_layout, StepLog};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 
@@ -41,12 +41,16 @@ pub fn write_log(
     let settle = settings.settle_steps(scenario);
     let applied = settings.sines(scenario);
     let names = logged_outputs();
+    let decimation = dfacs_experiments::run::log_decimation(log_rate_hz, fs)?;
     let meta = log_meta(
         &format!("montecarlo realisation {index}"),
         cl.scheme.name(),
         settings.seed,
         scenario,
-    );
+        (settle as f64 / fs, settings.steps as f64 / fs),
+        decimation,
+    )?;
+    write_layout(dir)?;
     let path = dir.join(format!("realization-{index}.mcap"));
     let sines = applied
         .iter()
@@ -57,7 +61,7 @@ pub fn write_log(
         &meta,
         (&format!("realization-{index}.toml"), &scenario.text),
         cl,
-        dfacs_experiments::run::log_decimation(log_rate_hz, fs)?,
+        decimation,
         sines,
     )?;
     let mut sink = LogSink(log);

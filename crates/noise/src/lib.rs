@@ -18,6 +18,8 @@
 //! * [`Butterworth3`], [`cascaded_mean_taps`], [`remove_linear_trend`],
 //!   [`fit_sinusoid_with_quadratic_trend`]: low-pass and anti-alias
 //!   filters, detrending, a line's amplitude under a drifting trend.
+//! * [`Decimator`]: anti-alias decimation of many channels (a cascade of
+//!   linear-phase FIR low-passes, delay compensated), as the logs use.
 //!
 //! ```
 //! use dfacs_noise::{stream_rng, CornerNoise, Welch, WelchConfig, Window};
@@ -36,6 +38,7 @@
 #![warn(missing_docs)]
 
 pub mod bank;
+pub mod decimate;
 pub mod error;
 pub mod filter;
 pub mod lpsd;
@@ -48,6 +51,7 @@ pub mod welch;
 pub mod window;
 
 pub use bank::NoiseBank;
+pub use decimate::Decimator;
 pub use error::NoiseError;
 pub use filter::{cascaded_mean_taps, remove_linear_trend, Butterworth3};
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig, LpsdSpectrum};

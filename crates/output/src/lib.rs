@@ -5,6 +5,7 @@
 //! - [`mcap`]: the MCAP step log (seven protobuf topics per step, the
 //!   scenario attached, a `dfacs` metadata record) and its generic reader
 //!   ([`mcap::read_field`], [`mcap::read_metadata`]);
+//! - [`foxglove`]: the Foxglove layout written next to the logs;
 //! - [`plot`]: SVG figures (log-log ASDs, linear time series), the same
 //!   bytes for the same input;
 //! - [`files`]: whole-or-absent writes (`<path>.partial`, then a rename)
@@ -17,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod files;
+pub mod foxglove;
 pub mod json;
 pub mod mcap;
 pub mod plot;

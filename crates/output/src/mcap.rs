@@ -1,4 +1,5 @@
-//! MCAP telemetry sink: one closed-loop step becomes seven protobuf messages.
+//! MCAP telemetry sink: one logged sample becomes seven protobuf messages,
+//! and the run's events are `foxglove.Log` messages.
 //!
 //! Topics and schemas (`proto/dfacs.proto`, package `dfacs`):
 //!
@@ -11,6 +12,7 @@
 //! | `/dfacs/sensors`       | `dfacs.Sensors`       | 21     |
 //! | `/dfacs/control_errors`| `dfacs.ControlErrors` | 15     |
 //! | `/dfacs/injections`    | `dfacs.Injections`    | 21     |
+//! | `/dfacs/events`        | `foxglove.Log`        | text   |
 //!
 //! Every message carries `timestamp` (field 1, a `google.protobuf.Timestamp`
 //! equal to the simulation time, the Foxglove convention) and one `double`
@@ -29,7 +31,9 @@
 //! accumulated `f64`, so they are exact and strictly increasing.
 //!
 //! ```
-//! use dfacs_output::mcap::{read_field, read_metadata, LogMeta, McapLog, StepRecord, TOPICS};
+//! use dfacs_output::mcap::{
+//!     read_field, read_metadata, LogMeta, LogSampling, McapLog, StepRecord, TOPICS,
+//! };
 //!
 //! # fn main() -> anyhow::Result<()> {
 //! let dir = std::env::temp_dir().join(format!("dfacs-doc-mcap-{}", std::process::id()));
@@ -42,22 +46,17 @@
 //!     scenario_hash: "fnv1a64:0".into(),
 //!     scenario_overrides: Vec::new(),
 //!     dfacs_version: "0.1.0".into(),
+//!     settling_s: 0.0,
+//!     duration_s: 1.0,
+//!     sampling: LogSampling::raw(0.1), // every step of a 10 Hz loop
 //! };
 //! let mut log = McapLog::create(&dir.join("run.mcap"), &meta, "nominal.toml", "name = \"x\"\n")?;
 //! // One value per label of each topic: commands, tm1, tm2, S/C, sensors, ...
 //! let mut v: Vec<Vec<f64>> = TOPICS.iter().map(|(_, _, l)| vec![0.0; l.len()]).collect();
 //! for k in 0..10u64 {
 //!     v[4][3] = 1e-9 * k as f64; // x1_ifo, m
-//!     let rec = StepRecord {
-//!         commands: &v[0],
-//!         tm1: &v[1],
-//!         tm2: &v[2],
-//!         spacecraft: &v[3],
-//!         sensors: &v[4],
-//!         control_errors: &v[5],
-//!         injections: &v[6],
-//!     };
-//!     log.write_step(k, k * 100_000_000, &rec)?; // 10 Hz
+//!     let rec = StepRecord::from_topics(&v);
+//!     log.write_step(k * 100_000_000, &rec)?; // 10 Hz
 //! }
 //! let path = log.finish()?; // run.mcap, status = "complete"
 //! let (t_ns, x1) = read_field(&path, "/dfacs/sensors", "x1_ifo")?;
@@ -91,6 +90,19 @@ pub use crate::files::partial_path;
 pub mod pb {
     include!(concat!(env!("OUT_DIR"), "/dfacs.rs"));
 }
+
+/// Foxglove's `foxglove.Log` (`proto/foxglove/Log.proto`), the schema of
+/// [`EVENTS_TOPIC`].
+#[allow(missing_docs)]
+pub mod foxglove_pb {
+    include!(concat!(env!("OUT_DIR"), "/foxglove.rs"));
+}
+
+/// Topic of the run's events (start, settling end, end or interruption), as
+/// `foxglove.Log` messages that Foxglove's Log panel lists.
+pub const EVENTS_TOPIC: &str = "/dfacs/events";
+/// Schema of [`EVENTS_TOPIC`].
+pub const EVENTS_SCHEMA: &str = "foxglove.Log";
 
 /// Encoded `FileDescriptorSet` of `proto/dfacs.proto` and its imports: the
 /// schema data of every channel.
@@ -197,8 +209,9 @@ pub const TOPICS: [(&str, &str, &[&str]); 7] = [
     ("/dfacs/injections", "dfacs.Injections", &INJECTION_LABELS),
 ];
 
-/// Run identification, stored in the `dfacs` metadata record.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Run identification and sampling, stored in the `dfacs` metadata record
+/// (keys named as the fields; `sampling`'s fields as listed there).
+#[derive(Clone, Debug, PartialEq)]
 pub struct LogMeta {
     /// The experiment or campaign realisation (`force-injection`).
     pub experiment: String,
@@ -215,6 +228,47 @@ pub struct LogMeta {
     pub scenario_overrides: Vec<String>,
     /// The writing program's version.
     pub dfacs_version: String,
+    /// Start transient, s: the run's analyses drop the log's first
+    /// `settling_s` of simulation time.
+    pub settling_s: f64,
+    /// Simulated time after settling, s (planned; `loop_steps` at close says
+    /// how far an interrupted run got).
+    pub duration_s: f64,
+    /// How the logged samples were taken from the loop.
+    pub sampling: LogSampling,
+}
+
+/// How a log samples the loop: keys `dt_s`, `loop_rate_hz`, `log_rate_hz`,
+/// `log_filter`, and for a filtered log `log_filter_passband_hz`,
+/// `log_filter_stopband_hz`, `log_filter_delay_s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogSampling {
+    /// Loop step, s.
+    pub dt_s: f64,
+    /// Messages per second on every topic.
+    pub log_rate_hz: f64,
+    /// The anti-alias filter, in words (`none (raw samples)` at the loop
+    /// rate).
+    pub filter: String,
+    /// `(passband_hz, stopband_hz)`: flat below the first, attenuated above
+    /// the second; `None` for raw samples.
+    pub band_hz: Option<(f64, f64)>,
+    /// The filter's delay, s, compensated in the timestamps (a message's
+    /// time is the time of the loop sample it represents).
+    pub delay_s: f64,
+}
+
+impl LogSampling {
+    /// Every loop step, unfiltered.
+    pub fn raw(dt_s: f64) -> LogSampling {
+        LogSampling {
+            dt_s,
+            log_rate_hz: 1.0 / dt_s,
+            filter: "none (raw samples)".to_string(),
+            band_hz: None,
+            delay_s: 0.0,
+        }
+    }
 }
 
 /// One step's values, each slice in its label order (lengths 18, 6, 6, 3,
@@ -238,7 +292,22 @@ pub struct StepRecord<'a> {
     pub injections: &'a [f64],
 }
 
-impl StepRecord<'_> {
+impl<'a> StepRecord<'a> {
+    /// The record of one value list per topic, in [`TOPICS`] order (a
+    /// missing topic is empty, which [`McapLog::write_step`] refuses).
+    pub fn from_topics<T: AsRef<[f64]>>(topics: &'a [T]) -> StepRecord<'a> {
+        let at = |i: usize| topics.get(i).map_or(&[][..], |v| v.as_ref());
+        StepRecord {
+            commands: at(0),
+            tm1: at(1),
+            tm2: at(2),
+            spacecraft: at(3),
+            sensors: at(4),
+            control_errors: at(5),
+            injections: at(6),
+        }
+    }
+
     /// The slices in [`TOPICS`] order.
     fn slices(&self) -> [&[f64]; 7] {
         [
@@ -301,6 +370,8 @@ pub struct McapLog {
     path: PathBuf,
     partial: PathBuf,
     channel_ids: [u16; 7],
+    events_channel: u16,
+    events: u32,
     metadata: BTreeMap<String, String>,
     steps: u64,
     scratch: Vec<u8>,
@@ -362,6 +433,12 @@ impl McapLog {
                 .add_channel(schema_id, topic, "protobuf", &no_metadata)
                 .with_context(err)?;
         }
+        let events_schema = writer
+            .add_schema(EVENTS_SCHEMA, "protobuf", DESCRIPTOR_SET)
+            .with_context(err)?;
+        let events_channel = writer
+            .add_channel(events_schema, EVENTS_TOPIC, "protobuf", &no_metadata)
+            .with_context(err)?;
 
         let mut metadata = BTreeMap::from([
             ("experiment".to_owned(), meta.experiment.clone()),
@@ -370,6 +447,8 @@ impl McapLog {
             ("scenario_name".to_owned(), meta.scenario_name.clone()),
             ("scenario_hash".to_owned(), meta.scenario_hash.clone()),
             ("dfacs_version".to_owned(), meta.dfacs_version.clone()),
+            ("settling_s".to_owned(), meta.settling_s.to_string()),
+            ("duration_s".to_owned(), meta.duration_s.to_string()),
         ]);
         if !meta.scenario_overrides.is_empty() {
             metadata.insert(
@@ -377,26 +456,44 @@ impl McapLog {
                 meta.scenario_overrides.join("; "),
             );
         }
+        let sampling = &meta.sampling;
+        metadata.insert("dt_s".to_owned(), sampling.dt_s.to_string());
+        metadata.insert("loop_rate_hz".to_owned(), (1.0 / sampling.dt_s).to_string());
+        metadata.insert("log_rate_hz".to_owned(), sampling.log_rate_hz.to_string());
+        metadata.insert("log_filter".to_owned(), sampling.filter.clone());
+        if let Some((pass, stop)) = sampling.band_hz {
+            metadata.insert("log_filter_passband_hz".to_owned(), pass.to_string());
+            metadata.insert("log_filter_stopband_hz".to_owned(), stop.to_string());
+            metadata.insert(
+                "log_filter_delay_s".to_owned(),
+                sampling.delay_s.to_string(),
+            );
+        }
         Ok(McapLog {
             writer,
             path: path.to_owned(),
             partial,
             channel_ids,
+            events_channel,
+            events: 0,
             metadata,
             steps: 0,
             scratch: Vec::with_capacity(256),
         })
     }
 
-    /// Writes the seven messages of one step, all with `log_time =
-    /// publish_time = time_ns`, `timestamp = time_ns` and MCAP sequence
-    /// `sequence mod 2^32` (MCAP sequences are u32; they wrap, as counters
-    /// do, after 4.29e9 steps; the u64 time stays authoritative). Lengths are
-    /// checked before anything is written, so a step is logged whole or not
-    /// at all.
-    pub fn write_step(&mut self, sequence: u64, time_ns: u64, rec: &StepRecord) -> Result<()> {
+    /// Writes the seven messages of one logged sample, all with `log_time =
+    /// publish_time = time_ns` and `timestamp = time_ns`. The MCAP sequence
+    /// of each message is its channel's message count (0, 1, 2, ...: every
+    /// channel gets one message per call, so a reader sees no gap), mod
+    /// 2^32 (MCAP sequences are u32; they wrap, as counters do, after 4.29e9
+    /// messages; the u64 time stays authoritative). Lengths are checked
+    /// before anything is written, so a sample is logged whole or not at
+    /// all.
+    pub fn write_step(&mut self, time_ns: u64, rec: &StepRecord) -> Result<()> {
+        let sequence = self.steps;
         rec.check()
-            .with_context(|| format!("{}: step {sequence}", self.partial.display()))?;
+            .with_context(|| format!("{}: message {sequence}", self.partial.display()))?;
         let ts = Timestamp {
             seconds: (time_ns / 1_000_000_000) as i64,
             nanos: (time_ns % 1_000_000_000) as i32,
@@ -438,14 +535,58 @@ impl McapLog {
             self.writer
                 .write_to_known_channel(&header, &self.scratch)
                 .with_context(|| {
-                    format!("{}: cannot write step {sequence}", self.partial.display())
+                    format!(
+                        "{}: cannot write message {sequence}",
+                        self.partial.display()
+                    )
                 })?;
         }
         self.steps += 1;
         Ok(())
     }
 
-    /// Number of steps written so far.
+    /// Writes one event on [`EVENTS_TOPIC`] at `time_ns` (its sequence the
+    /// topic's message count): `level` and `message` as Foxglove's Log
+    /// panel shows them, `name` the dfacs run.
+    pub fn write_event(
+        &mut self,
+        time_ns: u64,
+        level: foxglove_pb::log::Level,
+        message: &str,
+    ) -> Result<()> {
+        let event = foxglove_pb::Log {
+            timestamp: Some(Timestamp {
+                seconds: (time_ns / 1_000_000_000) as i64,
+                nanos: (time_ns % 1_000_000_000) as i32,
+            }),
+            level: level as i32,
+            message: message.to_owned(),
+            name: format!("dfacs {}", self.metadata["experiment"]),
+            file: String::new(),
+            line: 0,
+        };
+        self.scratch.clear();
+        event.encode_into(&mut self.scratch);
+        let header = MessageHeader {
+            channel_id: self.events_channel,
+            sequence: self.events,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.writer
+            .write_to_known_channel(&header, &self.scratch)
+            .with_context(|| format!("{}: cannot write an event", self.partial.display()))?;
+        self.events = self.events.wrapping_add(1);
+        Ok(())
+    }
+
+    /// Adds (or replaces) a key of the `dfacs` metadata record, written at
+    /// close (e.g. how many loop steps an interrupted run got through).
+    pub fn set_metadata(&mut self, key: &str, value: String) {
+        self.metadata.insert(key.to_owned(), value);
+    }
+
+    /// Number of samples (messages per topic) written so far.
     pub fn steps(&self) -> u64 {
         self.steps
     }
@@ -740,6 +881,9 @@ mod tests {
             scenario_hash: "0123abcd".into(),
             scenario_overrides: Vec::new(),
             dfacs_version: "0.1.0".into(),
+            settling_s: 0.0,
+            duration_s: 1.0,
+            sampling: LogSampling::raw(DT_NS as f64 * 1e-9),
         }
     }
 
@@ -767,16 +911,8 @@ mod tests {
         let mut log = McapLog::create(path, &meta(), "test.toml", SCENARIO).unwrap();
         for k in 0..steps {
             let v = values(k);
-            let rec = StepRecord {
-                commands: &v[0],
-                tm1: &v[1],
-                tm2: &v[2],
-                spacecraft: &v[3],
-                sensors: &v[4],
-                control_errors: &v[5],
-                injections: &v[6],
-            };
-            log.write_step(k, k * DT_NS, &rec).unwrap();
+            let rec = StepRecord::from_topics(&v);
+            log.write_step(k * DT_NS, &rec).unwrap();
         }
         log
     }
@@ -827,8 +963,9 @@ mod tests {
         let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
         let stats = summary.stats.as_ref().unwrap();
         assert_eq!(stats.message_count, STEPS * 7);
-        assert_eq!(stats.channel_count, 7);
-        assert_eq!(stats.schema_count, 6);
+        // Seven data channels (TestMass's schema shared) and the events.
+        assert_eq!(stats.channel_count, 8);
+        assert_eq!(stats.schema_count, 7);
         assert_eq!(stats.message_start_time, 0);
         assert_eq!(stats.message_end_time, (STEPS - 1) * DT_NS);
         assert!(!summary.chunk_indexes.is_empty());
@@ -836,7 +973,13 @@ mod tests {
             assert_eq!(chunk.compression, "zstd");
             assert_eq!(chunk.message_index_offsets.len(), 7, "{chunk:?}");
         }
-        assert_eq!(summary.channels.len(), 7);
+        assert_eq!(summary.channels.len(), 8);
+        let events = summary
+            .channels
+            .values()
+            .find(|c| c.topic == EVENTS_TOPIC)
+            .unwrap();
+        assert_eq!(events.schema.as_ref().unwrap().name, EVENTS_SCHEMA);
         for (topic, schema, _) in TOPICS {
             let channel = summary
                 .channels
@@ -871,7 +1014,7 @@ mod tests {
         assert_eq!((attachment.log_time, attachment.create_time), (0, 0));
         assert_eq!(attachment.data.as_ref(), SCENARIO.as_bytes());
 
-        // Per topic: one message per step, in order, sequence = step index.
+        // Per topic: one message per step, in order, sequence = message count.
         let mut next = BTreeMap::<String, u64>::new();
         for message in mcap::MessageStream::new(&bytes).unwrap() {
             let message = message.unwrap();
@@ -916,6 +1059,12 @@ mod tests {
             ("dfacs_version", "0.1.0"),
             ("status", "complete"),
             ("steps", "2000"),
+            ("settling_s", "0"),
+            ("duration_s", "1"),
+            ("dt_s", "0.1"),
+            ("loop_rate_hz", "10"),
+            ("log_rate_hz", "10"),
+            ("log_filter", "none (raw samples)"),
         ];
         let expect: BTreeMap<String, String> = expect
             .iter()
@@ -1010,7 +1159,7 @@ mod tests {
             control_errors: &v[5],
             injections: &v[6],
         };
-        let e = format!("{:#}", log.write_step(0, 0, &rec).unwrap_err());
+        let e = format!("{:#}", log.write_step(0, &rec).unwrap_err());
         assert!(
             e.contains("commands") && e.contains("expected 18 values, got 17"),
             "{e}"

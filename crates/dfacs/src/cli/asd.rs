@@ -1,17 +1,17 @@
-//! `dfacs asd`: the ASD of any field of a dfacs MCAP log.
+//! `dfacs asd`: the ASD of any field of a dfacs MCAP log
+//! ([`dfacs::experiments::log::field_asd`]).
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::ValueEnum;
-use dfacs::noise::{lpsd, LpsdConfig, Welch, WelchConfig, Window};
-use dfacs::output::mcap::{read_field, read_metadata, verify};
+use dfacs::experiments::log::{field_asd, AsdMethod};
 use dfacs::output::write_whole;
 
 /// Spectral estimators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Method {
-    /// Welch, Hann window, segments of 1/8 of the log (a power of two).
+    /// Welch, Hann window, segments of 1/8 of the series (a power of two).
     Welch,
     /// LPSD (log-spaced frequencies, Troebs and Heinzel 2006), Hann window.
     Lpsd,
@@ -31,6 +31,11 @@ pub struct Args {
     /// Estimator.
     #[arg(long, value_enum, default_value = "welch")]
     pub method: Method,
+    /// Keep the start transient: by default the samples before the log's
+    /// `settling_s` (its metadata) are left out, as the run's own spectra
+    /// leave them out.
+    #[arg(long)]
+    pub include_settling: bool,
     /// Output CSV `freq_hz,asd` (stdout when omitted).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
@@ -38,55 +43,52 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    verify(&args.file)?;
-    let (times_ns, values) = read_field(&args.file, &args.topic, &args.field)?;
-    let status = read_metadata(&args.file)?.get("status").cloned();
-    if status.as_deref() != Some("complete") {
+    let method = match args.method {
+        Method::Welch => AsdMethod::Welch,
+        Method::Lpsd => AsdMethod::Lpsd,
+    };
+    let s = field_asd(
+        &args.file,
+        (&args.topic, &args.field),
+        method,
+        args.include_settling,
+    )?;
+    if s.status != "complete" {
         eprintln!(
             "warning: {} is marked {}: the spectrum covers the run so far",
             args.file.display(),
-            status.as_deref().unwrap_or("without a status")
+            s.status
         );
     }
-    if values.len() < 64 {
-        bail!(
-            "{}: {} on {} has {} samples: too few for a spectrum",
-            args.file.display(),
-            args.field,
-            args.topic,
-            values.len()
-        );
-    }
-    let mut steps: Vec<u64> = times_ns.windows(2).map(|w| w[1] - w[0]).collect();
-    steps.sort_unstable();
-    let dt_s = steps[steps.len() / 2] as f64 * 1e-9;
-    if dt_s <= 0.0 {
-        bail!("{}: the log times do not advance", args.file.display());
-    }
-    let fs = 1.0 / dt_s;
-    let (freqs, asd) = match args.method {
-        Method::Welch => {
-            let segment = (values.len() / 8).max(16).next_power_of_two() / 2;
-            let s = Welch::new(WelchConfig::new(Window::Hann, segment.max(16)), fs)?
-                .estimate(&values)?;
-            let asd = s.asd();
-            (s.freq_hz, asd)
-        }
-        Method::Lpsd => {
-            let s = lpsd(&values, fs, &LpsdConfig::new(Window::Hann))?;
-            let asd = s.asd();
-            (s.freq_hz, asd)
-        }
-    };
     let mut csv = String::from("freq_hz,asd\n");
-    for (f, a) in freqs.iter().zip(&asd).skip(1) {
+    for (f, a) in s.freq_hz.iter().zip(&s.asd) {
         csv.push_str(&format!("{f:e},{a:e}\n"));
     }
-    match &args.out {
-        Some(path) => write_whole(path, csv.as_bytes()),
+    let skipped = match s.settling_skipped_s {
+        Some(t) => format!("the first {t} s (settling) left out"),
+        None => "settling included".to_string(),
+    };
+    let target = match &args.out {
+        Some(path) => {
+            write_whole(path, csv.as_bytes())?;
+            path.display().to_string()
+        }
         None => {
             print!("{csv}");
-            Ok(())
+            "stdout".to_string()
         }
-    }
+    };
+    eprintln!(
+        "{} {}: {} samples at {} Hz from t = {} s ({skipped}); {} frequencies, {:.3e} to {:.3e} Hz, \
+         written to {target}",
+        args.topic,
+        args.field,
+        s.samples,
+        s.rate_hz,
+        s.start_s,
+        s.freq_hz.len(),
+        s.freq_hz.first().copied().unwrap_or(0.0),
+        s.freq_hz.last().copied().unwrap_or(0.0),
+    );
+    Ok(())
 }
