@@ -569,3 +569,35 @@ fn run_folders_are_locked_and_keep_their_owner() {
     ]));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn scenario_show_prints_what_runs_and_check_names_the_bad_key() {
+    // The embedded scenario, byte for byte, with its hash on stderr.
+    let out = dfacs(&["scenario", "show"]);
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), NOMINAL_TOML);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&Scenario::nominal().hash()), "{err}");
+    // A shown file reads back as the same scenario.
+    let copy = scenario_file("shown.toml", NOMINAL_TOML);
+    let shown = dfacs(&["scenario", "show", copy.to_str().unwrap()]);
+    assert_eq!(String::from_utf8(shown.stdout).unwrap(), NOMINAL_TOML);
+    let ok = stdout(&dfacs(&["scenario", "check", copy.to_str().unwrap()]));
+    assert!(
+        ok.contains("is valid") && ok.contains(&Scenario::nominal().hash()),
+        "{ok}"
+    );
+    // A bad value is refused, naming the file and the key.
+    let bad = scenario_file(
+        "bad-mass.toml",
+        &NOMINAL_TOML.replace("mass_kg = 2000.0", "mass_kg = -2000.0"),
+    );
+    assert_ne!(std::fs::read_to_string(&bad).unwrap(), NOMINAL_TOML);
+    let out = dfacs(&["scenario", "check", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("bad-mass.toml") && err.contains("mass_kg"),
+        "{err}"
+    );
+}

@@ -252,6 +252,41 @@ fn loop_dispersions_give_the_same_rows_alone_and_in_batches() {
         read(&merged, "realizations.csv")
     );
     assert_eq!(read(&all, "asd_bands.csv"), read(&merged, "asd_bands.csv"));
+    // A merge's --out is a run folder: the same campaign again is fine, a
+    // folder of another experiment's results is refused unless --overwrite.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(
+        other.join("summary.json"),
+        "{\"experiment\": \"force-injection\"}\n",
+    )
+    .unwrap();
+    for (target, extra, succeeds) in [
+        (&merged, None, true),
+        (&other, None, false),
+        (&other, Some("--overwrite"), true),
+    ] {
+        let mut args = vec![
+            "merge",
+            shards[0].to_str().unwrap(),
+            shards[1].to_str().unwrap(),
+        ];
+        args.extend(["--out", target.to_str().unwrap()]);
+        args.extend(extra);
+        let out = dfacs(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.success(), succeeds, "{args:?}: {err}");
+        if !succeeds {
+            assert!(
+                err.contains("force-injection") && err.contains("--overwrite"),
+                "{err}"
+            );
+        }
+    }
+    assert_eq!(
+        read(&all, "realizations.csv"),
+        read(&other, "realizations.csv")
+    );
     let only = ok(dfacs(&[
         "montecarlo",
         "--scenario",

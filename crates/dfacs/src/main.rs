@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 mod cli;
 
 use cli::experiments as ex;
-use cli::{asd, estimator, model, montecarlo, noise, reproduce, scheme};
+use cli::{asd, estimator, model, montecarlo, noise, reproduce, scenario, scheme};
 use dfacs::experiments::{control_performance, force_injection, guidance, torque_injection};
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -25,6 +25,8 @@ struct Cli {
 enum Command {
     /// Every paper experiment (E1-E8) on the embedded scenario, then report.md and report.html.
     Reproduce(reproduce::Args),
+    /// Print the embedded scenario (or a file's), or check a scenario file.
+    Scenario(scenario::Args),
     /// Print a control scheme's 18 x 21 sensor-to-command matrix.
     Scheme(scheme::Args),
     /// E1: sines of force on the S/C along X, Y, Z; compare the schemes' suspension commands.
@@ -62,6 +64,7 @@ enum Command {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Scenario(args) => scenario::run(&args),
         Command::Scheme(args) => scheme::run(&args),
         Command::ForceInjection(args) => ex::run_sines(&force_injection::EXPERIMENT, &args),
         Command::TorqueInjection(args) => ex::run_sines(&torque_injection::EXPERIMENT, &args),

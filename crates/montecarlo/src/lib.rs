@@ -551,6 +551,10 @@ fn load_header(dir: &Path) -> Result<Header> {
 pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> {
     let args = config;
     let mut existing = BTreeMap::new();
+    // A resumed folder written elsewhere (`--resume DIR --out OTHER`) is
+    // locked too while its records are read and the run goes on, so no
+    // other run writes it meanwhile.
+    let mut _resumed_lock = None;
     let (scenario, out, n, shard, seed) = if let Some(dir) = &args.resume {
         let header = load_header(dir)?;
         let path = args
@@ -595,6 +599,9 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
                 "--resume {}: the campaign differs from the recorded one",
                 dir.display()
             );
+        }
+        if std::fs::canonicalize(&out).ok() != std::fs::canonicalize(dir).ok() {
+            _resumed_lock = Some(prepare_out_dir(dir)?);
         }
         existing = records::read_records(dir, &header)?;
         (
@@ -777,7 +784,9 @@ fn write_dir(
 /// Merges shard directories written by `dfacs montecarlo --shard` into
 /// `out` (`dfacs merge`); returns the numbers of realisations recorded and
 /// of the campaign (fewer recorded: the merged files are marked partial).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(u64, u64)> {
+/// `out` is locked as a run's folder is; one that holds another campaign or
+/// another experiment's results is refused unless `overwrite`.
+pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)> {
     if dirs.is_empty() {
         bail!("merge: expected at least one shard directory");
     }
@@ -814,6 +823,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(u64, u64)> {
     let mut header = header.expect("at least one directory");
     header.shard = None;
     let _held = prepare_out_dir(out)?;
+    if !overwrite {
+        match load_header(out) {
+            Ok(h) if !h.same_campaign(&header) => bail!(
+                "--out {}: the folder holds another campaign (campaign.json): expected an empty \
+                 folder or this campaign's (pass --overwrite to replace it)",
+                out.display()
+            ),
+            Ok(_) => {}
+            Err(_) => dfacs_output::check_owner(out, "montecarlo", false)?,
+        }
+    }
     write_whole(
         &out.join("scenario.toml"),
         &scenario_text.expect("at least one directory"),

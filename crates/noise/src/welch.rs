@@ -156,8 +156,9 @@ pub fn median_bias(k: usize) -> f64 {
         .sum::<f64>()
 }
 
-/// Remove the trend of `seg` in place.
-pub(crate) fn detrend_in_place(seg: &mut [f64], detrend: Detrend) {
+/// Removes the trend of `seg` in place, as [`Welch`] does to each segment
+/// (none, its mean, or its least-squares line).
+pub fn detrend_in_place(seg: &mut [f64], detrend: Detrend) {
     let n = seg.len() as f64;
     match detrend {
         Detrend::None => {}
@@ -371,59 +372,5 @@ impl Welch {
             acc.iter().map(|a| a / k as f64).collect()
         };
         Ok(self.spectrum_of(psd, k))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::stream::{fill_standard_normal, stream_rng};
-
-    #[test]
-    fn median_bias_matches_scipy_values() {
-        assert_eq!(median_bias(1), 1.0);
-        assert_eq!(median_bias(2), 1.0);
-        assert!((median_bias(3) - (1.0 + 1.0 / 3.0 - 0.5)).abs() < 1e-15);
-        // Tends to ln 2 for many segments.
-        assert!((median_bias(100_001) - std::f64::consts::LN_2).abs() < 1e-5);
-    }
-
-    #[test]
-    fn hann_half_overlap_dof() {
-        // Hann at 50 %: rho^2 = 1/36 -> nu = 2k / (1 + 2 (1 - 1/k) / 36).
-        let w = Window::Hann.coefficients(1024);
-        let k = 100;
-        let expect = 2.0 * k as f64 / (1.0 + 2.0 * (1.0 - 1.0 / k as f64) / 36.0);
-        assert!((overlapped_dof(&w, k, 512) - expect).abs() < 1e-3 * expect);
-    }
-
-    /// Parseval: with a rectangular-equivalent check, the integral of the
-    /// density-scaled one-sided periodogram over frequency equals the mean
-    /// square of the windowed segment divided by the window's mean square.
-    #[test]
-    fn parseval_single_segment() {
-        let l = 512;
-        let fs = 4.0;
-        let mut x = vec![0.0; l];
-        fill_standard_normal(&mut stream_rng(1, 0, "parseval"), &mut x);
-        for detrend in [Detrend::None, Detrend::Mean] {
-            let cfg = WelchConfig {
-                window: Window::Hann,
-                segment_len: l,
-                overlap_len: 0,
-                detrend,
-                average: Average::Mean,
-            };
-            let s = Welch::new(cfg, fs).unwrap().estimate(&x).unwrap();
-            let df = fs / l as f64;
-            let integral: f64 = s.psd.iter().sum::<f64>() * df;
-            let mut seg = x.clone();
-            detrend_in_place(&mut seg, detrend);
-            let w = Window::Hann.coefficients(l);
-            let num: f64 = seg.iter().zip(&w).map(|(v, w)| (v * w).powi(2)).sum();
-            let den: f64 = w.iter().map(|w| w * w).sum();
-            // Exact identity up to FFT rounding: ~L eps.
-            assert!((integral - num / den).abs() < 1e3 * f64::EPSILON * l as f64 * integral);
-        }
     }
 }

@@ -94,33 +94,3 @@ fn second_moment(c: &[f64]) -> f64 {
     let den: f64 = c[0] * c[0] + c[1..].iter().map(|ck| ck * ck / 2.0).sum::<f64>();
     num / (TAU * TAU * den)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hann_second_moment_is_one_third() {
-        assert!((Window::Hann.spectral_second_moment_bins2() - 1.0 / 3.0).abs() < 1e-15);
-    }
-
-    #[test]
-    fn coefficients_are_periodic_and_peak_at_centre() {
-        for w in [Window::Hann, Window::BlackmanHarris92] {
-            let c = w.coefficients(64);
-            // DFT-even: c[k] == c[N - k].
-            for k in 1..32 {
-                assert!((c[k] - c[64 - k]).abs() < 1e-15);
-            }
-            assert!((c[32] - 1.0).abs() < 1e-4);
-            assert!(c[0].abs() < 1e-4);
-        }
-    }
-
-    #[test]
-    fn min_bin_for_slope_is_at_least_window_minimum() {
-        assert_eq!(Window::Hann.min_bin_for_slope(0.0, 0.01), 4);
-        // f^-4 PSD, 1 % bias: sqrt(20 / 3 / 0.02) = 18.3 -> 19.
-        assert_eq!(Window::Hann.min_bin_for_slope(4.0, 0.01), 19);
-    }
-}

@@ -11,7 +11,7 @@ use dfacs::experiments::{
 use dfacs::geometry::SchemeKind;
 use dfacs::scenario::{Override, Scenario};
 
-use super::{cancel_token, Bars, ScenarioArgs};
+use super::{cancel_token, print_done, Bars, ScenarioArgs};
 
 /// Flags shared by every experiment.
 #[derive(clap::Args, Debug, Clone)]
@@ -141,8 +141,43 @@ pub fn run_sines(experiment: &Experiment, args: &Args) -> Result<()> {
     let c = &args.common;
     let duration_key = format!("{}.duration_s", experiment.table);
     let scenario = c.scenario(Some(&duration_key), args.injection.edits(experiment)?)?;
-    experiment.run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    let report = experiment.run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    print_done(&c.out, &sine_headline(&report), c.quiet);
     Ok(())
+}
+
+/// `complete` or `interrupted`.
+fn status(s: &dfacs::experiments::RunStatus) -> String {
+    format!("{s:?}").to_lowercase()
+}
+
+/// Per scheme, the largest injection line over its floor and where.
+fn sine_headline(report: &dfacs::experiments::SineReport) -> Vec<String> {
+    let mut lines = vec![format!(
+        "{}: {} s analysed after {} s of settling, seed {}",
+        report.experiment,
+        report.duration_s,
+        // Printed to the microsecond (31831 steps of 0.1 s is 3183.1 s).
+        (report.settling_s * 1e6).round() / 1e6,
+        report.seed
+    )];
+    for (scheme, s) in &report.schemes {
+        let best = s
+            .outputs
+            .values()
+            .flat_map(|o| {
+                o.injections
+                    .iter()
+                    .map(move |l| (l.peak_to_floor, &o.output, &l.axis))
+            })
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((p, output, axis)) = best {
+            lines.push(format!(
+                "  {scheme:<17} largest line {p:.2}x its floor ({output} at the {axis} line)"
+            ));
+        }
+    }
+    lines
 }
 
 /// Arguments of the experiments with only the common flags (E5, E7, E8).
@@ -157,7 +192,9 @@ pub fn run_jitter_requirement(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
     c.refuse_unused("jitter-requirement", true, false)?;
     let scenario = c.scenario(Some("simulation.duration_s"), Vec::new())?;
-    jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    let report = jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    let head = format!("{}: {}", report.experiment, status(&report.status));
+    print_done(&c.out, &[head], c.quiet);
     Ok(())
 }
 
@@ -165,7 +202,9 @@ pub fn run_jitter_requirement(args: &PlainArgs) -> Result<()> {
 pub fn run_estimator(args: &PlainArgs) -> Result<()> {
     let c = &args.common;
     let scenario = c.scenario(Some("experiments.estimator.duration_s"), Vec::new())?;
-    estimator_run::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    let report = estimator_run::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+    let head = format!("{}: {}", report.experiment, status(&report.status));
+    print_done(&c.out, &[head], c.quiet);
     Ok(())
 }
 
@@ -181,7 +220,9 @@ pub fn run_opening_angle(args: &PlainArgs) -> Result<()> {
         );
     }
     let scenario = c.scenario(None, Vec::new())?;
-    opening_angle::run(&scenario, &c.config())?;
+    let report = opening_angle::run(&scenario, &c.config())?;
+    let head = format!("{}: {}", report.experiment, status(&report.status));
+    print_done(&c.out, &[head], c.quiet);
     Ok(())
 }
 
@@ -200,7 +241,9 @@ pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
     let c = &args.common;
     c.refuse_unused("crosstalk", false, false)?;
     let scenario = c.scenario(None, Vec::new())?;
-    crosstalk::run(&scenario, &c.config(), args.points)?;
+    let report = crosstalk::run(&scenario, &c.config(), args.points)?;
+    let head = format!("{}: {}", report.experiment, status(&report.status));
+    print_done(&c.out, &[head], c.quiet);
     Ok(())
 }
 
@@ -250,5 +293,17 @@ pub fn run_budget(args: &BudgetArgs) -> Result<()> {
             out: args.out.clone(),
             overwrite: args.overwrite,
         },
-    )
+    )?;
+    let head = format!(
+        "budget of {} ({} scheme{})",
+        args.output,
+        args.scheme.name(),
+        if args.degraded {
+            ", degraded thrust"
+        } else {
+            ""
+        }
+    );
+    print_done(&args.out, &[head], false);
+    Ok(())
 }

@@ -9,6 +9,7 @@ pub mod model;
 pub mod montecarlo;
 pub mod noise;
 pub mod reproduce;
+pub mod scenario;
 pub mod scheme;
 
 use std::collections::HashMap;
@@ -119,4 +120,38 @@ impl Observer for Bars {
             eprintln!("{message}");
         }
     }
+}
+
+/// The closing summary of a run on stderr (unless `quiet`, and whether or
+/// not stderr is a terminal): `headline` lines, then the files in `out`
+/// with their total size.
+pub fn print_done(out: &std::path::Path, headline: &[String], quiet: bool) {
+    if quiet {
+        return;
+    }
+    for line in headline {
+        eprintln!("{line}");
+    }
+    let mut files: Vec<(String, u64)> = std::fs::read_dir(out)
+        .map(|dir| {
+            dir.filter_map(|e| e.ok())
+                .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+                .map(|e| {
+                    let size = e.metadata().map_or(0, |m| m.len());
+                    (e.file_name().to_string_lossy().into_owned(), size)
+                })
+                .filter(|(name, _)| !name.starts_with('.'))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    let total: u64 = files.iter().map(|f| f.1).sum();
+    let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+    eprintln!(
+        "{}: {} files, {:.1} MB: {}",
+        out.display(),
+        files.len(),
+        total as f64 / 1e6,
+        names.join(", ")
+    );
 }

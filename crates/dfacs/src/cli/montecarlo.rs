@@ -65,6 +65,10 @@ pub struct MergeArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into a folder that holds another campaign or another
+    /// experiment's results.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `dfacs montecarlo`.
@@ -86,17 +90,24 @@ pub fn run(args: &Args) -> Result<()> {
         overwrite: args.overwrite,
     };
     let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
-    if let Some(row) = outcome.row {
+    if let Some(row) = &outcome.row {
         print!("{row}");
+    }
+    if let (Some(dir), Some(s)) = (args.resume.as_ref().or(args.out.as_ref()), &outcome.summary) {
+        let head = format!(
+            "montecarlo: {} of {} realisations recorded, {} failed",
+            s.recorded, s.n_realizations, s.failed
+        );
+        super::print_done(args.out.as_ref().unwrap_or(dir), &[head], args.quiet);
     }
     Ok(())
 }
 
 /// `dfacs merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
-    let (recorded, n) = dfacs::montecarlo::merge(&args.dirs, &args.out)?;
-    if recorded < n {
-        eprintln!("merged {recorded} of {n} realisations (partial)");
-    }
+    let (recorded, n) = dfacs::montecarlo::merge(&args.dirs, &args.out, args.overwrite)?;
+    let partial = if recorded < n { " (partial)" } else { "" };
+    let head = format!("merged {recorded} of {n} realisations{partial}");
+    super::print_done(&args.out, &[head], false);
     Ok(())
 }
