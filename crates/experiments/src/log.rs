@@ -114,9 +114,9 @@ fn step_time_ns(step: u64, dt_s: f64) -> u64 {
 pub struct StepLog {
     log: McapLog,
     path: PathBuf,
-    /// Input indices of the injections topic (`inj_*` then `guidance_*`).
-    injection_inputs: Vec<usize>,
-    /// (input index, amplitude, frequency) of every sine of the run.
+    /// (slot in the injections topic, amplitude, frequency) of every sine
+    /// of the run that drives an injection or guidance input, found once
+    /// here rather than at every step.
     sines: Vec<(usize, f64, f64)>,
     decimator: Decimator,
     dt_s: f64,
@@ -174,10 +174,16 @@ impl StepLog {
             ),
         )
         .with_context(|| format!("writing {}", path.display()))?;
+        let sines = sines
+            .into_iter()
+            .filter_map(|(input, amplitude, freq)| {
+                let slot = injection_inputs.iter().position(|&i| i == input)?;
+                Some((slot, amplitude, freq))
+            })
+            .collect();
         Ok(StepLog {
             log,
             path: path.to_owned(),
-            injection_inputs,
             sines,
             frame: vec![0.0; decimator.channels()],
             decimator,
@@ -239,17 +245,18 @@ impl StepLog {
             );
         }
         self.next_step += 1;
-        let logged: usize = TOPICS[..6].iter().map(|(_, _, l)| l.len()).sum();
+        // The stepper's outputs fill the frame but its last topic, the
+        // injections, which are the run's sines at this step.
+        let inj_len = TOPICS[6].2.len();
+        let logged = self.frame.len() - inj_len;
         for (i, v) in self.frame[..logged].iter_mut().enumerate() {
             *v = y[(i, 0)];
         }
         let t = step as f64 * self.dt_s;
         let inj = &mut self.frame[logged..];
         inj.fill(0.0);
-        for &(input, amplitude, freq) in &self.sines {
-            if let Some(k) = self.injection_inputs.iter().position(|&i| i == input) {
-                inj[k] += amplitude * (std::f64::consts::TAU * freq * t).sin();
-            }
+        for &(slot, amplitude, freq) in &self.sines {
+            inj[slot] += amplitude * (std::f64::consts::TAU * freq * t).sin();
         }
         let factor = self.decimator.factor();
         let Some(sample) = self.decimator.push(&self.frame) else {
