@@ -488,12 +488,13 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
 fn impossible_run_options_are_refused_before_writing() {
     let dir = std::env::temp_dir().join(format!("dfacs-cli-refused-{}", std::process::id()));
     let d = dir.to_str().unwrap();
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (&["--schemes", "simple,simple"], "`simple` is listed twice"),
         (&["--log-rate-hz", "20"], "at most the loop rate, 10 Hz"),
         (&["--log-rate-hz", "3"], "divides the loop rate 10 Hz"),
         (&["--log-rate-hz", "1e-300"], "at least 1e-6 Hz"),
         (&["--duration-s", "1e9"], "GB are available"),
+        (&["--log-compression", "lz4"], "expected one of zstd, none"),
     ];
     for (extra, expected) in cases {
         let mut args = vec!["force-injection", "--quiet", "--out", d];

@@ -111,6 +111,8 @@ fn same_seed_gives_the_same_bytes_for_any_thread_count() {
     assert!((mean - 1.0).abs() < 0.15, "log / full-rate PSD {mean}");
 }
 
+/// An uncompressed (`--log-compression none`) torque-injection log at 2 Hz,
+/// read back as any MCAP reader would.
 #[test]
 fn logs_read_back_with_every_topic_and_schema() {
     let dir = out_dir("mcap");
@@ -124,6 +126,8 @@ fn logs_read_back_with_every_topic_and_schema() {
             "optimal",
             "--log-rate-hz",
             "2",
+            "--log-compression",
+            "none",
         ],
     );
     let path = dir.join("optimal.mcap");
@@ -166,6 +170,11 @@ fn logs_read_back_with_every_topic_and_schema() {
     assert_eq!(num("settling_s"), s["settling_s"].as_f64().unwrap());
     assert_eq!((num("dt_s"), num("log_rate_hz")), (0.1, 2.0));
     assert_eq!(num("duration_s"), 1000.0);
+    assert_eq!(meta["log_compression"], "none");
+    assert!(summary
+        .chunk_indexes
+        .iter()
+        .all(|c| c.compression.is_empty()));
     assert_eq!(
         (num("log_filter_passband_hz"), num("log_filter_stopband_hz")),
         (0.6, 1.0)
@@ -352,6 +361,10 @@ fn the_other_subcommands_map_their_flags() {
         (
             vec!["crosstalk", "--log-rate-hz", "7"],
             "--log-rate-hz: crosstalk writes no MCAP log",
+        ),
+        (
+            vec!["opening-angle", "--log-compression", "none"],
+            "--log-compression: opening-angle writes no MCAP log",
         ),
     ] {
         let mut all = args.clone();

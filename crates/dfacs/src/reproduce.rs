@@ -248,6 +248,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         schemes: None,
         threads: args.threads,
         log_rate_hz: args.quick.then_some(0.01),
+        log_compression: Default::default(),
         cancel: args.cancel.clone(),
         overwrite: false,
     };

@@ -719,7 +719,7 @@ pub fn run(
         "estimator-run",
         (&cl, scenario),
         &drive,
-        decimation,
+        (decimation, c.log_compression),
         (settle, steps),
     )?;
     let mode = RunMode {

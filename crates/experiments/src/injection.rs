@@ -430,7 +430,7 @@ fn run_scheme(
         spec.name,
         (cl, scenario),
         &drive,
-        decimation,
+        (decimation, config.log_compression),
         (settle_steps, steps),
     )?;
     let mut sink = RunSink {

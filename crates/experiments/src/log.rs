@@ -23,7 +23,7 @@ use dfacs_geometry::{Command, SensorChannel, TmAxis};
 use dfacs_noise::decimate::{PASSBAND_FRACTION, STOPBAND_FRACTION};
 use dfacs_noise::Decimator;
 use dfacs_output::mcap::foxglove_pb::log::Level;
-use dfacs_output::mcap::{LogMeta, LogSampling, McapLog, StepRecord, TOPICS};
+use dfacs_output::mcap::{LogCompression, LogMeta, LogSampling, McapLog, StepRecord, TOPICS};
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 
@@ -46,14 +46,15 @@ pub fn logged_outputs() -> Vec<String> {
 
 /// The `dfacs` metadata of a run's log: the experiment, scheme, the
 /// scenario's seed, name and hash, the settling and analysed durations (s)
-/// and the sampling of a log at one sample in `decimation` loop steps.
+/// and the sampling of a log at one sample in `decimation` loop steps,
+/// its chunks compressed as `compression`.
 pub fn log_meta(
     experiment: &str,
     scheme: &str,
     seed: u64,
     scenario: &Scenario,
     (settling_s, duration_s): (f64, f64),
-    decimation: u64,
+    (decimation, compression): (u64, LogCompression),
 ) -> Result<LogMeta> {
     let dt_s = 1.0 / scenario.simulation.dfacs_rate_hz;
     Ok(LogMeta {
@@ -67,6 +68,7 @@ pub fn log_meta(
         settling_s,
         duration_s,
         sampling: sampling(dt_s, &log_decimator(decimation)?),
+        compression,
     })
 }
 
@@ -195,14 +197,15 @@ impl StepLog {
 
     /// The log of one scheme's run of `experiment` in `out`:
     /// `<out>/<scheme>.mcap`, the scenario attached, the sines of `drive`
-    /// in the injections topic, one sample in `decimation` steps, `settle`
-    /// and `steps` the run's settling and total step counts.
+    /// in the injections topic, one sample in `decimation` steps compressed
+    /// as `compression`, `settle` and `steps` the run's settling and total
+    /// step counts.
     pub fn for_run(
         out: &Path,
         experiment: &str,
         (cl, scenario): (&ClosedLoop, &Scenario),
         drive: &ScenarioDrive,
-        decimation: u64,
+        (decimation, compression): (u64, LogCompression),
         (settle, steps): (u64, u64),
     ) -> Result<StepLog> {
         let scheme = cl.scheme.name();
@@ -216,7 +219,7 @@ impl StepLog {
             scenario.simulation.seed,
             scenario,
             times,
-            decimation,
+            (decimation, compression),
         )?;
         let sines = drive
             .sines()

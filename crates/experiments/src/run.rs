@@ -10,6 +10,7 @@ use std::sync::Arc;
 use anyhow::{bail, Result};
 use dfacs_dynamics::{InputSource, OutputSink, Stepper};
 use dfacs_geometry::SchemeKind;
+pub use dfacs_output::mcap::LogCompression;
 
 /// Steps between two progress reports and cancellation checks.
 pub const CHUNK_STEPS: u64 = 10_000;
@@ -83,6 +84,8 @@ pub struct RunConfig {
     /// the loop rate over the smallest integer that brings it to 1 Hz or
     /// below).
     pub log_rate_hz: Option<f64>,
+    /// How the MCAP logs' chunks are compressed (zstd by default).
+    pub log_compression: LogCompression,
     /// Stops the run between chunks; the files are finished marked interrupted.
     pub cancel: Cancel,
     /// Write into a folder that holds another experiment's results.
@@ -97,6 +100,7 @@ impl RunConfig {
             schemes: None,
             threads: None,
             log_rate_hz: None,
+            log_compression: LogCompression::Zstd,
             cancel: Cancel::new(),
             overwrite: false,
         }

@@ -118,6 +118,8 @@ pub struct CampaignConfig {
     /// Rate of the MCAP logs, Hz, dividing the loop rate (`None`: 1 Hz or
     /// the nearest slower divisor, see `dfacs_experiments::run::log_decimation`).
     pub log_rate_hz: Option<f64>,
+    /// How the logs' chunks are compressed (zstd by default).
+    pub log_compression: dfacs_experiments::run::LogCompression,
     /// Seconds between checkpoints of the files while running.
     pub checkpoint_s: f64,
     /// Testing: behave as if cancelled once this many realisations are done.
@@ -143,6 +145,7 @@ impl CampaignConfig {
             out: Some(out.into()),
             log_realizations: Vec::new(),
             log_rate_hz: None,
+            log_compression: Default::default(),
             checkpoint_s: 60.0,
             stop_after: None,
             cancel: Cancel::new(),
@@ -765,7 +768,8 @@ fn write_logs(
         }
         if let (record, Some((scenario, cl))) = plan.prepare(i) {
             if record.failure.is_none() {
-                log::write_log(dir, i, &scenario, &cl, time, &plan.cache, args.log_rate_hz)?;
+                let format = (args.log_rate_hz, args.log_compression);
+                log::write_log(dir, i, &scenario, &cl, time, &plan.cache, format)?;
             }
         }
     }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use dfacs_dynamics::{ClosedLoop, OutputSink, SinkError, Stepper};
 use dfacs_experiments::log::{log_meta, logged_outputs, write_layout, StepLog};
+use dfacs_experiments::run::LogCompression;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
 
@@ -26,7 +27,8 @@ impl OutputSink for LogSink {
 }
 
 /// Writes `dir/realization-<index>.mcap`: the whole noise run (settling
-/// included) of one realisation.
+/// included) of one realisation, at `log_rate_hz` (see
+/// `dfacs_experiments::run::log_decimation`), compressed as `compression`.
 #[allow(clippy::too_many_arguments)]
 pub fn write_log(
     dir: &Path,
@@ -35,7 +37,7 @@ pub fn write_log(
     cl: &ClosedLoop,
     settings: &TimeSettings,
     cache: &GeneratorCache,
-    log_rate_hz: Option<f64>,
+    (log_rate_hz, compression): (Option<f64>, LogCompression),
 ) -> Result<PathBuf> {
     let fs = scenario.simulation.dfacs_rate_hz;
     let settle = settings.settle_steps(scenario);
@@ -48,7 +50,7 @@ pub fn write_log(
         settings.seed,
         scenario,
         (settle as f64 / fs, settings.steps as f64 / fs),
-        decimation,
+        (decimation, compression),
     )?;
     write_layout(dir)?;
     let path = dir.join(format!("realization-{index}.mcap"));

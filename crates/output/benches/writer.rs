@@ -8,10 +8,11 @@
 //! * `bytes`: criterion bytes are the raw payload, 90 doubles and one u64
 //!   time per sample (728 B), so MB/s compare directly.
 //!
-//! In each, `mcap_zstd` is [`McapLog`] (zstd level 3, chunk indexes and
-//! CRCs, the file finished and synced) and `raw_f64` writes the same
-//! numbers as little-endian doubles through a `BufWriter` to a file (synced):
-//! the in-run baseline. Values are noise-like (a sinusoid plus 1e-9-relative
+//! In each, `mcap_zstd` is [`McapLog`] (zstd at `ZSTD_LEVEL`, chunk
+//! indexes and CRCs, the file finished and synced), `mcap_none` the same
+//! with uncompressed chunks, and `raw_f64` writes the same numbers as
+//! little-endian doubles through a `BufWriter` to a file (synced): the
+//! in-run baseline. Values are noise-like (a sinusoid plus 1e-9-relative
 //! jitter), so the mantissas compress as real simulation output does.
 //!
 //! ```text
@@ -23,7 +24,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use dfacs_output::mcap::{LogMeta, LogSampling, McapLog, StepRecord, TOPICS};
+use dfacs_output::mcap::{LogCompression, LogMeta, LogSampling, McapLog, StepRecord, TOPICS};
 
 /// Samples per iteration (70 000 messages).
 const SAMPLES: u64 = 10_000;
@@ -50,7 +51,7 @@ fn values(k: u64) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn meta() -> LogMeta {
+fn meta(compression: LogCompression) -> LogMeta {
     LogMeta {
         experiment: "bench".into(),
         scheme: "optimal".into(),
@@ -62,11 +63,13 @@ fn meta() -> LogMeta {
         settling_s: 0.0,
         duration_s: SAMPLES as f64,
         sampling: LogSampling::raw(1.0),
+        compression,
     }
 }
 
-fn write_mcap(path: &Path, samples: &[Vec<Vec<f64>>]) {
-    let mut log = McapLog::create(path, &meta(), "bench.toml", "name = \"bench\"\n").unwrap();
+fn write_mcap(path: &Path, samples: &[Vec<Vec<f64>>], compression: LogCompression) {
+    let meta = meta(compression);
+    let mut log = McapLog::create(path, &meta, "bench.toml", "name = \"bench\"\n").unwrap();
     for (k, v) in samples.iter().enumerate() {
         let rec = StepRecord::from_topics(v);
         log.write_step(k as u64 * 1_000_000_000, &rec).unwrap();
@@ -99,12 +102,17 @@ fn bench(c: &mut Criterion) {
     let payload = SAMPLES * (8 * values_per_sample as u64 + 8);
     let mcap = dir.join("bench.mcap");
     let raw = dir.join("bench.raw");
-    write_mcap(&mcap, &samples);
+    let size = |p: &Path| std::fs::metadata(p).unwrap().len();
+    write_mcap(&mcap, &samples, LogCompression::None);
+    let uncompressed = size(&mcap);
+    write_mcap(&mcap, &samples, LogCompression::Zstd);
     write_raw(&raw, &samples);
     eprintln!(
-        "{SAMPLES} samples: raw payload {payload} B; mcap file {} B, raw file {} B",
-        std::fs::metadata(&mcap).unwrap().len(),
-        std::fs::metadata(&raw).unwrap().len()
+        "{SAMPLES} samples: raw payload {payload} B; mcap file {} B (uncompressed {} B), \
+         raw file {} B",
+        size(&mcap),
+        uncompressed,
+        size(&raw)
     );
     for (group, throughput) in [
         ("messages", Throughput::Elements(7 * SAMPLES)),
@@ -113,7 +121,12 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group(group);
         g.throughput(throughput);
         g.sample_size(10);
-        g.bench_function("mcap_zstd", |b| b.iter(|| write_mcap(&mcap, &samples)));
+        for compression in LogCompression::ALL {
+            let name = format!("mcap_{}", compression.name());
+            g.bench_function(name, |b| {
+                b.iter(|| write_mcap(&mcap, &samples, compression))
+            });
+        }
         g.bench_function("raw_f64", |b| b.iter(|| write_raw(&raw, &samples)));
         g.finish();
     }

@@ -32,7 +32,8 @@
 //!
 //! ```
 //! use dfacs_output::mcap::{
-//!     read_field, read_metadata, LogMeta, LogSampling, McapLog, StepRecord, TOPICS,
+//!     read_field, read_metadata, LogCompression, LogMeta, LogSampling, McapLog, StepRecord,
+//!     TOPICS,
 //! };
 //!
 //! # fn main() -> anyhow::Result<()> {
@@ -49,6 +50,7 @@
 //!     settling_s: 0.0,
 //!     duration_s: 1.0,
 //!     sampling: LogSampling::raw(0.1), // every step of a 10 Hz loop
+//!     compression: LogCompression::Zstd,
 //! };
 //! let mut log = McapLog::create(&dir.join("run.mcap"), &meta, "nominal.toml", "name = \"x\"\n")?;
 //! // One value per label of each topic: commands, tm1, tm2, S/C, sensors, ...
@@ -114,8 +116,46 @@ pub const METADATA_NAME: &str = "dfacs";
 pub const SCENARIO_MEDIA_TYPE: &str = "application/toml";
 /// Target uncompressed chunk size.
 pub const CHUNK_SIZE_BYTES: u64 = 1 << 20;
-/// zstd level, fixed so output does not depend on library defaults.
-pub const ZSTD_LEVEL: u32 = 3;
+/// zstd level, fixed so output does not depend on library defaults. Level
+/// 1: on simulation output (noise-like mantissas) it writes files as small
+/// as level 3 (force-injection at 10 Hz: 484 MB against 486 MB) at 1.6x the
+/// writer throughput (`benches/writer.rs`).
+pub const ZSTD_LEVEL: u32 = 1;
+
+/// How a log's chunks are compressed (each chunk names its compression, so
+/// every MCAP reader handles both).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LogCompression {
+    /// zstd at [`ZSTD_LEVEL`]: about 0.7x the uncompressed size.
+    #[default]
+    Zstd,
+    /// Uncompressed chunks: the fastest to write, about 1.45x the zstd size.
+    None,
+}
+
+impl LogCompression {
+    /// Every variant, in the order the command line lists them.
+    pub const ALL: [LogCompression; 2] = [LogCompression::Zstd, LogCompression::None];
+
+    /// The name on the command line and in the `log_compression` metadata key.
+    pub fn name(self) -> &'static str {
+        match self {
+            LogCompression::Zstd => "zstd",
+            LogCompression::None => "none",
+        }
+    }
+}
+
+impl std::str::FromStr for LogCompression {
+    type Err = anyhow::Error;
+
+    fn from_str(s: &str) -> Result<LogCompression> {
+        LogCompression::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| anyhow::anyhow!("expected one of zstd, none, not `{s}`"))
+    }
+}
 
 /// Command labels, in command-vector order (`/dfacs/commands`).
 pub const COMMAND_LABELS: [&str; 18] = [
@@ -236,6 +276,8 @@ pub struct LogMeta {
     pub duration_s: f64,
     /// How the logged samples were taken from the loop.
     pub sampling: LogSampling,
+    /// How the chunks are compressed (key `log_compression`).
+    pub compression: LogCompression,
 }
 
 /// How a log samples the loop: keys `dt_s`, `loop_rate_hz`, `log_rate_hz`,
@@ -389,9 +431,13 @@ impl McapLog {
         let partial = partial_path(path);
         let err = || format!("{}: cannot write MCAP log", partial.display());
         let file = File::create(&partial).with_context(err)?;
+        let compression = match meta.compression {
+            LogCompression::Zstd => Some(Compression::Zstd),
+            LogCompression::None => None,
+        };
         let options = WriteOptions::new()
             .profile("")
-            .compression(Some(Compression::Zstd))
+            .compression(compression)
             .compression_level(ZSTD_LEVEL)
             .compression_threads(0)
             .use_chunks(true)
@@ -461,6 +507,10 @@ impl McapLog {
         metadata.insert("loop_rate_hz".to_owned(), (1.0 / sampling.dt_s).to_string());
         metadata.insert("log_rate_hz".to_owned(), sampling.log_rate_hz.to_string());
         metadata.insert("log_filter".to_owned(), sampling.filter.clone());
+        metadata.insert(
+            "log_compression".to_owned(),
+            meta.compression.name().to_owned(),
+        );
         if let Some((pass, stop)) = sampling.band_hz {
             metadata.insert("log_filter_passband_hz".to_owned(), pass.to_string());
             metadata.insert("log_filter_stopband_hz".to_owned(), stop.to_string());
@@ -884,6 +934,7 @@ mod tests {
             settling_s: 0.0,
             duration_s: 1.0,
             sampling: LogSampling::raw(DT_NS as f64 * 1e-9),
+            compression: LogCompression::Zstd,
         }
     }
 
@@ -1065,6 +1116,7 @@ mod tests {
             ("loop_rate_hz", "10"),
             ("log_rate_hz", "10"),
             ("log_filter", "none (raw samples)"),
+            ("log_compression", "zstd"),
         ];
         let expect: BTreeMap<String, String> = expect
             .iter()
@@ -1099,6 +1151,55 @@ mod tests {
         let missing = dir.0.join("missing.mcap");
         let e = format!("{:#}", read_field(&missing, "/dfacs/tm1", "x").unwrap_err());
         assert!(e.contains("missing.mcap"), "{e}");
+    }
+
+    #[test]
+    fn uncompressed_logs_hold_the_same_messages_in_larger_chunks() {
+        let dir = TempDir::new("compression");
+        let zstd = write(&dir.0.join("zstd.mcap"), 2000).finish().unwrap();
+        let path = dir.0.join("none.mcap");
+        let mut log = McapLog::create(
+            &path,
+            &LogMeta {
+                compression: LogCompression::None,
+                ..meta()
+            },
+            "test.toml",
+            SCENARIO,
+        )
+        .unwrap();
+        for k in 0..2000 {
+            let v = values(k);
+            log.write_step(k * DT_NS, &StepRecord::from_topics(&v))
+                .unwrap();
+        }
+        let none = log.finish().unwrap();
+        verify(&none).unwrap();
+        let bytes = std::fs::read(&none).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+        for chunk in &summary.chunk_indexes {
+            assert_eq!(chunk.compression, "");
+            assert_eq!(chunk.compressed_size, chunk.uncompressed_size);
+        }
+        assert_eq!(read_metadata(&none).unwrap()["log_compression"], "none");
+        assert_eq!(read_metadata(&zstd).unwrap()["log_compression"], "zstd");
+        for (topic, _, labels) in TOPICS {
+            for field in [labels[0], labels[labels.len() - 1]] {
+                assert_eq!(
+                    read_field(&none, topic, field).unwrap(),
+                    read_field(&zstd, topic, field).unwrap(),
+                    "{topic} {field}"
+                );
+            }
+        }
+        // Noise-like mantissas still compress: protobuf tags, timestamps and
+        // record headers repeat.
+        let ratio = bytes.len() as f64 / std::fs::metadata(&zstd).unwrap().len() as f64;
+        assert!(ratio > 1.2, "uncompressed/zstd size {ratio}");
+        for name in LogCompression::ALL.map(LogCompression::name) {
+            assert_eq!(name.parse::<LogCompression>().unwrap().name(), name);
+        }
+        assert!("lz4".parse::<LogCompression>().is_err());
     }
 
     #[test]

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
+use dfacs::experiments::run::LogCompression;
 use dfacs::experiments::{
     budget, crosstalk, estimator_run, jitter_requirement, opening_angle, Experiment, RunConfig,
 };
@@ -37,6 +38,10 @@ pub struct CommonArgs {
     /// loop rate over the smallest integer that brings it to 1 Hz or below).
     #[arg(long, value_name = "HZ")]
     pub log_rate_hz: Option<f64>,
+    /// How the MCAP logs' chunks are compressed: zstd (default), or none
+    /// (the fastest to write, about 1.45x larger).
+    #[arg(long, value_name = "zstd|none")]
+    pub log_compression: Option<LogCompression>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -78,6 +83,9 @@ impl CommonArgs {
         if !logs && self.log_rate_hz.is_some() {
             bail!("--log-rate-hz: {experiment} writes no MCAP log, the flag would do nothing");
         }
+        if !logs && self.log_compression.is_some() {
+            bail!("--log-compression: {experiment} writes no MCAP log, the flag would do nothing");
+        }
         Ok(())
     }
 
@@ -88,6 +96,7 @@ impl CommonArgs {
             schemes: self.schemes.clone(),
             threads: self.threads,
             log_rate_hz: self.log_rate_hz,
+            log_compression: self.log_compression.unwrap_or_default(),
             cancel: cancel_token(),
             overwrite: self.overwrite,
         }

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use dfacs::experiments::run::LogCompression;
 use dfacs::montecarlo::{parse_shard, CampaignConfig};
 
 use super::{cancel_token, Bars};
@@ -45,6 +46,10 @@ pub struct Args {
     /// loop rate over the smallest integer that brings it to 1 Hz or below).
     #[arg(long, value_name = "HZ")]
     pub log_rate_hz: Option<f64>,
+    /// How the MCAP logs' chunks are compressed: zstd (default), or none
+    /// (the fastest to write, about 1.45x larger).
+    #[arg(long, value_name = "zstd|none")]
+    pub log_compression: Option<LogCompression>,
     /// Seconds between checkpoints of the files while running.
     #[arg(long, hide = true, default_value_t = 60.0, value_name = "S")]
     pub checkpoint_s: f64,
@@ -84,6 +89,7 @@ pub fn run(args: &Args) -> Result<()> {
         out: args.out.clone(),
         log_realizations: args.log_realizations.clone(),
         log_rate_hz: args.log_rate_hz,
+        log_compression: args.log_compression.unwrap_or_default(),
         checkpoint_s: args.checkpoint_s,
         stop_after: args.stop_after,
         cancel: cancel_token(),
