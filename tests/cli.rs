@@ -602,3 +602,235 @@ fn scenario_show_prints_what_runs_and_check_names_the_bad_key() {
         "{err}"
     );
 }
+
+/// One run of the flag fuzz: its arguments, exit code (`None`: ended by a
+/// signal), whether the deadline killed it, and stderr.
+struct FuzzRun {
+    args: Vec<String>,
+    code: Option<i32>,
+    killed: bool,
+    stderr: String,
+}
+
+/// Runs `dfacs args` with the start-of-simulation cancel hook, stdout and
+/// stderr to files in `dir` (no pipe to fill), killed after 60 s.
+fn fuzz_run(dir: &std::path::Path, args: Vec<String>) -> FuzzRun {
+    std::fs::create_dir_all(dir).unwrap();
+    let err_path = dir.join("stderr.txt");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(&args)
+        .env("DFACS_TEST_CANCEL_AT_START", "1")
+        .stdout(std::fs::File::create(dir.join("stdout.txt")).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let (code, killed) = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break (status.code(), false);
+        }
+        if start.elapsed().as_secs() > 60 {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            break (None, true);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    let stderr = std::fs::read_to_string(&err_path).unwrap();
+    FuzzRun {
+        args,
+        code,
+        killed,
+        stderr,
+    }
+}
+
+/// Every numeric flag of every subcommand (found from `--help`, so a new
+/// flag is fuzzed as soon as it exists) times NaN, +-inf, -1, 0, 1e-300,
+/// +-1e300, 1e12 and 2^64-1 (lists: an element of each, and one element too
+/// many or too few): no value panics, aborts or hangs; NaN, infinities, +-1e300 and lists of the wrong
+/// length are refused; every refusal names the flag (or the scenario key
+/// it edits). Runs that pass every check are cancelled as they start to
+/// step, so the suite costs validation, not simulation.
+#[test]
+fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
+    const NUMERIC: [&str; 13] = [
+        "S",
+        "SEED",
+        "THREADS",
+        "HZ",
+        "DEG",
+        "AMPLITUDE",
+        "POINTS",
+        "REALIZATION",
+        "N",
+        "I",
+        "HZ,HZ,HZ",
+        "K/M",
+        "LIST",
+    ];
+    const OTHER: [&str; 13] = [
+        "FILE",
+        "DIR",
+        "FORMAT",
+        "SCHEMES",
+        "SCHEME",
+        "CHANNEL",
+        "TOPIC",
+        "FIELD",
+        "METHOD",
+        "FILE.csv",
+        "OUTPUT",
+        "zstd|none",
+        "KIND",
+    ];
+    let root = std::env::temp_dir().join(format!("dfacs-cli-flag-fuzz-{}", std::process::id()));
+    let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");
+    let help = stdout(&dfacs(&["--help"]));
+    let subcommands: Vec<String> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|s| *s != "help")
+        .map(str::to_owned)
+        .collect();
+    assert!(subcommands.len() >= 15, "{subcommands:?}");
+
+    let mut cases: Vec<Vec<String>> = Vec::new();
+    let mut flags = 0;
+    for sub in &subcommands {
+        let text = stdout(&dfacs(&[sub, "--help"]));
+        for line in text.lines() {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            let Some(at) = words.iter().position(|w| w.starts_with("--")) else {
+                continue;
+            };
+            let (flag, value) = (words[at], words.get(at + 1).copied().unwrap_or(""));
+            let Some(name) = value.strip_prefix('<').and_then(|v| v.strip_suffix('>')) else {
+                continue;
+            };
+            if !NUMERIC.contains(&name) {
+                assert!(OTHER.contains(&name), "{sub} {flag} <{name}>: classify it");
+                continue;
+            }
+            flags += 1;
+            // `@OUT` becomes a folder of the case's own (cases run in parallel).
+            let out = "@OUT";
+            let mut base: Vec<String> = match sub.as_str() {
+                "reproduce" => vec!["--quick", "--out", &out],
+                "scheme" => vec!["optimal"],
+                "noise" => vec!["--channel", "x1_ifo", "--out", "@OUT.csv"],
+                "budget" => vec!["--output", "F_y1", "--out", &out],
+                "montecarlo" => vec!["--scenario", campaign, "--realizations", "2", "--out", &out],
+                "crosstalk" => vec!["--out", &out, "--points", "3"],
+                "estimator" | "model" => vec![],
+                _ => vec!["--out", &out, "--schemes", "simple"],
+            }
+            .into_iter()
+            .map(str::to_owned)
+            .collect();
+            if let Some(i) = base.iter().position(|a| a == flag) {
+                base.drain(i..i + 2);
+            }
+            let values: Vec<String> = match name {
+                "HZ,HZ,HZ" => ["nan", "inf", "-1", "0", "1e-300", "1e300"]
+                    .iter()
+                    .map(|v| format!("0.01,{v},0.03"))
+                    .chain(["0.01,0.02".into(), "0.01,0.02,0.03,0.04".into()])
+                    .collect(),
+                "K/M" => ["nan/2", "inf/2", "-1/2", "0/0", "2/2", "1e300/2", "0/1e300"]
+                    .map(str::to_owned)
+                    .to_vec(),
+                // 1e12 and u64::MAX as integers: counts (threads, points,
+                // realisations) that parse but no machine holds.
+                _ => [
+                    "nan",
+                    "inf",
+                    "-inf",
+                    "-1",
+                    "0",
+                    "1e-300",
+                    "1e300",
+                    "-1e300",
+                    "1000000000000",
+                    "18446744073709551615",
+                ]
+                .map(str::to_owned)
+                .to_vec(),
+            };
+            for v in values {
+                let mut args = vec![sub.clone()];
+                args.extend(base.iter().cloned());
+                // `--flag=-1`: with a space, clap reads `-1` as a flag of its own.
+                args.push(format!("{flag}={v}"));
+                cases.push(args);
+            }
+        }
+    }
+    assert!(flags >= 60, "{flags} numeric flags");
+
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let runs = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(args) = cases.get(i) else { break };
+                let dir = root.join(format!("case-{i}"));
+                let out = dir.join("out").to_str().unwrap().to_owned();
+                let args = args.iter().map(|a| a.replace("@OUT", &out)).collect();
+                let run = fuzz_run(&dir, args);
+                std::fs::remove_dir_all(&dir).ok();
+                runs.lock().unwrap().push(run);
+            });
+        }
+    });
+    let runs = runs.into_inner().unwrap();
+    std::fs::remove_dir_all(&root).ok();
+
+    let mut problems = Vec::new();
+    let mut accepted = Vec::new();
+    let mut refused = 0;
+    for run in &runs {
+        let (flag, value) = run.args[run.args.len() - 1].split_once('=').unwrap();
+        let key = flag.trim_start_matches('-').replace('-', "_");
+        let must_refuse = value.contains("nan")
+            || value.contains("inf")
+            || value.contains("1e300")
+            || (flag == "--freq-hz" && value.split(',').count() != 3);
+        let ran = run.code == Some(0) || run.stderr.contains("interrupted");
+        let what = format!(
+            "{}: {:?} {}",
+            run.args.join(" "),
+            run.code,
+            run.stderr.trim()
+        );
+        if run.code == Some(101) || run.stderr.contains("panicked") {
+            problems.push(format!("panic: {what}"));
+        } else if run.killed {
+            problems.push(format!("still running after 60 s: {what}"));
+        } else if run.code.is_none() {
+            problems.push(format!("ended by a signal (an abort): {what}"));
+        } else if ran && must_refuse {
+            problems.push(format!("accepted: {what}"));
+        } else if ran {
+            accepted.push(format!("{flag} {value} ({})", run.args[0]));
+        } else if !(run.stderr.contains(flag) || run.stderr.contains(&key)) {
+            problems.push(format!("refused without naming {flag}: {what}"));
+        } else {
+            refused += 1;
+        }
+    }
+    eprintln!(
+        "flag fuzz: {flags} numeric flags of {} subcommands, {} runs: {refused} refused \
+         naming the flag, {} accepted, {} problems",
+        subcommands.len(),
+        runs.len(),
+        accepted.len(),
+        problems.len()
+    );
+    eprintln!("accepted: {}", accepted.join("; "));
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

@@ -344,7 +344,7 @@ fn the_other_subcommands_map_their_flags() {
         ),
         (
             vec!["crosstalk", "--points", "1"],
-            "--points 1: expected at least 2",
+            "--points 1: expected between 2 and 100000",
         ),
         (
             vec!["opening-angle", "--duration-s", "5"],

@@ -135,15 +135,15 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
     let f_low = scenario.simulation.noise_low_freq_limit_hz;
     let f_min = args.freq_min_hz.unwrap_or(10.0 * f_low);
     let f_max = args.freq_max_hz.unwrap_or(0.45 * fs);
-    if !(f_min > 0.0 && f_max > f_min && f_max < 0.5 * fs) {
+    let min_hz = crate::run::MIN_GRID_FREQ_HZ;
+    if !(f_min >= min_hz && f_max > f_min && f_max < 0.5 * fs) {
         bail!(
-            "--freq-min-hz {f_min} --freq-max-hz {f_max}: expected 0 < min < max < {} Hz (Nyquist)",
+            "--freq-min-hz {f_min} --freq-max-hz {f_max}: expected {min_hz} Hz <= min < max < {} \
+             Hz (Nyquist)",
             0.5 * fs
         );
     }
-    if args.points < 2 {
-        bail!("--points {}: expected at least 2", args.points);
-    }
+    crate::run::check_points(args.points)?;
     let _out = dfacs_output::prepare_out_dir(&args.out)?;
     dfacs_output::check_owner(&args.out, "budget", args.overwrite)?;
 

@@ -403,9 +403,7 @@ fn tm_summary(
 /// from 0.1 mHz to 0.45 times the loop rate (the default is [`POINTS`]).
 pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<CrosstalkReport> {
     let c = config;
-    if points < 2 {
-        anyhow::bail!("--points {points}: expected at least 2");
-    }
+    crate::run::check_points(points)?;
     let _out = c.open_out("crosstalk")?;
     let kinds = c.schemes_or(&[
         SchemeKind::Simple,

@@ -117,10 +117,7 @@ impl RunConfig {
 
     /// The worker pool of `threads` threads (all cores by default).
     pub fn pool(&self) -> Result<rayon::ThreadPool> {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(self.threads.unwrap_or(0))
-            .build()
-            .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
+        pool(self.threads)
     }
 
     /// The log decimation (loop steps per logged step) at the loop rate
@@ -143,6 +140,39 @@ impl RunConfig {
         }
         Ok(schemes)
     }
+}
+
+/// Most worker threads (`--threads`): a thread per core is what pays; far
+/// more only costs memory and start-up.
+pub const MAX_THREADS: usize = 1024;
+
+/// A worker pool of `threads` threads (`None` or 0: one per core), at most
+/// [`MAX_THREADS`].
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let n = threads.unwrap_or(0);
+    if n > MAX_THREADS {
+        bail!("--threads {n}: expected at most {MAX_THREADS} (0 or no flag: one per core)");
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
+}
+
+/// Most frequencies of a frequency-domain grid (`--points`): more is no
+/// finer a picture, and a grid is allocated, and evaluated, whole.
+pub const MAX_FREQUENCY_POINTS: usize = 100_000;
+
+/// Lowest frequency of a frequency-domain grid, Hz (an 11.6-day period:
+/// four decades below the LISA band).
+pub const MIN_GRID_FREQ_HZ: f64 = 1e-6;
+
+/// `--points`: at least 2, at most [`MAX_FREQUENCY_POINTS`].
+pub fn check_points(points: usize) -> Result<()> {
+    if !(2..=MAX_FREQUENCY_POINTS).contains(&points) {
+        bail!("--points {points}: expected between 2 and {MAX_FREQUENCY_POINTS}");
+    }
+    Ok(())
 }
 
 /// Loop steps per logged step for a log at `log_rate_hz` of a loop at

@@ -154,6 +154,13 @@ impl CampaignConfig {
     }
 }
 
+/// Most realisations of one campaign (`--realizations`).
+pub const MAX_REALIZATIONS: u64 = 100_000_000;
+
+/// A generous estimate of one realisation's record in memory, bytes (its
+/// parameters, metrics and coarse ASDs): campaigns keep every record.
+const RECORD_BYTES: f64 = 2048.0;
+
 /// What a campaign run produced besides its files.
 #[derive(Clone, Debug, Default)]
 pub struct Outcome {
@@ -630,7 +637,22 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     if n == 0 {
         bail!("--realizations 0: expected at least one realisation");
     }
+    if n > MAX_REALIZATIONS {
+        bail!(
+            "--realizations {n}: expected at most {MAX_REALIZATIONS} (a larger study is several \
+             campaigns, each with its own seed)"
+        );
+    }
+    let local = shard.map_or(n, |(_, m)| n / m + 1);
+    dfacs_experiments::run::check_memory(
+        local as f64 * RECORD_BYTES,
+        &format!("--realizations {n}: the records of {local} realisations"),
+    )?;
+    dfacs_experiments::run::pool(args.threads)?;
     let plan = Plan::new(scenario, seed, n, shard)?;
+    if args.log_realizations.is_empty() && args.log_rate_hz.is_some() {
+        bail!("--log-rate-hz: the campaign logs no realisation (--log-realizations), the flag would do nothing");
+    }
     if !args.log_realizations.is_empty() {
         if plan.time.is_none() {
             bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
@@ -686,10 +708,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     observer.started("montecarlo", todo.len() as u64);
     let flag = &args.cancel;
     let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("cannot start the worker threads")?;
+    let pool = dfacs_experiments::run::pool(args.threads)?;
     let dir = out.expect("an output directory outside --only");
     // Records so far; written out every --checkpoint-s so a killed run
     // (SIGKILL, a node lost) resumes from there.

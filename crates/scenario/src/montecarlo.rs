@@ -563,11 +563,12 @@ impl Campaign {
             ));
         }
         let frequency_points = raw.frequency_points.unwrap_or(200);
-        if frequency_points < 2 {
+        // The bound of the frequency-domain subcommands' --points.
+        if !(2..=100_000).contains(&frequency_points) {
             return Err(error(
                 "montecarlo.frequency_points".into(),
                 None,
-                format!("{frequency_points}: expected at least 2"),
+                format!("{frequency_points}: expected between 2 and 100000"),
             ));
         }
         let segment_len = raw.segment_len.unwrap_or(1024);

@@ -50,7 +50,10 @@ impl ScenarioArgs {
 }
 
 /// The process's cancellation token, set by Ctrl-C and SIGTERM: runs stop
-/// at their next chunk and finish their files marked interrupted.
+/// at their next chunk and finish their files marked interrupted. A second
+/// signal ends the process at once (exit status 130), so work that has no
+/// chunks to stop between (the frequency-domain subcommands) can still be
+/// interrupted.
 pub fn cancel_token() -> Cancel {
     static TOKEN: OnceLock<Cancel> = OnceLock::new();
     TOKEN
@@ -58,7 +61,13 @@ pub fn cancel_token() -> Cancel {
             let token = Cancel::new();
             let handler = token.clone();
             // If a handler is already installed, runs are simply not interruptible.
-            let _ = ctrlc::set_handler(move || handler.cancel());
+            let _ = ctrlc::set_handler(move || {
+                if handler.is_cancelled() {
+                    eprintln!("dfacs: second interrupt, exiting now");
+                    std::process::exit(130);
+                }
+                handler.cancel();
+            });
             token
         })
         .clone()
@@ -70,7 +79,15 @@ pub struct Bars {
     bars: MultiProgress,
     tasks: Mutex<HashMap<String, ProgressBar>>,
     quiet: bool,
+    /// Testing: with the environment variable [`CANCEL_AT_START`] set, the
+    /// first task that starts stepping cancels the run (as Ctrl-C would),
+    /// so a test sees every check that precedes simulation without paying
+    /// for the simulation.
+    cancel_at_start: bool,
 }
+
+/// The environment variable of [`Bars`]' test hook.
+pub const CANCEL_AT_START: &str = "DFACS_TEST_CANCEL_AT_START";
 
 impl Bars {
     /// Bars on stderr unless `quiet` or stderr is not a terminal.
@@ -84,12 +101,16 @@ impl Bars {
             bars: MultiProgress::with_draw_target(target),
             tasks: Mutex::new(HashMap::new()),
             quiet,
+            cancel_at_start: std::env::var_os(CANCEL_AT_START).is_some(),
         }
     }
 }
 
 impl Observer for Bars {
     fn started(&self, task: &str, total: u64) {
+        if self.cancel_at_start {
+            cancel_token().cancel();
+        }
         let bar = self.bars.add(ProgressBar::new(total));
         bar.set_style(
             ProgressStyle::with_template("{prefix:>17} [{bar:40}] {pos}/{len} eta {eta}")

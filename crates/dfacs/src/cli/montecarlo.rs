@@ -78,6 +78,12 @@ pub struct MergeArgs {
 
 /// `dfacs montecarlo`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.log_compression.is_some() && args.log_realizations.is_empty() {
+        anyhow::bail!(
+            "--log-compression: the campaign logs no realisation (--log-realizations), the flag \
+             would do nothing"
+        );
+    }
     let config = CampaignConfig {
         scenario: args.scenario.clone(),
         realizations: args.realizations,
