@@ -146,15 +146,21 @@ impl RunConfig {
 /// more only costs memory and start-up.
 pub const MAX_THREADS: usize = 1024;
 
-/// A worker pool of `threads` threads (`None` or 0: one per core), at most
-/// [`MAX_THREADS`].
-pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+/// `--threads`: at most [`MAX_THREADS`]; the count to give rayon (0: one
+/// per core, also for `None`).
+pub fn check_threads(threads: Option<usize>) -> Result<usize> {
     let n = threads.unwrap_or(0);
     if n > MAX_THREADS {
         bail!("--threads {n}: expected at most {MAX_THREADS} (0 or no flag: one per core)");
     }
+    Ok(n)
+}
+
+/// A worker pool of `threads` threads (`None` or 0: one per core), at most
+/// [`MAX_THREADS`].
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
+        .num_threads(check_threads(threads)?)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
 }

@@ -414,12 +414,13 @@ impl Plan {
     /// Runs a unit of indices (one batch) to records, whatever happens: a
     /// panic in the batch reruns its members one by one (their bits do not
     /// depend on the batch), and a member that panics alone is a `failed`
-    /// record naming the panic. The campaign goes on.
+    /// record naming the panic. The campaign goes on. Every succeeded
+    /// record passes [`Record::check_results`] (finite metrics and ASDs).
     fn run_unit_guarded(&self, indices: &[u64]) -> Vec<Record> {
         let attempt = |ix: &[u64]| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run_unit(ix)))
         };
-        match attempt(indices) {
+        let mut records = match attempt(indices) {
             Ok(records) => records,
             Err(_) => indices
                 .iter()
@@ -441,7 +442,11 @@ impl Plan {
                     }
                 })
                 .collect(),
+        };
+        for r in &mut records {
+            r.check_results(&self.header.metrics);
         }
+        records
     }
 
     /// Runs a unit of indices (one batch) to records.
@@ -648,7 +653,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         local as f64 * RECORD_BYTES,
         &format!("--realizations {n}: the records of {local} realisations"),
     )?;
-    dfacs_experiments::run::pool(args.threads)?;
+    dfacs_experiments::run::check_threads(args.threads)?;
     let plan = Plan::new(scenario, seed, n, shard)?;
     if args.log_realizations.is_empty() && args.log_rate_hz.is_some() {
         bail!("--log-rate-hz: the campaign logs no realisation (--log-realizations), the flag would do nothing");

@@ -70,6 +70,43 @@ pub struct Record {
     pub asd: Vec<Vec<f64>>,
 }
 
+impl Record {
+    /// The sanity check of a succeeded record: every metric (named by
+    /// `metric_names`, in order) present and finite, every ASD value finite
+    /// and non-negative. A record that fails it becomes a failure naming the
+    /// first bad value, its metrics and ASDs dropped, so no `ok` row carries
+    /// a number that is not a result. Failed records are left as they are.
+    pub fn check_results(&mut self, metric_names: &[String]) {
+        if self.failure.is_some() {
+            return;
+        }
+        let bad_metric = self
+            .metrics
+            .iter()
+            .zip(metric_names)
+            .find(|(v, _)| !v.is_some_and(f64::is_finite))
+            .map(|(v, name)| match v {
+                Some(v) => format!("metric {name} is {v:e}"),
+                None => format!("metric {name} is missing"),
+            });
+        let bad_asd = || {
+            self.asd.iter().enumerate().find_map(|(k, a)| {
+                a.iter()
+                    .position(|v| !(v.is_finite() && *v >= 0.0))
+                    .map(|bin| format!("ASD {k} bin {bin} is {:e}", a[bin]))
+            })
+        };
+        if let Some(what) = bad_metric.or_else(bad_asd) {
+            self.failure = Some(format!(
+                "no finite result ({what}): the realisation's loop or noise is outside the \
+                 linear model"
+            ));
+            self.metrics.iter_mut().for_each(|v| *v = None);
+            self.asd.clear();
+        }
+    }
+}
+
 fn num(v: Option<f64>) -> String {
     v.map(|v| format!("{v:e}")).unwrap_or_default()
 }

@@ -462,3 +462,69 @@ batch = 2
         "the LPSD grid of a 40 000 s run"
     );
 }
+
+/// An `ok` record carries only finite results: a NaN or infinite metric, a
+/// missing one, or a negative or non-finite ASD bin turns it into a
+/// failure that names the value, with nothing left in its metrics; a
+/// finite record and an already failed one are left alone.
+#[test]
+fn records_with_non_finite_results_become_failures() {
+    use dfacs_montecarlo::records::Record;
+    let names: Vec<String> = ["budget_rms:tm1_x", "noise_rms:F_y1"]
+        .map(String::from)
+        .to_vec();
+    let ok = Record {
+        index: 3,
+        failure: None,
+        params: vec![Some(2000.0)],
+        metrics: vec![Some(1.5e-9), Some(2.0e-13)],
+        asd: vec![vec![1e-12, 0.0, 3e-12]],
+    };
+    let mut checked = ok.clone();
+    checked.check_results(&names);
+    assert_eq!(checked, ok);
+
+    for (metrics, asd, needle) in [
+        (
+            vec![Some(1.5e-9), Some(f64::NAN)],
+            vec![],
+            "metric noise_rms:F_y1 is NaN",
+        ),
+        (
+            vec![Some(f64::INFINITY), Some(1.0)],
+            vec![],
+            "metric budget_rms:tm1_x is inf",
+        ),
+        (
+            vec![None, Some(1.0)],
+            vec![],
+            "metric budget_rms:tm1_x is missing",
+        ),
+        (
+            vec![Some(1.0), Some(1.0)],
+            vec![vec![1e-12], vec![1e-12, -1e-30]],
+            "ASD 1 bin 1 is -1e-30",
+        ),
+    ] {
+        let mut r = Record {
+            metrics,
+            asd,
+            ..ok.clone()
+        };
+        r.check_results(&names);
+        let failure = r.failure.as_deref().unwrap_or("");
+        assert!(failure.contains(needle), "{failure}");
+        assert!(r.metrics.iter().all(Option::is_none));
+        assert!(r.asd.is_empty());
+        assert_eq!(r.params, ok.params, "the realised parameters stay");
+    }
+
+    let mut failed = Record {
+        failure: Some("unstable".into()),
+        metrics: vec![None, None],
+        ..ok.clone()
+    };
+    let before = failed.clone();
+    failed.check_results(&names);
+    assert_eq!(failed, before);
+}
