@@ -165,9 +165,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
         .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
 }
 
-/// Most frequencies of a frequency-domain grid (`--points`): more is no
-/// finer a picture, and a grid is allocated, and evaluated, whole.
-pub const MAX_FREQUENCY_POINTS: usize = 100_000;
+pub use dfacs_scenario::MAX_FREQUENCY_POINTS;
 
 /// Lowest frequency of a frequency-domain grid, Hz (an 11.6-day period:
 /// four decades below the LISA band).

@@ -50,6 +50,11 @@ use nalgebra::{Matrix3, Matrix6};
 
 pub use file::{AngularCrosstalk, ScenarioFile};
 
+/// Most frequencies of a frequency-domain grid (`montecarlo.frequency_points`,
+/// the subcommands' `--points`): more is no finer a picture, and a grid is
+/// allocated, and evaluated, whole.
+pub const MAX_FREQUENCY_POINTS: usize = 100_000;
+
 /// The embedded nominal scenario (`scenarios/nominal.toml`).
 pub const NOMINAL_TOML: &str = include_str!("../../../scenarios/nominal.toml");
 

@@ -563,12 +563,14 @@ impl Campaign {
             ));
         }
         let frequency_points = raw.frequency_points.unwrap_or(200);
-        // The bound of the frequency-domain subcommands' --points.
-        if !(2..=100_000).contains(&frequency_points) {
+        if !(2..=crate::MAX_FREQUENCY_POINTS).contains(&frequency_points) {
             return Err(error(
                 "montecarlo.frequency_points".into(),
                 None,
-                format!("{frequency_points}: expected between 2 and 100000"),
+                format!(
+                    "{frequency_points}: expected between 2 and {}",
+                    crate::MAX_FREQUENCY_POINTS
+                ),
             ));
         }
         let segment_len = raw.segment_len.unwrap_or(1024);
