@@ -10,7 +10,12 @@
 4. runs `scipy.signal.dlsim((A, B, C, D, dt), u)` from x0 = 0 on the same
    inputs. Both sides use y[n] = C x[n] + D u[n], x[n+1] = A x[n] + B u[n];
 5. checks every selected output against dfacs's to 1e-9 relative to that
-   output's max |value| and prints the worst, then the timings.
+   output's max |value| and prints the worst, then the timings;
+6. times the frequency domain: numpy's bare `C (z I - A)^-1 B + D` on 1000
+   log-spaced frequencies 1e-5..4.9 Hz (a loop of `numpy.linalg.solve`),
+   all inputs to all outputs and the 44 noise sources to F_y1 (the shape
+   of a noise budget), against the whole `dfacs budget --output F_y1
+   --points 1000` process (loop assembly, noise fits, responses, CSV, SVG).
 
 Run from the repository root (CARGO_TARGET_DIR is honoured):
 
@@ -30,6 +35,8 @@ VENV = ROOT / "target" / "peer-venv"
 OUT = ROOT / "target" / "peer"
 TOLERANCE = 1e-9
 DLSIM_RUNS = 3
+FREQ_POINTS = 1000
+FREQ_RUNS = 5
 
 
 def venv_python() -> Path:
@@ -116,9 +123,62 @@ def compare(steps: int) -> int:
         d1, dm = timing["dense_r1_us_per_realisation_step"], timing["dense_r_many_us_per_realisation_step"]
         print(f"dense stepper R=1: {d1:9.3f}, R={r_many}: {dm:9.3f} us/realisation-step "
               f"(ratios to dlsim {dlsim_us / d1:.1f}, {dlsim_us / dm:.1f})")
+    freqresp(a, b, c, d, dt_s, model)
     ok = bool(rel[worst] <= TOLERANCE)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
+
+
+def freqresp(a, b, c, d, dt_s, model) -> None:
+    """numpy's bare frequency response against the dfacs budget process."""
+    import numpy as np
+
+    freqs_hz = np.logspace(np.log10(1e-5), np.log10(4.9), FREQ_POINTS)
+    n = a.shape[0]
+    eye = np.eye(n)
+    sources = [k for k, name in enumerate(model["inputs"]) if name.startswith("noise_")]
+    fy1 = model["outputs"].index("F_y1")
+
+    def all_to_all():
+        for f in freqs_hz:
+            z = np.exp(2j * np.pi * f * dt_s)
+            c @ np.linalg.solve(z * eye - a, b) + d
+
+    def budget_shape():
+        bs, cs, ds = b[:, sources], c[fy1 : fy1 + 1], d[fy1 : fy1 + 1, sources]
+        for f in freqs_hz:
+            z = np.exp(2j * np.pi * f * dt_s)
+            cs @ np.linalg.solve(z * eye - a, bs) + ds
+
+    def median_s(work, runs=FREQ_RUNS):
+        times = []
+        for _ in range(runs):
+            start = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - start)
+        return float(np.median(times))
+
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    if not target.is_absolute():
+        target = ROOT / target
+    dfacs = str(target / "release" / "dfacs")
+    budget_out = OUT / "budget"
+
+    def budget_process():
+        subprocess.run(
+            [dfacs, "budget", "--output", "F_y1", "--points", str(FREQ_POINTS),
+             "--out", str(budget_out), "--overwrite", "--quiet"],
+            check=True, capture_output=True,
+        )
+
+    t_all = median_s(all_to_all)
+    t_budget = median_s(budget_shape)
+    t_process = median_s(budget_process)
+    print(f"frequency domain, {FREQ_POINTS} frequencies, median of {FREQ_RUNS}:")
+    print(f"  numpy, all {b.shape[1]} inputs to all {c.shape[0]} outputs: {1e3 * t_all:8.1f} ms")
+    print(f"  numpy, {len(sources)} noise sources to F_y1:          {1e3 * t_budget:8.1f} ms")
+    print(f"  dfacs budget --output F_y1 --points {FREQ_POINTS}, whole process: {1e3 * t_process:8.1f} ms")
+    print(f"  ratio numpy all-to-all / dfacs budget process: {t_all / t_process:6.2f}")
 
 
 def main() -> int:

@@ -947,39 +947,17 @@ impl ClosedLoop {
     }
 
     /// Complex response from each of `inputs` to each of `outputs` at `freq_hz`
-    /// (rows: outputs, columns: inputs), by a direct complex solve of
-    /// `(z I - A) X = B` with `z = exp(j 2 pi f dt)`.
+    /// (rows: outputs, columns: inputs): one complex LU of `z I - A` with
+    /// `z = exp(j 2 pi f dt)`, solved from the smaller side (see
+    /// [`ResponseMap`](crate::ResponseMap), which keeps the selection for
+    /// many frequencies).
     pub fn frequency_response(
         &self,
         inputs: &[usize],
         outputs: &[usize],
         freq_hz: f64,
     ) -> DMatrix<Complex<f64>> {
-        let n = self.a.nrows();
-        let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * freq_hz * self.dt_s);
-        let m = DMatrix::from_fn(n, n, |i, j| {
-            let a = Complex::new(-self.a[(i, j)], 0.0);
-            if i == j {
-                a + z
-            } else {
-                a
-            }
-        });
-        let rhs = DMatrix::from_fn(n, inputs.len(), |i, j| {
-            Complex::new(self.b[(i, inputs[j])], 0.0)
-        });
-        let x = m
-            .lu()
-            .solve(&rhs)
-            .expect("z is on the unit circle and the loop is stable, so zI - A is invertible");
-        let c = DMatrix::from_fn(outputs.len(), n, |r, k| {
-            Complex::new(self.c[(outputs[r], k)], 0.0)
-        });
-        let mut h = DMatrix::from_fn(outputs.len(), inputs.len(), |r, j| {
-            Complex::new(self.d[(outputs[r], inputs[j])], 0.0)
-        });
-        h.gemm(Complex::new(1.0, 0.0), &c, &x, Complex::new(1.0, 0.0));
-        h
+        crate::ResponseMap::new(self, inputs, outputs).at(freq_hz)
     }
 
     /// Output values for state `x` and inputs `w` (one realisation).

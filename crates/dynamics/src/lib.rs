@@ -3,7 +3,7 @@
 //! ([`discrete`]), SISO stabilisers and the MIMO controller of a scheme
 //! ([`control`], [`closed_loop`]), and the closed loop as one discrete state
 //! space with named inputs and outputs, its stability and its frequency
-//! response.
+//! response ([`response`]).
 //!
 //! ```
 //! use dfacs_dynamics::ClosedLoop;
@@ -26,12 +26,14 @@ pub mod drive;
 pub mod margins;
 pub mod plant;
 pub mod program;
+pub mod response;
 pub mod stepping;
 
 pub use closed_loop::{eigenvalues, ClosedLoop, Controller, LoopGroup, LoopStructure, LOOPS};
 pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use program::Program;
+pub use response::ResponseMap;
 pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, SinkError, Stepper};
 
 /// Errors of model assembly and analysis.

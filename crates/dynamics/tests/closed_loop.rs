@@ -508,3 +508,87 @@ fn a_failing_sink_stops_the_run_at_its_step() {
         assert_eq!(sink.1, (0..7).collect::<Vec<u64>>());
     }
 }
+
+/// `C (z I - A)^-1 B + D` by an independent route (nalgebra's complex LU of
+/// `z I - A` solved against every column of `B`), the 2-norm condition
+/// number of `z I - A` and the state responses `X = (z I - A)^-1 B`.
+fn reference_response(
+    cl: &ClosedLoop,
+    freq_hz: f64,
+) -> (DMatrix<Complex<f64>>, f64, DMatrix<Complex<f64>>) {
+    let n = cl.a.nrows();
+    let z = Complex::from_polar(1.0, 2.0 * PI * freq_hz * cl.dt_s);
+    let m = DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(if i == j { 1.0 } else { 0.0 }, 0.0) * z - Complex::new(cl.a[(i, j)], 0.0)
+    });
+    let sv = m.clone().singular_values();
+    let cond = sv.max() / sv.min();
+    let x = m
+        .lu()
+        .solve(&cl.b.map(|v| Complex::new(v, 0.0)))
+        .expect("zI - A is invertible on the unit circle of a stable loop");
+    let h = cl.c.map(|v| Complex::new(v, 0.0)) * &x + cl.d.map(|v| Complex::new(v, 0.0));
+    (h, cond, x)
+}
+
+#[test]
+fn response_map_matches_a_direct_solve_from_either_side() {
+    // ResponseMap solves from the inputs when there are fewer of them and
+    // through the transposed system from the outputs otherwise: the full
+    // map (80 inputs < 90 outputs) takes the first route, one output at a
+    // time the second. Both must agree with an independent direct solve
+    // within the forward-error bound of a backward-stable solve, a few
+    // rounding units times cond(z I - A) |c_o| |x_j| (the condition number
+    // is 1e10 at 0.1 mHz, integrators near z = 1, and 5 at Nyquist), and
+    // within 1e-12 |c_o| |x_j| (4500 rounding units; the bound that binds
+    // below 0.1 Hz, where the normwise one is far from sharp), and
+    // keep the optimal scheme's isolation zeros at rounding level. (On the
+    // worst entry at 0.1 mHz, a 50-digit solve puts ResponseMap 7e-5 and
+    // nalgebra's LU 1e-3 from the exact response.)
+    let mut worst = Vec::new();
+    for kind in [SchemeKind::Simple, SchemeKind::Optimal] {
+        let cl = ClosedLoop::new(&Scenario::nominal(), kind).unwrap();
+        let inputs: Vec<usize> = (0..cl.inputs.len()).collect();
+        let outputs: Vec<usize> = (0..cl.outputs.len()).collect();
+        let all = dfacs_dynamics::ResponseMap::new(&cl, &inputs, &outputs);
+        let rows: Vec<_> = outputs
+            .iter()
+            .map(|&o| dfacs_dynamics::ResponseMap::new(&cl, &inputs, &[o]))
+            .collect();
+        for freq_hz in [1e-4, 1e-3, 1e-2, 2e-2, 0.1, 1.0, 4.9] {
+            let (reference, cond, x) = reference_response(&cl, freq_hz);
+            let h_all = all.at(freq_hz);
+            let mut worst_ratio: f64 = 0.0;
+            for (o, row_map) in rows.iter().enumerate() {
+                let h_row = row_map.at(freq_hz);
+                let c_norm = cl.c.row(o).norm();
+                for j in 0..inputs.len() {
+                    let r = reference[(o, j)];
+                    let scale = c_norm * x.column(j).norm();
+                    let bound = (8.0 * f64::EPSILON * cond).min(1e-12) * scale
+                        + 4.0 * f64::EPSILON * r.norm();
+                    for (route, h) in [("inputs", h_all[(o, j)]), ("outputs", h_row[(0, j)])] {
+                        worst_ratio = worst_ratio.max((h - r).norm() / bound.max(1e-300));
+                        assert!(
+                            (h - r).norm() <= bound,
+                            "{kind:?} {} -> {} at {freq_hz} Hz from the {route}: {h} against {r} \
+                             (condition number {cond:.1e}, bound {bound:.1e})",
+                            cl.inputs[j],
+                            cl.outputs[o]
+                        );
+                    }
+                }
+            }
+            worst.push(format!(
+                "{kind:?} {freq_hz} Hz: cond {cond:.1e}, worst error / bound {worst_ratio:.1e}"
+            ));
+            if kind == SchemeKind::Optimal && freq_hz <= 0.1 {
+                let (inj, fy1) = (cl.input("inj_F_X").unwrap(), cl.output("F_y1").unwrap());
+                for h in [h_all[(fy1, inj)], rows[fy1].at(freq_hz)[(0, inj)]] {
+                    assert!(h.norm() < 1e-15, "isolation at {freq_hz} Hz: {h}");
+                }
+            }
+        }
+    }
+    println!("{}", worst.join("\n"));
+}

@@ -2,7 +2,8 @@
 //! of every noise source's contribution.
 //!
 //! `S_out(f) = sum_k |H_k(e^{j 2 pi f dt})|^2 S_k(f)`, with `H_k` the closed
-//! loop's response from noise input k (direct complex solves) and `S_k` the
+//! loop's response from noise input k (one complex LU of `z I - A` per
+//! frequency, solved once from the output side: `dfacs_dynamics::ResponseMap`) and `S_k` the
 //! exact discrete PSD of that input's generator, so the budget is what a
 //! time-domain run of the same loop measures (tests/noise_budget.rs checks
 //! it against Welch spectra of the stepped loop).

@@ -565,7 +565,7 @@ impl CornerNoise {
             Slope::White => white_filter(scale),
             Slope::InvF => cascade_filter(&[(ql, ql + qc)], 1.0, scale),
             Slope::InvSqrtF => {
-                let (sections, k) = fit_sqrt_ladder(qc, ql);
+                let (sections, k) = sqrt_ladder(qc, ql);
                 cascade_filter(&sections, k, scale)
             }
             Slope::InvF2 => double_pole_filter(qc, ql, scale),
@@ -846,6 +846,29 @@ fn sqrt_factor(p: &DMatrix<f64>) -> DMatrix<f64> {
 /// Fit `k prod (u + zeta_i)/(u + pi_i)` to `1 + sqrt(qc / (u + ql))` in
 /// log magnitude (Levenberg-Marquardt on log parameters). Returns the
 /// `(q_pole, q_zero)` pairs and `k`.
+/// The fitted 1/sqrt(f) ladder for `(qc, ql)`, fitted once per process:
+/// the fit is a deterministic function of its two arguments and costs
+/// milliseconds, while a scenario holds many channels of one shape (the 12
+/// GRS channels share a corner) and a campaign builds them per loop.
+fn sqrt_ladder(qc: f64, ql: f64) -> (Vec<(f64, f64)>, f64) {
+    type Fits = std::collections::HashMap<(u64, u64), (Vec<(f64, f64)>, f64)>;
+    static FITS: std::sync::Mutex<Option<Fits>> = std::sync::Mutex::new(None);
+    let key = (qc.to_bits(), ql.to_bits());
+    let cached = |fits: &Option<Fits>| fits.as_ref().and_then(|m| m.get(&key).cloned());
+    if let Some(fit) = cached(&FITS.lock().unwrap_or_else(|e| e.into_inner())) {
+        return fit;
+    }
+    // Fit outside the lock (two threads may fit the same key once each:
+    // same result, either is kept).
+    let fit = fit_sqrt_ladder(qc, ql);
+    let mut fits = FITS.lock().unwrap_or_else(|e| e.into_inner());
+    let map = fits.get_or_insert_with(Default::default);
+    if map.len() < 4096 {
+        map.insert(key, fit.clone());
+    }
+    fit
+}
+
 fn fit_sqrt_ladder(qc: f64, ql: f64) -> (Vec<(f64, f64)>, f64) {
     let target = |u: f64| (1.0 + (qc / (u + ql)).sqrt()).ln();
     // The red region spans f_low .. ~30 corner (where the target is 0.14 dB).
