@@ -313,7 +313,7 @@ fn noise_errors_are_clear() {
 #[test]
 fn budget_sums_its_sources_and_names_the_dominant_one() {
     let dir = std::env::temp_dir().join(format!("dfacs-budget-{}", std::process::id()));
-    stdout(&dfacs(&[
+    let run = dfacs(&[
         "budget",
         "--output",
         "F_y1",
@@ -323,7 +323,21 @@ fn budget_sums_its_sources_and_names_the_dominant_one() {
         "120",
         "--out",
         dir.to_str().unwrap(),
-    ]));
+    ]);
+    stdout(&run);
+    // The closing summary: the RMS with its unit, then one line per decade
+    // with its dominant source.
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("budget of F_y1 (simple scheme): RMS ") && stderr.contains(" N\n"),
+        "{stderr}"
+    );
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("  0.1-1 Hz: RMS ") && l.ends_with(" y1_grs")),
+        "{stderr}"
+    );
     let csv = std::fs::read_to_string(dir.join("budget.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -348,7 +362,10 @@ fn budget_sums_its_sources_and_names_the_dominant_one() {
         .find(|d| d["freq_min_hz"] == 0.1)
         .unwrap();
     assert_eq!(decade["dominant"], "y1_grs", "{decade}");
-    assert!(dir.join("budget.svg").exists());
+    assert_eq!(summary["unit"], "N");
+    assert_eq!(summary["asd_unit"], "N/sqrt(Hz)");
+    let svg = std::fs::read_to_string(dir.join("budget.svg")).unwrap();
+    assert!(svg.contains("ASD of F_y1 [N/sqrt(Hz)]"));
     expect_failure(
         &["budget", "--output", "F_q9", "--out", dir.to_str().unwrap()],
         &["unknown output `F_q9`"],

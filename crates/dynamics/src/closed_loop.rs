@@ -966,6 +966,63 @@ impl ClosedLoop {
     }
 }
 
+/// SI unit of a closed-loop output, by its name ([`ClosedLoop::outputs`]):
+/// `m` or `rad` for sensor readings, control coordinates (`ctrl_F_*` are
+/// positions, `ctrl_N_*` angles) and true coordinates, `N` or `N m` for
+/// commands, loop actuations and cross-talk forces, `m/s^2` for TM
+/// accelerations. `None` for a name that is no output.
+pub fn output_unit(name: &str) -> Option<&'static str> {
+    let angle_or_length = |coordinate: &str| match coordinate {
+        "x" | "y" | "z" => Some("m"),
+        "theta" | "eta" | "phi" | "Theta" | "H" | "Phi" => Some("rad"),
+        _ => None,
+    };
+    let command = |cmd: &str| {
+        let (kind, axis) = cmd.split_once('_')?;
+        let valid_axis = matches!(axis, "X" | "Y" | "Z")
+            || (axis.len() == 2
+                && matches!(&axis[..1], "x" | "y" | "z")
+                && matches!(&axis[1..], "1" | "2"));
+        match (kind, valid_axis) {
+            ("F", true) => Some(("N", "m")),
+            ("N", true) => Some(("N m", "rad")),
+            _ => None,
+        }
+    };
+    if let Some(sensor) = name
+        .strip_suffix("_ifo")
+        .or_else(|| name.strip_suffix("_grs"))
+    {
+        let coordinate = sensor.strip_suffix(['1', '2'])?;
+        return angle_or_length(coordinate);
+    }
+    if let Some(angle) = name.strip_suffix("_ldws") {
+        return matches!(angle, "Theta" | "H" | "Phi").then_some("rad");
+    }
+    if let Some(cmd) = name.strip_prefix("ctrl_") {
+        return command(cmd).map(|(_, coordinate)| coordinate);
+    }
+    if let Some(cmd) = name.strip_prefix("act_") {
+        return command(cmd).map(|(effort, _)| effort);
+    }
+    if let Some(force) = name.strip_prefix("xtalk_") {
+        return matches!(force, "F_x1" | "F_x2").then_some("N");
+    }
+    if let Some(rest) = name
+        .strip_prefix("tm1_")
+        .or_else(|| name.strip_prefix("tm2_"))
+    {
+        if let Some(axis) = rest.strip_prefix("acc_") {
+            return matches!(axis, "x" | "y").then_some("m/s^2");
+        }
+        return angle_or_length(rest);
+    }
+    if let Some(angle) = name.strip_prefix("sc_") {
+        return matches!(angle, "Theta" | "H" | "Phi").then_some("rad");
+    }
+    command(name).map(|(effort, _)| effort)
+}
+
 /// Eigenvalues of a real square matrix, by faer's Hessenberg-QR
 /// eigenvalue solver (nalgebra's real Schur iteration does not converge on
 /// the closed loop, whose states mix m, rad and controller units).

@@ -29,7 +29,9 @@ pub mod program;
 pub mod response;
 pub mod stepping;
 
-pub use closed_loop::{eigenvalues, ClosedLoop, Controller, LoopGroup, LoopStructure, LOOPS};
+pub use closed_loop::{
+    eigenvalues, output_unit, ClosedLoop, Controller, LoopGroup, LoopStructure, LOOPS,
+};
 pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use program::Program;

@@ -592,3 +592,36 @@ fn response_map_matches_a_direct_solve_from_either_side() {
     }
     println!("{}", worst.join("\n"));
 }
+
+#[test]
+fn every_output_has_its_si_unit() {
+    let cl = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal).unwrap();
+    for name in &cl.outputs {
+        assert!(
+            dfacs_dynamics::output_unit(name).is_some(),
+            "{name} has no unit"
+        );
+    }
+    for (name, unit) in [
+        ("x1_ifo", "m"),
+        ("phi2_ifo", "rad"),
+        ("theta2_grs", "rad"),
+        ("H_ldws", "rad"),
+        ("ctrl_F_y1", "m"),
+        ("ctrl_N_X", "rad"),
+        ("F_X", "N"),
+        ("F_y1", "N"),
+        ("N_z2", "N m"),
+        ("act_N_y2", "N m"),
+        ("tm2_eta", "rad"),
+        ("tm1_z", "m"),
+        ("sc_Phi", "rad"),
+        ("tm1_acc_y", "m/s^2"),
+        ("xtalk_F_x2", "N"),
+    ] {
+        assert_eq!(dfacs_dynamics::output_unit(name), Some(unit), "{name}");
+    }
+    for name in ["F_q1", "x3_ifo", "tm1_acc_z", "ctrl_", "noise_x1_ifo", ""] {
+        assert_eq!(dfacs_dynamics::output_unit(name), None, "{name}");
+    }
+}

@@ -40,6 +40,34 @@ pub struct BudgetConfig {
     pub overwrite: bool,
 }
 
+/// The source that dominates one decade of a budget.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecadeShare {
+    /// Lower edge, Hz (the budget's lowest frequency in its first decade).
+    pub freq_min_hz: f64,
+    /// Upper edge, Hz.
+    pub freq_max_hz: f64,
+    /// The source with the largest power in the decade.
+    pub dominant: String,
+    /// Its fraction of the decade's power (0..1).
+    pub fraction_of_power: f64,
+    /// RMS of the output over the decade, in [`BudgetReport::unit`].
+    pub rms: f64,
+}
+
+/// What `dfacs budget` found (also in its `summary.json`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BudgetReport {
+    /// The output budgeted.
+    pub output: String,
+    /// Its SI unit (ASDs are in this unit per sqrt(Hz)).
+    pub unit: &'static str,
+    /// RMS over the whole band, in `unit`.
+    pub rms: f64,
+    /// Per decade, the dominant source.
+    pub decades: Vec<DecadeShare>,
+}
+
 /// The scenario's noise sources as closed-loop inputs with their generators
 /// (channels switched off left out).
 pub struct Sources {
@@ -128,10 +156,12 @@ pub fn contributions(
 
 /// Writes the budget of `config.output` on `scenario` into `config.out`:
 /// `budget.csv`, `budget.svg`, `summary.json`.
-pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
+pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let args = config;
     let cl = ClosedLoop::new(scenario, args.scheme)?;
     let output = cl.output(&args.output)?;
+    let unit =
+        dfacs_dynamics::output_unit(&args.output).expect("every closed-loop output has a unit");
     let fs = scenario.simulation.dfacs_rate_hz;
     let f_low = scenario.simulation.noise_low_freq_limit_hz;
     let f_min = args.freq_min_hz.unwrap_or(10.0 * f_low);
@@ -190,13 +220,13 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
             let best = (0..names.len())
                 .max_by(|&a, &b| powers[a].total_cmp(&powers[b]))
                 .unwrap();
-            decades.push(json!({
-                "freq_min_hz": lo,
-                "freq_max_hz": hi,
-                "dominant": names[best],
-                "fraction_of_power": powers[best] / all,
-                "rms": all.sqrt(),
-            }));
+            decades.push(DecadeShare {
+                freq_min_hz: lo,
+                freq_max_hz: hi,
+                dominant: names[best].clone(),
+                fraction_of_power: powers[best] / all,
+                rms: all.sqrt(),
+            });
         }
         d += 1.0;
     }
@@ -210,16 +240,31 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
         .iter()
         .map(|&j| json!({ "source": names[j], "rms": whole[j].sqrt() }))
         .collect();
+    let rms = band_power(None, f_min, f_max).sqrt();
+    let decades_json: Vec<_> = decades
+        .iter()
+        .map(|d| {
+            json!({
+                "freq_min_hz": d.freq_min_hz,
+                "freq_max_hz": d.freq_max_hz,
+                "dominant": d.dominant,
+                "fraction_of_power": d.fraction_of_power,
+                "rms": d.rms,
+            })
+        })
+        .collect();
     let summary = json!({
         "experiment": "budget",
         "output": args.output,
+        "unit": unit,
+        "asd_unit": format!("{unit}/sqrt(Hz)"),
         "scheme": args.scheme.name(),
         "degraded": args.degraded,
         "scenario": crate::record::ScenarioRecord::of(scenario),
         "freq_min_hz": f_min,
         "freq_max_hz": f_max,
-        "rms": band_power(None, f_min, f_max).sqrt(),
-        "decades": decades,
+        "rms": rms,
+        "decades": decades_json,
         "sources": sources,
     });
     write_whole(
@@ -233,7 +278,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
     for d in &decades {
         let j = names
             .iter()
-            .position(|n| d["dominant"] == n.as_str())
+            .position(|n| d.dominant == *n)
             .expect("a named source");
         if !shown.contains(&j) {
             shown.push(j);
@@ -268,8 +313,13 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<()> {
             "{} budget of {} ({})",
             scenario.name, args.output, args.scheme
         ),
-        &format!("ASD of {}", args.output),
+        &format!("ASD of {} [{unit}/sqrt(Hz)]", args.output),
         &traces,
     )?;
-    Ok(())
+    Ok(BudgetReport {
+        output: args.output.clone(),
+        unit,
+        rms,
+        decades,
+    })
 }

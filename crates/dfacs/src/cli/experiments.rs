@@ -285,12 +285,15 @@ pub struct BudgetArgs {
     /// Write into a folder that holds another experiment's results.
     #[arg(long)]
     pub overwrite: bool,
+    /// No closing summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `dfacs budget`.
 pub fn run_budget(args: &BudgetArgs) -> Result<()> {
     let scenario = args.scenario.load(Vec::new())?;
-    budget::run(
+    let report = budget::run(
         &scenario,
         &budget::BudgetConfig {
             output: args.output.clone(),
@@ -303,16 +306,29 @@ pub fn run_budget(args: &BudgetArgs) -> Result<()> {
             overwrite: args.overwrite,
         },
     )?;
-    let head = format!(
-        "budget of {} ({} scheme{})",
+    let mut head = vec![format!(
+        "budget of {} ({} scheme{}): RMS {:.3e} {}",
         args.output,
         args.scheme.name(),
         if args.degraded {
             ", degraded thrust"
         } else {
             ""
-        }
-    );
-    print_done(&args.out, &[head], false);
+        },
+        report.rms,
+        report.unit
+    )];
+    head.extend(report.decades.iter().map(|d| {
+        format!(
+            "  {}-{} Hz: RMS {:.3e} {}, {:.0} % {}",
+            super::format::number(d.freq_min_hz),
+            super::format::number(d.freq_max_hz),
+            d.rms,
+            report.unit,
+            100.0 * d.fraction_of_power,
+            d.dominant
+        )
+    }));
+    print_done(&args.out, &head, args.quiet);
     Ok(())
 }
