@@ -373,6 +373,55 @@ fn budget_sums_its_sources_and_names_the_dominant_one() {
 }
 
 #[test]
+fn claim_verdicts_keep_an_unmet_premise_apart_from_a_failure() {
+    use dfacs::reproduce::{Claim, Premise};
+    let claim = |outcomes: &[Option<bool>], premise_met: bool| Claim {
+        label: "E0",
+        experiment: "test",
+        paper: "test",
+        measured: String::new(),
+        checks: outcomes
+            .iter()
+            .enumerate()
+            .map(|(i, ok)| (format!("check {i}"), *ok))
+            .collect(),
+        premises: vec![Premise {
+            text: "regime".into(),
+            met: premise_met,
+            checks: vec![2],
+        }],
+    };
+    let (pass, fail) = (Some(true), Some(false));
+    // A scenario with its own campaign is refused before anything runs.
+    let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");
+    let out = std::env::temp_dir().join(format!("dfacs-reproduce-mc-{}", std::process::id()));
+    expect_failure(
+        &[
+            "reproduce",
+            "--scenario",
+            campaign,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["montecarlo.toml:", "a [montecarlo] section"],
+    );
+    assert!(!out.exists(), "nothing is written");
+    // Only the premise's check fails: its regime, not a disagreement.
+    assert_eq!(
+        claim(&[pass, pass, fail], false).verdict(),
+        "premise not met"
+    );
+    // The same failure with the premise met is a failure.
+    assert_eq!(claim(&[pass, pass, fail], true).verdict(), "partly");
+    // Another check fails too: the premise excuses nothing.
+    assert_eq!(claim(&[fail, pass, fail], false).verdict(), "partly");
+    assert_eq!(claim(&[fail, fail, fail], false).verdict(), "does not hold");
+    // An unmet premise whose checks pass anyway changes nothing.
+    assert_eq!(claim(&[pass, pass, pass], false).verdict(), "holds");
+    assert_eq!(claim(&[None, None, None], false).verdict(), "inconclusive");
+}
+
+#[test]
 fn reproduce_quick_writes_both_reports_with_every_claim() {
     let dir = std::env::temp_dir().join(format!("dfacs-reproduce-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -403,7 +452,8 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
                 "**holds**",
                 "**partly**",
                 "**does not hold**",
-                "**inconclusive**"
+                "**inconclusive**",
+                "**premise not met**"
             ]
             .iter()
             .any(|v| row.ends_with(&format!("{v} |"))),

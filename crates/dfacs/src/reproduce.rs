@@ -9,7 +9,12 @@
 //! A verdict is `holds` when every decided check of the claim passes,
 //! `partly` when some do, `does not hold` when none does (`inconclusive` if
 //! none can be decided: a check is left undecided when the run cannot
-//! resolve what it tests, e.g. a line below the noise); the checks and
+//! resolve what it tests, e.g. a line below the noise), and `premise not
+//! met` when every failed check rests on a premise of the paper that the
+//! scenario does not meet (E1's and E2's floors need thrust-driven S/C
+//! jitter to set the suspension commands, E5's factors a jitter the thrust
+//! noise can reach: [`dfacs_experiments::premise`]), so a regime the paper
+//! assumed is kept apart from a disagreement. The checks and
 //! their thresholds are printed under the table, so a reader can disagree
 //! with a threshold and still use the numbers. `--quick` shortens every run (for tests and a
 //! first look; the figures are then noisier and the verdicts indicative).
@@ -22,11 +27,13 @@ use dfacs_experiments::crosstalk::{CrosstalkReport, TmCrosstalk};
 use dfacs_experiments::estimator_run::EstimatorReport;
 use dfacs_experiments::jitter_requirement::JitterReport;
 use dfacs_experiments::opening_angle::{OpeningAngleReport, ResidualRow};
+use dfacs_experiments::premise::{self, SourceShare};
 use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
     opening_angle, torque_injection, Cancel, Experiment, LineReport, Observer, OutputReport,
     RunConfig, SineReport,
 };
+use dfacs_geometry::SchemeKind;
 use dfacs_montecarlo::records::{CampaignSummary, MetricQuantiles};
 use dfacs_montecarlo::CampaignConfig;
 use dfacs_output::{prepare_out_dir, write_whole};
@@ -43,6 +50,10 @@ pub struct ReproduceConfig {
     pub quick: bool,
     /// Stops the experiment running; nothing after it runs.
     pub cancel: Cancel,
+    /// The scenario every experiment, campaign and premise runs on
+    /// (`Scenario::nominal()` for the paper's; without a `[montecarlo]`
+    /// section: the report appends its own campaigns).
+    pub scenario: Scenario,
 }
 
 /// One experiment of the report.
@@ -155,7 +166,7 @@ fn e7_campaign_toml(duration_s: f64) -> String {
 /// Realisations of the E7 campaign.
 const E7_CAMPAIGN_REALIZATIONS: u64 = 16;
 
-/// Runs one of the report's campaigns: `toml` appended to the nominal
+/// Runs one of the report's campaigns: `toml` appended to the report's
 /// scenario, into `out/<name>` (scenario file `out/<name>.toml`).
 fn run_campaign(
     args: &ReproduceConfig,
@@ -167,7 +178,7 @@ fn run_campaign(
     // The campaign creates and locks its own folder.
     let dir = args.out.join(name);
     let path = args.out.join(format!("{name}.toml"));
-    let text = format!("{}{toml}", dfacs_scenario::NOMINAL_TOML);
+    let text = format!("{}{toml}", args.scenario.text);
     write_whole(&path, text.as_bytes())?;
     // The folder is the report's: a quick run's campaign (fewer
     // realisations, shorter E7) is replaced by a full one and back.
@@ -240,7 +251,7 @@ fn sine_experiment(name: &str) -> Option<&'static Experiment> {
     .find(|e| e.name == name)
 }
 
-/// Runs one step on the embedded scenario; in quick mode its run length
+/// Runs one step on the report's scenario; in quick mode its run length
 /// is a scenario edit (recorded in its files) and its logs are thinned.
 fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Result<StepReport> {
     let config = RunConfig {
@@ -263,7 +274,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         (true, Some(d), Some(key)) => vec![Override::float(&key, d, "--quick")],
         _ => Vec::new(),
     };
-    let scenario = Scenario::nominal().with_overrides(&edits)?;
+    let scenario = args.scenario.with_overrides(&edits)?;
     if let Some(experiment) = sines {
         let report = experiment.run(&scenario, &config, observer)?;
         return Ok(StepReport::Sine(Box::new(report)));
@@ -295,11 +306,38 @@ pub struct Claim {
     /// Each check's text and outcome: `None` when the run cannot decide it
     /// (e.g. a line below the noise's resolution), left out of the verdict.
     pub checks: Vec<(String, Option<bool>)>,
+    /// The paper's premises some checks rest on, met or not by the scenario.
+    pub premises: Vec<Premise>,
 }
 
+/// A condition of the paper's regime that some of a claim's checks rest on.
+#[derive(Clone, Debug)]
+pub struct Premise {
+    /// What it is, its figure and whether it is met.
+    pub text: String,
+    /// Whether the scenario meets it (false when its figure is not finite).
+    pub met: bool,
+    /// The indices in [`Claim::checks`] of the checks that rest on it.
+    pub checks: Vec<usize>,
+}
+
+/// The S/C-jitter share (the part of an output's power that does not come
+/// from its own suspension loop) at or above which S/C jitter sets it: the
+/// premise of the floor claims.
+pub const JITTER_DOMINATES: f64 = 0.5;
+
 impl Claim {
-    /// `holds`, `partly`, `does not hold` or `inconclusive` (no check decided).
+    /// `holds`, `partly`, `does not hold`, `inconclusive` (no check
+    /// decided) or `premise not met` (every failed check rests on a premise
+    /// the scenario does not meet).
     pub fn verdict(&self) -> &'static str {
+        let failed: Vec<usize> = (0..self.checks.len())
+            .filter(|&i| self.checks[i].1 == Some(false))
+            .collect();
+        let excused = |i: &usize| self.premises.iter().any(|p| !p.met && p.checks.contains(i));
+        if !failed.is_empty() && failed.iter().all(excused) {
+            return "premise not met";
+        }
         let decided: Vec<bool> = self.checks.iter().filter_map(|(_, ok)| *ok).collect();
         let passed = decided.iter().filter(|ok| **ok).count();
         if decided.is_empty() {
@@ -420,7 +458,46 @@ const SIGNIFICANT: f64 = 0.9;
 /// amplitude at most this fraction of the simple scheme's.
 const ISOLATED: f64 = 1e-9;
 
-fn e1(s: &SineReport) -> Claim {
+/// The premise of a floor check: S/C jitter sets the simple scheme's
+/// `what` in the band of `shares` (each output's jitter share at least
+/// [`JITTER_DOMINATES`]; the thrust share, the paper's stated cause, is
+/// printed beside it); rests check `check` when its figures are finite
+/// (missing data fails a check whatever the regime).
+fn floor_premise(what: &str, shares: &[SourceShare], check: Option<usize>) -> Premise {
+    let met = !shares.is_empty() && shares.iter().all(|s| s.jitter() >= JITTER_DOMINATES);
+    let [lo, hi] = shares.first().map_or([f64::NAN; 2], |s| s.band_hz);
+    let parts: Vec<String> = shares.iter().map(SourceShare::describe).collect();
+    Premise {
+        text: format!(
+            "S/C jitter sets the simple scheme's {what} floor: exact-budget shares at \
+             {}-{} mHz, degraded: {} (jitter needed >= {JITTER_DOMINATES}): {}",
+            1e3 * lo,
+            1e3 * hi,
+            parts.join(", "),
+            if met { "met" } else { "not met" }
+        ),
+        met,
+        checks: check.into_iter().collect(),
+    }
+}
+
+/// The premise of an E5 factor: the non-thrust jitter along `axis` at
+/// 20 mHz is below the curve (`ratio` < 1), so some factor on the `kind`
+/// thrust noise can bring the jitter to it; rests check `check`.
+fn reach_premise(axis: &str, kind: &str, ratio: f64, check: usize) -> Premise {
+    let met = ratio < 1.0;
+    Premise {
+        text: format!(
+            "a {kind} factor can reach the curve: non-thrust {axis} jitter at 20 mHz \
+             {ratio:.2} x the curve (needed < 1): {}",
+            if met { "met" } else { "not met" }
+        ),
+        met,
+        checks: vec![check],
+    }
+}
+
+fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
     // Simple never commands F_z1 (identically zero, no peak/floor): the
     // largest over the commands it does use, NaN if it uses none.
     let simple: Vec<f64> = ["X", "Y", "Z"]
@@ -447,6 +524,14 @@ fn e1(s: &SineReport) -> Claim {
             .all(|o| rms(scheme, o) < SIGNIFICANT * rms("simple", o))
     };
     Claim {
+        premises: vec![floor_premise(
+            "F_y1, F_z2",
+            floor,
+            ["simple", "optimal", "optimal-no-lever"]
+                .iter()
+                .all(|k| rms(k, "F_y1").is_finite() && rms(k, "F_z2").is_finite())
+                .then_some(3),
+        )],
         label: "E1",
         experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
         paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone and, besides the injections, the 1-100 mHz force level significantly lower",
@@ -468,7 +553,7 @@ fn e1(s: &SineReport) -> Claim {
     }
 }
 
-fn e2(s: &SineReport) -> Claim {
+fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
     let nl = max_peak(s, "optimal-no-lever", &["F_y1", "F_z2"]);
     let opt = max_peak(s, "optimal", &SUSPENSION);
     let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
@@ -478,6 +563,11 @@ fn e2(s: &SineReport) -> Claim {
     let floor = |scheme, o| floor_rms(s, scheme, o, band_15_25);
     let floor_ratio = max_of(["N_y2", "N_z1"].map(|o| floor("optimal", o) / floor("simple", o)));
     Claim {
+        premises: vec![floor_premise(
+            "N_y2, N_z1",
+            shares,
+            floor_ratio.is_finite().then_some(4),
+        )],
         label: "E2",
         experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
         paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines and significantly lower their floor around 20 mHz",
@@ -543,6 +633,7 @@ fn e3(s: &SineReport) -> Claim {
         }
     }
     Claim {
+        premises: Vec::new(),
         label: "E3",
         experiment: "attitude guidance (1 nrad about X/Y/Z at 0.1/0.2/0.3 mHz)",
         paper: "the suspension still responds (F_y1, N_z2 oscillate at 0.3 mHz): the TMs follow the S/C",
@@ -614,6 +705,7 @@ fn e4(s: &SineReport) -> Claim {
         ));
     }
     Claim {
+        premises: Vec::new(),
         label: "E4",
         experiment: "control performance (TM-to-S/C jitter y1, theta2, phi1)",
         paper: "the simple and optimal schemes' jitter spectra match",
@@ -625,12 +717,25 @@ fn e4(s: &SineReport) -> Claim {
 fn e5(s: &JitterReport) -> Claim {
     let cal = &s.calibration;
     let (f, t) = (cal.force_factor, cal.torque_factor);
+    // Non-thrust jitter at 20 mHz over the curve: below 1, some factor on
+    // the thrust noise brings the jitter to the curve.
+    let reach = |axis: &str, thrust_fraction: f64| {
+        s.at_20_mhz
+            .get(&format!("{axis}_nominal"))
+            .map_or(f64::NAN, |a| {
+                a.budget_asd * (1.0 - thrust_fraction).max(0.0).sqrt() / a.requirement
+            })
+    };
     let near = |v: f64, paper: f64| v.is_finite() && v / paper < 1.5 && paper / v < 1.5;
     let z = s
         .at_20_mhz
         .get("Z_nominal")
         .map_or(f64::NAN, |a| a.budget_asd);
     Claim {
+        premises: vec![
+            reach_premise("Z", "force", reach("Z", cal.force_factor_thrust_fraction_at_20_mhz), 0),
+            reach_premise("Phi", "torque", reach("Phi", cal.torque_factor_thrust_fraction_at_20_mhz), 1),
+        ],
         label: "E5",
         experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
         paper: "the degraded case (thrust noise x4.5 forces, x2.5 torques) meets the jitter requirement at ~20 mHz",
@@ -680,6 +785,7 @@ fn e6(s: &CrosstalkReport) -> Claim {
         )
     });
     Claim {
+        premises: Vec::new(),
         label: "E6",
         experiment: "cross-talk budget (paper coefficients, S/C jitter at the requirement curves)",
         paper: "simple: up to ~10 % of the TM acceleration budget near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
@@ -717,6 +823,7 @@ fn e7(s: &EstimatorReport, campaign: &CampaignSummary) -> Claim {
         q("noise_over_requirement", "p50"),
     );
     Claim {
+        premises: Vec::new(),
         label: "E7",
         experiment: "acceleration estimator (0.1 pN sine on TM1 at 0.1 mHz)",
         paper: "the estimator recovers the sine and matches the true differential acceleration below 0.6 mHz, where its noise is 5-6 x the requirement; GRS then LDWS sensing noise dominate above",
@@ -766,6 +873,7 @@ fn e8(s: &OpeningAngleReport) -> Claim {
         .map(|r| format!("{} at {} deg", r.output, r.plant_angle_deg))
         .unwrap_or_else(|| "-".into());
     Claim {
+        premises: Vec::new(),
         label: "E8",
         experiment: "opening angle (60-deg scheme on 59-61 deg plants)",
         paper: "about 2 % residual in the suspension isolation at most: 98 % rejection of S/C jitter",
@@ -806,6 +914,31 @@ pub struct Reports {
     pub campaign: CampaignSummary,
     /// E7 over independent noise realisations.
     pub campaign_e7: CampaignSummary,
+    /// The regime figures the floor claims rest on.
+    pub premises: Premises,
+}
+
+/// The regime figures of the claims, from exact budgets of the scenario.
+#[derive(Clone, Debug)]
+pub struct Premises {
+    /// E1: thrust share of the simple scheme's F_y1 and F_z2 at 1-100 mHz,
+    /// degraded thrust noise (the floor band of E1).
+    pub e1_floor: Vec<SourceShare>,
+    /// E2: the same for N_y2 and N_z1 at 15-25 mHz.
+    pub e2_floor: Vec<SourceShare>,
+}
+
+impl Premises {
+    /// The premises' figures on `scenario`.
+    pub fn of(scenario: &Scenario) -> Result<Premises> {
+        let share = |outputs: &[&str], band_hz| {
+            premise::thrust_share(scenario, SchemeKind::Simple, outputs, band_hz, true)
+        };
+        Ok(Premises {
+            e1_floor: share(&["F_y1", "F_z2"], [1e-3, 0.1])?,
+            e2_floor: share(&["N_y2", "N_z1"], [0.015, 0.025])?,
+        })
+    }
 }
 
 /// One step's report.
@@ -820,16 +953,22 @@ enum StepReport {
 /// The claims of the paper, each with its checks and verdict, from the
 /// experiments' reports.
 pub fn claims(r: &Reports) -> Vec<Claim> {
-    vec![
-        e1(&r.force_injection),
-        e2(&r.torque_injection),
+    let mut claims = vec![
+        e1(&r.force_injection, &r.premises.e1_floor),
+        e2(&r.torque_injection, &r.premises.e2_floor),
         e3(&r.guidance),
         e4(&r.control_performance),
         e5(&r.jitter_requirement),
         e6(&r.crosstalk),
         e7(&r.estimator_run, &r.campaign_e7),
         e8(&r.opening_angle),
-    ]
+    ];
+    for c in &mut claims {
+        for p in &c.premises {
+            c.measured.push_str(&format!("; premise: {}", p.text));
+        }
+    }
+    claims
 }
 
 /// The SVG files of one experiment directory, sorted.
@@ -851,12 +990,24 @@ fn escape(s: &str) -> String {
 
 fn write_reports(
     out: &Path,
+    scenario: &Scenario,
     claims: &[Claim],
     campaign: &[String],
     timings: &[(String, f64)],
     quick: bool,
 ) -> Result<()> {
-    let mut md = String::from("# dfacs reproduce: the paper's claims on the embedded scenario\n\n");
+    let on = if scenario.source == dfacs_scenario::NOMINAL_SOURCE {
+        "the embedded scenario".to_string()
+    } else {
+        format!("scenario `{}`", scenario.name)
+    };
+    let identity = format!(
+        "Scenario: `{}` from {} ({}).",
+        scenario.name,
+        scenario.source,
+        scenario.hash()
+    );
+    let mut md = format!("# dfacs reproduce: the paper's claims on {on}\n\n{identity}\n\n");
     if quick {
         md.push_str("**Quick mode**: short runs; figures are noisier and verdicts indicative.\n\n");
     }
@@ -884,6 +1035,9 @@ fn write_reports(
             };
             md.push_str(&format!(" [{mark}] {text};"));
         }
+        for p in &c.premises {
+            md.push_str(&format!(" premise: {};", p.text));
+        }
         md.push('\n');
     }
     md.push_str("\n## Campaigns (`campaign/`, `campaign-e7/`, scenarios `campaign.toml`, `campaign-e7.toml`)\n\n");
@@ -899,8 +1053,13 @@ fn write_reports(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>dfacs reproduce</title>\n\
          <style>body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse}\
          td,th{border:1px solid #999;padding:4px;vertical-align:top}figure{display:inline-block;margin:4px}</style>\n\
-         </head><body>\n<h1>dfacs reproduce: the paper's claims on the embedded scenario</h1>\n",
+         </head><body>\n",
     );
+    html.push_str(&format!(
+        "<h1>dfacs reproduce: the paper's claims on {}</h1>\n<p>{}</p>\n",
+        escape(&on).replace('`', ""),
+        escape(&identity).replace('`', "")
+    ));
     if quick {
         html.push_str(
             "<p><b>Quick mode</b>: short runs; figures are noisier and verdicts indicative.</p>\n",
@@ -931,7 +1090,20 @@ fn write_reports(
                 format!("{mark} {}", escape(t))
             })
             .collect();
-        html.push_str(&format!("<li>{}: {}</li>\n", c.label, checks.join("; ")));
+        let premises: Vec<String> = c
+            .premises
+            .iter()
+            .map(|p| format!("premise: {}", escape(&p.text)))
+            .collect();
+        html.push_str(&format!(
+            "<li>{}: {}</li>\n",
+            c.label,
+            checks
+                .into_iter()
+                .chain(premises)
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
     }
     html.push_str("</ul>\n<h2>Campaigns</h2>\n<ul>\n");
     for l in campaign {
@@ -979,6 +1151,7 @@ fn collect(
     steps: Vec<StepReport>,
     campaign: CampaignSummary,
     campaign_e7: CampaignSummary,
+    premises: Premises,
 ) -> Result<Reports> {
     let mismatch = || anyhow::anyhow!("internal: the steps' reports are not E1-E8 in order");
     let mut it = steps.into_iter();
@@ -1005,6 +1178,7 @@ fn collect(
             opening_angle,
             campaign,
             campaign_e7,
+            premises,
         }),
         _ => Err(mismatch()),
     }
@@ -1013,6 +1187,19 @@ fn collect(
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md` and `report.html`; returns the claims with their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
+    if let Some(line) = args
+        .scenario
+        .text
+        .lines()
+        .position(|l| l.trim_start().starts_with("[montecarlo"))
+    {
+        anyhow::bail!(
+            "{}:{}: a [montecarlo] section: expected a scenario without one (reproduce appends \
+             its own campaigns)",
+            args.scenario.source,
+            line + 1
+        );
+    }
     let _out = prepare_out_dir(&args.out)?;
     let mut timings = Vec::new();
     let start = Instant::now();
@@ -1052,7 +1239,7 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         .expect("E7 is a step");
     let duration_s = match (args.quick, e7.quick_duration_s) {
         (true, Some(d)) => d,
-        _ => Scenario::nominal().experiments.estimator_duration_s,
+        _ => args.scenario.experiments.estimator_duration_s,
     };
     let campaign_e7 = run_campaign(
         args,
@@ -1064,9 +1251,17 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
     .context("the E7 campaign")?;
     timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
-    let reports = collect(step_reports, campaign, campaign_e7)?;
+    let premises = Premises::of(&args.scenario).context("the claims' premises")?;
+    let reports = collect(step_reports, campaign, campaign_e7, premises)?;
     let claims = claims(&reports);
     let campaign = campaign_lines(&reports.campaign, &reports.campaign_e7);
-    write_reports(&args.out, &claims, &campaign, &timings, args.quick)?;
+    write_reports(
+        &args.out,
+        &args.scenario,
+        &claims,
+        &campaign,
+        &timings,
+        args.quick,
+    )?;
     Ok(claims)
 }

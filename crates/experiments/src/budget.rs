@@ -73,7 +73,8 @@ pub struct BudgetReport {
 pub struct Sources {
     /// Channel names (`x1_ifo`, `thrust_F_X`, ...).
     pub names: Vec<String>,
-    inputs: Vec<usize>,
+    /// Their closed-loop input indices (`noise_<name>`).
+    pub inputs: Vec<usize>,
     generators: Vec<dfacs_noise::CornerNoise>,
 }
 

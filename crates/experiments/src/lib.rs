@@ -11,6 +11,7 @@
 //! | E7 | [`estimator_run`] | the differential-acceleration estimator on a 0.1 pN sine |
 //! | E8 | [`opening_angle`] | the 60-deg optimal scheme on plants at other opening angles |
 //! | | [`budget`] | the exact noise budget of any closed-loop output |
+//! | | [`premise`] | the regime a claim rests on: the thrust share of an output in a band |
 //!
 //! Every experiment takes a validated [`Scenario`](dfacs_scenario::Scenario)
 //! (the run length, seed, sines and geometry are the scenario's: change
@@ -72,6 +73,7 @@ pub mod injection;
 pub mod jitter_requirement;
 pub mod log;
 pub mod opening_angle;
+pub mod premise;
 pub mod record;
 pub mod run;
 pub mod torque_injection;

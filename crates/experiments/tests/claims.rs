@@ -529,3 +529,71 @@ fn a_1_hz_log_has_the_full_rate_spectrum_below_0_3_hz() {
     let median = dfacs_noise::median(top);
     assert!(median < 0.1, "transition band: {median}");
 }
+
+/// Exact band power of `output` under `kind` (degraded thrust noise).
+fn band_power(scenario: &Scenario, kind: SchemeKind, output: &str, band_hz: [f64; 2]) -> f64 {
+    let cl = dfacs_dynamics::ClosedLoop::new(scenario, kind).unwrap();
+    let n = 200;
+    let freqs: Vec<f64> = (0..n)
+        .map(|k| band_hz[0] * (band_hz[1] / band_hz[0]).powf(k as f64 / (n - 1) as f64))
+        .collect();
+    let (_, psd) = dfacs_experiments::budget::contributions(
+        &cl,
+        scenario,
+        cl.output(output).unwrap(),
+        &freqs,
+        true,
+    )
+    .unwrap();
+    let total: Vec<f64> = psd.iter().map(|r| r.iter().sum()).collect();
+    (1..n)
+        .map(|k| 0.5 * (total[k] + total[k - 1]) * (freqs[k] - freqs[k - 1]))
+        .sum()
+}
+
+#[test]
+fn premise_shares_predict_what_the_isolating_scheme_leaves() {
+    // The optimal scheme removes S/C jitter from the suspension and keeps
+    // each loop's own noise (sensors, actuator, stray acceleration), so on
+    // the y and angular suspension axes, whose loops the schemes share,
+    // the optimal/simple band power is the simple scheme's own-loop share.
+    // On z the optimal scheme splits the suspension between both TMs'
+    // sensors (drag-free follows their mean), so it leaves less: at most
+    // the own-loop share. Heavy S/C (nominal, 2000 kg): y and angular
+    // floors sensor-set; Pathfinder's 423 kg: thrust-set.
+    use dfacs_experiments::premise::thrust_share;
+    let lpf =
+        Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/lpf.toml"))
+            .unwrap();
+    for (name, scenario) in [("nominal", Scenario::nominal()), ("lpf", lpf)] {
+        for (outputs, band_hz) in [
+            (["F_y1", "F_z2"], [1e-3, 0.1]),
+            (["N_y2", "N_z1"], [0.015, 0.025]),
+        ] {
+            let shares =
+                thrust_share(&scenario, SchemeKind::Simple, &outputs, band_hz, true).unwrap();
+            for s in &shares {
+                let ratio = band_power(&scenario, SchemeKind::Optimal, &s.output, band_hz)
+                    / band_power(&scenario, SchemeKind::Simple, &s.output, band_hz);
+                let what = format!(
+                    "{name} {}: own loop {:.3}, thrust {:.3} ({} {:.3}); optimal/simple power {ratio:.3}",
+                    s.output, s.own_loop, s.thrust, s.dominant, s.dominant_share
+                );
+                println!("{what}");
+                assert!(s.thrust <= s.jitter() + 1e-12, "{what}");
+                if s.output == "F_z2" {
+                    assert!(ratio <= s.own_loop, "{what}");
+                } else {
+                    assert!((ratio / s.own_loop - 1.0).abs() < 0.03, "{what}");
+                }
+            }
+            let f_y1 = &shares[0];
+            if outputs[0] == "F_y1" {
+                match name {
+                    "nominal" => assert!(f_y1.own_loop > 0.5 && f_y1.dominant == "y1_grs"),
+                    _ => assert!(f_y1.thrust > 0.5, "lpf F_y1 thrust share {}", f_y1.thrust),
+                }
+            }
+        }
+    }
+}

@@ -23,6 +23,10 @@ pub struct Args {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Scenario file (TOML, without a [montecarlo] section); the embedded
+    /// nominal scenario when omitted. The report names it.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
 }
 
 /// `dfacs reproduce`.
@@ -32,10 +36,11 @@ pub fn run(args: &Args) -> Result<()> {
         threads: args.threads,
         quick: args.quick,
         cancel: cancel_token(),
+        scenario: dfacs::scenario::Scenario::load_or_nominal(args.scenario.as_deref())?,
     };
     let claims = dfacs::reproduce::run(&config, &Bars::new(args.quiet))?;
     for c in &claims {
-        println!("{} {:<14} {}", c.label, c.verdict(), c.measured);
+        println!("{} {:<16} {}", c.label, c.verdict(), c.measured);
     }
     println!("report: {}", args.out.join("report.html").display());
     Ok(())
