@@ -792,6 +792,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
                 "budget" => vec!["--output", "F_y1", "--out", &out],
                 "montecarlo" => vec!["--scenario", campaign, "--realizations", "2", "--out", &out],
                 "crosstalk" => vec!["--out", &out, "--points", "3"],
+                "regime" => vec!["--out", &out, "--points", "2"],
                 "estimator" | "model" => vec![],
                 _ => vec!["--out", &out, "--schemes", "simple"],
             }

@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 mod cli;
 
 use cli::experiments as ex;
-use cli::{asd, estimator, model, montecarlo, noise, reproduce, scenario, scheme};
+use cli::{asd, estimator, model, montecarlo, noise, regime, reproduce, scenario, scheme};
 use dfacs::experiments::{control_performance, force_injection, guidance, torque_injection};
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -55,6 +55,8 @@ enum Command {
     Asd(asd::Args),
     /// Exact closed-loop noise budget of any output: every source's contribution.
     Budget(ex::BudgetArgs),
+    /// Where isolation pays: optimal/simple floors and their premise over S/C mass and crossover.
+    Regime(regime::Args),
     /// Monte Carlo campaign over the scenario's `[montecarlo]` dispersions.
     Montecarlo(montecarlo::Args),
     /// Merge `dfacs montecarlo --shard` directories into one campaign.
@@ -79,6 +81,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Noise(args) => noise::run(&args),
         Command::Asd(args) => asd::run(&args),
         Command::Budget(args) => ex::run_budget(&args),
+        Command::Regime(args) => regime::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Merge(args) => montecarlo::merge(&args),
     }

@@ -12,6 +12,7 @@
 //! | E8 | [`opening_angle`] | the 60-deg optimal scheme on plants at other opening angles |
 //! | | [`budget`] | the exact noise budget of any closed-loop output |
 //! | | [`premise`] | the regime a claim rests on: the thrust share of an output in a band |
+//! | | [`regime`] | where isolation pays: a map over S/C mass and loop crossover |
 //!
 //! Every experiment takes a validated [`Scenario`](dfacs_scenario::Scenario)
 //! (the run length, seed, sines and geometry are the scenario's: change
@@ -75,6 +76,7 @@ pub mod log;
 pub mod opening_angle;
 pub mod premise;
 pub mod record;
+pub mod regime;
 pub mod run;
 pub mod torque_injection;
 

@@ -39,6 +39,9 @@ pub struct SourceShare {
     pub output: String,
     /// The band, Hz (equal edges: one frequency).
     pub band_hz: [f64; 2],
+    /// The output's power over the band, unit^2 (at one frequency: its
+    /// PSD, unit^2/Hz).
+    pub power: f64,
     /// Fraction of the band power from the thrust channels (0..1).
     pub thrust: f64,
     /// Fraction from the output's own suspension loop (its sensors, its
@@ -194,6 +197,7 @@ pub fn thrust_share_of(
             SourceShare {
                 output: output.to_string(),
                 band_hz,
+                power: total,
                 thrust: thrust / total,
                 own_loop,
                 dominant: sources.names.get(best).cloned().unwrap_or_default(),

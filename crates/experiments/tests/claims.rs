@@ -597,3 +597,118 @@ fn premise_shares_predict_what_the_isolating_scheme_leaves() {
         }
     }
 }
+
+#[test]
+fn regime_map_writes_its_grid_and_keeps_the_own_loop_law() {
+    use dfacs_experiments::regime::{self, RegimeConfig};
+    let out = std::env::temp_dir().join(format!("dfacs-regime-{}", std::process::id()));
+    let config = RegimeConfig {
+        points: 3,
+        ..RegimeConfig::new(out.clone())
+    };
+    let report = regime::run(&Scenario::nominal(), &config).unwrap();
+    assert_eq!(report.points.len(), 9);
+    assert_eq!(report.marks.len(), 1, "the scenario itself is marked");
+    for p in report
+        .points
+        .iter()
+        .chain(report.marks.iter().map(|m| &m.point))
+    {
+        assert!(p.failure.is_none(), "{p:?}");
+        // F_y1 and the angular axes: what isolation leaves is the own loop.
+        for k in [0, 2, 3] {
+            let own = 1.0 - p.jitter_share[k];
+            assert!(
+                (p.floor_ratio[k].powi(2) / own - 1.0).abs() < 0.05,
+                "{} at {} kg, {} Hz: ratio {} against own-loop share {own}",
+                regime::OUTPUTS[k],
+                p.mass_kg,
+                p.crossover_hz,
+                p.floor_ratio[k]
+            );
+        }
+    }
+    // Lighter S/C and lower crossovers: more jitter, isolation pays more.
+    let at = |i: usize, j: usize| &report.points[i * 3 + j];
+    assert!(at(0, 0).jitter_share[0] > at(2, 0).jitter_share[0]);
+    assert!(at(0, 0).jitter_share[0] > at(0, 2).jitter_share[0]);
+    assert!(at(0, 0).floor_ratio[0] < at(2, 2).floor_ratio[0]);
+    let csv = std::fs::read_to_string(out.join("regime.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header
+        .iter()
+        .all(|h| h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')));
+    assert_eq!(csv.lines().count(), 10);
+    for name in [
+        "floor_F_y1.svg",
+        "floor_N_z1.svg",
+        "jitter_share_F_y1.svg",
+        "summary.json",
+    ] {
+        assert!(out.join(name).exists(), "{name}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
+    // Thrust noise F_n through a drag-free loop L moves the S/C by
+    // F_n / (M w^2 |1 + L|); the simple scheme's F_y1 senses that plus its
+    // own GRS noise n. They are equal where |1 + L(f)| = (f_c / f)^2,
+    // f_c = sqrt(F_n / (M n)) / (2 pi). At 20 mHz, for three masses, find
+    // the crossover where F_y1's thrust share is 0.5 and compare the loop
+    // gain there with the criterion. F_n is the degraded X and Y thrust
+    // projected on y1; the torque noise adds a lever-arm jitter the
+    // criterion leaves out (|1 + L| comes out 3 % above it at every mass),
+    // hence the 10 % tolerance.
+    use dfacs_experiments::premise::thrust_share;
+    use dfacs_experiments::regime::variant;
+    let f = 0.02;
+    let nominal = Scenario::nominal();
+    for mass_kg in [300.0, 1000.0, 3000.0] {
+        let share = |crossover_hz: f64| {
+            let s = variant(&nominal, mass_kg, crossover_hz);
+            thrust_share(&s, SchemeKind::Simple, &["F_y1"], [f, f], true).unwrap()[0].thrust
+        };
+        let (mut lo, mut hi) = (0.02f64.ln(), 1.0f64.ln());
+        assert!(
+            share(lo.exp()) > 0.5 && share(hi.exp()) < 0.5,
+            "{mass_kg} kg"
+        );
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if share(mid.exp()) > 0.5 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let crossover_hz = (0.5 * (lo + hi)).exp();
+        let s = variant(&nominal, mass_kg, crossover_hz);
+        let cl = dfacs_dynamics::ClosedLoop::new(&s, SchemeKind::Simple).unwrap();
+        let t = cl.frequency_response(
+            &[cl.input("loop_F_Y").unwrap()],
+            &[cl.output("act_F_Y").unwrap()],
+            f,
+        )[(0, 0)];
+        let one_plus_l = (1.0 / (1.0 + t)).norm();
+        let sources = dfacs_experiments::budget::Sources::new(&cl, &s, true).unwrap();
+        let psd = |name: &str| {
+            let j = sources.names.iter().position(|n| n == name).unwrap();
+            sources.psd(j, f)
+        };
+        let half: f64 = 0.5 * s.geometry.opening_angle_rad();
+        let f_n = (half.sin().powi(2) * psd("thrust_F_X") + half.cos().powi(2) * psd("thrust_F_Y"))
+            .sqrt();
+        let n = psd("y1_grs").sqrt();
+        let f_c = (f_n / (mass_kg * n)).sqrt() / std::f64::consts::TAU;
+        let criterion = (f_c / f).powi(2);
+        println!(
+            "{mass_kg} kg: share 0.5 at {crossover_hz:.4} Hz, |1 + L| {one_plus_l:.2}, (f_c/f)^2 {criterion:.2}"
+        );
+        assert!(
+            (one_plus_l / criterion).ln().abs() < 1.1f64.ln(),
+            "{mass_kg} kg: |1 + L| = {one_plus_l} against (f_c/f)^2 = {criterion}"
+        );
+    }
+}

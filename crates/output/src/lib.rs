@@ -6,7 +6,7 @@
 //!   scenario attached, a `dfacs` metadata record) and its generic reader
 //!   ([`mcap::read_field`], [`mcap::read_metadata`]);
 //! - [`foxglove`]: the Foxglove layout written next to the logs;
-//! - [`plot`]: SVG figures (log-log ASDs, linear time series), the same
+//! - [`plot`]: SVG figures (log-log ASDs, linear time series, heat maps), the same
 //!   bytes for the same input;
 //! - [`files`]: whole-or-absent writes (`<path>.partial`, then a rename)
 //!   and output-directory checks;

@@ -1,5 +1,6 @@
-//! SVG figures for experiment output: log-log amplitude spectral densities
-//! and linear time series.
+//! SVG figures for experiment output: log-log amplitude spectral densities,
+//! linear time series and log-log heat maps ([`heatmap_plot`], the maps of
+//! `dfacs regime`).
 //!
 //! Every figure is 900 x 560 px, one Okabe-Ito colour per trace (colour-blind
 //! safe, cycling after seven), a grid and a legend. Text is emitted as SVG
@@ -787,4 +788,198 @@ mod tests {
         assert_eq!(linear_label(1.5e-9, 5e-10), "1.5e-9");
         assert_eq!(linear_label(1e-25, 1.0), "0");
     }
+}
+
+/// A map of one quantity over a log-log grid (`dfacs regime`).
+#[derive(Clone, Copy, Debug)]
+pub struct Heatmap<'a> {
+    /// Figure title.
+    pub title: &'a str,
+    /// Axis labels with units.
+    pub x_label: &'a str,
+    /// Axis labels with units.
+    pub y_label: &'a str,
+    /// Grid abscissae, increasing, positive (cell centres).
+    pub x: &'a [f64],
+    /// Grid ordinates, increasing, positive (cell centres).
+    pub y: &'a [f64],
+    /// `values[i][j]` at `(x[i], y[j])`; a non-finite value is a grey cell.
+    pub values: &'a [Vec<f64>],
+    /// What the colour shows, with its unit.
+    pub value_label: &'a str,
+    /// The value range of the colour scale (dark at the low end, yellow at
+    /// the high end; values outside take the end colours).
+    pub range: (f64, f64),
+    /// Lines drawn over the map (contours), with their legend labels.
+    pub lines: &'a [Trace<'a>],
+    /// Labelled points drawn over the map.
+    pub marks: &'a [(&'a str, f64, f64)],
+}
+
+/// Colour of `t` in 0..1: a dark-blue to yellow ramp (viridis-like stops,
+/// monotonic in lightness, readable in grey).
+fn ramp(t: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 5] = [
+        (0x44, 0x01, 0x54),
+        (0x3B, 0x52, 0x8B),
+        (0x21, 0x91, 0x8C),
+        (0x5E, 0xC9, 0x62),
+        (0xFD, 0xE7, 0x25),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let s = t * (STOPS.len() - 1) as f64;
+    let k = (s.floor() as usize).min(STOPS.len() - 2);
+    let f = s - k as f64;
+    let mix = |a: u8, b: u8| (f64::from(a) + (f64::from(b) - f64::from(a)) * f).round() as u8;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Cell edges of log-spaced centres: geometric midpoints, the outer edges
+/// half a step out.
+fn log_edges(centres: &[f64]) -> Vec<f64> {
+    let n = centres.len();
+    let mid = |a: f64, b: f64| (a * b).sqrt();
+    let mut edges = Vec::with_capacity(n + 1);
+    if n == 1 {
+        return vec![centres[0] / 1.2, centres[0] * 1.2];
+    }
+    edges.push(centres[0] * (centres[0] / centres[1]).sqrt());
+    for k in 0..n - 1 {
+        edges.push(mid(centres[k], centres[k + 1]));
+    }
+    edges.push(centres[n - 1] * (centres[n - 1] / centres[n - 2]).sqrt());
+    edges
+}
+
+/// A heat map on log-log axes with a colour bar, contour lines and marked
+/// points (written like every figure: `.partial`, then renamed).
+pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
+    let increasing = |v: &[f64]| {
+        !v.is_empty()
+            && v.iter().all(|x| x.is_finite() && *x > 0.0)
+            && v.windows(2).all(|w| w[0] < w[1])
+    };
+    if !increasing(map.x) || !increasing(map.y) {
+        bail!(
+            "plot {}: grid axes must be positive and increasing",
+            path.display()
+        );
+    }
+    if map.values.len() != map.x.len() || map.values.iter().any(|c| c.len() != map.y.len()) {
+        bail!(
+            "plot {}: values are not {} x {}",
+            path.display(),
+            map.x.len(),
+            map.y.len()
+        );
+    }
+    let (lo, hi) = map.range;
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        bail!("plot {}: colour range {lo}..{hi} is empty", path.display());
+    }
+    let (xe, ye) = (log_edges(map.x), log_edges(map.y));
+    write_svg(path, |root| {
+        root.fill(&WHITE)?;
+        let (main, bar) = root.split_horizontally(SIZE_PX.0 - 110);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(map.title, (FONT, 22))
+            .margin(16)
+            .x_label_area_size(52)
+            .y_label_area_size(84)
+            .build_cartesian_2d(
+                (xe[0]..xe[xe.len() - 1]).log_scale(),
+                (ye[0]..ye[ye.len() - 1]).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(map.x_label)
+            .y_desc(map.y_label)
+            .x_label_formatter(&|v| linear_label(*v, *v / 10.0))
+            .y_label_formatter(&|v| linear_label(*v, *v / 10.0))
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 17))
+            .draw()?;
+        let grey = RGBColor(0xBB, 0xBB, 0xBB);
+        chart.draw_series((0..map.x.len()).flat_map(|i| {
+            let (xe, ye) = (&xe, &ye);
+            (0..map.y.len()).map(move |j| {
+                let v = map.values[i][j];
+                let colour = if v.is_finite() {
+                    ramp((v - lo) / (hi - lo))
+                } else {
+                    grey
+                };
+                Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], colour.filled())
+            })
+        }))?;
+        for (k, line) in map.lines.iter().enumerate() {
+            let colour = [WHITE, RGBColor(0xD5, 0x5E, 0x00), BLACK][k % 3];
+            let points: Vec<(f64, f64)> = line
+                .x
+                .iter()
+                .zip(line.y)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(&x, &y)| (x, y))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(3)))?
+                .label(line.label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 2), (x + 22, y + 2)], colour.filled())
+                });
+        }
+        for &(label, x, y) in map.marks {
+            chart.draw_series([EmptyElement::at((x, y))
+                + Circle::new((0, 0), 6, BLACK.filled())
+                + Circle::new((0, 0), 3, WHITE.filled())
+                + Text::new(
+                    label.to_string(),
+                    (9, -18),
+                    (FONT, 15).into_font().color(&WHITE),
+                )])?;
+        }
+        if !map.lines.is_empty() {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .margin(LEGEND_MARGIN_PX)
+                .label_font((FONT, LEGEND_FONT_PX))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.4))
+                .draw()?;
+        }
+        // Colour bar: the scale from lo (bottom) to hi (top), its label.
+        let (top, bottom, left, right) = (80, SIZE_PX.1 as i32 - 80, 20, 44);
+        let steps = 100;
+        for s in 0..steps {
+            let y0 = bottom - (bottom - top) * s / steps;
+            let y1 = bottom - (bottom - top) * (s + 1) / steps;
+            let colour = ramp((f64::from(s) + 0.5) / f64::from(steps));
+            bar.draw(&Rectangle::new([(left, y1), (right, y0)], colour.filled()))?;
+        }
+        let style = (FONT, 14).into_font();
+        bar.draw(&Text::new(
+            format!("{hi:.3}"),
+            (left, top - 20),
+            style.clone(),
+        ))?;
+        bar.draw(&Text::new(
+            format!("{lo:.3}"),
+            (left, bottom + 6),
+            style.clone(),
+        ))?;
+        bar.draw(&Text::new(
+            map.value_label.to_string(),
+            (right + 14, top),
+            style.transform(FontTransform::Rotate90),
+        ))?;
+        root.present()?;
+        Ok(())
+    })
 }

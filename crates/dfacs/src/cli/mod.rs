@@ -8,6 +8,7 @@ pub mod format;
 pub mod model;
 pub mod montecarlo;
 pub mod noise;
+pub mod regime;
 pub mod reproduce;
 pub mod scenario;
 pub mod scheme;

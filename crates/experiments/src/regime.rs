@@ -1,0 +1,394 @@
+//! `dfacs regime`: where isolation pays, as a map over S/C mass and loop
+//! crossover, from exact budgets.
+//!
+//! Each grid point is the scenario with the S/C mass set (its inertia
+//! scaled with it, shape kept) and the drag-free and attitude crossovers
+//! both set to one frequency; the simple and optimal loops are built and,
+//! with the degraded thrust noise of the paper's floor claims, every
+//! figure comes from the exact closed-loop budget
+//! ([`premise::thrust_share_of`]):
+//!
+//! - the optimal/simple floor RMS ratio of F_y1, F_z2, N_y2, N_z1 over
+//!   10-100 mHz (below 1: isolation pays);
+//! - their jitter and thrust shares under the simple scheme (the premise:
+//!   isolation can only remove the S/C-jitter part);
+//! - TM1-to-S/C jitter over its requirement at 20 mHz (Z and Phi, optimal
+//!   scheme), the paper's calibration point.
+//!
+//! Thrust noise `F_n` sets a suspension floor sensed with noise `n` where
+//! `|L(f)| < (f_c/f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: the map's
+//! share-0.5 contour follows it (tested).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use dfacs_dynamics::ClosedLoop;
+use dfacs_geometry::SchemeKind;
+use dfacs_output::plot::{heatmap_plot, Heatmap, Trace};
+use dfacs_output::write_whole;
+use dfacs_scenario::{Override, Scenario};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::budget::contributions;
+use crate::premise::thrust_share_of;
+use crate::record::{summary_json, ScenarioRecord};
+
+/// The suspension commands of the paper's floor claims.
+pub const OUTPUTS: [&str; 4] = ["F_y1", "F_z2", "N_y2", "N_z1"];
+/// The band of the floors, Hz.
+pub const BAND_HZ: [f64; 2] = [0.01, 0.1];
+/// The paper's jitter calibration frequency, Hz.
+pub const JITTER_HZ: f64 = 0.02;
+/// Grid points per axis by default.
+pub const DEFAULT_POINTS: usize = 20;
+/// Largest grid per axis.
+pub const MAX_POINTS: usize = 200;
+
+/// What to map and where to write it.
+#[derive(Clone, Debug)]
+pub struct RegimeConfig {
+    /// Output directory: `regime.csv`, `summary.json`, the SVG maps.
+    pub out: PathBuf,
+    /// Grid points per axis (log-spaced).
+    pub points: usize,
+    /// S/C mass range, kg.
+    pub mass_kg: [f64; 2],
+    /// Drag-free and attitude crossover range, Hz.
+    pub crossover_hz: [f64; 2],
+    /// Scenarios marked on the maps (each at its own mass and drag-free
+    /// crossover, with all its own properties).
+    pub marks: Vec<Scenario>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Write into a folder that holds another run's results.
+    pub overwrite: bool,
+}
+
+impl RegimeConfig {
+    /// The default grid (200..5000 kg, 0.02..1 Hz, 20 x 20) into `out`.
+    pub fn new(out: PathBuf) -> RegimeConfig {
+        RegimeConfig {
+            out,
+            points: DEFAULT_POINTS,
+            mass_kg: [200.0, 5000.0],
+            crossover_hz: [0.02, 1.0],
+            marks: Vec::new(),
+            threads: None,
+            overwrite: false,
+        }
+    }
+}
+
+/// The figures at one point of the map.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegimePoint {
+    /// S/C mass, kg.
+    pub mass_kg: f64,
+    /// Drag-free and attitude crossover, Hz.
+    pub crossover_hz: f64,
+    /// Why the point has no figures (an unstable loop, named), if so.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+    /// Optimal/simple floor RMS over [`BAND_HZ`] of each of [`OUTPUTS`].
+    pub floor_ratio: [f64; 4],
+    /// Simple scheme: each output's S/C-jitter share of that band power.
+    pub jitter_share: [f64; 4],
+    /// Simple scheme: each output's thrust share.
+    pub thrust_share: [f64; 4],
+    /// Optimal scheme: TM1-to-S/C jitter ASD over its requirement at
+    /// [`JITTER_HZ`], along Z (`tm1_z`) and about Z (`tm1_phi`).
+    pub jitter_over_requirement: [f64; 2],
+}
+
+/// A scenario marked on the map.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegimeMark {
+    /// Its name.
+    pub name: String,
+    /// Its figures.
+    pub point: RegimePoint,
+}
+
+/// The map: `points[i * n + j]` at mass `i`, crossover `j`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegimeReport {
+    /// `regime`.
+    pub experiment: String,
+    /// The scenario mapped.
+    pub scenario: ScenarioRecord,
+    /// Grid masses, kg.
+    pub masses_kg: Vec<f64>,
+    /// Grid crossovers, Hz.
+    pub crossovers_hz: Vec<f64>,
+    /// The floors' band, Hz.
+    pub band_hz: [f64; 2],
+    /// The outputs of `floor_ratio`, `jitter_share`, `thrust_share`.
+    pub outputs: [&'static str; 4],
+    /// Every point.
+    pub points: Vec<RegimePoint>,
+    /// The marked scenarios.
+    pub marks: Vec<RegimeMark>,
+    /// Per output, the jitter-share 0.5 contour: per mass, the crossover
+    /// where the share crosses 0.5 (NaN where it does not on the grid).
+    pub jitter_contour_hz: [Vec<f64>; 4],
+    /// The same for the thrust share.
+    pub thrust_contour_hz: [Vec<f64>; 4],
+}
+
+/// `n` log-spaced values over `range`.
+fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![(lo * hi).sqrt()];
+    }
+    (0..n)
+        .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+        .collect()
+}
+
+/// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and
+/// both crossovers at `crossover_hz`.
+pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario {
+    let mut s = scenario.clone();
+    let scale = mass_kg / s.spacecraft.mass_kg;
+    s.spacecraft.mass_kg = mass_kg;
+    s.spacecraft.inertia_kg_m2 *= scale;
+    s.control.drag_free_bandwidth_hz = crossover_hz;
+    s.control.attitude_bandwidth_hz = crossover_hz;
+    s
+}
+
+/// The figures of one scenario (its own mass and crossovers).
+pub fn point(scenario: &Scenario) -> RegimePoint {
+    let mut p = RegimePoint {
+        mass_kg: scenario.spacecraft.mass_kg,
+        crossover_hz: scenario.control.drag_free_bandwidth_hz,
+        failure: None,
+        floor_ratio: [f64::NAN; 4],
+        jitter_share: [f64::NAN; 4],
+        thrust_share: [f64::NAN; 4],
+        jitter_over_requirement: [f64::NAN; 2],
+    };
+    if let Err(e) = fill(scenario, &mut p) {
+        p.failure = Some(format!("{e:#}"));
+    }
+    p
+}
+
+fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
+    let simple = ClosedLoop::new(scenario, SchemeKind::Simple)?;
+    let optimal = ClosedLoop::new(scenario, SchemeKind::Optimal)?;
+    let s = thrust_share_of(&simple, scenario, &OUTPUTS, BAND_HZ, true)?;
+    let o = thrust_share_of(&optimal, scenario, &OUTPUTS, BAND_HZ, true)?;
+    for k in 0..OUTPUTS.len() {
+        p.floor_ratio[k] = (o[k].power / s[k].power).sqrt();
+        p.jitter_share[k] = s[k].jitter();
+        p.thrust_share[k] = s[k].thrust;
+    }
+    let rq = &scenario.requirements;
+    let curves = [
+        ("tm1_z", rq.jitter_longitudinal_m_per_sqrt_hz),
+        ("tm1_phi", rq.jitter_angular_asd(JITTER_HZ)),
+    ];
+    for (k, (output, requirement)) in curves.into_iter().enumerate() {
+        let (_, psd) = contributions(
+            &optimal,
+            scenario,
+            optimal.output(output)?,
+            &[JITTER_HZ],
+            true,
+        )?;
+        p.jitter_over_requirement[k] = psd[0].iter().sum::<f64>().sqrt() / requirement;
+    }
+    Ok(())
+}
+
+/// Per mass column, the crossover where `share` crosses 0.5 (log
+/// interpolation between grid points; NaN if it does not).
+fn contour(masses: usize, crossovers: &[f64], share: impl Fn(usize, usize) -> f64) -> Vec<f64> {
+    (0..masses)
+        .map(|i| {
+            (0..crossovers.len().saturating_sub(1))
+                .find_map(|j| {
+                    let (a, b) = (share(i, j) - 0.5, share(i, j + 1) - 0.5);
+                    if !(a.is_finite() && b.is_finite()) || a.signum() == b.signum() || a == b {
+                        return None;
+                    }
+                    let t = a / (a - b);
+                    let (c0, c1) = (crossovers[j].ln(), crossovers[j + 1].ln());
+                    Some((c0 + t * (c1 - c0)).exp())
+                })
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// Maps `scenario` and writes `regime.csv`, `summary.json` and one SVG map
+/// per output (`floor_<output>.svg`) plus `jitter_share_F_y1.svg`.
+pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
+    let c = config;
+    let n = c.points;
+    if !(2..=MAX_POINTS).contains(&n) {
+        bail!("--points {n}: expected 2 to {MAX_POINTS} per axis");
+    }
+    let ordered = |[lo, hi]: [f64; 2]| lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo;
+    if !ordered(c.mass_kg) || !ordered(c.crossover_hz) {
+        bail!(
+            "regime grid: mass {:?} kg, crossover {:?} Hz: expected 0 < low < high",
+            c.mass_kg,
+            c.crossover_hz
+        );
+    }
+    // The corners pass the scenario's own validation (mass range,
+    // bandwidths against the rate and the suspension), so every point does.
+    for (m, x) in [(0, 0), (1, 1), (0, 1), (1, 0)] {
+        let origin = "the regime grid";
+        scenario.with_overrides(&[
+            Override::float("spacecraft.mass_kg", c.mass_kg[m], origin),
+            Override::float("control.drag_free_bandwidth_hz", c.crossover_hz[x], origin),
+            Override::float("control.attitude_bandwidth_hz", c.crossover_hz[x], origin),
+        ])?;
+    }
+    let _out = dfacs_output::prepare_out_dir(&c.out)?;
+    dfacs_output::check_owner(&c.out, "regime", c.overwrite)?;
+    let masses = log_grid(c.mass_kg, n);
+    let crossovers = log_grid(c.crossover_hz, n);
+    let grid: Vec<(f64, f64)> = masses
+        .iter()
+        .flat_map(|&m| crossovers.iter().map(move |&x| (m, x)))
+        .collect();
+    let (points, marks) = crate::run::pool(c.threads)?.install(|| {
+        let points: Vec<RegimePoint> = grid
+            .par_iter()
+            .map(|&(m, x)| point(&variant(scenario, m, x)))
+            .collect();
+        let marks: Vec<RegimeMark> = std::iter::once(scenario)
+            .chain(&c.marks)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|s| RegimeMark {
+                name: s.name.clone(),
+                point: point(s),
+            })
+            .collect();
+        (points, marks)
+    });
+    let at = |i: usize, j: usize| &points[i * n + j];
+    let jitter_contour_hz =
+        std::array::from_fn(|k| contour(n, &crossovers, |i, j| at(i, j).jitter_share[k]));
+    let thrust_contour_hz =
+        std::array::from_fn(|k| contour(n, &crossovers, |i, j| at(i, j).thrust_share[k]));
+
+    // regime.csv: one row per point, identifier-friendly headers.
+    let mut csv = String::from("mass_kg,crossover_hz,status");
+    for what in ["floor_ratio", "jitter_share", "thrust_share"] {
+        for o in OUTPUTS {
+            csv.push_str(&format!(",{what}_{o}"));
+        }
+    }
+    csv.push_str(",jitter_over_requirement_Z,jitter_over_requirement_Phi\n");
+    for p in &points {
+        csv.push_str(&format!(
+            "{:e},{:e},{}",
+            p.mass_kg,
+            p.crossover_hz,
+            if p.failure.is_some() { "failed" } else { "ok" }
+        ));
+        for v in p
+            .floor_ratio
+            .iter()
+            .chain(&p.jitter_share)
+            .chain(&p.thrust_share)
+            .chain(&p.jitter_over_requirement)
+        {
+            csv.push_str(&format!(",{v:e}"));
+        }
+        csv.push('\n');
+    }
+    write_whole(&c.out.join("regime.csv"), csv.as_bytes())?;
+
+    let report = RegimeReport {
+        experiment: "regime".into(),
+        scenario: ScenarioRecord::of(scenario),
+        masses_kg: masses.clone(),
+        crossovers_hz: crossovers.clone(),
+        band_hz: BAND_HZ,
+        outputs: OUTPUTS,
+        points,
+        marks,
+        jitter_contour_hz,
+        thrust_contour_hz,
+    };
+    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+
+    // Maps: the floor ratio of each output with its share contours.
+    let marks: Vec<(&str, f64, f64)> = report
+        .marks
+        .iter()
+        .map(|m| (m.name.as_str(), m.point.mass_kg, m.point.crossover_hz))
+        .collect();
+    let values = |pick: &dyn Fn(&RegimePoint) -> f64| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| (0..n).map(|j| pick(&report.points[i * n + j])).collect())
+            .collect()
+    };
+    let (band_lo, band_hi) = (1e3 * BAND_HZ[0], 1e3 * BAND_HZ[1]);
+    for (k, output) in OUTPUTS.iter().enumerate() {
+        let jitter_label = format!("{output} jitter share 0.5");
+        let thrust_label = format!("{output} thrust share 0.5");
+        let lines = [
+            Trace {
+                label: &jitter_label,
+                x: &masses,
+                y: &report.jitter_contour_hz[k],
+            },
+            Trace {
+                label: &thrust_label,
+                x: &masses,
+                y: &report.thrust_contour_hz[k],
+            },
+        ];
+        heatmap_plot(
+            &c.out.join(format!("floor_{output}.svg")),
+            &Heatmap {
+                title: &format!(
+                    "{}: {output} floor, optimal/simple RMS, {band_lo:.0}-{band_hi:.0} mHz",
+                    scenario.name
+                ),
+                x_label: "S/C mass (kg)",
+                y_label: "drag-free and attitude crossover (Hz)",
+                x: &masses,
+                y: &crossovers,
+                values: &values(&|p| p.floor_ratio[k]),
+                value_label: "optimal/simple floor RMS (1)",
+                range: (0.0, 1.0),
+                lines: &lines,
+                marks: &marks,
+            },
+        )?;
+    }
+    let jitter_label = "F_y1 jitter share 0.5";
+    heatmap_plot(
+        &c.out.join("jitter_share_F_y1.svg"),
+        &Heatmap {
+            title: &format!(
+                "{}: S/C-jitter share of the simple scheme's F_y1, {band_lo:.0}-{band_hi:.0} mHz",
+                scenario.name
+            ),
+            x_label: "S/C mass (kg)",
+            y_label: "drag-free and attitude crossover (Hz)",
+            x: &masses,
+            y: &crossovers,
+            values: &values(&|p| p.jitter_share[0]),
+            value_label: "jitter share of the power (1)",
+            range: (0.0, 1.0),
+            lines: &[Trace {
+                label: jitter_label,
+                x: &masses,
+                y: &report.jitter_contour_hz[0],
+            }],
+            marks: &marks,
+        },
+    )?;
+    Ok(report)
+}
