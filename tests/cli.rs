@@ -793,7 +793,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
                 "montecarlo" => vec!["--scenario", campaign, "--realizations", "2", "--out", &out],
                 "crosstalk" => vec!["--out", &out, "--points", "3"],
                 "regime" => vec!["--out", &out, "--points", "2"],
-                "estimator" | "model" => vec![],
+                "estimator" | "model" | "margins" => vec![],
                 _ => vec!["--out", &out, "--schemes", "simple"],
             }
             .into_iter()

@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 mod cli;
 
 use cli::experiments as ex;
-use cli::{asd, estimator, model, montecarlo, noise, regime, reproduce, scenario, scheme};
+use cli::{asd, estimator, margins, model, montecarlo, noise, regime, reproduce, scenario, scheme};
 use dfacs::experiments::{control_performance, force_injection, guidance, torque_injection};
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -49,6 +49,8 @@ enum Command {
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.
     Model(model::Args),
+    /// Every loop's design and its stability margins with the others closed.
+    Margins(margins::Args),
     /// Write one scenario noise channel as a time series, or its model ASD.
     Noise(noise::Args),
     /// The ASD of any field of a dfacs MCAP log.
@@ -78,6 +80,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::OpeningAngle(args) => ex::run_opening_angle(&args),
         Command::Estimator(args) => estimator::run(&args),
         Command::Model(args) => model::run(&args),
+        Command::Margins(args) => margins::run(&args),
         Command::Noise(args) => noise::run(&args),
         Command::Asd(args) => asd::run(&args),
         Command::Budget(args) => ex::run_budget(&args),

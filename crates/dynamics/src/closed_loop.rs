@@ -20,7 +20,7 @@ use dfacs_geometry::{
 use dfacs_scenario::Scenario;
 use nalgebra::{Complex, DMatrix, DVector};
 
-use crate::control::{stabiliser, DiscreteSiso};
+use crate::control::{designed_stabiliser, DiscreteSiso};
 use crate::discrete::zoh;
 use crate::plant::{tm_offset, Plant, N_PLANT_STATES, N_POSITIONS, N_STRAY, SC_ATTITUDE_OFFSET};
 use crate::DynamicsError;
@@ -504,13 +504,9 @@ impl ClosedLoop {
         }
         let sisos: Vec<DiscreteSiso> = LOOPS
             .iter()
-            .map(|(_, group)| {
-                let bw = match group {
-                    LoopGroup::Attitude => scenario.control.attitude_bandwidth_hz,
-                    LoopGroup::DragFree => scenario.control.drag_free_bandwidth_hz,
-                    LoopGroup::Suspension => scenario.control.suspension_bandwidth_hz,
-                };
-                stabiliser(bw, dt)
+            .map(|&(cmd, group)| {
+                let (bw, design) = loop_design(&scenario.control, cmd, group);
+                designed_stabiliser(bw, design.lead_ratio, design.integral_fraction, dt)
             })
             .collect();
         let nc: usize = sisos.iter().map(|s| s.poles.len()).sum();
@@ -963,6 +959,24 @@ impl ClosedLoop {
     /// Output values for state `x` and inputs `w` (one realisation).
     pub fn outputs_at(&self, x: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
         &self.c * x + &self.d * w
+    }
+}
+
+/// The crossover and stabiliser shape of the loop of `cmd` (one of
+/// [`LOOPS`]) in `control`: its group's, the drag-free z loop's own
+/// crossover if the scenario sets one.
+pub fn loop_design(
+    control: &dfacs_scenario::Control,
+    cmd: Command,
+    group: LoopGroup,
+) -> (f64, dfacs_scenario::LoopDesign) {
+    match group {
+        LoopGroup::Attitude => (control.attitude_bandwidth_hz, control.attitude_design),
+        LoopGroup::DragFree if cmd == Command::FZ => {
+            (control.drag_free_z_hz(), control.drag_free_design)
+        }
+        LoopGroup::DragFree => (control.drag_free_bandwidth_hz, control.drag_free_design),
+        LoopGroup::Suspension => (control.suspension_bandwidth_hz, control.suspension_design),
     }
 }
 

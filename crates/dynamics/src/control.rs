@@ -8,8 +8,11 @@
 //! `C(s) = k (1 + w_i/s) (1 + s/w_z) / (1 + s/w_p)`,
 //!
 //! with `w_z = w_c / sqrt(r)`, `w_p = w_c sqrt(r)` (lead ratio `r`, maximum
-//! phase lead at the crossover `w_c`), `w_i = w_c / 10`, and `k` set so that
-//! `|C(j w_c)| / w_c^2 = 1`. Every loop has integral action: drag-free and
+//! phase lead at the crossover `w_c`), `w_i = f_i w_c`, and `k` set so that
+//! `|C(j w_c)| / w_c^2 = 1`. The paper's loops use `r = 12`, `f_i = 0.1`
+//! ([`LEAD_RATIO`], [`INTEGRAL_FRACTION`]); a scenario can set both per
+//! group (`[control.drag_free]`, `[control.attitude]`,
+//! `[control.suspension]`). Every loop has integral action: drag-free and
 //! attitude reject the DC solar-pressure force and torque, suspension the DC
 //! self-gravity forces on the TMs. The commanded acceleration is
 //! `-C(z) e`.
@@ -50,13 +53,14 @@ impl DiscreteSiso {
     }
 }
 
-/// The continuous stabiliser for crossover `crossover_hz`, as
-/// `(K, R0, R1, w_p)` of `K + R0/s + R1/(s + w_p)`.
-fn continuous(crossover_hz: f64) -> (f64, f64, f64, f64) {
+/// The continuous stabiliser for crossover `crossover_hz`, lead ratio
+/// `lead_ratio` and integral corner `integral_fraction` of the crossover,
+/// as `(K, R0, R1, w_p)` of `K + R0/s + R1/(s + w_p)`.
+fn continuous(crossover_hz: f64, lead_ratio: f64, integral_fraction: f64) -> (f64, f64, f64, f64) {
     let wc = 2.0 * PI * crossover_hz;
-    let wz = wc / LEAD_RATIO.sqrt();
-    let wp = wc * LEAD_RATIO.sqrt();
-    let wi = wc * INTEGRAL_FRACTION;
+    let wz = wc / lead_ratio.sqrt();
+    let wp = wc * lead_ratio.sqrt();
+    let wi = wc * integral_fraction;
     // Unit-gain shape (1 + wi/s)(1 + s/wz)/(1 + s/wp) = K1 (s+wi)(s+wz) / (s (s+wp)).
     let k1 = wp / wz;
     let s = nalgebra::Complex::new(0.0, wc);
@@ -69,9 +73,21 @@ fn continuous(crossover_hz: f64) -> (f64, f64, f64, f64) {
 }
 
 /// The stabiliser of a double integrator with crossover `crossover_hz`,
-/// discretised at `dt_s`.
+/// discretised at `dt_s`, with the paper's lead ratio and integral corner.
 pub fn stabiliser(crossover_hz: f64, dt_s: f64) -> DiscreteSiso {
-    let (k, r0, r1, wp) = continuous(crossover_hz);
+    designed_stabiliser(crossover_hz, LEAD_RATIO, INTEGRAL_FRACTION, dt_s)
+}
+
+/// The stabiliser of a double integrator with crossover `crossover_hz`,
+/// lead ratio `lead_ratio` (`w_p / w_z`) and integral corner
+/// `integral_fraction` of the crossover, discretised at `dt_s`.
+pub fn designed_stabiliser(
+    crossover_hz: f64,
+    lead_ratio: f64,
+    integral_fraction: f64,
+    dt_s: f64,
+) -> DiscreteSiso {
+    let (k, r0, r1, wp) = continuous(crossover_hz, lead_ratio, integral_fraction);
     let wc = 2.0 * PI * crossover_hz;
     // Prewarped bilinear constant: s = c (z - 1)/(z + 1).
     let c = wc / (0.5 * wc * dt_s).tan();
@@ -93,7 +109,7 @@ pub fn stabiliser(crossover_hz: f64, dt_s: f64) -> DiscreteSiso {
 
 /// Continuous-time loop gain `C(j w) / (j w)^2` (for tests and plots).
 pub fn continuous_loop_gain(crossover_hz: f64, freq_hz: f64) -> nalgebra::Complex<f64> {
-    let (k, r0, r1, wp) = continuous(crossover_hz);
+    let (k, r0, r1, wp) = continuous(crossover_hz, LEAD_RATIO, INTEGRAL_FRACTION);
     let s = nalgebra::Complex::new(0.0, 2.0 * PI * freq_hz);
     (k + r0 / s + r1 / (s + wp)) / (s * s)
 }

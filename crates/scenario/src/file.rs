@@ -101,6 +101,37 @@ pub struct ControlFile {
     /// Computation delay of the controllers, in DFACS samples (0 or 1).
     #[serde(default)]
     pub computation_delay_samples: u32,
+    /// `[control.drag_free]`: the drag-free stabilisers' shape.
+    #[serde(default)]
+    pub drag_free: Option<DragFreeDesignFile>,
+    /// `[control.attitude]`: the attitude stabilisers' shape.
+    #[serde(default)]
+    pub attitude: Option<LoopDesignFile>,
+    /// `[control.suspension]`: the suspension stabilisers' shape.
+    #[serde(default)]
+    pub suspension: Option<LoopDesignFile>,
+}
+
+/// The shape of a group's stabilisers (each key optional).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopDesignFile {
+    /// Lead ratio `w_p / w_z`.
+    pub lead_ratio: Option<f64>,
+    /// Integral corner over the crossover.
+    pub integral_fraction: Option<f64>,
+}
+
+/// `[control.drag_free]`: the group's shape and the z loop's own crossover.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DragFreeDesignFile {
+    /// Lead ratio `w_p / w_z`.
+    pub lead_ratio: Option<f64>,
+    /// Integral corner over the crossover.
+    pub integral_fraction: Option<f64>,
+    /// Crossover of the drag-free z loop (GRS-sensed), if not the group's.
+    pub z_bandwidth_hz: Option<f64>,
 }
 
 /// `[noise]`: every sensing and actuation noise of the loop.

@@ -167,6 +167,50 @@ pub struct Control {
     pub suspension_bandwidth_hz: f64,
     /// Controller computation delay in samples (0 or 1).
     pub computation_delay_samples: u32,
+    /// Shape of the drag-free stabilisers.
+    pub drag_free_design: LoopDesign,
+    /// Shape of the attitude stabilisers.
+    pub attitude_design: LoopDesign,
+    /// Shape of the suspension stabilisers.
+    pub suspension_design: LoopDesign,
+    /// Crossover of the drag-free z loop (sensed by TM1's GRS z, where the
+    /// x loops use the IFO), when it is not `drag_free_bandwidth_hz`.
+    pub drag_free_z_bandwidth_hz: Option<f64>,
+}
+
+impl Control {
+    /// The crossover of the drag-free z loop.
+    pub fn drag_free_z_hz(&self) -> f64 {
+        self.drag_free_z_bandwidth_hz
+            .unwrap_or(self.drag_free_bandwidth_hz)
+    }
+}
+
+/// The shape of a group's lead-integral stabilisers (the crossover is the
+/// group's bandwidth): `C(s) = k (1 + w_i/s) (1 + s/w_z) / (1 + s/w_p)`
+/// with `w_p / w_z` the lead ratio and `w_i` the integral fraction times
+/// the crossover.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopDesign {
+    /// Lead ratio `w_p / w_z` (maximum phase lead at the crossover).
+    pub lead_ratio: f64,
+    /// Integral corner over the crossover.
+    pub integral_fraction: f64,
+}
+
+impl LoopDesign {
+    /// The design of the paper's loops: lead ratio 12 (57.8 deg of lead),
+    /// integral corner a tenth of the crossover.
+    pub const DEFAULT: LoopDesign = LoopDesign {
+        lead_ratio: 12.0,
+        integral_fraction: 0.1,
+    };
+}
+
+impl Default for LoopDesign {
+    fn default() -> Self {
+        LoopDesign::DEFAULT
+    }
 }
 
 /// Every sensing and actuation noise; TM-indexed arrays hold the same shapes

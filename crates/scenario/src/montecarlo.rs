@@ -417,6 +417,15 @@ pub fn read_back(s: &Scenario, path: &str) -> Option<f64> {
         "control.attitude_bandwidth_hz" => one(s.control.attitude_bandwidth_hz),
         "control.suspension_bandwidth_hz" => one(s.control.suspension_bandwidth_hz),
         "control.computation_delay_samples" => one(s.control.computation_delay_samples as f64),
+        "control.drag_free.lead_ratio" => one(s.control.drag_free_design.lead_ratio),
+        "control.drag_free.integral_fraction" => one(s.control.drag_free_design.integral_fraction),
+        "control.drag_free.z_bandwidth_hz" => one(s.control.drag_free_z_hz()),
+        "control.attitude.lead_ratio" => one(s.control.attitude_design.lead_ratio),
+        "control.attitude.integral_fraction" => one(s.control.attitude_design.integral_fraction),
+        "control.suspension.lead_ratio" => one(s.control.suspension_design.lead_ratio),
+        "control.suspension.integral_fraction" => {
+            one(s.control.suspension_design.integral_fraction)
+        }
         "noise.ifo.x_floor_m_per_sqrt_hz" => one(n.ifo_x.floor),
         "noise.ifo.x_corner_hz" => one(n.ifo_x.corner_hz),
         "noise.ifo.x_slope" => one(n.ifo_x.slope),

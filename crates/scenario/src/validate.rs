@@ -387,6 +387,25 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
                 "0 or 1 samples",
             );
         },
+        drag_free_design: design(
+            &c,
+            "drag_free",
+            ctl.drag_free
+                .as_ref()
+                .map(|d| (d.lead_ratio, d.integral_fraction)),
+        )?,
+        attitude_design: design(&c, "attitude", ctl.attitude.as_ref().map(shape))?,
+        suspension_design: design(&c, "suspension", ctl.suspension.as_ref().map(shape))?,
+        drag_free_z_bandwidth_hz: match ctl.drag_free.as_ref().and_then(|d| d.z_bandwidth_hz) {
+            Some(v) => Some(c.range(
+                "control.drag_free.z_bandwidth_hz",
+                v,
+                1e-6,
+                nyquist,
+                &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
+            )?),
+            None => None,
+        },
     };
 
     let n = &raw.noise;
@@ -760,4 +779,43 @@ fn stiffness_matrix(c: &Checker, key: &str, f: &TmStiffnessFile) -> Check<Matrix
             Ok(Matrix6::from_fn(|i, j| m[i][j]))
         }
     }
+}
+
+/// The `(lead_ratio, integral_fraction)` keys of a `[control.<group>]` table.
+fn shape(d: &crate::file::LoopDesignFile) -> (Option<f64>, Option<f64>) {
+    (d.lead_ratio, d.integral_fraction)
+}
+
+/// A group's stabiliser shape from its `(lead_ratio, integral_fraction)`
+/// keys (`control.<group>.*`), the paper's where a key or the table is absent.
+fn design(
+    c: &Checker,
+    group: &str,
+    keys: Option<(Option<f64>, Option<f64>)>,
+) -> Result<LoopDesign, ScenarioError> {
+    let d = LoopDesign::DEFAULT;
+    let (lead_ratio, integral_fraction) = keys.unwrap_or_default();
+    Ok(LoopDesign {
+        lead_ratio: match lead_ratio {
+            Some(v) => c.range(
+                &format!("control.{group}.lead_ratio"),
+                v,
+                1.5,
+                1000.0,
+                "a lead ratio w_p/w_z from 1.5 to 1000 (11.5 to 86 deg of lead)",
+            )?,
+            None => d.lead_ratio,
+        },
+        integral_fraction: match integral_fraction {
+            Some(v) => c.range(
+                &format!("control.{group}.integral_fraction"),
+                v,
+                1e-4,
+                0.5,
+                "an integral corner from 1e-4 to 0.5 of the crossover (every loop keeps integral \
+                 action against its DC force)",
+            )?,
+            None => d.integral_fraction,
+        },
+    })
 }
