@@ -258,6 +258,36 @@ fn noise_series_are_reproducible_and_model_asd_is_written() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines[0], "t_s,value");
     assert_eq!(lines.len(), 501);
+    // The closing summary gives the series' RMS with its unit; --quiet drops it.
+    let told = dfacs(&[
+        "noise",
+        "--channel",
+        "y1_grs",
+        "--duration-s",
+        "100",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&told.stderr);
+    let rms: f64 = stderr
+        .split("RMS ")
+        .nth(1)
+        .and_then(|r| r.strip_suffix(" m\n").or_else(|| r.split(" m\n").next()))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no RMS in: {stderr}"));
+    // White 1.8 nm/sqrt(Hz) above the 1 mHz corner, over a 5 Hz band.
+    assert!((rms / (1.8e-9 * 5f64.sqrt()) - 1.0).abs() < 0.1, "{stderr}");
+    let quiet = dfacs(&[
+        "noise",
+        "--channel",
+        "y1_grs",
+        "--duration-s",
+        "1",
+        "--quiet",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(quiet.status.success() && quiet.stderr.is_empty());
     let asd = scenario_file("asd.csv", "");
     stdout(&dfacs(&[
         "noise",
