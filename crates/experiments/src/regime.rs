@@ -13,7 +13,11 @@
 //! - their jitter and thrust shares under the simple scheme (the premise:
 //!   isolation can only remove the S/C-jitter part);
 //! - TM1-to-S/C jitter over its requirement at 20 mHz (Z and Phi, optimal
-//!   scheme), the paper's calibration point.
+//!   scheme), the paper's calibration point;
+//! - the closed-loop actuation cross-talk (E6: every `[crosstalk]`
+//!   coefficient at once, switched on) into the TM x axes over the TM
+//!   acceleration requirement, its largest value over 10-100 mHz and both
+//!   TMs, per scheme (simple, optimal).
 //!
 //! Thrust noise `F_n` sets a suspension floor sensed with noise `n` where
 //! `|L(f)| < (f_c/f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: the map's
@@ -99,6 +103,10 @@ pub struct RegimePoint {
     /// Optimal scheme: TM1-to-S/C jitter ASD over its requirement at
     /// [`JITTER_HZ`], along Z (`tm1_z`) and about Z (`tm1_phi`).
     pub jitter_over_requirement: [f64; 2],
+    /// Closed-loop cross-talk acceleration ASD over the TM acceleration
+    /// requirement, largest over [`BAND_HZ`] and both TMs, all
+    /// coefficients on: simple, optimal.
+    pub crosstalk_over_requirement: [f64; 2],
 }
 
 /// A scenario marked on the map.
@@ -168,6 +176,7 @@ pub fn point(scenario: &Scenario) -> RegimePoint {
         jitter_share: [f64::NAN; 4],
         thrust_share: [f64::NAN; 4],
         jitter_over_requirement: [f64::NAN; 2],
+        crosstalk_over_requirement: [f64::NAN; 2],
     };
     if let Err(e) = fill(scenario, &mut p) {
         p.failure = Some(format!("{e:#}"));
@@ -200,8 +209,30 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
         )?;
         p.jitter_over_requirement[k] = psd[0].iter().sum::<f64>().sqrt() / requirement;
     }
+    let mut coupled = scenario.clone();
+    coupled.crosstalk.enabled = true;
+    let freqs: Vec<f64> = log_grid(BAND_HZ, CROSSTALK_POINTS);
+    let m = coupled.test_mass.mass_kg;
+    for (k, kind) in [SchemeKind::Simple, SchemeKind::Optimal]
+        .into_iter()
+        .enumerate()
+    {
+        let cl = ClosedLoop::new(&coupled, kind)?;
+        let mut worst: f64 = 0.0;
+        for output in ["xtalk_F_x1", "xtalk_F_x2"] {
+            let (_, psd) = contributions(&cl, &coupled, cl.output(output)?, &freqs, true)?;
+            for (f, row) in freqs.iter().zip(&psd) {
+                let asd = row.iter().sum::<f64>().sqrt() / m;
+                worst = worst.max(asd / coupled.requirements.tm_acceleration.asd(*f));
+            }
+        }
+        p.crosstalk_over_requirement[k] = worst;
+    }
     Ok(())
 }
+
+/// Frequencies of the cross-talk maximum over [`BAND_HZ`].
+const CROSSTALK_POINTS: usize = 60;
 
 /// Per mass column, the crossover where `share` crosses 0.5 (log
 /// interpolation between grid points; NaN if it does not).
@@ -286,7 +317,8 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             csv.push_str(&format!(",{what}_{o}"));
         }
     }
-    csv.push_str(",jitter_over_requirement_Z,jitter_over_requirement_Phi\n");
+    csv.push_str(",jitter_over_requirement_Z,jitter_over_requirement_Phi");
+    csv.push_str(",crosstalk_over_requirement_simple,crosstalk_over_requirement_optimal\n");
     for p in &points {
         csv.push_str(&format!(
             "{:e},{:e},{}",
@@ -300,6 +332,7 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             .chain(&p.jitter_share)
             .chain(&p.thrust_share)
             .chain(&p.jitter_over_requirement)
+            .chain(&p.crosstalk_over_requirement)
         {
             csv.push_str(&format!(",{v:e}"));
         }

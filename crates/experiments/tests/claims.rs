@@ -628,6 +628,16 @@ fn regime_map_writes_its_grid_and_keeps_the_own_loop_law() {
             );
         }
     }
+    // Closed-loop cross-talk (every coefficient on): the optimal scheme
+    // removes the jitter-borne part of the suspension commands that leak,
+    // not their own noise, so it is lower than simple's but not zero.
+    for p in &report.points {
+        let [simple, optimal] = p.crosstalk_over_requirement;
+        assert!(
+            simple.is_finite() && optimal > 0.0 && optimal <= simple,
+            "{p:?}"
+        );
+    }
     // Lighter S/C and lower crossovers: more jitter, isolation pays more.
     let at = |i: usize, j: usize| &report.points[i * 3 + j];
     assert!(at(0, 0).jitter_share[0] > at(2, 0).jitter_share[0]);

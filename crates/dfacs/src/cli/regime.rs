@@ -80,11 +80,14 @@ pub fn run(args: &Args) -> Result<()> {
             })
             .collect();
         head.push(format!(
-            "  {} ({:.0} kg, {} Hz): optimal/simple floor {}",
+            "  {} ({:.0} kg, {} Hz): optimal/simple floor {}; closed-loop cross-talk over \
+             the TM acceleration requirement, simple {:.3}, optimal {:.3}",
             m.name,
             p.mass_kg,
             p.crossover_hz,
-            figures.join(", ")
+            figures.join(", "),
+            p.crosstalk_over_requirement[0],
+            p.crosstalk_over_requirement[1]
         ));
     }
     print_done(&args.out, &head, args.quiet);
