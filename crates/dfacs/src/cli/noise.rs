@@ -67,8 +67,7 @@ pub fn run(args: &Args) -> Result<()> {
     let source = dfacs_dynamics::generator(channel, fs, f_low)?;
     let mut csv = String::new();
     let unit = channel.unit;
-    let summary;
-    if args.model_asd {
+    let summary = if args.model_asd {
         csv.push_str("freq_hz,target_asd,exact_asd\n");
         let (lo, hi) = (f_low, 0.5 * fs);
         let n = 1000;
@@ -78,10 +77,10 @@ pub fn run(args: &Args) -> Result<()> {
             let exact = source.as_ref().map_or(0.0, |s| s.asd(f));
             csv.push_str(&format!("{f:e},{target:e},{exact:e}\n"));
         }
-        summary = format!(
+        format!(
             "noise {}: target and exact ASD ({unit}/sqrt(Hz)) on {n} frequencies, {lo:e} to {hi:e} Hz",
             channel.name
-        );
+        )
     } else {
         let duration = scenario.simulation.duration_s;
         let steps = (duration * fs).round() as usize;
@@ -104,12 +103,12 @@ pub fn run(args: &Args) -> Result<()> {
             csv.push_str(&format!("{},{v:e}\n", n as f64 / fs));
         }
         let rms = (values.iter().map(|v| v * v).sum::<f64>() / steps.max(1) as f64).sqrt();
-        summary = format!(
+        format!(
             "noise {}: {steps} samples at {fs} Hz ({duration} s, seed {}, realisation {}), \
              RMS {rms:.3e} {unit}",
             channel.name, scenario.simulation.seed, args.realization
-        );
-    }
+        )
+    };
     dfacs::output::write_whole(&args.out, csv.as_bytes())?;
     if !args.quiet {
         eprintln!("{summary}");
