@@ -458,26 +458,50 @@ const SIGNIFICANT: f64 = 0.9;
 /// amplitude at most this fraction of the simple scheme's.
 const ISOLATED: f64 = 1e-9;
 
-/// The premise of a floor check: S/C jitter sets the simple scheme's
-/// `what` in the band of `shares` (each output's jitter share at least
+/// How close a measured optimal/simple floor ratio must be to the premise's
+/// prediction, `sqrt(own-loop share)`, for an unmet premise to explain a
+/// failed floor check (the schemes share the y and angular loops, so the
+/// isolating scheme leaves the own-loop part: 3 % in the exact budgets).
+const PREDICTION_TOLERANCE: f64 = 0.05;
+
+/// The premise of the floor check `check` of one output: S/C jitter sets
+/// the simple scheme's floor (its jitter share at least
 /// [`JITTER_DOMINATES`]; the thrust share, the paper's stated cause, is
-/// printed beside it); rests check `check` when its figures are finite
-/// (missing data fails a check whatever the regime).
-fn floor_premise(what: &str, shares: &[SourceShare], check: Option<usize>) -> Premise {
-    let met = !shares.is_empty() && shares.iter().all(|s| s.jitter() >= JITTER_DOMINATES);
-    let [lo, hi] = shares.first().map_or([f64::NAN; 2], |s| s.band_hz);
-    let parts: Vec<String> = shares.iter().map(SourceShare::describe).collect();
+/// printed beside it). It explains the check's failure only when every
+/// measured optimal/simple floor ratio in `ratios` is finite and what the
+/// regime predicts, `sqrt(own-loop share)`, within
+/// [`PREDICTION_TOLERANCE`]: missing data, or a floor the premise does not
+/// account for (one raised by isolation), fails whatever the regime.
+fn floor_premise(share: Option<&SourceShare>, ratios: &[f64], check: usize) -> Premise {
+    let Some(share) = share else {
+        return Premise {
+            text: "no exact-budget share: not evaluated".into(),
+            met: true,
+            checks: Vec::new(),
+        };
+    };
+    let met = share.jitter() >= JITTER_DOMINATES;
+    let predicted = share.own_loop.sqrt();
+    let consistent = !ratios.is_empty()
+        && ratios
+            .iter()
+            .all(|r| r.is_finite() && (r / predicted - 1.0).abs() < PREDICTION_TOLERANCE);
+    let measured: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
+    let [lo, hi] = share.band_hz;
     Premise {
         text: format!(
-            "S/C jitter sets the simple scheme's {what} floor: exact-budget shares at \
-             {}-{} mHz, degraded: {} (jitter needed >= {JITTER_DOMINATES}): {}",
+            "S/C jitter sets the simple scheme's {} floor: exact-budget shares at {}-{} mHz, \
+             degraded: {} (jitter needed >= {JITTER_DOMINATES}): {}; isolation leaves \
+             sqrt(own loop) = {predicted:.3} of it, measured {}",
+            share.output,
             1e3 * lo,
             1e3 * hi,
-            parts.join(", "),
-            if met { "met" } else { "not met" }
+            share.describe(),
+            if met { "met" } else { "not met" },
+            measured.join(", ")
         ),
         met,
-        checks: check.into_iter().collect(),
+        checks: if consistent { vec![check] } else { Vec::new() },
     }
 }
 
@@ -485,7 +509,8 @@ fn floor_premise(what: &str, shares: &[SourceShare], check: Option<usize>) -> Pr
 /// 20 mHz is below the curve (`ratio` < 1), so some factor on the `kind`
 /// thrust noise can bring the jitter to it; rests check `check`.
 fn reach_premise(axis: &str, kind: &str, ratio: f64, check: usize) -> Premise {
-    let met = ratio < 1.0;
+    // A missing figure (NaN) is not an unmet premise: it excuses nothing.
+    let met = ratio < 1.0 || ratio.is_nan();
     Premise {
         text: format!(
             "a {kind} factor can reach the curve: non-thrust {axis} jitter at 20 mHz \
@@ -493,7 +518,11 @@ fn reach_premise(axis: &str, kind: &str, ratio: f64, check: usize) -> Premise {
             if met { "met" } else { "not met" }
         ),
         met,
-        checks: vec![check],
+        checks: if ratio.is_finite() {
+            vec![check]
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -517,21 +546,15 @@ fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
     let exact = max_of(
         ["optimal", "optimal-no-lever"].map(|k| analytic_isolation(s, k, &SUSPENSION, &axes)),
     );
-    let rms = |scheme, o| floor_rms(s, scheme, o, band_1_100);
-    let lower = |scheme| {
-        ["F_y1", "F_z2"]
-            .iter()
-            .all(|o| rms(scheme, o) < SIGNIFICANT * rms("simple", o))
-    };
+    let rms = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_1_100);
+    let ratios = |o: &str| ["optimal", "optimal-no-lever"].map(|k| rms(k, o) / rms("simple", o));
+    let lower = |o: &str| ratios(o).iter().all(|r| *r < SIGNIFICANT);
+    let share = |o: &str| floor.iter().find(|f| f.output == o);
     Claim {
-        premises: vec![floor_premise(
-            "F_y1, F_z2",
-            floor,
-            ["simple", "optimal", "optimal-no-lever"]
-                .iter()
-                .all(|k| rms(k, "F_y1").is_finite() && rms(k, "F_z2").is_finite())
-                .then_some(3),
-        )],
+        premises: vec![
+            floor_premise(share("F_y1"), &ratios("F_y1"), 3),
+            floor_premise(share("F_z2"), &ratios("F_z2"), 4),
+        ],
         label: "E1",
         experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
         paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone and, besides the injections, the 1-100 mHz force level significantly lower",
@@ -548,7 +571,8 @@ fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
             check(format!("simple: every line >= {VISIBLE} x floor in some suspension command"), simple.iter().all(|v| *v >= VISIBLE)),
             check(format!("optimal and no-lever: every line < {GONE} x floor"), opt < GONE && nl < GONE),
             check(format!("optimal and no-lever: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
-            check("optimal and no-lever: 1-100 mHz floor RMS (lines left out) of F_y1 and F_z2 at least 10 % below simple's", lower("optimal") && lower("optimal-no-lever")),
+            check("optimal and no-lever: 1-100 mHz floor RMS (lines left out) of F_y1 at least 10 % below simple's", lower("F_y1")),
+            check("optimal and no-lever: 1-100 mHz floor RMS (lines left out) of F_z2 at least 10 % below simple's", lower("F_z2")),
         ],
     }
 }
@@ -560,29 +584,30 @@ fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
     let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
     let axes = ["X", "Y", "Z"];
     let exact = analytic_isolation(s, "optimal", &SUSPENSION, &axes);
-    let floor = |scheme, o| floor_rms(s, scheme, o, band_15_25);
-    let floor_ratio = max_of(["N_y2", "N_z1"].map(|o| floor("optimal", o) / floor("simple", o)));
+    let floor = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_15_25);
+    let ratio = |o: &str| floor("optimal", o) / floor("simple", o);
+    let share = |o: &str| shares.iter().find(|f| f.output == o);
     Claim {
-        premises: vec![floor_premise(
-            "N_y2, N_z1",
-            shares,
-            floor_ratio.is_finite().then_some(4),
-        )],
+        premises: vec![
+            floor_premise(share("N_y2"), &[ratio("N_y2")], 4),
+            floor_premise(share("N_z1"), &[ratio("N_z1")], 5),
+        ],
         label: "E2",
         experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
         paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines and significantly lower their floor around 20 mHz",
         measured: format!(
             "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; exact line amplitude optimal/simple {exact:.1e}; \
              N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}; 15-25 mHz floor RMS (lines left out) optimal/simple {:.3} (N_y2), {:.3} (N_z1)",
-            floor("optimal", "N_y2") / floor("simple", "N_y2"),
-            floor("optimal", "N_z1") / floor("simple", "N_z1"),
+            ratio("N_y2"),
+            ratio("N_z1"),
         ),
         checks: vec![
             check(format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"), nl >= VISIBLE),
             check(format!("optimal: every line < {GONE} x floor"), opt < GONE),
             check(format!("optimal: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"), exact <= ISOLATED),
             check(format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"), simple_ang >= VISIBLE && opt_ang < GONE),
-            check("N_y2/N_z1: optimal 15-25 mHz floor RMS (lines left out) at least 10 % below simple's", floor_ratio < SIGNIFICANT),
+            check("N_y2: optimal 15-25 mHz floor RMS (lines left out) at least 10 % below simple's", ratio("N_y2") < SIGNIFICANT),
+            check("N_z1: optimal 15-25 mHz floor RMS (lines left out) at least 10 % below simple's", ratio("N_z1") < SIGNIFICANT),
         ],
     }
 }
@@ -1187,17 +1212,11 @@ fn collect(
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md` and `report.html`; returns the claims with their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
-    if let Some(line) = args
-        .scenario
-        .text
-        .lines()
-        .position(|l| l.trim_start().starts_with("[montecarlo"))
-    {
+    if args.scenario.montecarlo.is_some() {
         anyhow::bail!(
-            "{}:{}: a [montecarlo] section: expected a scenario without one (reproduce appends \
+            "{}: a [montecarlo] section: expected a scenario without one (reproduce appends \
              its own campaigns)",
-            args.scenario.source,
-            line + 1
+            args.scenario.source
         );
     }
     let _out = prepare_out_dir(&args.out)?;

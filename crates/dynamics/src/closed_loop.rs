@@ -980,6 +980,20 @@ pub fn loop_design(
     }
 }
 
+/// The lowest corner of any loop's design, Hz: per loop the smaller of its
+/// integral corner and its lead zero `w_c / sqrt(r)`, below the crossover
+/// (a closed-loop pole sits near each, the slowest modes of the loop; the
+/// suspension integral corner, 0.15 mHz, in the paper's design).
+pub fn slowest_design_corner_hz(control: &dfacs_scenario::Control) -> f64 {
+    LOOPS
+        .iter()
+        .map(|&(cmd, group)| {
+            let (bw, design) = loop_design(control, cmd, group);
+            design.integral_fraction.min(1.0 / design.lead_ratio.sqrt()) * bw
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// SI unit of a closed-loop output, by its name ([`ClosedLoop::outputs`]):
 /// `m` or `rad` for sensor readings, control coordinates (`ctrl_F_*` are
 /// positions, `ctrl_N_*` angles) and true coordinates, `N` or `N m` for

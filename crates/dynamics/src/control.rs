@@ -24,10 +24,11 @@
 
 use std::f64::consts::PI;
 
-/// Lead ratio `w_p / w_z` (12 gives 57.8 deg of lead at crossover).
-pub const LEAD_RATIO: f64 = 12.0;
-/// Integral corner as a fraction of the crossover.
-pub const INTEGRAL_FRACTION: f64 = 0.1;
+/// Lead ratio `w_p / w_z` of the paper's loops (12 gives 57.8 deg of lead
+/// at crossover).
+pub const LEAD_RATIO: f64 = dfacs_scenario::LoopDesign::DEFAULT.lead_ratio;
+/// Integral corner of the paper's loops, as a fraction of the crossover.
+pub const INTEGRAL_FRACTION: f64 = dfacs_scenario::LoopDesign::DEFAULT.integral_fraction;
 
 /// A discrete SISO controller in diagonal (parallel) form:
 /// `x+ = diag(p) x + 1 e`, `y = c . x + d e`.

@@ -30,7 +30,8 @@ pub mod response;
 pub mod stepping;
 
 pub use closed_loop::{
-    eigenvalues, loop_design, output_unit, ClosedLoop, Controller, LoopGroup, LoopStructure, LOOPS,
+    eigenvalues, loop_design, output_unit, slowest_design_corner_hz, ClosedLoop, Controller,
+    LoopGroup, LoopStructure, LOOPS,
 };
 pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};

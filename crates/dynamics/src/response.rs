@@ -46,7 +46,7 @@ use crate::ClosedLoop;
 #[derive(Clone, Debug)]
 pub struct ResponseMap {
     dt_s: f64,
-    /// `-A`, the off-diagonal part of `z I - A` (n x n).
+    /// `-A` (`z I - A` less its `z` diagonal), n x n.
     minus_a: faer::Mat<f64>,
     /// The selected columns of `B` (n x inputs).
     b: DMatrix<f64>,

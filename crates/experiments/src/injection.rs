@@ -238,12 +238,12 @@ struct SchemeRun {
 
 /// Steps left out of the analysis at the start of a run: the loop starts at
 /// rest while the noise starts stationary, so three time constants of the
-/// slowest (suspension integral) mode are simulated and logged first.
+/// slowest mode (the lowest design corner of any loop,
+/// [`dfacs_dynamics::slowest_design_corner_hz`]: the suspension integral
+/// corner in the paper's design) are simulated and logged first.
 pub fn settle_steps(scenario: &Scenario) -> u64 {
-    let slowest_s = 1.0
-        / (std::f64::consts::TAU
-            * dfacs_dynamics::control::INTEGRAL_FRACTION
-            * scenario.control.suspension_bandwidth_hz);
+    let slowest_s =
+        1.0 / (std::f64::consts::TAU * dfacs_dynamics::slowest_design_corner_hz(&scenario.control));
     (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64
 }
 

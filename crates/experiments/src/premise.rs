@@ -8,7 +8,7 @@
 //! number: the fraction of an output's power in a band that comes from the
 //! thrust channels (`thrust_F_*`, `thrust_N_*`), with the dominant source
 //! named. Thrust noise `F_n` dominates a loop sensed with noise `n` where
-//! `|L(f)| < (f_c / f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: heavy S/C,
+//! `|1 + L(f)| < (f_c / f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: heavy S/C,
 //! quiet thrusters or high crossovers put the loops in the sensor regime.
 //!
 //! Thrust is not the only source of S/C jitter: the drag-free and attitude

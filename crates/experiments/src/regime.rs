@@ -20,8 +20,8 @@
 //!   TMs, per scheme (simple, optimal).
 //!
 //! Thrust noise `F_n` sets a suspension floor sensed with noise `n` where
-//! `|L(f)| < (f_c/f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: the map's
-//! share-0.5 contour follows it (tested).
+//! `|1 + L(f)| < (f_c/f)^2`, `f_c = sqrt(F_n / (M n)) / (2 pi)`: the map's
+//! share-0.5 contour follows it (tested to 10 %, measured 3 %).
 
 use std::path::PathBuf;
 
@@ -155,13 +155,16 @@ fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
 }
 
 /// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and
-/// both crossovers at `crossover_hz`.
+/// the drag-free (z included) and attitude crossovers at `crossover_hz`.
+/// The fields are edited in place: the variant keeps the base scenario's
+/// text, source and hash (the map records its grid values itself).
 pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario {
     let mut s = scenario.clone();
     let scale = mass_kg / s.spacecraft.mass_kg;
     s.spacecraft.mass_kg = mass_kg;
     s.spacecraft.inertia_kg_m2 *= scale;
     s.control.drag_free_bandwidth_hz = crossover_hz;
+    s.control.drag_free_z_bandwidth_hz = None;
     s.control.attitude_bandwidth_hz = crossover_hz;
     s
 }
@@ -270,8 +273,9 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             c.crossover_hz
         );
     }
-    // The corners pass the scenario's own validation (mass range,
-    // bandwidths against the rate and the suspension), so every point does.
+    // The corners pass the scenario's own validation (the mass range, the
+    // bandwidths below Nyquist), so every point does; stability is checked
+    // per point (an unstable loop is a failed point, named).
     for (m, x) in [(0, 0), (1, 1), (0, 1), (1, 0)] {
         let origin = "the regime grid";
         scenario.with_overrides(&[

@@ -843,9 +843,6 @@ fn sqrt_factor(p: &DMatrix<f64>) -> DMatrix<f64> {
     DMatrix::from_diagonal(&sd) * l
 }
 
-/// Fit `k prod (u + zeta_i)/(u + pi_i)` to `1 + sqrt(qc / (u + ql))` in
-/// log magnitude (Levenberg-Marquardt on log parameters). Returns the
-/// `(q_pole, q_zero)` pairs and `k`.
 /// The fitted 1/sqrt(f) ladder for `(qc, ql)`, fitted once per process:
 /// the fit is a deterministic function of its two arguments and costs
 /// milliseconds, while a scenario holds many channels of one shape (the 12
@@ -869,6 +866,9 @@ fn sqrt_ladder(qc: f64, ql: f64) -> (Vec<(f64, f64)>, f64) {
     fit
 }
 
+/// Fit `k prod (u + zeta_i)/(u + pi_i)` to `1 + sqrt(qc / (u + ql))` in
+/// log magnitude (Levenberg-Marquardt on log parameters). Returns the
+/// `(q_pole, q_zero)` pairs and `k`.
 fn fit_sqrt_ladder(qc: f64, ql: f64) -> (Vec<(f64, f64)>, f64) {
     let target = |u: f64| (1.0 + (qc / (u + ql)).sqrt()).ln();
     // The red region spans f_low .. ~30 corner (where the target is 0.14 dB).

@@ -920,19 +920,23 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
         }))?;
         for (k, line) in map.lines.iter().enumerate() {
             let colour = [WHITE, RGBColor(0xD5, 0x5E, 0x00), BLACK][k % 3];
-            let points: Vec<(f64, f64)> = line
-                .x
-                .iter()
-                .zip(line.y)
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .map(|(&x, &y)| (x, y))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(points, colour.stroke_width(3)))?
-                .label(line.label)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 2), (x + 22, y + 2)], colour.filled())
-                });
+            // A non-finite point breaks the line: each finite run is drawn alone.
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for (&x, &y) in line.x.iter().zip(line.y) {
+                if x.is_finite() && y.is_finite() {
+                    runs.last_mut().expect("one run at least").push((x, y));
+                } else if !runs.last().is_some_and(Vec::is_empty) {
+                    runs.push(Vec::new());
+                }
+            }
+            for (r, run) in runs.into_iter().enumerate() {
+                let series = chart.draw_series(LineSeries::new(run, colour.stroke_width(3)))?;
+                if r == 0 {
+                    series.label(line.label).legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 2), (x + 22, y + 2)], colour.filled())
+                    });
+                }
+            }
         }
         for &(label, x, y) in map.marks {
             chart.draw_series([EmptyElement::at((x, y))
