@@ -208,8 +208,16 @@ fn model_export_is_the_library_closed_loop() {
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let cl = dfacs_dynamics::ClosedLoop::new(&Scenario::nominal(), SchemeKind::Simple).unwrap();
     assert_eq!(doc["dt_s"], 0.1);
-    let keys = ["dt_s", "a", "b", "c", "d", "states", "inputs", "outputs"];
+    let keys = [
+        "dt_s", "a", "b", "c", "d", "states", "inputs", "outputs", "loops",
+    ];
     assert_eq!(doc.as_object().unwrap().len(), keys.len());
+    let loops = doc["loops"].as_array().unwrap();
+    assert_eq!(loops.len(), 15);
+    assert_eq!(loops[0]["loop"], "N_X");
+    assert_eq!(loops[0]["design_crossover_hz"], 0.2);
+    assert_eq!(loops[0]["lead_ratio"], 12.0);
+    assert!(loops[0]["roll_off_hz"].is_null());
     for (name, m) in [("a", &cl.a), ("b", &cl.b), ("c", &cl.c), ("d", &cl.d)] {
         let rows = doc[name].as_array().unwrap();
         assert_eq!(rows.len(), m.nrows(), "{name}");

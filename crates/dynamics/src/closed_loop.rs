@@ -506,10 +506,10 @@ impl ClosedLoop {
             .iter()
             .map(|&(cmd, group)| {
                 let (bw, design) = loop_design(&scenario.control, cmd, group);
-                designed_stabiliser(bw, design.lead_ratio, design.integral_fraction, dt)
+                designed_stabiliser(bw, &design, dt)
             })
             .collect();
-        let nc: usize = sisos.iter().map(|s| s.poles.len()).sum();
+        let nc: usize = sisos.iter().map(DiscreteSiso::order).sum();
         let mut ac = DMatrix::<f64>::zeros(nc, nc);
         let mut bc_e = DMatrix::<f64>::zeros(nc, N_LOOPS);
         let mut cc_e = DMatrix::<f64>::zeros(N_LOOPS, nc);
@@ -517,6 +517,7 @@ impl ClosedLoop {
         let mut controller_states = Vec::new();
         let mut k = 0;
         for (i, siso) in sisos.iter().enumerate() {
+            let first = k;
             for (j, (&p, &c)) in siso.poles.iter().zip(&siso.c).enumerate() {
                 ac[(k, k)] = p;
                 bc_e[(k, i)] = 1.0;
@@ -525,6 +526,28 @@ impl ClosedLoop {
                 k += 1;
             }
             dc_e[(i, i)] = siso.d;
+            if let Some(r) = &siso.roll_off {
+                // In series: r+ = A r + b v, y = c_r r + d_r v with
+                // v = c x + d e the stabiliser's output.
+                let sections = first..k;
+                for (ri, row) in (k..k + r.a.nrows()).enumerate() {
+                    for (rj, col) in (k..k + r.a.nrows()).enumerate() {
+                        ac[(row, col)] = r.a[(ri, rj)];
+                    }
+                    for (j, col) in sections.clone().enumerate() {
+                        ac[(row, col)] = r.b[ri] * siso.c[j];
+                    }
+                    bc_e[(row, i)] = r.b[ri] * siso.d;
+                    cc_e[(i, row)] = r.c[ri];
+                    controller_states
+                        .push((format!("ctrl_{}_roll_off_{ri}", LOOPS[i].0), LOOPS[i].1));
+                }
+                for (j, col) in sections.enumerate() {
+                    cc_e[(i, col)] = r.d * siso.c[j];
+                }
+                dc_e[(i, i)] = r.d * siso.d;
+                k += r.a.nrows();
+            }
         }
 
         // State layout.

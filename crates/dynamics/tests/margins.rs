@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use dfacs_dynamics::{loop_margins, ClosedLoop, LoopGroup};
+use dfacs_dynamics::control::designed_loop_gain;
+use dfacs_dynamics::{loop_design, loop_margins, ClosedLoop, LoopGroup, LOOPS};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
 
@@ -180,6 +181,26 @@ fn bad_loop_designs_are_refused_with_the_key() {
             "control.drag_free.z_bandwidth_hz",
         ),
         ("[control.attitude]\nz_bandwidth_hz = 0.1", "z_bandwidth_hz"),
+        (
+            "[control.drag_free]\nroll_off_hz = 0.15",
+            "control.drag_free.roll_off_hz",
+        ),
+        (
+            "[control.drag_free]\nz_bandwidth_hz = 0.5\nroll_off_hz = 0.4",
+            "control.drag_free.roll_off_hz",
+        ),
+        (
+            "[control.attitude]\nroll_off_hz = 5.0",
+            "control.attitude.roll_off_hz",
+        ),
+        (
+            "[control.suspension]\nroll_off_hz = 0.01\nroll_off_order = 3",
+            "control.suspension.roll_off_order",
+        ),
+        (
+            "[control.suspension]\nroll_off_order = 1",
+            "control.suspension.roll_off_order",
+        ),
     ] {
         let err = with_control_tables(tables).unwrap_err().to_string();
         assert!(
@@ -198,4 +219,99 @@ fn bad_loop_designs_are_refused_with_the_key() {
         err.contains("unstable") && err.contains("drag-free"),
         "{err}"
     );
+}
+
+/// Crossover of the continuous loop gain of `design` (where |L| = 1, by
+/// bisection within a factor 2 of the design crossover) and its phase
+/// margin, deg.
+fn continuous_margin(crossover_hz: f64, design: &dfacs_scenario::LoopDesign) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.5 * crossover_hz, 2.0 * crossover_hz);
+    for _ in 0..100 {
+        let mid = (lo * hi).sqrt();
+        if designed_loop_gain(crossover_hz, design, mid).norm() > 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let l = designed_loop_gain(crossover_hz, design, lo);
+    (lo, 180.0 - l.arg().to_degrees().abs())
+}
+
+#[test]
+fn roll_off_costs_its_phase_lag_and_steepens_the_fall() {
+    // A low-pass in series lowers the phase margin by its lag at the
+    // crossover (order 1 atan(f/f_r), order 2 the Butterworth's), shifts the
+    // crossover slightly (|R| < 1 there), and above its corner steepens the
+    // loop's fall by |R(j w)|: 1/sqrt(1 + u^2) or 1/sqrt(1 + u^4).
+    let plain = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal).unwrap();
+    for order in [1u32, 2] {
+        let s = with_control_tables(&format!(
+            "[control.drag_free]\nroll_off_hz = 1.0\nroll_off_order = {order}\n\
+             [control.suspension]\nroll_off_hz = 7.5e-3\nroll_off_order = {order}\n"
+        ))
+        .unwrap();
+        let dt = s.simulation.dt_s;
+        let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+        assert_eq!(
+            cl.a.nrows(),
+            plain.a.nrows() + order as usize * 12,
+            "the roll-off's states, on the 3 drag-free and 9 suspension loops"
+        );
+        for m in loop_margins(&cl, 1e-5, 200).unwrap() {
+            let &(cmd, group) = LOOPS.iter().find(|(c, _)| c.label() == m.command).unwrap();
+            let (bw, design) = loop_design(&s.control, cmd, group);
+            let (crossover_hz, pm) = continuous_margin(bw, &design);
+            let zoh_lag_deg = 180.0 * crossover_hz * dt;
+            let lag_deg = design
+                .roll_off
+                .map_or(0.0, |r| r.phase_lag_rad(crossover_hz).to_degrees());
+            println!(
+                "order {order} {}: crossover {:.5} Hz (continuous {crossover_hz:.5}), PM {:.2} \
+                 (predicted {:.2}, roll-off lag {lag_deg:.2}) deg",
+                m.command,
+                m.crossover_hz,
+                m.phase_margin_deg,
+                pm - zoh_lag_deg
+            );
+            assert!(
+                (m.crossover_hz / crossover_hz - 1.0).abs() < 0.01,
+                "{}: crossover {} against {crossover_hz}",
+                m.command,
+                m.crossover_hz
+            );
+            assert!(
+                (m.phase_margin_deg - (pm - zoh_lag_deg)).abs() < 0.5,
+                "{}: PM {} against {}",
+                m.command,
+                m.phase_margin_deg,
+                pm - zoh_lag_deg
+            );
+            if group == LoopGroup::Suspension {
+                assert!(
+                    lag_deg > 5.0,
+                    "{}: the corner at 5 x crossover costs {lag_deg} deg",
+                    m.command
+                );
+            }
+        }
+        // The suspension loop F_y1 a decade above its corner.
+        let loop_gain = |cl: &ClosedLoop, f: f64| {
+            let t = cl.frequency_response(
+                &[cl.input("loop_F_y1").unwrap()],
+                &[cl.output("act_F_y1").unwrap()],
+                f,
+            )[(0, 0)];
+            -t / (t + 1.0)
+        };
+        let f = 0.075;
+        let u: f64 = f / 7.5e-3;
+        let expected = 1.0 / (1.0 + u.powi(2 * order as i32)).sqrt();
+        let measured = loop_gain(&cl, f).norm() / loop_gain(&plain, f).norm();
+        println!("order {order}: |L| at {f} Hz x {measured:.4e} (|R| = {expected:.4e})");
+        assert!(
+            (measured / expected - 1.0).abs() < 0.02,
+            "order {order}: |L| fell by {measured}, |R| = {expected}"
+        );
+    }
 }

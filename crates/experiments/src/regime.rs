@@ -156,6 +156,7 @@ fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
 
 /// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and
 /// the drag-free (z included) and attitude crossovers at `crossover_hz`.
+/// A roll-off keeps its ratio to the crossover (the loop's shape is kept).
 /// The fields are edited in place: the variant keeps the base scenario's
 /// text, source and hash (the map records its grid values itself).
 pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario {
@@ -163,6 +164,21 @@ pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario
     let scale = mass_kg / s.spacecraft.mass_kg;
     s.spacecraft.mass_kg = mass_kg;
     s.spacecraft.inertia_kg_m2 *= scale;
+    let drag_free_hz = s
+        .control
+        .drag_free_bandwidth_hz
+        .max(s.control.drag_free_z_hz());
+    for (design, old_hz) in [
+        (&mut s.control.drag_free_design, drag_free_hz),
+        (
+            &mut s.control.attitude_design,
+            s.control.attitude_bandwidth_hz,
+        ),
+    ] {
+        if let Some(r) = design.roll_off.as_mut() {
+            r.corner_hz *= crossover_hz / old_hz;
+        }
+    }
     s.control.drag_free_bandwidth_hz = crossover_hz;
     s.control.drag_free_z_bandwidth_hz = None;
     s.control.attitude_bandwidth_hz = crossover_hz;
@@ -258,7 +274,9 @@ fn contour(masses: usize, crossovers: &[f64], share: impl Fn(usize, usize) -> f6
 }
 
 /// Maps `scenario` and writes `regime.csv`, `summary.json` and one SVG map
-/// per output (`floor_<output>.svg`) plus `jitter_share_F_y1.svg`.
+/// per output (`floor_<output>.svg`) plus `jitter_share_F_y1.svg` and the
+/// closed-loop cross-talk of each scheme (`crosstalk_simple.svg`,
+/// `crosstalk_optimal.svg`).
 pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
     let c = config;
     let n = c.points;
@@ -370,6 +388,29 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             .collect()
     };
     let (band_lo, band_hi) = (1e3 * BAND_HZ[0], 1e3 * BAND_HZ[1]);
+    let map = |file: &str,
+               title: String,
+               values: Vec<Vec<f64>>,
+               value_label: &str,
+               range: (f64, f64),
+               lines: &[Trace]|
+     -> Result<()> {
+        heatmap_plot(
+            &c.out.join(file),
+            &Heatmap {
+                title: &format!("{}: {title}", scenario.name),
+                x_label: "S/C mass (kg)",
+                y_label: "drag-free and attitude crossover (Hz)",
+                x: &masses,
+                y: &crossovers,
+                values: &values,
+                value_label,
+                range,
+                lines,
+                marks: &marks,
+            },
+        )
+    };
     for (k, output) in OUTPUTS.iter().enumerate() {
         let jitter_label = format!("{output} jitter share 0.5");
         let thrust_label = format!("{output} thrust share 0.5");
@@ -385,47 +426,55 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
                 y: &report.thrust_contour_hz[k],
             },
         ];
-        heatmap_plot(
-            &c.out.join(format!("floor_{output}.svg")),
-            &Heatmap {
-                title: &format!(
-                    "{}: {output} floor, optimal/simple RMS, {band_lo:.0}-{band_hi:.0} mHz",
-                    scenario.name
-                ),
-                x_label: "S/C mass (kg)",
-                y_label: "drag-free and attitude crossover (Hz)",
-                x: &masses,
-                y: &crossovers,
-                values: &values(&|p| p.floor_ratio[k]),
-                value_label: "optimal/simple floor RMS (1)",
-                range: (0.0, 1.0),
-                lines: &lines,
-                marks: &marks,
-            },
+        map(
+            &format!("floor_{output}.svg"),
+            format!("{output} floor, optimal/simple RMS, {band_lo:.0}-{band_hi:.0} mHz"),
+            values(&|p| p.floor_ratio[k]),
+            "optimal/simple floor RMS (1)",
+            (0.0, 1.0),
+            &lines,
         )?;
     }
-    let jitter_label = "F_y1 jitter share 0.5";
-    heatmap_plot(
-        &c.out.join("jitter_share_F_y1.svg"),
-        &Heatmap {
-            title: &format!(
-                "{}: S/C-jitter share of the simple scheme's F_y1, {band_lo:.0}-{band_hi:.0} mHz",
-                scenario.name
-            ),
-            x_label: "S/C mass (kg)",
-            y_label: "drag-free and attitude crossover (Hz)",
-            x: &masses,
-            y: &crossovers,
-            values: &values(&|p| p.jitter_share[0]),
-            value_label: "jitter share of the power (1)",
-            range: (0.0, 1.0),
-            lines: &[Trace {
-                label: jitter_label,
-                x: &masses,
-                y: &report.jitter_contour_hz[0],
-            }],
-            marks: &marks,
-        },
+    let jitter_line = [Trace {
+        label: "F_y1 jitter share 0.5",
+        x: &masses,
+        y: &report.jitter_contour_hz[0],
+    }];
+    map(
+        "jitter_share_F_y1.svg",
+        format!("S/C-jitter share of the simple scheme's F_y1, {band_lo:.0}-{band_hi:.0} mHz"),
+        values(&|p| p.jitter_share[0]),
+        "jitter share of the power (1)",
+        (0.0, 1.0),
+        &jitter_line,
     )?;
+    // Closed-loop cross-talk per scheme, on one logarithmic colour scale
+    // (the simple scheme's spans decades over the grid).
+    let (lo, hi) = report
+        .points
+        .iter()
+        .flat_map(|p| p.crosstalk_over_requirement)
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v.log10()), hi.max(v.log10()))
+        });
+    let crosstalk_range = if lo < hi {
+        (lo.floor(), hi.ceil())
+    } else {
+        (-1.0, 1.0)
+    };
+    for (k, scheme) in ["simple", "optimal"].iter().enumerate() {
+        map(
+            &format!("crosstalk_{scheme}.svg"),
+            format!(
+                "{scheme} scheme, cross-talk TM x acceleration over the requirement, \
+                 max {band_lo:.0}-{band_hi:.0} mHz"
+            ),
+            values(&|p| p.crosstalk_over_requirement[k].log10()),
+            "log10 cross-talk / requirement ASD",
+            crosstalk_range,
+            &jitter_line,
+        )?;
+    }
     Ok(report)
 }

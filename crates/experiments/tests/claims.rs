@@ -653,6 +653,8 @@ fn regime_map_writes_its_grid_and_keeps_the_own_loop_law() {
         "floor_F_y1.svg",
         "floor_N_z1.svg",
         "jitter_share_F_y1.svg",
+        "crosstalk_simple.svg",
+        "crosstalk_optimal.svg",
         "summary.json",
     ] {
         assert!(out.join(name).exists(), "{name}");

@@ -120,6 +120,10 @@ pub struct LoopDesignFile {
     pub lead_ratio: Option<f64>,
     /// Integral corner over the crossover.
     pub integral_fraction: Option<f64>,
+    /// Corner of the optional low-pass roll-off, Hz.
+    pub roll_off_hz: Option<f64>,
+    /// Order of the roll-off (1 or 2; 2 when only the corner is given).
+    pub roll_off_order: Option<f64>,
 }
 
 /// `[control.drag_free]`: the group's shape and the z loop's own crossover.
@@ -130,6 +134,10 @@ pub struct DragFreeDesignFile {
     pub lead_ratio: Option<f64>,
     /// Integral corner over the crossover.
     pub integral_fraction: Option<f64>,
+    /// Corner of the optional low-pass roll-off, Hz.
+    pub roll_off_hz: Option<f64>,
+    /// Order of the roll-off (1 or 2; 2 when only the corner is given).
+    pub roll_off_order: Option<f64>,
     /// Crossover of the drag-free z loop (GRS-sensed), if not the group's.
     pub z_bandwidth_hz: Option<f64>,
 }

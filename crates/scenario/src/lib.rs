@@ -189,13 +189,38 @@ impl Control {
 /// The shape of a group's lead-integral stabilisers (the crossover is the
 /// group's bandwidth): `C(s) = k (1 + w_i/s) (1 + s/w_z) / (1 + s/w_p)`
 /// with `w_p / w_z` the lead ratio and `w_i` the integral fraction times
-/// the crossover.
+/// the crossover, followed by an optional low-pass roll-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopDesign {
     /// Lead ratio `w_p / w_z` (maximum phase lead at the crossover).
     pub lead_ratio: f64,
     /// Integral corner over the crossover.
     pub integral_fraction: f64,
+    /// Low-pass after the lead (none in the paper's loops).
+    pub roll_off: Option<RollOff>,
+}
+
+/// A unit-DC-gain low-pass in series with a stabiliser, steepening the
+/// loop's fall above the crossover (less sensing noise into the actuators)
+/// at the cost of phase at the crossover: order 1 `w_r/(s + w_r)`, order 2
+/// the Butterworth `w_r^2/(s^2 + sqrt(2) w_r s + w_r^2)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RollOff {
+    /// Corner `w_r / 2 pi`, Hz.
+    pub corner_hz: f64,
+    /// 1 or 2.
+    pub order: u32,
+}
+
+impl RollOff {
+    /// Phase lag at `freq_hz`, rad, of the continuous low-pass.
+    pub fn phase_lag_rad(&self, freq_hz: f64) -> f64 {
+        let u = freq_hz / self.corner_hz;
+        match self.order {
+            1 => u.atan(),
+            _ => (std::f64::consts::SQRT_2 * u).atan2(1.0 - u * u),
+        }
+    }
 }
 
 impl LoopDesign {
@@ -204,6 +229,7 @@ impl LoopDesign {
     pub const DEFAULT: LoopDesign = LoopDesign {
         lead_ratio: 12.0,
         integral_fraction: 0.1,
+        roll_off: None,
     };
 }
 

@@ -426,6 +426,21 @@ pub fn read_back(s: &Scenario, path: &str) -> Option<f64> {
         "control.suspension.integral_fraction" => {
             one(s.control.suspension_design.integral_fraction)
         }
+        "control.drag_free.roll_off_hz" => s
+            .control
+            .drag_free_design
+            .roll_off
+            .and_then(|r| one(r.corner_hz)),
+        "control.attitude.roll_off_hz" => s
+            .control
+            .attitude_design
+            .roll_off
+            .and_then(|r| one(r.corner_hz)),
+        "control.suspension.roll_off_hz" => s
+            .control
+            .suspension_design
+            .roll_off
+            .and_then(|r| one(r.corner_hz)),
         "noise.ifo.x_floor_m_per_sqrt_hz" => one(n.ifo_x.floor),
         "noise.ifo.x_corner_hz" => one(n.ifo_x.corner_hz),
         "noise.ifo.x_slope" => one(n.ifo_x.slope),

@@ -390,9 +390,10 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         drag_free_design: design(
             &c,
             "drag_free",
-            ctl.drag_free
-                .as_ref()
-                .map(|d| (d.lead_ratio, d.integral_fraction)),
+            ctl.drag_free.as_ref().map(|d| DesignKeys {
+                lead_ratio: d.lead_ratio,
+                integral_fraction: d.integral_fraction,
+            }),
         )?,
         attitude_design: design(&c, "attitude", ctl.attitude.as_ref().map(shape))?,
         suspension_design: design(&c, "suspension", ctl.suspension.as_ref().map(shape))?,
@@ -407,6 +408,38 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             None => None,
         },
     };
+
+    let mut control = control;
+    for (group, crossover_hz, keys) in [
+        (
+            "drag_free",
+            control.drag_free_bandwidth_hz.max(control.drag_free_z_hz()),
+            ctl.drag_free
+                .as_ref()
+                .map(|d| (d.roll_off_hz, d.roll_off_order)),
+        ),
+        (
+            "attitude",
+            control.attitude_bandwidth_hz,
+            ctl.attitude
+                .as_ref()
+                .map(|d| (d.roll_off_hz, d.roll_off_order)),
+        ),
+        (
+            "suspension",
+            control.suspension_bandwidth_hz,
+            ctl.suspension
+                .as_ref()
+                .map(|d| (d.roll_off_hz, d.roll_off_order)),
+        ),
+    ] {
+        let roll_off = roll_off(&c, group, keys.unwrap_or_default(), crossover_hz, nyquist)?;
+        match group {
+            "drag_free" => control.drag_free_design.roll_off = roll_off,
+            "attitude" => control.attitude_design.roll_off = roll_off,
+            _ => control.suspension_design.roll_off = roll_off,
+        }
+    }
 
     let n = &raw.noise;
     let ifo = &n.ifo;
@@ -781,20 +814,76 @@ fn stiffness_matrix(c: &Checker, key: &str, f: &TmStiffnessFile) -> Check<Matrix
     }
 }
 
-/// The `(lead_ratio, integral_fraction)` keys of a `[control.<group>]` table.
-fn shape(d: &crate::file::LoopDesignFile) -> (Option<f64>, Option<f64>) {
-    (d.lead_ratio, d.integral_fraction)
+/// The stabiliser-shape keys of a `[control.<group>]` table.
+#[derive(Default)]
+struct DesignKeys {
+    lead_ratio: Option<f64>,
+    integral_fraction: Option<f64>,
 }
 
-/// A group's stabiliser shape from its `(lead_ratio, integral_fraction)`
-/// keys (`control.<group>.*`), the paper's where a key or the table is absent.
-fn design(
+/// The keys of an attitude or suspension `[control.<group>]` table.
+fn shape(d: &crate::file::LoopDesignFile) -> DesignKeys {
+    DesignKeys {
+        lead_ratio: d.lead_ratio,
+        integral_fraction: d.integral_fraction,
+    }
+}
+
+/// A group's roll-off from its `(roll_off_hz, roll_off_order)` keys: the
+/// corner strictly above the group's highest crossover `crossover_hz` (a
+/// low-pass at or below it removes the crossover's phase lead and more)
+/// and below Nyquist; the order 1 or 2, 2 by default.
+fn roll_off(
     c: &Checker,
     group: &str,
-    keys: Option<(Option<f64>, Option<f64>)>,
-) -> Result<LoopDesign, ScenarioError> {
+    (corner_hz, order): (Option<f64>, Option<f64>),
+    crossover_hz: f64,
+    nyquist: f64,
+) -> Result<Option<RollOff>, ScenarioError> {
+    let Some(corner_hz) = corner_hz else {
+        return match order {
+            Some(v) => c.fail(
+                &format!("control.{group}.roll_off_order"),
+                v,
+                &format!("no order without a corner: set control.{group}.roll_off_hz too"),
+            ),
+            None => Ok(None),
+        };
+    };
+    let key = format!("control.{group}.roll_off_hz");
+    if !(corner_hz.is_finite() && corner_hz > crossover_hz && corner_hz < nyquist) {
+        return c.fail(
+            &key,
+            corner_hz,
+            &format!(
+                "a roll-off corner above the group's crossover, {crossover_hz} Hz, and below the \
+                 Nyquist frequency, {nyquist} Hz"
+            ),
+        );
+    }
+    let order = match order {
+        None => 2,
+        Some(v) if v == 1.0 || v == 2.0 => v as u32,
+        Some(v) => {
+            return c.fail(
+                &format!("control.{group}.roll_off_order"),
+                v,
+                "1 or 2 (a first-order or a second-order Butterworth low-pass)",
+            )
+        }
+    };
+    Ok(Some(RollOff { corner_hz, order }))
+}
+
+/// A group's stabiliser shape from its `control.<group>.*` keys, the
+/// paper's where a key or the table is absent (the roll-off, which needs
+/// the crossover, is [`roll_off`]'s).
+fn design(c: &Checker, group: &str, keys: Option<DesignKeys>) -> Result<LoopDesign, ScenarioError> {
     let d = LoopDesign::DEFAULT;
-    let (lead_ratio, integral_fraction) = keys.unwrap_or_default();
+    let DesignKeys {
+        lead_ratio,
+        integral_fraction,
+    } = keys.unwrap_or_default();
     Ok(LoopDesign {
         lead_ratio: match lead_ratio {
             Some(v) => c.range(
@@ -817,5 +906,6 @@ fn design(
             )?,
             None => d.integral_fraction,
         },
+        roll_off: None,
     })
 }

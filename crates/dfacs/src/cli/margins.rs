@@ -2,7 +2,7 @@
 //! others closed.
 
 use anyhow::Result;
-use dfacs_dynamics::{loop_design, loop_margins, ClosedLoop, LOOPS};
+use dfacs_dynamics::{loop_design, loop_margins, ClosedLoop, LoopGroup, LOOPS};
 use dfacs_geometry::SchemeKind;
 use serde_json::json;
 
@@ -27,6 +27,37 @@ const F_MIN_HZ: f64 = 1e-5;
 /// Points per decade of the margin grid.
 const POINTS_PER_DECADE: usize = 200;
 
+/// One loop's design as JSON: `loop`, `group`, `design_crossover_hz`,
+/// `lead_ratio`, `integral_fraction`, `roll_off_hz` and `roll_off_order`
+/// (null without a roll-off).
+pub fn design_json(
+    command: &str,
+    group: LoopGroup,
+    crossover_hz: f64,
+    design: &dfacs_scenario::LoopDesign,
+) -> serde_json::Value {
+    json!({
+        "loop": command,
+        "group": group.name(),
+        "design_crossover_hz": crossover_hz,
+        "lead_ratio": design.lead_ratio,
+        "integral_fraction": design.integral_fraction,
+        "roll_off_hz": design.roll_off.map(|r| r.corner_hz),
+        "roll_off_order": design.roll_off.map(|r| r.order),
+    })
+}
+
+/// Every loop's design in `control`, in [`LOOPS`] order, as [`design_json`].
+pub fn designs_json(control: &dfacs_scenario::Control) -> Vec<serde_json::Value> {
+    LOOPS
+        .iter()
+        .map(|&(cmd, group)| {
+            let (bw, design) = loop_design(control, cmd, group);
+            design_json(cmd.label(), group, bw, &design)
+        })
+        .collect()
+}
+
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     if args.format == Format::Csv {
@@ -44,17 +75,16 @@ pub fn run(args: &Args) -> Result<()> {
         let loops: Vec<_> = rows
             .iter()
             .map(|((bw, design), m)| {
-                json!({
-                    "loop": m.command,
-                    "group": m.group.name(),
-                    "design_crossover_hz": bw,
-                    "lead_ratio": design.lead_ratio,
-                    "integral_fraction": design.integral_fraction,
-                    "crossover_hz": m.crossover_hz,
-                    "phase_margin_deg": m.phase_margin_deg,
-                    "gain_margin_db": m.gain_margin_db,
-                    "lower_gain_margin_db": m.lower_gain_margin_db,
-                })
+                let mut row = design_json(m.command, m.group, *bw, design);
+                for (key, value) in [
+                    ("crossover_hz", m.crossover_hz),
+                    ("phase_margin_deg", m.phase_margin_deg),
+                    ("gain_margin_db", m.gain_margin_db),
+                    ("lower_gain_margin_db", m.lower_gain_margin_db),
+                ] {
+                    row[key] = json!(value);
+                }
+                row
             })
             .collect();
         let doc =
@@ -75,6 +105,7 @@ pub fn run(args: &Args) -> Result<()> {
         "design Hz",
         "lead ratio",
         "integral",
+        "roll-off",
         "crossover Hz",
         "PM deg",
         "GM dB",
@@ -89,6 +120,10 @@ pub fn run(args: &Args) -> Result<()> {
             format!("{bw:.4e}"),
             format!("{}", design.lead_ratio),
             format!("{}", design.integral_fraction),
+            match design.roll_off {
+                Some(r) => format!("order {} at {:.4e} Hz", r.order, r.corner_hz),
+                None => "none".into(),
+            },
             format!("{:.4e}", m.crossover_hz),
             format!("{:.1}", m.phase_margin_deg),
             db(m.gain_margin_db),

@@ -28,7 +28,8 @@ pub struct Args {
 /// Model export formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModelFormat {
-    /// `{"dt_s", "a", "b", "c", "d", "states", "inputs", "outputs"}`, row-major.
+    /// `{"dt_s", "a", "b", "c", "d", "states", "inputs", "outputs", "loops"}`,
+    /// matrices row-major, `loops` each loop's design.
     Json,
 }
 
@@ -46,6 +47,8 @@ struct ModelJson<'a> {
     states: &'a [String],
     inputs: &'a [String],
     outputs: &'a [String],
+    /// Each loop's design (crossover, lead ratio, integral corner, roll-off).
+    loops: Vec<serde_json::Value>,
 }
 
 fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -67,6 +70,7 @@ pub fn run(args: &Args) -> Result<()> {
         states: &cl.states,
         inputs: &cl.inputs,
         outputs: &cl.outputs,
+        loops: super::margins::designs_json(&scenario.control),
     };
     let text = dfacs::output::json::json_document(&doc)?;
     match &args.out {
