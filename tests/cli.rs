@@ -832,6 +832,10 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
                 "crosstalk" => vec!["--out", &out, "--points", "3"],
                 "regime" => vec!["--out", &out, "--points", "2"],
                 "estimator" | "model" | "margins" => vec![],
+                "jitter-requirement" | "estimator-run" => {
+                    vec!["--out", &out, "--scheme", "simple"]
+                }
+                "opening-angle" => vec!["--out", &out],
                 _ => vec!["--out", &out, "--schemes", "simple"],
             }
             .into_iter()
@@ -875,7 +879,8 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
             }
         }
     }
-    assert!(flags >= 60, "{flags} numeric flags");
+    // 57 since each subcommand lists only the flags it uses.
+    assert!(flags >= 55, "{flags} numeric flags");
 
     let next = std::sync::atomic::AtomicUsize::new(0);
     let runs = std::sync::Mutex::new(Vec::new());

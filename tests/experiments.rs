@@ -90,7 +90,10 @@ fn same_seed_gives_the_same_bytes_for_any_thread_count() {
     };
     let (_, log) = table(&log_csv);
     let (header, full) = table(&a.join("asd.csv"));
-    let col = header.iter().position(|h| h == "simple/F_y1").unwrap();
+    let col = header.iter().position(|h| h == "simple__F_y1").unwrap();
+    assert!(header
+        .iter()
+        .all(|h| h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')));
     // Bins of the log's coarser spectrum between 0.05 and 0.3 Hz (away from
     // the 10-30 mHz lines), each against the full-rate bins it spans.
     let df = log[1][0] - log[0][0];
@@ -339,32 +342,8 @@ fn the_other_subcommands_map_their_flags() {
             "experiments.estimator.duration_s = 100 (--duration-s): expected at least four periods of the 0.0001 Hz injection",
         ),
         (
-            vec!["jitter-requirement", "--schemes", "simple,optimal"],
-            "--schemes: jitter-requirement runs one scheme",
-        ),
-        (
             vec!["crosstalk", "--points", "1"],
             "--points 1: expected between 2 and 100000",
-        ),
-        (
-            vec!["opening-angle", "--duration-s", "5"],
-            "--duration-s: this experiment has no run length",
-        ),
-        (
-            vec!["opening-angle", "--opening-angle-deg", "59"],
-            "--opening-angle-deg: opening-angle's plants are at experiments.opening_angle.plant_angles_deg",
-        ),
-        (
-            vec!["crosstalk", "--seed", "3"],
-            "--seed: crosstalk runs no noise",
-        ),
-        (
-            vec!["crosstalk", "--log-rate-hz", "7"],
-            "--log-rate-hz: crosstalk writes no MCAP log",
-        ),
-        (
-            vec!["opening-angle", "--log-compression", "none"],
-            "--log-compression: opening-angle writes no MCAP log",
         ),
     ] {
         let mut all = args.clone();
@@ -373,5 +352,34 @@ fn the_other_subcommands_map_their_flags() {
         let err = String::from_utf8_lossy(&result.stderr);
         assert!(!result.status.success(), "{args:?} succeeded");
         assert!(err.contains(expected), "{args:?}: {err}");
+    }
+    // A flag a subcommand would ignore is not one of its flags: absent from
+    // its --help and refused by name.
+    for (sub, flag) in [
+        ("jitter-requirement", "--schemes"),
+        ("jitter-requirement", "--threads"),
+        ("jitter-requirement", "--log-rate-hz"),
+        ("estimator-run", "--threads"),
+        ("crosstalk", "--seed"),
+        ("crosstalk", "--duration-s"),
+        ("crosstalk", "--log-rate-hz"),
+        ("opening-angle", "--duration-s"),
+        ("opening-angle", "--opening-angle-deg"),
+        ("opening-angle", "--log-compression"),
+        ("opening-angle", "--threads"),
+        ("opening-angle", "--schemes"),
+    ] {
+        let help = dfacs(&[sub, "--help"]);
+        assert!(
+            !String::from_utf8_lossy(&help.stdout).contains(&format!("{flag} ")),
+            "{sub} --help lists {flag}"
+        );
+        let result = dfacs(&[sub, flag, "1", "--out", out, "--quiet"]);
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(!result.status.success(), "{sub} {flag} succeeded");
+        assert!(
+            err.contains(&format!("unexpected argument '{flag}'")),
+            "{sub} {flag}: {err}"
+        );
     }
 }

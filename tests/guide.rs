@@ -53,6 +53,7 @@ fn guide() -> String {
 #[derive(Debug)]
 struct Row {
     key: String,
+    unit: String,
     ty: String,
     default: String,
     line: usize,
@@ -86,6 +87,7 @@ fn reference_rows(guide: &str) -> Vec<Row> {
             .unwrap_or_else(|| panic!("GUIDE.md line {at}: the key is not in backticks: {line}"));
         rows.push(Row {
             key: key.to_string(),
+            unit: cells[1].to_string(),
             ty: cells[2].to_string(),
             default: cells[3].to_string(),
             line: at,
@@ -329,6 +331,28 @@ fn every_reference_key_is_accepted_by_the_parser() {
         &scenarios,
     );
     assert!(parse(&bogus).is_err(), "unknown keys must be rejected");
+}
+
+#[test]
+fn reference_units_are_the_units_dfacs_reports() {
+    // `dfacs_scenario::key_unit` (the unit of a dispersed parameter in a
+    // campaign's summary) reads the unit from the key's suffix; the
+    // reference's unit column must say the same (`-` for dimensionless).
+    let mut wrong = Vec::new();
+    for r in reference_rows(&guide()) {
+        if !(r.ty.starts_with("float") || r.ty.starts_with("integer")) {
+            continue;
+        }
+        let documented = if r.unit == "-" { "1" } else { r.unit.as_str() };
+        let derived = dfacs_scenario::key_unit(&r.key);
+        if derived != documented {
+            wrong.push(format!(
+                "line {}: `{}` is in `{documented}` in GUIDE.md, `{derived}` by its suffix",
+                r.line, r.key
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
 #[test]

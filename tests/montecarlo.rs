@@ -188,18 +188,18 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     assert_eq!(printed.lines().last().unwrap(), row5);
     // The dispersed noise level is visible and applied: its column varies,
     // the fixed one does not.
-    let floors = column(&one, "param:noise.thrust.force_floor_n_per_sqrt_hz[0]");
+    let floors = column(&one, "param__noise_thrust_force_floor_n_per_sqrt_hz_0");
     assert!(floors
         .iter()
         .all(|v| (1.0e-7..4.0e-7).contains(&v.unwrap())));
     assert_ne!(floors[0], floors[1]);
     assert!(
-        column(&one, "param:noise.grs.position_floor_m_per_sqrt_hz[1]")
+        column(&one, "param__noise_grs_position_floor_m_per_sqrt_hz_1")
             .iter()
             .all(|v| *v == Some(2.0e-9))
     );
     let bands = read(&one, "asd_bands.csv");
-    assert!(bands.starts_with("freq_hz,tm1_x:p5,tm1_x:p25,tm1_x:p50,tm1_x:p75,tm1_x:p95\n"));
+    assert!(bands.starts_with("freq_hz,tm1_x__p5,tm1_x__p25,tm1_x__p50,tm1_x__p75,tm1_x__p95\n"));
     assert!(one.join("asd_bands_tm1_x.svg").exists());
     assert!(one.join("hist_noise_rms_tm1_x.svg").exists());
     // Only the requested realisation is logged, and its log reads back.
@@ -318,7 +318,17 @@ fn the_shipped_campaign_runs() {
     let out = dir.join("out");
     ok(run_campaign(&s, 4, &out, &[]));
     let (header, rows) = rows(&out);
-    assert_eq!(header.iter().filter(|h| h.starts_with("param:")).count(), 4);
+    assert_eq!(
+        header.iter().filter(|h| h.starts_with("param__")).count(),
+        4
+    );
+    // Identifiers numpy and pandas keep (the guide's `Data into numpy`).
+    for h in &header {
+        assert!(
+            h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'),
+            "{h}"
+        );
+    }
     assert!(rows.iter().all(|r| r[1] == "ok"), "{rows:?}");
 }
 

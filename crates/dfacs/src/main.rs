@@ -38,13 +38,13 @@ enum Command {
     /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
     ControlPerformance(ex::Args),
     /// E5: TM1-to-S/C jitter along z1 and about phi1, nominal and degraded thrust noise, against the requirement.
-    JitterRequirement(ex::PlainArgs),
+    JitterRequirement(ex::OneSchemeRunArgs),
     /// E6: actuation cross-talk into the TM x axes from S/C jitter, per coefficient and scheme.
     Crosstalk(ex::CrosstalkArgs),
     /// E7: the differential-acceleration estimator on a run with a 0.1 pN sine on TM1.
-    EstimatorRun(ex::PlainArgs),
+    EstimatorRun(ex::EstimatorArgs),
     /// E8: the 60-deg optimal scheme on plants at other opening angles: isolation residual.
-    OpeningAngle(ex::PlainArgs),
+    OpeningAngle(ex::OpeningAngleArgs),
     /// Print the differential-acceleration estimator's weights for TM1 and TM2.
     Estimator(estimator::Args),
     /// Export the discrete closed loop (A, B, C, D and signal names) as JSON.

@@ -31,7 +31,7 @@
 //!   alone (the S/C-jitter-induced part the paper's figure is about).
 //!
 //! Outputs: `open_loop.csv`, `closed_loop.csv` (freq_hz, requirement, one
-//! column per scheme/TM/coefficient), `summary.json` (per scheme and TM the
+//! column `<scheme>__tm<k>__<coefficient>[__<case>]`), `summary.json` (per scheme and TM the
 //! maximum ratio over 10-100 mHz, the dominant coefficient, the ratio at
 //! 30 mHz, per coefficient too), `tm1.svg`, `tm2.svg` (open loop) and
 //! `tm1_closed_loop.svg`, `tm2_closed_loop.svg`. Frequency domain only: no
@@ -441,18 +441,20 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         for tm in TestMass::BOTH {
             let k = tm.index();
             for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
-                let prefix = format!("{}/tm{}/{name}", kind.name(), tm.number());
-                open_cols.push((prefix.clone(), &open[i].contribution[k][ci]));
+                let tm_name = format!("tm{}", tm.number());
+                let column = |case: &[&str]| {
+                    let mut parts = vec![kind.name(), tm_name.as_str(), name];
+                    parts.extend_from_slice(case);
+                    dfacs_output::column_name(&parts)
+                };
+                open_cols.push((column(&[]), &open[i].contribution[k][ci]));
                 let part = &closed[i][ci];
-                closed_cols.push((format!("{prefix}/nominal"), &part.nominal[k]));
-                closed_cols.push((format!("{prefix}/degraded"), &part.degraded[k]));
-                closed_cols.push((
-                    format!("{prefix}/jitter_degraded"),
-                    &part.jitter_degraded[k],
-                ));
+                closed_cols.push((column(&["nominal"]), &part.nominal[k]));
+                closed_cols.push((column(&["degraded"]), &part.degraded[k]));
+                closed_cols.push((column(&["jitter_degraded"]), &part.jitter_degraded[k]));
             }
             open_cols.push((
-                format!("{}/tm{}/total", kind.name(), tm.number()),
+                dfacs_output::column_name(&[kind.name(), &format!("tm{}", tm.number()), "total"]),
                 &open[i].total[k],
             ));
         }

@@ -762,7 +762,11 @@ fn analyse(
     let mut csv = String::from("time_s");
     for tm in TestMass::BOTH {
         for (name, _) in series[tm.index()].columns() {
-            csv.push_str(&format!(",tm{}/{name}", tm.number()));
+            csv.push(',');
+            csv.push_str(&dfacs_output::column_name(&[
+                &format!("tm{}", tm.number()),
+                name,
+            ]));
         }
     }
     csv.push('\n');
@@ -800,7 +804,10 @@ fn analyse(
             spectra.push((name.to_string(), spectrum.asd()));
         }
         for (name, asd) in &spectra {
-            asd_cols.push((format!("tm{}/{name}", tm.number()), asd.clone()));
+            asd_cols.push((
+                dfacs_output::column_name(&[&format!("tm{}", tm.number()), name]),
+                asd.clone(),
+            ));
         }
         per_tm.push(spectra);
     }

@@ -8,7 +8,8 @@
 //!
 //! - `<scheme>.mcap`: commands, TM positions, S/C attitude, sensors, control
 //!   errors and injections at `--log-rate-hz`;
-//! - `asd.csv`: `freq_hz` then one `<scheme>/<output>` column per analysed output;
+//! - `asd.csv`: `freq_hz` then one `<scheme>__<output>` column per analysed
+//!   output ([`dfacs_output::column_name`]);
 //! - `summary.json`: per scheme, output and injection line the least-squares
 //!   amplitude, the ASD at the line, the median ASD of the neighbouring bins
 //!   (`floor_asd`), their ratio and the analytic amplitude from the
@@ -177,14 +178,15 @@ pub struct WelchRecord {
 pub struct AsdTable {
     /// Bin frequencies, Hz.
     pub freq_hz: Vec<f64>,
-    /// `(<scheme>/<label>, ASD)` columns, in the CSV's order.
+    /// `(<scheme>__<label>, ASD)` columns, in the CSV's order
+    /// ([`dfacs_output::column_name`]).
     pub columns: Vec<(String, Vec<f64>)>,
 }
 
 impl AsdTable {
     /// The ASD of `label` in `scheme`.
     pub fn column(&self, scheme: &str, label: &str) -> Option<&[f64]> {
-        let name = format!("{scheme}/{label}");
+        let name = dfacs_output::column_name(&[scheme, label]);
         self.columns
             .iter()
             .find(|(n, _)| *n == name)
@@ -671,7 +673,7 @@ fn write_results(
                     injections: lines,
                 },
             );
-            let name = format!("{}/{}", run.kind.name(), label);
+            let name = dfacs_output::column_name(&[run.kind.name(), label]);
             csv.push_str(&format!(",{name}"));
             names.push(name);
             columns.push(asd);

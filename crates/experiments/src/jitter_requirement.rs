@@ -277,9 +277,14 @@ pub fn run(
     }
 
     // CSV of the budgets and requirement; plots.
-    let mut csv = String::from(
-        "freq_hz,Z_nominal,Z_degraded,Z_requirement,Phi_nominal,Phi_degraded,Phi_requirement\n",
-    );
+    let mut csv = String::from("freq_hz");
+    for (_, output, _) in &outputs {
+        for case in ["nominal", "degraded", "requirement"] {
+            csv.push(',');
+            csv.push_str(&dfacs_output::column_name(&[output, case]));
+        }
+    }
+    csv.push('\n');
     for (k, f) in freqs.iter().enumerate() {
         csv.push_str(&format!(
             "{f:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",

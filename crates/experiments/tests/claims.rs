@@ -386,7 +386,17 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
     }
     let csv = std::fs::read_to_string(dir.path().join("open_loop.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.starts_with("freq_hz,requirement,simple/tm1/C_xy,"));
+    assert!(header.starts_with("freq_hz,requirement,simple__tm1__C_xy,"));
+    for name in ["open_loop.csv", "closed_loop.csv"] {
+        let csv = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header
+                .split(',')
+                .all(|h| h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
+            "{name}: {header}"
+        );
+    }
     for f in [
         "tm1.svg",
         "tm2.svg",

@@ -307,10 +307,38 @@ impl Plan {
                 .iter()
                 .map(|d| d.distribution.name().to_string())
                 .collect(),
+            distribution_parameters: campaign
+                .dispersions
+                .iter()
+                .map(|d| {
+                    d.distribution
+                        .parameters()
+                        .into_iter()
+                        .map(|(k, v)| (k.to_string(), v))
+                        .collect()
+                })
+                .collect(),
+            param_units: campaign
+                .dispersions
+                .iter()
+                .map(|d| dfacs_scenario::key_unit(&d.path).to_string())
+                .collect(),
             metrics: works
                 .iter()
                 .flat_map(|w| w.metric_names(&campaign))
                 .collect(),
+            metric_units: works
+                .iter()
+                .flat_map(|w| w.metric_units(&campaign))
+                .map(|(unit, _)| unit.to_string())
+                .collect(),
+            metric_bands_hz: works
+                .iter()
+                .flat_map(|w| w.metric_units(&campaign))
+                .map(|(_, band)| band)
+                .collect(),
+            scheme: campaign.scheme.clone(),
+            degraded: campaign.degraded,
             asd_outputs: time.as_ref().map(|t| t.asd_names()).unwrap_or_default(),
             asd_freq_hz: match &time {
                 Some(t) => t.asd_freqs(&base)?,

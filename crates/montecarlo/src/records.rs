@@ -28,12 +28,25 @@ pub struct Header {
     pub seed: u64,
     /// Work names.
     pub work: Vec<String>,
-    /// Dispersed parameter paths (`param:` columns).
+    /// Dispersed parameter paths (`param__` columns).
     pub params: Vec<String>,
     /// Their distributions (names).
     pub distributions: Vec<String>,
-    /// Metric names (`metric:` columns).
+    /// Their distributions' parameters (`low`, `high`, `mean`, `sigma`,
+    /// `value`), in the parameter's unit.
+    pub distribution_parameters: Vec<BTreeMap<String, f64>>,
+    /// Their SI units ([`dfacs_scenario::key_unit`]).
+    pub param_units: Vec<String>,
+    /// Metric names (`metric__` columns).
     pub metrics: Vec<String>,
+    /// Their SI units.
+    pub metric_units: Vec<String>,
+    /// The band of each metric that is a band figure (RMS, maximum), Hz.
+    pub metric_bands_hz: Vec<Option<[f64; 2]>>,
+    /// The controller's scheme.
+    pub scheme: String,
+    /// Whether the thrust noise is "degraded".
+    pub degraded: bool,
     /// Outputs with an ASD record (time-domain work), may be empty.
     pub asd_outputs: Vec<String>,
     /// Frequencies of the coarse ASD grid, Hz.
@@ -133,10 +146,12 @@ fn quote(reason: &str) -> String {
 fn csv_header(h: &Header) -> String {
     let mut s = String::from("index,status");
     for p in &h.params {
-        s.push_str(&format!(",param:{p}"));
+        s.push(',');
+        s.push_str(&dfacs_output::column_name(&["param", p]));
     }
     for m in &h.metrics {
-        s.push_str(&format!(",metric:{m}"));
+        s.push(',');
+        s.push_str(&dfacs_output::column_name(&["metric", m]));
     }
     s.push_str(",reason\n");
     s
@@ -287,6 +302,11 @@ pub const PERCENTILES: [f64; 5] = [5.0, 25.0, 50.0, 75.0, 95.0];
 /// values only; no quantiles when there are none).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MetricQuantiles {
+    /// SI unit of the metric (and of its quantiles).
+    pub unit: String,
+    /// The band of a band figure (RMS, maximum), Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<[f64; 2]>,
     /// Finite values recorded.
     pub count: usize,
     /// 5th percentile (type 7).
@@ -322,12 +342,16 @@ pub struct CampaignScenario {
 }
 
 /// One dispersed parameter.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DispersionRecord {
     /// Its key path.
     pub path: String,
+    /// Its SI unit.
+    pub unit: String,
     /// Its distribution's name.
     pub distribution: String,
+    /// The distribution's parameters, in `unit`.
+    pub parameters: BTreeMap<String, f64>,
 }
 
 /// A campaign's `summary.json`: counts and per-metric quantiles.
@@ -347,6 +371,10 @@ pub struct CampaignSummary {
     pub partial: bool,
     /// The works.
     pub work: Vec<String>,
+    /// The controller's scheme.
+    pub scheme: String,
+    /// Whether the thrust noise is "degraded".
+    pub degraded: bool,
     /// The dispersed parameters.
     pub dispersions: Vec<DispersionRecord>,
     /// Metric name to its quantiles.
@@ -383,6 +411,8 @@ pub fn write_outputs(
         metrics.insert(
             name.clone(),
             MetricQuantiles {
+                unit: h.metric_units.get(m).cloned().unwrap_or_default(),
+                band_hz: h.metric_bands_hz.get(m).copied().flatten(),
                 count: v.len(),
                 p5,
                 p25,
@@ -393,10 +423,11 @@ pub fn write_outputs(
                 max: v.last().copied(),
             },
         );
+        let unit = h.metric_units.get(m).map_or("", String::as_str);
         histogram(
             &dir.join(format!("hist_{}.svg", file_safe(name))),
             &format!("{} over {} realisations", name, v.len()),
-            name,
+            &format!("{name} ({})", if unit.is_empty() { "1" } else { unit }),
             &v,
         )?;
     }
@@ -411,13 +442,18 @@ pub fn write_outputs(
         failed,
         partial: !complete,
         work: h.work.clone(),
-        dispersions: h
-            .params
-            .iter()
-            .zip(&h.distributions)
-            .map(|(p, d)| DispersionRecord {
-                path: p.clone(),
-                distribution: d.clone(),
+        scheme: h.scheme.clone(),
+        degraded: h.degraded,
+        dispersions: (0..h.params.len())
+            .map(|k| DispersionRecord {
+                path: h.params[k].clone(),
+                unit: h.param_units.get(k).cloned().unwrap_or_default(),
+                distribution: h.distributions[k].clone(),
+                parameters: h
+                    .distribution_parameters
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_default(),
             })
             .collect(),
         metrics,
@@ -448,7 +484,8 @@ pub fn write_outputs(
     let mut bands_csv = String::from("freq_hz");
     for o in &h.asd_outputs {
         for p in PERCENTILES {
-            bands_csv.push_str(&format!(",{o}:p{p}"));
+            bands_csv.push(',');
+            bands_csv.push_str(&dfacs_output::column_name(&[o, &format!("p{p}")]));
         }
     }
     bands_csv.push('\n');

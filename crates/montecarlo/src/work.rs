@@ -144,7 +144,7 @@ impl Work {
         }
     }
 
-    /// Its metric names (the `metric:<name>` columns).
+    /// Its metric names (the `metric__<name>` columns).
     pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
         match self {
             Work::BudgetRms => campaign
@@ -176,6 +176,34 @@ impl Work {
                     .flat_map(|o| lines.iter().map(move |(_, l)| format!("{name}:{o}@{l}")))
                     .collect()
             }
+        }
+    }
+
+    /// The SI unit and, for a band figure, the band (Hz) of each metric, in
+    /// [`Work::metric_names`] order: an RMS or a line amplitude in its
+    /// output's unit, ratios `1`, the estimator's tracking limit `Hz`.
+    pub fn metric_units(self, campaign: &Campaign) -> Vec<(&'static str, Option<[f64; 2]>)> {
+        let unit = |o: &String| dfacs_dynamics::output_unit(o).unwrap_or("");
+        match self {
+            Work::BudgetRms | Work::NoiseRms => campaign
+                .outputs
+                .iter()
+                .map(|o| (unit(o), Some(campaign.band_hz)))
+                .collect(),
+            Work::IsolationResidual => vec![("1", None)],
+            Work::Crosstalk => {
+                let (lo, hi) = dfacs_experiments::crosstalk::BAND_HZ;
+                [("1", Some([lo, hi])), ("1", None)].repeat(2)
+            }
+            Work::Estimator => dfacs_experiments::estimator_run::campaign_metric_names()
+                .iter()
+                .map(|m| (if m.ends_with("_hz") { "Hz" } else { "1" }, None))
+                .collect(),
+            Work::ForceInjection | Work::TorqueInjection | Work::Guidance => campaign
+                .outputs
+                .iter()
+                .flat_map(|o| [(unit(o), None); 3])
+                .collect(),
         }
     }
 

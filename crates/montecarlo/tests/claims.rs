@@ -455,7 +455,7 @@ batch = 2
         "tm2_estimate",
         "tm2_delta_a_true",
     ] {
-        assert!(header.contains(&format!("{name}:p50")), "{header}");
+        assert!(header.contains(&format!("{name}__p50")), "{header}");
     }
     assert!(
         bands.lines().count() > 100,

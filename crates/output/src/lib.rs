@@ -10,17 +10,20 @@
 //!   bytes for the same input;
 //! - [`files`]: whole-or-absent writes (`<path>.partial`, then a rename)
 //!   and output-directory checks;
-//! - [`json`]: JSON documents laid out one key per line.
+//! - [`json`]: JSON documents laid out one key per line;
+//! - [`csv`]: CSV column names numpy and pandas read as identifiers.
 //!
 //! Every writer either leaves a complete file under its final name or
 //! none: a reader never sees half a file.
 
 #![warn(missing_docs)]
 
+pub mod csv;
 pub mod files;
 pub mod foxglove;
 pub mod json;
 pub mod mcap;
 pub mod plot;
 
+pub use csv::column_name;
 pub use files::{check_owner, partial_path, prepare_out_dir, write_whole, RunDir};

@@ -511,7 +511,10 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Res
         let k = (((v - lo) / width) as usize).min(bins - 1);
         counts[k] += 1;
     }
-    let top = *counts.iter().max().unwrap_or(&1) as f64 * 1.1;
+    // Whole realisations on the count axis, at least one tick above zero.
+    let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.1)
+        .ceil()
+        .max(2.0) as u32;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
@@ -521,20 +524,23 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Res
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d(lo..hi, 0.0..top)
+            .build_cartesian_2d(lo..hi, 0u32..top)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc("Realisations")
+            .x_labels(6)
+            .y_labels(top.min(10) as usize)
             .x_label_formatter(&|v| format!("{v:.3e}"))
+            .y_label_formatter(&|c| format!("{c}"))
             .draw()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let colour = RGBColor(0x00, 0x72, 0xB2);
         chart
             .draw_series(counts.iter().enumerate().map(|(k, &c)| {
                 let x0 = lo + k as f64 * width;
-                Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], colour.filled())
+                Rectangle::new([(x0, 0), (x0 + width, c)], colour.filled())
             }))
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         root.present().map_err(|e| anyhow::anyhow!("{e}"))?;

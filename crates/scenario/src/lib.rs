@@ -579,3 +579,35 @@ impl fmt::Display for Scenario {
         write!(f, "{} ({})", self.name, self.source)
     }
 }
+
+/// The SI unit of the scenario key `path` (`noise.grs.corner_hz`,
+/// `spacecraft.inertia_kg_m2[0][1]`), read from its unit suffix as the
+/// scenario reference spells it (`Hz`, `N m/sqrt(Hz)`, `s^-2`, ...); `1`
+/// for a dimensionless key (ratios, slopes, factors, counts, the seed).
+pub fn key_unit(path: &str) -> &'static str {
+    const SUFFIXES: [(&str, &str); 17] = [
+        ("_n_m_per_sqrt_hz", "N m/sqrt(Hz)"),
+        ("_n_per_sqrt_hz", "N/sqrt(Hz)"),
+        ("_m_per_s2_per_sqrt_hz", "m s^-2/sqrt(Hz)"),
+        ("_rad_per_sqrt_hz", "rad/sqrt(Hz)"),
+        ("_m_per_sqrt_hz", "m/sqrt(Hz)"),
+        ("_m_per_rad", "m/rad"),
+        ("_per_s2", "s^-2"),
+        ("_kg_m2", "kg m^2"),
+        ("_samples", "samples"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_deg", "deg"),
+        ("_rad", "rad"),
+        ("_n_m", "N m"),
+        ("_n", "N"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    let key = path.split('[').next().unwrap_or_default();
+    let leaf = key.rsplit('.').next().unwrap_or_default();
+    SUFFIXES
+        .iter()
+        .find(|(suffix, _)| leaf.ends_with(suffix))
+        .map_or("1", |(_, unit)| unit)
+}

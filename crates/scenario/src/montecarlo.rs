@@ -195,6 +195,29 @@ impl Distribution {
         }
     }
 
+    /// Its parameters by their key names (`low`, `high`, `mean`, `sigma`,
+    /// `value`).
+    pub fn parameters(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            Distribution::Fixed { value } => vec![("value", value)],
+            Distribution::Uniform { low, high } | Distribution::LogUniform { low, high } => {
+                vec![("low", low), ("high", high)]
+            }
+            Distribution::Normal { mean, sigma } => vec![("mean", mean), ("sigma", sigma)],
+            Distribution::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => vec![
+                ("mean", mean),
+                ("sigma", sigma),
+                ("low", low),
+                ("high", high),
+            ],
+        }
+    }
+
     /// The name used in the file.
     pub fn name(&self) -> &'static str {
         match self {

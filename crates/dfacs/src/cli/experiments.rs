@@ -14,26 +14,34 @@ use dfacs::scenario::{Override, Scenario};
 
 use super::{cancel_token, print_done, Bars, ScenarioArgs};
 
-/// Flags shared by every experiment.
+/// The output folder of an experiment and its closing summary.
 #[derive(clap::Args, Debug, Clone)]
-pub struct CommonArgs {
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
+pub struct OutArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// No progress bars and no closing summary.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write into a folder that holds another experiment's results.
+    #[arg(long)]
+    pub overwrite: bool,
+}
+
+/// Flags of the experiments that simulate noise.
+#[derive(clap::Args, Debug, Clone)]
+pub struct NoiseArgs {
     /// Run length in s (an edit of the experiment's `duration_s` in the scenario).
     #[arg(long, value_name = "S")]
     pub duration_s: Option<f64>,
     /// Master seed (an edit of the scenario's simulation.seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Comma-separated schemes (default: the experiment's).
-    #[arg(long, value_delimiter = ',', value_parser = parse_kind)]
-    pub schemes: Option<Vec<SchemeKind>>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+}
+
+/// Flags of the experiments that write MCAP logs.
+#[derive(clap::Args, Debug, Clone)]
+pub struct LogArgs {
     /// Rate of the MCAP logs, dividing the loop rate (default: 1 Hz, or the
     /// loop rate over the smallest integer that brings it to 1 Hz or below).
     #[arg(long, value_name = "HZ")]
@@ -42,12 +50,30 @@ pub struct CommonArgs {
     /// (the fastest to write, about 1.45x larger).
     #[arg(long, value_name = "zstd|none")]
     pub log_compression: Option<LogCompression>,
-    /// No progress bars.
+}
+
+/// `--schemes` of the experiments that compare schemes.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SchemesArgs {
+    /// Comma-separated schemes (default: the experiment's).
+    #[arg(long, value_delimiter = ',', value_parser = parse_kind)]
+    pub schemes: Option<Vec<SchemeKind>>,
+}
+
+/// `--scheme` of the experiments that run one scheme.
+#[derive(clap::Args, Debug, Clone)]
+pub struct OneSchemeArgs {
+    /// The controller's scheme (default: the experiment's).
+    #[arg(long, value_parser = parse_kind)]
+    pub scheme: Option<SchemeKind>,
+}
+
+/// `--threads` of the experiments that run in parallel.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ThreadArgs {
+    /// Worker threads (default: all cores).
     #[arg(long)]
-    pub quiet: bool,
-    /// Write into a folder that holds another experiment's results.
-    #[arg(long)]
-    pub overwrite: bool,
+    pub threads: Option<usize>,
 }
 
 /// Parses a scheme name.
@@ -55,59 +81,59 @@ pub fn parse_kind(s: &str) -> Result<SchemeKind, String> {
     s.parse()
 }
 
-impl CommonArgs {
-    /// The scenario with `--opening-angle-deg`, `--seed`, `--duration-s`
-    /// (as `duration_key`, if the experiment has one) and `extra` applied.
-    pub fn scenario(&self, duration_key: Option<&str>, extra: Vec<Override>) -> Result<Scenario> {
-        let mut edits = Vec::new();
-        if let Some(seed) = self.seed {
+/// The scenario of `scenario` with `noise`'s `--seed` and `--duration-s`
+/// (as `duration_key`) and `extra` applied as scenario edits.
+fn load(
+    scenario: &ScenarioArgs,
+    noise: Option<(&NoiseArgs, &str)>,
+    extra: Vec<Override>,
+) -> Result<Scenario> {
+    let mut edits = Vec::new();
+    if let Some((n, duration_key)) = noise {
+        if let Some(seed) = n.seed {
             edits.push(Override::integer("simulation.seed", seed, "--seed")?);
         }
-        match (self.duration_s, duration_key) {
-            (Some(d), Some(key)) => edits.push(Override::float(key, d, "--duration-s")),
-            (Some(_), None) => bail!("--duration-s: this experiment has no run length"),
-            (None, _) => {}
+        if let Some(d) = n.duration_s {
+            edits.push(Override::float(duration_key, d, "--duration-s"));
         }
-        edits.extend(extra);
-        self.scenario.load(edits)
     }
+    edits.extend(extra);
+    scenario.load(edits)
+}
 
-    /// Refuses the flags `experiment` would ignore, so none does nothing:
-    /// `--seed` without noise, `--log-rate-hz` without logs.
-    fn refuse_unused(&self, experiment: &str, noise: bool, logs: bool) -> Result<()> {
-        if !noise && self.seed.is_some() {
-            bail!(
-                "--seed: {experiment} runs no noise (frequency domain), the flag would do nothing"
-            );
-        }
-        if !logs && self.log_rate_hz.is_some() {
-            bail!("--log-rate-hz: {experiment} writes no MCAP log, the flag would do nothing");
-        }
-        if !logs && self.log_compression.is_some() {
-            bail!("--log-compression: {experiment} writes no MCAP log, the flag would do nothing");
-        }
-        Ok(())
-    }
-
-    /// The run configuration of these flags.
-    pub fn config(&self) -> RunConfig {
-        RunConfig {
-            out: self.out.clone(),
-            schemes: self.schemes.clone(),
-            threads: self.threads,
-            log_rate_hz: self.log_rate_hz,
-            log_compression: self.log_compression.unwrap_or_default(),
-            cancel: cancel_token(),
-            overwrite: self.overwrite,
-        }
+/// The run configuration of an experiment's flags.
+fn config(
+    out: &OutArgs,
+    schemes: Option<Vec<SchemeKind>>,
+    threads: Option<usize>,
+    logs: Option<&LogArgs>,
+) -> RunConfig {
+    RunConfig {
+        out: out.out.clone(),
+        schemes,
+        threads,
+        log_rate_hz: logs.and_then(|l| l.log_rate_hz),
+        log_compression: logs.and_then(|l| l.log_compression).unwrap_or_default(),
+        cancel: cancel_token(),
+        overwrite: out.overwrite,
     }
 }
 
-/// Arguments of every sine-injection experiment.
+/// Arguments of every sine-injection experiment (E1-E4).
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
-    pub common: CommonArgs,
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub out: OutArgs,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
+    #[command(flatten)]
+    pub schemes: SchemesArgs,
+    #[command(flatten)]
+    pub threads: ThreadArgs,
+    #[command(flatten)]
+    pub logs: LogArgs,
     #[command(flatten)]
     pub injection: InjectionArgs,
 }
@@ -147,11 +173,20 @@ impl InjectionArgs {
 
 /// Runs a sine-injection experiment (E1-E4) with its flags.
 pub fn run_sines(experiment: &Experiment, args: &Args) -> Result<()> {
-    let c = &args.common;
     let duration_key = format!("{}.duration_s", experiment.table);
-    let scenario = c.scenario(Some(&duration_key), args.injection.edits(experiment)?)?;
-    let report = experiment.run(&scenario, &c.config(), &Bars::new(c.quiet))?;
-    print_done(&c.out, &sine_headline(&report), c.quiet);
+    let scenario = load(
+        &args.scenario,
+        Some((&args.noise, &duration_key)),
+        args.injection.edits(experiment)?,
+    )?;
+    let config = config(
+        &args.out,
+        args.schemes.schemes.clone(),
+        args.threads.threads,
+        Some(&args.logs),
+    );
+    let report = experiment.run(&scenario, &config, &Bars::new(args.out.quiet))?;
+    print_done(&args.out.out, &sine_headline(&report), args.out.quiet);
     Ok(())
 }
 
@@ -189,57 +224,94 @@ fn sine_headline(report: &dfacs::experiments::SineReport) -> Vec<String> {
     lines
 }
 
-/// Arguments of the experiments with only the common flags (E5, E7, E8).
+/// Arguments of E5 `dfacs jitter-requirement` and E7 `dfacs estimator-run`
+/// (one scheme, a noise run; E7 logs it).
 #[derive(clap::Args, Debug)]
-pub struct PlainArgs {
+pub struct OneSchemeRunArgs {
     #[command(flatten)]
-    pub common: CommonArgs,
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub out: OutArgs,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
+    #[command(flatten)]
+    pub scheme: OneSchemeArgs,
+}
+
+/// Arguments of E7 `dfacs estimator-run`.
+#[derive(clap::Args, Debug)]
+pub struct EstimatorArgs {
+    #[command(flatten)]
+    pub run: OneSchemeRunArgs,
+    #[command(flatten)]
+    pub logs: LogArgs,
 }
 
 /// E5 `dfacs jitter-requirement` (`--duration-s` edits `simulation.duration_s`).
-pub fn run_jitter_requirement(args: &PlainArgs) -> Result<()> {
-    let c = &args.common;
-    c.refuse_unused("jitter-requirement", true, false)?;
-    let scenario = c.scenario(Some("simulation.duration_s"), Vec::new())?;
-    let report = jitter_requirement::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+pub fn run_jitter_requirement(args: &OneSchemeRunArgs) -> Result<()> {
+    let scenario = load(
+        &args.scenario,
+        Some((&args.noise, "simulation.duration_s")),
+        Vec::new(),
+    )?;
+    let config = config(&args.out, args.scheme.scheme.map(|k| vec![k]), None, None);
+    let report = jitter_requirement::run(&scenario, &config, &Bars::new(args.out.quiet))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&c.out, &[head], c.quiet);
+    print_done(&args.out.out, &[head], args.out.quiet);
     Ok(())
 }
 
 /// E7 `dfacs estimator-run` (`--duration-s` edits `experiments.estimator.duration_s`).
-pub fn run_estimator(args: &PlainArgs) -> Result<()> {
-    let c = &args.common;
-    let scenario = c.scenario(Some("experiments.estimator.duration_s"), Vec::new())?;
-    let report = estimator_run::run(&scenario, &c.config(), &Bars::new(c.quiet))?;
+pub fn run_estimator(args: &EstimatorArgs) -> Result<()> {
+    let r = &args.run;
+    let scenario = load(
+        &r.scenario,
+        Some((&r.noise, "experiments.estimator.duration_s")),
+        Vec::new(),
+    )?;
+    let config = config(
+        &r.out,
+        r.scheme.scheme.map(|k| vec![k]),
+        None,
+        Some(&args.logs),
+    );
+    let report = estimator_run::run(&scenario, &config, &Bars::new(r.out.quiet))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&c.out, &[head], c.quiet);
+    print_done(&r.out.out, &[head], r.out.quiet);
     Ok(())
+}
+
+/// Arguments of E8 `dfacs opening-angle` (its plant and scheme angles are
+/// scenario keys: no `--opening-angle-deg`).
+#[derive(clap::Args, Debug)]
+pub struct OpeningAngleArgs {
+    /// Scenario file (TOML); the embedded nominal scenario when omitted.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub out: OutArgs,
 }
 
 /// E8 `dfacs opening-angle`.
-pub fn run_opening_angle(args: &PlainArgs) -> Result<()> {
-    let c = &args.common;
-    c.refuse_unused("opening-angle", false, false)?;
-    if c.scenario.opening_angle_deg.is_some() {
-        bail!(
-            "--opening-angle-deg: opening-angle's plants are at \
-             experiments.opening_angle.plant_angles_deg and its scheme at scheme_angle_deg, \
-             the flag would do nothing"
-        );
-    }
-    let scenario = c.scenario(None, Vec::new())?;
-    let report = opening_angle::run(&scenario, &c.config())?;
+pub fn run_opening_angle(args: &OpeningAngleArgs) -> Result<()> {
+    let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?;
+    let report = opening_angle::run(&scenario, &config(&args.out, None, None, None))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&c.out, &[head], c.quiet);
+    print_done(&args.out.out, &[head], args.out.quiet);
     Ok(())
 }
 
-/// Arguments of `dfacs crosstalk`.
+/// Arguments of E6 `dfacs crosstalk` (frequency domain: no noise run, no log).
 #[derive(clap::Args, Debug)]
 pub struct CrosstalkArgs {
     #[command(flatten)]
-    pub common: CommonArgs,
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub out: OutArgs,
+    #[command(flatten)]
+    pub schemes: SchemesArgs,
+    #[command(flatten)]
+    pub threads: ThreadArgs,
     /// Points of the log-spaced frequency grid (1e-4 Hz to 0.45 fs).
     #[arg(long, default_value_t = crosstalk::POINTS)]
     pub points: usize,
@@ -247,12 +319,16 @@ pub struct CrosstalkArgs {
 
 /// E6 `dfacs crosstalk`.
 pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
-    let c = &args.common;
-    c.refuse_unused("crosstalk", false, false)?;
-    let scenario = c.scenario(None, Vec::new())?;
-    let report = crosstalk::run(&scenario, &c.config(), args.points)?;
+    let scenario = load(&args.scenario, None, Vec::new())?;
+    let config = config(
+        &args.out,
+        args.schemes.schemes.clone(),
+        args.threads.threads,
+        None,
+    );
+    let report = crosstalk::run(&scenario, &config, args.points)?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&c.out, &[head], c.quiet);
+    print_done(&args.out.out, &[head], args.out.quiet);
     Ok(())
 }
 
