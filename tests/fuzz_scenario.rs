@@ -1,8 +1,10 @@
 //! Hostile scenario values, generated from the shipped files rather than
-//! listed by hand: every numeric leaf of `scenarios/nominal.toml` and of the
-//! `[montecarlo]` section of `scenarios/montecarlo.toml` (arrays element by
-//! element) set to NaN, +-inf, -1, 0, 1e-300 and 1e300, and every array
-//! given one element too many.
+//! listed by hand: every numeric leaf of `scenarios/nominal.toml`, of the
+//! `[montecarlo]` section of `scenarios/montecarlo.toml` and of the optional
+//! tables the shipped files leave out (loop design, stiffness matrices),
+//! arrays element by element, set to NaN, +-inf, -1, 0, 1e-300 and 1e300,
+//! and every array given one element too many. Every numeric key of the
+//! guide's scenario reference must be among them.
 //!
 //! Each case must end in one of two ways, never a panic:
 //! - refused at load, the error naming the key that was changed;
@@ -269,6 +271,78 @@ fn cases(source: &str) -> Vec<Case> {
     out
 }
 
+/// The nominal file with every optional table of the schema written out,
+/// so the fuzz reaches the keys the shipped files leave out: each group's
+/// loop design (the paper's shape, a roll-off, the drag-free z crossover)
+/// and full stiffness matrices in place of the diagonals.
+fn with_optional_tables() -> String {
+    let mut t: toml::Table = NOMINAL_TOML.parse().expect("the nominal file parses");
+    let design = |roll_off_hz: f64, z: Option<f64>| {
+        let mut d = toml::Table::new();
+        d.insert("lead_ratio".into(), toml::Value::Float(12.0));
+        d.insert("integral_fraction".into(), toml::Value::Float(0.1));
+        d.insert("roll_off_hz".into(), toml::Value::Float(roll_off_hz));
+        d.insert("roll_off_order".into(), toml::Value::Integer(2));
+        if let Some(z) = z {
+            d.insert("z_bandwidth_hz".into(), toml::Value::Float(z));
+        }
+        toml::Value::Table(d)
+    };
+    let control = t["control"].as_table_mut().expect("[control]");
+    control.insert("drag_free".into(), design(1.0, Some(0.2)));
+    control.insert("attitude".into(), design(1.0, None));
+    control.insert("suspension".into(), design(7.5e-3, None));
+    let stiffness = t["stiffness"].as_table_mut().expect("[stiffness]");
+    for tm in ["tm1", "tm2"] {
+        let tm = stiffness[tm].as_table_mut().expect("a TM stiffness table");
+        let diagonal = tm
+            .remove("diagonal_per_s2")
+            .expect("the nominal file has diagonals");
+        let diagonal = diagonal.as_array().expect("an array");
+        let matrix = (0..6)
+            .map(|i| {
+                toml::Value::Array(
+                    (0..6)
+                        .map(|j| {
+                            if i == j {
+                                diagonal[i].clone()
+                            } else {
+                                toml::Value::Float(0.0)
+                            }
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        tm.insert("matrix_per_s2".into(), toml::Value::Array(matrix));
+    }
+    toml::to_string(&t).expect("the table serialises")
+}
+
+/// The numeric keys of GUIDE.md's scenario reference (its rows between the
+/// `scenario-reference` markers whose type is a float or an integer).
+fn reference_numeric_keys() -> Vec<String> {
+    let guide = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/GUIDE.md")).unwrap();
+    let begin = guide.find("<!-- scenario-reference:begin").unwrap();
+    let end = guide.find("<!-- scenario-reference:end").unwrap();
+    guide[begin..end]
+        .lines()
+        .filter_map(|line| {
+            let cells: Vec<&str> = line
+                .trim()
+                .trim_matches('|')
+                .split('|')
+                .map(str::trim)
+                .collect();
+            let key = cells.first()?.strip_prefix('`')?.strip_suffix('`')?;
+            let numeric = cells
+                .get(2)
+                .is_some_and(|t| t.starts_with("float") || t.starts_with("integer"));
+            numeric.then(|| key.to_string())
+        })
+        .collect()
+}
+
 #[test]
 fn hostile_scenario_values_are_refused_by_key_or_run_cleanly() {
     let montecarlo = std::fs::read_to_string(concat!(
@@ -283,6 +357,28 @@ fn hostile_scenario_values_are_refused_by_key_or_run_cleanly() {
             .into_iter()
             .filter(|(name, _, _, _)| name.starts_with("montecarlo")),
     );
+    // The optional keys: the loop-design tables and the stiffness matrices.
+    all.extend(
+        cases(&with_optional_tables())
+            .into_iter()
+            .filter(|(name, _, _, _)| {
+                name.starts_with("control.drag_free.")
+                    || name.starts_with("control.attitude.")
+                    || name.starts_with("control.suspension.")
+                    || name.contains("matrix_per_s2")
+            }),
+    );
+    // Every numeric key of the schema (the guide's reference, which
+    // tests/guide.rs holds to the parser) is among the cases.
+    let fuzzed: std::collections::BTreeSet<&str> =
+        all.iter().map(|(_, key, _, _)| key.as_str()).collect();
+    let reference = reference_numeric_keys();
+    assert!(reference.len() >= 80, "{} reference keys", reference.len());
+    let missing: Vec<String> = reference
+        .into_iter()
+        .filter(|k| !fuzzed.contains(k.as_str()))
+        .collect();
+    assert!(missing.is_empty(), "numeric keys never fuzzed: {missing:?}");
     // Panics are expected to be caught here; keep their messages off stderr.
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
