@@ -492,3 +492,130 @@ fn arrays_of_tables_flatten_as_section_key() {
     insert(&mut fresh, "a.b.w", Value::Float(1.0), &shipped);
     assert!(is_table_array(&fresh["a"]["b"]), "{fresh}");
 }
+
+// Figures the guide quotes from runs, recomputed here so they cannot go
+// stale: each is formatted as the guide prints it and must appear there.
+
+/// Asserts `guide` quotes every one of `figures`, naming what each is.
+fn assert_quoted(guide: &str, figures: &[(String, &str)]) {
+    let stale: Vec<String> = figures
+        .iter()
+        .filter(|(text, _)| !guide.contains(text.as_str()))
+        .map(|(text, what)| format!("{what}: `{text}`"))
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "GUIDE.md does not quote the measured figures:\n  {}",
+        stale.join("\n  ")
+    );
+}
+
+#[test]
+fn quoted_margins_are_the_measured_ones() {
+    use dfacs::dynamics::{loop_margins, ClosedLoop, LoopGroup};
+    use dfacs::geometry::SchemeKind;
+    use dfacs::scenario::Scenario;
+    let margins = |s: &Scenario, group: LoopGroup| {
+        let cl = ClosedLoop::new(s, SchemeKind::Optimal).unwrap();
+        let m = loop_margins(&cl, 1e-5, 200).unwrap();
+        m.into_iter().find(|m| m.group == group).unwrap()
+    };
+    let nominal = Scenario::nominal();
+    let drag_free = margins(&nominal, LoopGroup::DragFree);
+    let suspension = margins(&nominal, LoopGroup::Suspension);
+    let mut figures = vec![
+        (
+            format!("{:.4} Hz with", drag_free.crossover_hz),
+            "drag-free crossover",
+        ),
+        (
+            format!("{:.1} deg of phase margin", drag_free.phase_margin_deg),
+            "drag-free phase margin",
+        ),
+        (
+            format!("{:.0} dB of\ngain margin", drag_free.gain_margin_db),
+            "drag-free gain margin",
+        ),
+        (
+            format!("1.5 mHz with {:.1} deg", suspension.phase_margin_deg),
+            "suspension phase margin",
+        ),
+    ];
+    // The roll-off example: corners at 5 x the crossover, orders 1 and 2.
+    for order in [1, 2] {
+        let text = dfacs::scenario::NOMINAL_TOML.replacen(
+            "computation_delay_samples = 0",
+            &format!(
+                "computation_delay_samples = 0\n[control.drag_free]\nroll_off_hz = 1.0\n\
+                 roll_off_order = {order}\n[control.suspension]\nroll_off_hz = 7.5e-3\n\
+                 roll_off_order = {order}\n"
+            ),
+            1,
+        );
+        let s = Scenario::from_toml("roll-off.toml", &text).unwrap();
+        let (df, sus) = (
+            margins(&s, LoopGroup::DragFree).phase_margin_deg,
+            margins(&s, LoopGroup::Suspension).phase_margin_deg,
+        );
+        figures.push(match order {
+            1 => (
+                format!(
+                    "leaves {df:.1} deg on the drag-free loops\nand {sus:.1} deg on suspension"
+                ),
+                "order-1 roll-off phase margins",
+            ),
+            _ => (
+                format!("order 2 {df:.1} and {sus:.1} deg"),
+                "order-2 roll-off phase margins",
+            ),
+        });
+    }
+    assert_quoted(&guide(), &figures);
+}
+
+#[test]
+fn quoted_regime_figures_are_the_measured_ones() {
+    // The marked scenarios' closing lines (independent of the grid).
+    let out = std::env::temp_dir().join(format!("dfacs-guide-regime-{}", std::process::id()));
+    let lpf = root().join("scenarios/lpf.toml");
+    let run = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(["regime", "--points", "2", "--mark"])
+        .arg(&lpf)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    let mut figures: Vec<(String, &str)> = stderr
+        .lines()
+        .filter(|l| l.starts_with("  nominal (") || l.starts_with("  lpf ("))
+        .map(|l| (l.to_string(), "a marked scenario's regime line"))
+        .collect();
+    assert_eq!(figures.len(), 2, "{stderr}");
+    std::fs::remove_dir_all(&out).ok();
+    // The simple scheme's closed-loop cross-talk over the default grid runs
+    // from the light fast corner to the light slow one (it falls with mass
+    // and with crossover); the optimal scheme's is the same everywhere.
+    use dfacs::experiments::regime::{point, variant, RegimeConfig};
+    let nominal = dfacs::scenario::Scenario::nominal();
+    let grid = RegimeConfig::new(PathBuf::new());
+    let corner = |mass_kg: f64, crossover_hz: f64| {
+        point(&variant(&nominal, mass_kg, crossover_hz)).crosstalk_over_requirement
+    };
+    let fast = corner(grid.mass_kg[0], grid.crossover_hz[1]);
+    let slow = corner(grid.mass_kg[0], grid.crossover_hz[0]);
+    figures.push((
+        format!(
+            "spans {:.2} to {:.0} over the default grid",
+            fast[0], slow[0]
+        ),
+        "the simple scheme's cross-talk range",
+    ));
+    figures.push((
+        format!("the optimal scheme's is {:.3} everywhere", fast[1]),
+        "the optimal scheme's cross-talk",
+    ));
+    assert!((slow[1] / fast[1] - 1.0).abs() < 1e-6, "{slow:?} {fast:?}");
+    assert_quoted(&guide(), &figures);
+}
