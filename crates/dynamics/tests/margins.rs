@@ -281,7 +281,7 @@ fn roll_off_costs_its_phase_lag_and_steepens_the_fall() {
                 m.crossover_hz
             );
             assert!(
-                (m.phase_margin_deg - (pm - zoh_lag_deg)).abs() < 0.5,
+                (m.phase_margin_deg - (pm - zoh_lag_deg)).abs() < 0.05,
                 "{}: PM {} against {}",
                 m.command,
                 m.phase_margin_deg,
@@ -310,7 +310,7 @@ fn roll_off_costs_its_phase_lag_and_steepens_the_fall() {
         let measured = loop_gain(&cl, f).norm() / loop_gain(&plain, f).norm();
         println!("order {order}: |L| at {f} Hz x {measured:.4e} (|R| = {expected:.4e})");
         assert!(
-            (measured / expected - 1.0).abs() < 0.02,
+            (measured / expected - 1.0).abs() < 1e-3,
             "order {order}: |L| fell by {measured}, |R| = {expected}"
         );
     }

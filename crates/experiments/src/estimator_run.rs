@@ -684,7 +684,7 @@ pub fn run(
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
         Some([k]) => *k,
-        Some(_) => bail!("--schemes: estimator-run runs one scheme"),
+        Some(_) => bail!("schemes: estimator-run runs one scheme (--scheme)"),
     };
     let duration = ex.estimator_duration_s;
     let freq_hz = ex.estimator_freq_hz;

@@ -137,7 +137,7 @@ pub fn run(
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
         Some([k]) => *k,
-        Some(_) => bail!("--schemes: jitter-requirement runs one scheme"),
+        Some(_) => bail!("schemes: jitter-requirement runs one scheme (--scheme)"),
     };
     let duration = scenario.simulation.duration_s;
     crate::run::check_memory(

@@ -156,7 +156,8 @@ fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
 
 /// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and
 /// the drag-free (z included) and attitude crossovers at `crossover_hz`.
-/// A roll-off keeps its ratio to the crossover (the loop's shape is kept).
+/// A roll-off keeps its ratio to the crossover (the loop's shape is kept;
+/// [`point`] fails a point where that puts it at or above Nyquist).
 /// The fields are edited in place: the variant keeps the base scenario's
 /// text, source and hash (the map records its grid values itself).
 pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario {
@@ -204,6 +205,22 @@ pub fn point(scenario: &Scenario) -> RegimePoint {
 }
 
 fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
+    // A roll-off that moved with the crossover must stay below Nyquist (the
+    // scenario's own check, which a variant does not rerun).
+    let nyquist = 0.5 * scenario.simulation.dfacs_rate_hz;
+    let c = &scenario.control;
+    for (group, design) in [
+        ("drag_free", &c.drag_free_design),
+        ("attitude", &c.attitude_design),
+    ] {
+        if let Some(r) = design.roll_off.filter(|r| r.corner_hz >= nyquist) {
+            bail!(
+                "control.{group}.roll_off_hz: at this crossover the roll-off, kept at its ratio \
+                 to it, is at {} Hz, not below the Nyquist frequency {nyquist} Hz",
+                r.corner_hz
+            );
+        }
+    }
     let simple = ClosedLoop::new(scenario, SchemeKind::Simple)?;
     let optimal = ClosedLoop::new(scenario, SchemeKind::Optimal)?;
     let s = thrust_share_of(&simple, scenario, &OUTPUTS, BAND_HZ, true)?;

@@ -609,6 +609,26 @@ fn premise_shares_predict_what_the_isolating_scheme_leaves() {
 }
 
 #[test]
+fn a_regime_variant_keeps_the_roll_off_ratio_and_fails_past_nyquist() {
+    use dfacs_experiments::regime::{point, variant};
+    let text = dfacs_scenario::NOMINAL_TOML.replacen(
+        "computation_delay_samples = 0",
+        "computation_delay_samples = 0\n[control.drag_free]\nroll_off_hz = 1.0\n",
+        1,
+    );
+    let s = Scenario::from_toml("roll-off.toml", &text).unwrap();
+    let corner = |v: &Scenario| v.control.drag_free_design.roll_off.unwrap().corner_hz;
+    assert!((corner(&variant(&s, 1000.0, 0.1)) - 0.5).abs() < 1e-12);
+    assert!(point(&variant(&s, 1000.0, 0.5)).failure.is_none());
+    // 5 x 1 Hz is the Nyquist frequency of the 10 Hz loop.
+    let failed = point(&variant(&s, 1000.0, 1.0)).failure.unwrap();
+    assert!(
+        failed.contains("control.drag_free.roll_off_hz") && failed.contains("Nyquist"),
+        "{failed}"
+    );
+}
+
+#[test]
 fn regime_map_writes_its_grid_and_keeps_the_own_loop_law() {
     use dfacs_experiments::regime::{self, RegimeConfig};
     let out = std::env::temp_dir().join(format!("dfacs-regime-{}", std::process::id()));

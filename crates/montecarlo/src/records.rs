@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize};
 use dfacs_output::plot::{asd_plot, histogram, Trace};
 use dfacs_output::write_whole;
 
-/// The campaign a directory belongs to (`campaign.json`).
+/// The campaign a directory belongs to (`campaign.json`). The fields the
+/// summary reports that older files lack read as empty, so such a folder is
+/// refused as another campaign rather than as unreadable.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
     /// Scenario name.
@@ -34,18 +36,24 @@ pub struct Header {
     pub distributions: Vec<String>,
     /// Their distributions' parameters (`low`, `high`, `mean`, `sigma`,
     /// `value`), in the parameter's unit.
+    #[serde(default)]
     pub distribution_parameters: Vec<BTreeMap<String, f64>>,
     /// Their SI units ([`dfacs_scenario::key_unit`]).
+    #[serde(default)]
     pub param_units: Vec<String>,
     /// Metric names (`metric__` columns).
     pub metrics: Vec<String>,
     /// Their SI units.
+    #[serde(default)]
     pub metric_units: Vec<String>,
     /// The band of each metric that is a band figure (RMS, maximum), Hz.
+    #[serde(default)]
     pub metric_bands_hz: Vec<Option<[f64; 2]>>,
     /// The controller's scheme.
+    #[serde(default)]
     pub scheme: String,
     /// Whether the thrust noise is "degraded".
+    #[serde(default)]
     pub degraded: bool,
     /// Outputs with an ASD record (time-domain work), may be empty.
     pub asd_outputs: Vec<String>,
@@ -427,7 +435,11 @@ pub fn write_outputs(
         histogram(
             &dir.join(format!("hist_{}.svg", file_safe(name))),
             &format!("{} over {} realisations", name, v.len()),
-            &format!("{name} ({})", if unit.is_empty() { "1" } else { unit }),
+            &if unit.is_empty() {
+                name.clone()
+            } else {
+                format!("{name} ({unit})")
+            },
             &v,
         )?;
     }

@@ -3,9 +3,10 @@
 //! A column is named by its parts, outermost first (scheme, test mass,
 //! output, case): `optimal_no_lever__F_y1`, `simple__tm1__C_xz__degraded`,
 //! `param__geometry_opening_angle_deg`, `tm1_x__p50`. Within a part every
-//! character other than an ASCII letter, digit or underscore becomes `_`
-//! (runs of them one `_`, none at either end); parts are joined by `__`,
-//! which no part contains, so the parts can be split back.
+//! run of characters other than ASCII letters and digits (underscores
+//! included) becomes one `_`, none at either end; parts are joined by `__`,
+//! which no part then contains, so the parts can be split back. Each part
+//! must hold a letter or a digit.
 //! `numpy.genfromtxt(..., names=True)` and `pandas.read_csv` keep such a
 //! name unchanged.
 
@@ -22,7 +23,12 @@ pub fn column_name(parts: &[&str]) -> String {
                     clean.push('_');
                 }
             }
-            clean.trim_end_matches('_').to_string()
+            let clean = clean.trim_end_matches('_').to_string();
+            debug_assert!(
+                !clean.is_empty(),
+                "column part `{part}` has no letter or digit"
+            );
+            clean
         })
         .collect::<Vec<_>>()
         .join("__")
