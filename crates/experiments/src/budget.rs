@@ -41,7 +41,7 @@ pub struct BudgetConfig {
 }
 
 /// The source that dominates one decade of a budget.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct DecadeShare {
     /// Lower edge, Hz (the budget's lowest frequency in its first decade).
     pub freq_min_hz: f64,
@@ -179,9 +179,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let _out = dfacs_output::prepare_out_dir(&args.out)?;
     dfacs_output::check_owner(&args.out, "budget", args.overwrite)?;
 
-    let freqs: Vec<f64> = (0..args.points)
-        .map(|k| f_min * (f_max / f_min).powf(k as f64 / (args.points - 1) as f64))
-        .collect();
+    let freqs = crate::run::log_grid(f_min, f_max, args.points);
     let (names, psd) = contributions(&cl, scenario, output, &freqs, args.degraded)?;
     let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
 
@@ -242,18 +240,6 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         .map(|&j| json!({ "source": names[j], "rms": whole[j].sqrt() }))
         .collect();
     let rms = band_power(None, f_min, f_max).sqrt();
-    let decades_json: Vec<_> = decades
-        .iter()
-        .map(|d| {
-            json!({
-                "freq_min_hz": d.freq_min_hz,
-                "freq_max_hz": d.freq_max_hz,
-                "dominant": d.dominant,
-                "fraction_of_power": d.fraction_of_power,
-                "rms": d.rms,
-            })
-        })
-        .collect();
     let summary = json!({
         "experiment": "budget",
         "output": args.output,
@@ -265,7 +251,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         "freq_min_hz": f_min,
         "freq_max_hz": f_max,
         "rms": rms,
-        "decades": decades_json,
+        "decades": decades,
         "sources": sources,
     });
     write_whole(

@@ -262,8 +262,8 @@ pub fn at_peak(freqs: &[f64], asd: &[f64], requirement: &[f64]) -> f64 {
 
 /// A log-spaced grid with the band edges and [`PEAK_HZ`] on it.
 pub fn grid(f_lo: f64, f_hi: f64, points: usize) -> Vec<f64> {
-    let mut f: Vec<f64> = (0..points)
-        .map(|k| f_lo * (f_hi / f_lo).powf(k as f64 / (points - 1) as f64))
+    let mut f: Vec<f64> = crate::run::log_grid(f_lo, f_hi, points)
+        .into_iter()
         .chain([BAND_HZ.0, BAND_HZ.1, PEAK_HZ])
         .filter(|f| (f_lo..=f_hi).contains(f))
         .collect();

@@ -156,9 +156,7 @@ pub fn run(
     let fs = scenario.simulation.dfacs_rate_hz;
     let (f_lo, f_hi) = (1e-4, 0.45 * fs);
     let n_freq = 300;
-    let freqs: Vec<f64> = (0..n_freq)
-        .map(|k| f_lo * (f_hi / f_lo).powf(k as f64 / (n_freq - 1) as f64))
-        .collect();
+    let freqs = crate::run::log_grid(f_lo, f_hi, n_freq);
 
     // Exact budgets, nominal and degraded; calibration at 20 mHz.
     let mut budgets = Vec::new();

@@ -137,9 +137,7 @@ pub fn thrust_share_of(
         .collect::<Result<Vec<_>, _>>()?;
     let map = ResponseMap::new(cl, &sources.inputs, &indices);
     let freqs: Vec<f64> = if hi > lo {
-        (0..BAND_POINTS)
-            .map(|k| lo * (hi / lo).powf(k as f64 / (BAND_POINTS - 1) as f64))
-            .collect()
+        crate::run::log_grid(lo, hi, BAND_POINTS)
     } else {
         vec![lo]
     };

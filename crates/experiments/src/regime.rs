@@ -146,12 +146,7 @@ pub struct RegimeReport {
 
 /// `n` log-spaced values over `range`.
 fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
-    if n == 1 {
-        return vec![(lo * hi).sqrt()];
-    }
-    (0..n)
-        .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
-        .collect()
+    crate::run::log_grid(lo, hi, n)
 }
 
 /// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and

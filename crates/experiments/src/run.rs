@@ -171,6 +171,18 @@ pub use dfacs_scenario::MAX_FREQUENCY_POINTS;
 /// four decades below the LISA band).
 pub const MIN_GRID_FREQ_HZ: f64 = 1e-6;
 
+/// `n` log-spaced frequencies from `lo` to `hi`, both included:
+/// `lo (hi/lo)^(k/(n-1))`, the grid of every exact budget and response
+/// (one point: their geometric mean).
+pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![(lo * hi).sqrt()];
+    }
+    (0..n)
+        .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+        .collect()
+}
+
 /// `--points`: at least 2, at most [`MAX_FREQUENCY_POINTS`].
 pub fn check_points(points: usize) -> Result<()> {
     if !(2..=MAX_FREQUENCY_POINTS).contains(&points) {

@@ -221,9 +221,7 @@ impl Work {
             Work::BudgetRms => {
                 let [lo, hi] = campaign.band_hz;
                 let n = campaign.frequency_points;
-                let freqs: Vec<f64> = (0..n)
-                    .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
-                    .collect();
+                let freqs = dfacs_experiments::run::log_grid(lo, hi, n);
                 // The exact budget of every output at once: the response
                 // from each noise input times its generator's exact PSD.
                 let sources = dfacs_experiments::budget::Sources::with_generators(

@@ -69,10 +69,8 @@ pub fn run(args: &Args) -> Result<()> {
     let unit = channel.unit;
     let summary = if args.model_asd {
         csv.push_str("freq_hz,target_asd,exact_asd\n");
-        let (lo, hi) = (f_low, 0.5 * fs);
-        let n = 1000;
-        for k in 0..n {
-            let f = lo * (hi / lo).powf(k as f64 / (n - 1) as f64);
+        let (lo, hi, n) = (f_low, 0.5 * fs, 1000);
+        for f in dfacs::experiments::run::log_grid(lo, hi, n) {
             let target = channel.shape.asd(f);
             let exact = source.as_ref().map_or(0.0, |s| s.asd(f));
             csv.push_str(&format!("{f:e},{target:e},{exact:e}\n"));
