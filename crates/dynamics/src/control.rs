@@ -75,7 +75,11 @@ impl DiscreteFilter {
             diagonal - self.a[(i, j)]
         });
         let b = self.b.map(nalgebra::Complex::from);
-        let x = m.lu().solve(&b).unwrap_or_else(|| b.clone());
+        // Singular only on a pole of the filter (none on the unit circle
+        // for the stable roll-offs built here): no value rather than a wrong one.
+        let Some(x) = m.lu().solve(&b) else {
+            return nalgebra::Complex::new(f64::NAN, f64::NAN);
+        };
         let mut h = nalgebra::Complex::new(self.d, 0.0);
         for (ci, xi) in self.c.iter().zip(x.iter()) {
             h += *xi * *ci;

@@ -291,6 +291,11 @@ impl Plan {
         let time = time_works
             .first()
             .map(|&w| TimeSettings::new(&campaign, w, &base));
+        let (metric_units, metric_bands_hz): (Vec<String>, Vec<Option<[f64; 2]>>) = works
+            .iter()
+            .flat_map(|w| w.metric_units(&campaign))
+            .map(|(unit, band)| (unit.to_string(), band))
+            .unzip();
         let header = Header {
             scenario_name: base.name.clone(),
             scenario_hash: base.hash(),
@@ -327,16 +332,8 @@ impl Plan {
                 .iter()
                 .flat_map(|w| w.metric_names(&campaign))
                 .collect(),
-            metric_units: works
-                .iter()
-                .flat_map(|w| w.metric_units(&campaign))
-                .map(|(unit, _)| unit.to_string())
-                .collect(),
-            metric_bands_hz: works
-                .iter()
-                .flat_map(|w| w.metric_units(&campaign))
-                .map(|(_, band)| band)
-                .collect(),
+            metric_units,
+            metric_bands_hz,
             scheme: campaign.scheme.clone(),
             degraded: campaign.degraded,
             asd_outputs: time.as_ref().map(|t| t.asd_names()).unwrap_or_default(),
