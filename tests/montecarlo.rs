@@ -218,6 +218,83 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     ]));
 }
 
+/// `text` with the last digit of its last line changed (same size).
+fn with_one_digit_changed(text: &str) -> String {
+    let at = text
+        .trim_end()
+        .rfind(|c: char| c.is_ascii_digit() && c != '0')
+        .expect("a digit");
+    let mut bytes = text.as_bytes().to_vec();
+    bytes[at] -= 1;
+    String::from_utf8(bytes).unwrap()
+}
+
+#[test]
+fn damaged_records_are_refused_and_a_replaced_folder_keeps_nothing_old() {
+    let dir = temp_dir("damaged");
+    let s = campaign_file(&dir, "batched.toml", BATCHED);
+    let shard = dir.join("shard0");
+    ok(run_campaign(
+        &s,
+        4,
+        &shard,
+        &["--shard", "0/2", "--log-realizations", "2"],
+    ));
+    assert!(shard.join("checksums.json").exists());
+    let merged = dir.join("merged");
+    let merge = || {
+        dfacs(&[
+            "merge",
+            shard.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ])
+    };
+    let resume = || dfacs(&["montecarlo", "--resume", shard.to_str().unwrap(), "--quiet"]);
+    for file in ["asd_records.csv", "realizations.csv", "campaign.json"] {
+        let intact = read(&shard, file);
+        std::fs::write(shard.join(file), with_one_digit_changed(&intact)).unwrap();
+        for out in [merge(), resume()] {
+            let e = String::from_utf8_lossy(&out.stderr).into_owned();
+            assert!(!out.status.success(), "{file}: a damaged folder was read");
+            assert!(
+                e.contains(&format!("{file}: damaged: the same size"))
+                    && e.contains("checksums.json"),
+                "{file}: {e}"
+            );
+        }
+        std::fs::write(shard.join(file), intact).unwrap();
+    }
+    ok(merge());
+    assert_eq!(
+        read(&merged, "realizations.csv"),
+        read(&shard, "realizations.csv")
+    );
+
+    // Another campaign written over it: none of the first one's files (its
+    // log, ASD records, plots) is left beside the new ones; the user's stay.
+    std::fs::write(shard.join("notes.txt"), "mine").unwrap();
+    let other = campaign_file(
+        &dir,
+        "other.toml",
+        "[montecarlo]\nseed = 3\nwork = [\"isolation_residual\"]\n\n\
+         [[montecarlo.dispersion]]\npath = \"geometry.opening_angle_deg\"\n\
+         distribution = \"uniform\"\nlow = 59.0\nhigh = 61.0\n",
+    );
+    ok(run_campaign(&other, 2, &shard, &["--overwrite"]));
+    for gone in [
+        "realization-2.mcap",
+        "asd_records.csv",
+        "asd_bands.csv",
+        "asd_bands_tm1_x.svg",
+        "hist_noise_rms_tm1_x.svg",
+    ] {
+        assert!(!shard.join(gone).exists(), "{gone} of the first campaign");
+    }
+    assert!(shard.join("notes.txt").exists());
+    assert!(shard.join("hist_isolation_residual.svg").exists());
+}
+
 #[test]
 fn loop_dispersions_give_the_same_rows_alone_and_in_batches() {
     let dir = temp_dir("loops");

@@ -1219,7 +1219,10 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
             args.scenario.source
         );
     }
-    let _out = prepare_out_dir(&args.out)?;
+    let out = prepare_out_dir(&args.out)?;
+    // The report of an earlier reproduce goes first; each experiment's and
+    // campaign's folder clears its own.
+    out.replace_previous()?;
     let mut timings = Vec::new();
     let start = Instant::now();
     let mut step_reports = Vec::new();

@@ -176,8 +176,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         );
     }
     crate::run::check_points(args.points)?;
-    let _out = dfacs_output::prepare_out_dir(&args.out)?;
-    dfacs_output::check_owner(&args.out, "budget", args.overwrite)?;
+    let _out = dfacs_output::open_run_dir(&args.out, "budget", args.overwrite)?;
 
     let freqs = crate::run::log_grid(f_min, f_max, args.points);
     let (names, psd) = contributions(&cl, scenario, output, &freqs, args.degraded)?;

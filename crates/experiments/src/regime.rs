@@ -314,8 +314,7 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             Override::float("control.attitude_bandwidth_hz", c.crossover_hz[x], origin),
         ])?;
     }
-    let _out = dfacs_output::prepare_out_dir(&c.out)?;
-    dfacs_output::check_owner(&c.out, "regime", c.overwrite)?;
+    let _out = dfacs_output::open_run_dir(&c.out, "regime", c.overwrite)?;
     let masses = log_grid(c.mass_kg, n);
     let crossovers = log_grid(c.crossover_hz, n);
     let grid: Vec<(f64, f64)> = masses

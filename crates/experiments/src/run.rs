@@ -108,11 +108,10 @@ impl RunConfig {
 
     /// Locks `out` for the run `experiment` (created if missing, checked
     /// writable; a folder another run holds, or one holding another
-    /// experiment's results without `overwrite`, is refused).
+    /// experiment's results without `overwrite`, is refused) and removes
+    /// the files earlier runs wrote there.
     pub fn open_out(&self, experiment: &str) -> Result<dfacs_output::RunDir> {
-        let held = dfacs_output::prepare_out_dir(&self.out)?;
-        dfacs_output::check_owner(&self.out, experiment, self.overwrite)?;
-        Ok(held)
+        dfacs_output::open_run_dir(&self.out, experiment, self.overwrite)
     }
 
     /// The worker pool of `threads` threads (all cores by default).

@@ -84,7 +84,7 @@ use dfacs_dynamics::ClosedLoop;
 use dfacs_experiments::{Cancel, Observer};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{standard_normal, stream_rng};
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::prepare_out_dir;
 use dfacs_scenario::montecarlo::{read_back, Campaign};
 use dfacs_scenario::Scenario;
 use rand::Rng;
@@ -200,6 +200,9 @@ struct Plan {
     header: Header,
     time: Option<TimeSettings>,
     cache: work::GeneratorCache,
+    /// A realisation that panics (the guard's test).
+    #[cfg(test)]
+    panic_at: Option<u64>,
 }
 
 impl Plan {
@@ -351,6 +354,8 @@ impl Plan {
             header,
             time,
             cache: work::GeneratorCache::default(),
+            #[cfg(test)]
+            panic_at: None,
         })
     }
 
@@ -378,6 +383,10 @@ impl Plan {
     /// record so far, and for a realisation that still has time-domain work
     /// to do, its scenario and loop.
     fn prepare(&self, index: u64) -> (Record, Option<(Scenario, ClosedLoop)>) {
+        #[cfg(test)]
+        if self.panic_at == Some(index) {
+            panic!("injected fault in realisation {index}");
+        }
         let n_params = self.campaign.dispersions.len();
         let mut record = Record {
             index,
@@ -570,8 +579,13 @@ fn open_campaign_dir(
             Err(_) => dfacs_output::check_owner(dir, "montecarlo", false)?,
         }
     }
-    if args.resume.is_none() && args.only.is_none() {
-        write_dir(dir, plan, &BTreeMap::new())?;
+    if args.resume.is_none() {
+        // A new run: the files of the folder's earlier runs go (their
+        // records, logs and plots), none is left beside this run's.
+        held.replace_previous()?;
+        if args.only.is_none() {
+            write_dir(dir, plan, &BTreeMap::new())?;
+        }
     }
     Ok(held)
 }
@@ -596,6 +610,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     // other run writes it meanwhile.
     let mut _resumed_lock = None;
     let (scenario, out, n, shard, seed) = if let Some(dir) = &args.resume {
+        records::verify(dir)?;
         let header = load_header(dir)?;
         let path = args
             .scenario
@@ -830,8 +845,7 @@ fn write_dir(
     plan: &Plan,
     records: &BTreeMap<u64, Record>,
 ) -> Result<records::CampaignSummary> {
-    write_whole(&dir.join("scenario.toml"), plan.base.text.as_bytes())?;
-    records::write_outputs(dir, &plan.header, records)
+    records::write_outputs(dir, &plan.header, plan.base.text.as_bytes(), records)
 }
 
 /// Merges shard directories written by `dfacs montecarlo --shard` into
@@ -847,6 +861,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     let mut scenario_text: Option<Vec<u8>> = None;
     let mut all: BTreeMap<u64, Record> = BTreeMap::new();
     for dir in dirs {
+        records::verify(dir)?;
         let h = load_header(dir)?;
         if let Some(first) = &header {
             if !first.same_campaign(&h) {
@@ -875,7 +890,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     }
     let mut header = header.expect("at least one directory");
     header.shard = None;
-    let _held = prepare_out_dir(out)?;
+    let held = prepare_out_dir(out)?;
     if !overwrite {
         match load_header(out) {
             Ok(h) if !h.same_campaign(&header) => bail!(
@@ -887,10 +902,73 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
             Err(_) => dfacs_output::check_owner(out, "montecarlo", false)?,
         }
     }
-    write_whole(
-        &out.join("scenario.toml"),
+    held.replace_previous()?;
+    records::write_outputs(
+        out,
+        &header,
         &scenario_text.expect("at least one directory"),
+        &all,
     )?;
-    records::write_outputs(out, &header, &all)?;
     Ok((all.len() as u64, header.n_realizations))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A time-domain campaign of five realisations in one batch, with the
+    /// thrust floor dispersed (identical loops: the batch steps together).
+    fn plan() -> Plan {
+        let text = format!(
+            "{}{}",
+            dfacs_scenario::NOMINAL_TOML,
+            r#"
+[montecarlo]
+seed = 5
+work = ["budget_rms", "noise_rms"]
+outputs = ["tm1_x"]
+band_hz = [0.05, 1.0]
+frequency_points = 8
+duration_s = 200.0
+settle_s = 20.0
+segment_len = 256
+batch = 5
+
+[[montecarlo.dispersion]]
+path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
+distribution = "log_uniform"
+low = 1.0e-7
+high = 4.0e-7
+"#
+        );
+        let scenario = Scenario::from_toml("guard.toml", &text).expect("a valid campaign");
+        Plan::new(scenario, None, 5, None).expect("a plan")
+    }
+
+    #[test]
+    fn a_panicking_realisation_is_a_failed_row_and_its_batch_is_unchanged() {
+        let indices = [0, 1, 2, 3, 4];
+        let mut plan = plan();
+        let clean = plan.run_unit_guarded(&indices);
+        assert!(clean.iter().all(|r| r.failure.is_none()), "{clean:?}");
+        plan.panic_at = Some(2);
+        let faulty = plan.run_unit_guarded(&indices);
+        assert_eq!(faulty.len(), indices.len());
+        let failure = faulty[2].failure.as_deref().expect("realisation 2 failed");
+        assert!(
+            failure.contains("internal error (a panic): injected fault in realisation 2"),
+            "{failure}"
+        );
+        assert!(faulty[2].metrics.iter().all(Option::is_none) && faulty[2].asd.is_empty());
+        // The others, rerun one by one after the batch panicked, carry the
+        // same bits as in the batch that did not.
+        for k in [0, 1, 3, 4] {
+            assert_eq!(faulty[k], clean[k], "realisation {k}");
+            assert!(clean[k]
+                .metrics
+                .iter()
+                .all(|v| v.is_some_and(f64::is_finite)));
+            assert!(!clean[k].asd.is_empty());
+        }
+    }
 }

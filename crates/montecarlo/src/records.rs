@@ -5,6 +5,12 @@
 //! resumed run and a merge of shards that hold the same records write the
 //! same bytes. Floats are written with `{:e}` (shortest round-trip form),
 //! so reading a record back gives the same `f64`.
+//!
+//! The files merge and `--resume` read back (`campaign.json`,
+//! `scenario.toml`, `realizations.csv`, `asd_records.csv`) have their size
+//! and CRC-32 in `checksums.json`, and [`verify`] refuses a folder where one
+//! of them changed after dfacs wrote it: a flipped digit in a record would
+//! otherwise parse and be merged as a result.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -389,21 +395,173 @@ pub struct CampaignSummary {
     pub metrics: BTreeMap<String, MetricQuantiles>,
 }
 
-/// Writes every output file of a campaign directory from its records;
-/// returns the summary.
+/// The file of the checksums of the files read back.
+pub const CHECKSUMS: &str = "checksums.json";
+
+/// The size and CRC-32 (IEEE) of one file's bytes.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Checksum {
+    /// Its length in bytes.
+    pub bytes: u64,
+    /// Its CRC-32, eight hexadecimal digits.
+    pub crc32: String,
+}
+
+impl Checksum {
+    /// The checksum of `bytes`.
+    pub fn of(bytes: &[u8]) -> Checksum {
+        Checksum {
+            bytes: bytes.len() as u64,
+            crc32: format!("{:08x}", crc32fast::hash(bytes)),
+        }
+    }
+}
+
+/// `checksums.json`: for each file read back, the checksums its contents
+/// may have. One, except while a checkpoint is written: the files are
+/// renamed into place one after the other, so the list names the old and
+/// the new contents until every file is new, and a run killed in between
+/// still resumes.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Checksums {
+    /// What the checksums are.
+    pub algorithm: String,
+    /// File name to the checksums its contents may have.
+    pub files: BTreeMap<String, Vec<Checksum>>,
+}
+
+const ALGORITHM: &str = "CRC-32 (IEEE 802.3) and length of each file's bytes";
+
+fn read_checksums(dir: &Path) -> Result<Checksums> {
+    let path = dir.join(CHECKSUMS);
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "cannot read {}: a campaign folder written by dfacs montecarlo or merge has one, \
+             so its records can be verified",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: not a checksum list (the file is damaged)",
+            path.display()
+        )
+    })
+}
+
+/// Checks every file `checksums.json` lists against its size and CRC-32,
+/// before merge or `--resume` reads a record: a file that changed after
+/// dfacs wrote it (a disk or copy fault, an edit) is refused, naming it.
+pub fn verify(dir: &Path) -> Result<()> {
+    let sums = read_checksums(dir)?;
+    for (name, expected) in &sums.files {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path)
+            .with_context(|| format!("cannot read {}, which {CHECKSUMS} lists", path.display()))?;
+        let got = Checksum::of(&bytes);
+        if expected.contains(&got) {
+            continue;
+        }
+        let want = expected
+            .iter()
+            .map(|c| format!("{} bytes with CRC-32 {}", c.bytes, c.crc32))
+            .collect::<Vec<_>>()
+            .join(" or ");
+        let size = if expected.iter().any(|c| c.bytes == got.bytes) {
+            "the same size".to_string()
+        } else {
+            format!("{} bytes", got.bytes)
+        };
+        bail!(
+            "{}: damaged: {size} with CRC-32 {}, but {CHECKSUMS} records {want}: the file \
+             changed after dfacs wrote it (a disk or copy fault, or an edit); restore it, or \
+             run the campaign again into a new folder",
+            path.display(),
+            got.crc32
+        );
+    }
+    Ok(())
+}
+
+/// Writes `files` (name and bytes) with their checksums: first the list
+/// of old and new checksums, then the files, then the list of the new
+/// ones alone, so at every instant each file matches a listed checksum.
+fn write_checked(dir: &Path, files: &[(&str, &[u8])]) -> Result<()> {
+    let new: BTreeMap<String, Vec<Checksum>> = files
+        .iter()
+        .map(|(name, bytes)| (name.to_string(), vec![Checksum::of(bytes)]))
+        .collect();
+    let old = read_checksums(dir).map(|c| c.files).unwrap_or_default();
+    let both: BTreeMap<String, Vec<Checksum>> = new
+        .iter()
+        .map(|(name, sums)| {
+            let mut sums = sums.clone();
+            for c in old.get(name).into_iter().flatten() {
+                if !sums.contains(c) {
+                    sums.push(c.clone());
+                }
+            }
+            (name.clone(), sums)
+        })
+        .collect();
+    let write_list = |files: BTreeMap<String, Vec<Checksum>>| -> Result<()> {
+        let sums = Checksums {
+            algorithm: ALGORITHM.into(),
+            files,
+        };
+        write_whole(
+            &dir.join(CHECKSUMS),
+            (serde_json::to_string_pretty(&sums)? + "\n").as_bytes(),
+        )
+    };
+    if both != new {
+        write_list(both)?;
+    }
+    for (name, bytes) in files {
+        write_whole(&dir.join(name), bytes)?;
+    }
+    write_list(new)
+}
+
+/// The text of `asd_records.csv`: every realisation's coarse ASDs.
+fn asd_records_csv(h: &Header, records: &BTreeMap<u64, Record>) -> String {
+    let mut rec = String::from("index,output");
+    for f in &h.asd_freq_hz {
+        rec.push_str(&format!(",{f:e}"));
+    }
+    rec.push('\n');
+    for r in records.values() {
+        for (o, asd) in r.asd.iter().enumerate() {
+            rec.push_str(&format!("{},{}", r.index, h.asd_outputs[o]));
+            for v in asd {
+                rec.push_str(&format!(",{v:e}"));
+            }
+            rec.push('\n');
+        }
+    }
+    rec
+}
+
+/// Writes every output file of a campaign directory from its header, its
+/// scenario's text and its records; returns the summary.
 pub fn write_outputs(
     dir: &Path,
     h: &Header,
+    scenario_text: &[u8],
     records: &BTreeMap<u64, Record>,
 ) -> Result<CampaignSummary> {
-    write_whole(
-        &dir.join("campaign.json"),
-        (serde_json::to_string_pretty(h)? + "\n").as_bytes(),
-    )?;
-    write_whole(
-        &dir.join("realizations.csv"),
-        realizations_csv(h, records).as_bytes(),
-    )?;
+    let header = serde_json::to_string_pretty(h)? + "\n";
+    let rows = realizations_csv(h, records);
+    let asd = (!h.asd_outputs.is_empty()).then(|| asd_records_csv(h, records));
+    let mut files: Vec<(&str, &[u8])> = vec![
+        ("scenario.toml", scenario_text),
+        ("campaign.json", header.as_bytes()),
+        ("realizations.csv", rows.as_bytes()),
+    ];
+    if let Some(asd) = &asd {
+        files.push(("asd_records.csv", asd.as_bytes()));
+    }
+    write_checked(dir, &files)?;
     let failed = records.values().filter(|r| r.failure.is_some()).count();
     let complete = records.len() as u64 == h.n_realizations;
     let mut metrics = BTreeMap::new();
@@ -477,22 +635,8 @@ pub fn write_outputs(
     if h.asd_outputs.is_empty() {
         return Ok(summary);
     }
-    // Per-realisation ASDs (so shards merge exactly), then the bands.
-    let mut rec = String::from("index,output");
-    for f in &h.asd_freq_hz {
-        rec.push_str(&format!(",{f:e}"));
-    }
-    rec.push('\n');
-    for r in records.values() {
-        for (o, asd) in r.asd.iter().enumerate() {
-            rec.push_str(&format!("{},{}", r.index, h.asd_outputs[o]));
-            for v in asd {
-                rec.push_str(&format!(",{v:e}"));
-            }
-            rec.push('\n');
-        }
-    }
-    write_whole(&dir.join("asd_records.csv"), rec.as_bytes())?;
+    // The bands of the per-realisation ASDs (written above, so shards merge
+    // exactly).
     let mut bands_csv = String::from("freq_hz");
     for o in &h.asd_outputs {
         for p in PERCENTILES {
@@ -562,4 +706,102 @@ fn file_safe(name: &str) -> String {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> Header {
+        Header {
+            scenario_name: "checks".into(),
+            scenario_hash: "fnv1a64:0".into(),
+            n_realizations: 2,
+            seed: 1,
+            work: vec!["budget_rms".into()],
+            params: vec![],
+            distributions: vec![],
+            distribution_parameters: vec![],
+            param_units: vec![],
+            metrics: vec!["rms".into()],
+            metric_units: vec!["m".into()],
+            metric_bands_hz: vec![Some([0.1, 1.0])],
+            scheme: "simple".into(),
+            degraded: false,
+            asd_outputs: vec![],
+            asd_freq_hz: vec![],
+            shard: None,
+        }
+    }
+
+    fn record(index: u64, rms: f64) -> (u64, Record) {
+        let r = Record {
+            index,
+            failure: None,
+            params: vec![],
+            metrics: vec![Some(rms)],
+            asd: vec![],
+        };
+        (index, r)
+    }
+
+    #[test]
+    fn a_changed_record_is_refused_and_a_checkpoint_between_renames_is_not() {
+        let dir = std::env::temp_dir().join(format!("dfacs-checksums-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let h = header();
+        let first: BTreeMap<u64, Record> = [record(0, 1.25e-9)].into();
+        write_outputs(&dir, &h, b"# scenario\n", &first).unwrap();
+        verify(&dir).unwrap();
+        let old_rows = std::fs::read(dir.join("realizations.csv")).unwrap();
+        let old_sums = read_checksums(&dir).unwrap();
+        let both: BTreeMap<u64, Record> = [record(0, 1.25e-9), record(1, 2.5e-9)].into();
+        write_outputs(&dir, &h, b"# scenario\n", &both).unwrap();
+        let sums = read_checksums(&dir).unwrap();
+        assert!(sums.files.values().all(|c| c.len() == 1), "{sums:?}");
+        assert_eq!(
+            sums.files.keys().collect::<Vec<_>>(),
+            ["campaign.json", "realizations.csv", "scenario.toml"]
+        );
+        verify(&dir).unwrap();
+
+        // One digit changed: same size, refused naming the file.
+        let rows = std::fs::read_to_string(dir.join("realizations.csv")).unwrap();
+        std::fs::write(
+            dir.join("realizations.csv"),
+            rows.replace("2.5e-9", "2.6e-9"),
+        )
+        .unwrap();
+        let e = format!("{:#}", verify(&dir).unwrap_err());
+        assert!(
+            e.contains("realizations.csv: damaged: the same size") && e.contains(CHECKSUMS),
+            "{e}"
+        );
+        // The old contents are no longer a valid state...
+        std::fs::write(dir.join("realizations.csv"), &old_rows).unwrap();
+        let e = format!("{:#}", verify(&dir).unwrap_err());
+        assert!(
+            e.contains("realizations.csv: damaged") && e.contains(" bytes with CRC"),
+            "{e}"
+        );
+        // ... but are while the list names both, as between the renames of
+        // a checkpoint that a kill interrupts.
+        let mut window = sums.clone();
+        for (name, c) in &old_sums.files {
+            window
+                .files
+                .get_mut(name)
+                .unwrap()
+                .extend(c.iter().cloned());
+        }
+        std::fs::write(dir.join(CHECKSUMS), serde_json::to_string(&window).unwrap()).unwrap();
+        verify(&dir).unwrap();
+        std::fs::write(dir.join("realizations.csv"), rows).unwrap();
+        verify(&dir).unwrap();
+        // A folder without the list cannot be verified: refused.
+        std::fs::remove_file(dir.join(CHECKSUMS)).unwrap();
+        let e = format!("{:#}", verify(&dir).unwrap_err());
+        assert!(e.contains("cannot read") && e.contains(CHECKSUMS), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -1,9 +1,16 @@
-//! Files that are whole or absent: every writer of this crate writes to
-//! `<path>.partial` and renames into place, so no half-written file ever
-//! carries its final name.
+//! Files that are whole or absent, and folders that hold one run's files.
+//!
+//! Every writer of this crate writes to `<path>.partial` and renames into
+//! place, so no half-written file ever carries its final name. A run's
+//! folder ([`RunDir`]) is locked against a second run and lists the files
+//! its runs wrote in `.dfacs.files`, so the next run that replaces its
+//! results ([`RunDir::replace_previous`]) removes them all, not only the
+//! ones it writes again: a folder never mixes two runs' files.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 
@@ -17,6 +24,7 @@ pub fn partial_path(path: &Path) -> PathBuf {
 /// Writes `bytes` to `path` via `path.partial`, `fsync` and a rename, so
 /// no half-written file ever carries the final name.
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    record_output(path)?;
     let partial = partial_path(path);
     let mut file = std::fs::File::create(&partial)
         .with_context(|| format!("cannot create {}", partial.display()))?;
@@ -30,6 +38,63 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
 /// The name of the lock file a run holds in its output folder.
 pub const LOCK_FILE: &str = ".dfacs.lock";
 
+/// The list of the files runs wrote in their folder, one name per line.
+pub const FILES_LIST: &str = ".dfacs.files";
+
+/// The folders this process's runs hold (canonical paths), each with the
+/// names `.dfacs.files` lists.
+static HELD: Mutex<BTreeMap<PathBuf, BTreeSet<String>>> = Mutex::new(BTreeMap::new());
+
+/// The folder a file goes into, canonical (`None` if it does not exist).
+fn canonical_parent(path: &Path) -> Option<PathBuf> {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.canonicalize().ok(),
+        _ => Path::new(".").canonicalize().ok(),
+    }
+}
+
+/// A name `.dfacs.files` may list: a plain file of the folder itself (no
+/// separator, not hidden), so a damaged list cannot reach outside it.
+fn listable(name: &str) -> bool {
+    !name.is_empty() && !name.starts_with('.') && !name.contains(['/', '\\'])
+}
+
+fn write_list(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
+    let path = dir.join(FILES_LIST);
+    let text: String = names.iter().map(|n| format!("{n}\n")).collect();
+    let partial = partial_path(&path);
+    std::fs::write(&partial, text)
+        .and_then(|()| std::fs::rename(&partial, &path))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Notes that `path` is about to be written: if its folder is held by a
+/// run of this process, `.dfacs.files` lists it from now on (before the
+/// file exists, so a run killed while writing it still lists it). Every
+/// writer of this crate calls it; a writer elsewhere that puts a file into
+/// a run's folder should too.
+pub fn record_output(path: &Path) -> Result<()> {
+    let (Some(dir), Some(name)) = (
+        canonical_parent(path),
+        path.file_name().and_then(|n| n.to_str()),
+    ) else {
+        return Ok(());
+    };
+    if !listable(name) {
+        return Ok(());
+    }
+    let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
+    match held.get_mut(&dir) {
+        Some(names) => {
+            if names.insert(name.to_string()) {
+                write_list(&dir, names)?;
+            }
+            Ok(())
+        }
+        None => Ok(()),
+    }
+}
+
 /// An output folder held by one run until dropped: created, checked
 /// writable, and locked against a second run (in this process or another,
 /// on this machine or another sharing the file system) by an advisory
@@ -41,10 +106,41 @@ pub const LOCK_FILE: &str = ".dfacs.lock";
 pub struct RunDir {
     file: Option<std::fs::File>,
     lock: PathBuf,
+    dir: PathBuf,
+}
+
+impl RunDir {
+    /// Removes the files earlier runs wrote here (as `.dfacs.files` lists
+    /// them, with any `.partial` left of them) before this run writes its
+    /// own, and returns their names: a run that replaces a folder's results
+    /// (the same command again, or `--overwrite`) leaves none of the old
+    /// ones beside its own. Files no run of dfacs wrote stay. A resumed
+    /// campaign does not call it: it keeps its records and logs.
+    pub fn replace_previous(&self) -> Result<Vec<String>> {
+        let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
+        let names = held.entry(self.dir.clone()).or_default();
+        let mut removed = Vec::new();
+        for name in std::mem::take(names) {
+            let path = self.dir.join(&name);
+            for p in [partial_path(&path), path] {
+                if p.is_file() {
+                    std::fs::remove_file(&p).with_context(|| {
+                        format!("cannot remove {} (an earlier run's file)", p.display())
+                    })?;
+                }
+            }
+            removed.push(name);
+        }
+        write_list(&self.dir, names)?;
+        Ok(removed)
+    }
 }
 
 impl Drop for RunDir {
     fn drop(&mut self) {
+        HELD.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&self.dir);
         // Remove the file while still holding the lock, then release it.
         std::fs::remove_file(&self.lock).ok();
         drop(self.file.take());
@@ -95,10 +191,34 @@ pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
             file.write_all(format!("process {} on {}", std::process::id(), host()).as_bytes())
         })
         .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+    let canonical = dir
+        .canonicalize()
+        .with_context(|| format!("--out {}: cannot resolve the directory", dir.display()))?;
+    let listed: BTreeSet<String> = std::fs::read_to_string(canonical.join(FILES_LIST))
+        .unwrap_or_default()
+        .lines()
+        .filter(|n| listable(n))
+        .map(String::from)
+        .collect();
+    HELD.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(canonical.clone(), listed);
     Ok(RunDir {
         file: Some(file),
         lock,
+        dir: canonical,
     })
+}
+
+/// Opens `dir` for a run of `kind` (an experiment's name): locked
+/// ([`prepare_out_dir`]), refused if it holds another experiment's results
+/// without `overwrite` ([`check_owner`]), and cleared of the files earlier
+/// runs wrote there ([`RunDir::replace_previous`]).
+pub fn open_run_dir(dir: &Path, kind: &str, overwrite: bool) -> Result<RunDir> {
+    let held = prepare_out_dir(dir)?;
+    check_owner(dir, kind, overwrite)?;
+    held.replace_previous()?;
+    Ok(held)
 }
 
 /// Refuses to write `kind`'s results (an experiment's name) into `dir` if
@@ -123,8 +243,8 @@ pub fn check_owner(dir: &Path, kind: &str, overwrite: bool) -> Result<()> {
         Some(o) if o == kind => Ok(()),
         Some(o) => anyhow::bail!(
             "--out {}: the folder holds the results of `{o}`: expected an empty folder or one \
-             of `{kind}` (pass --overwrite to write over them; files of theirs this run does \
-             not write stay)",
+             of `{kind}` (pass --overwrite to replace them: the files dfacs wrote there are \
+             removed first)",
             dir.display()
         ),
         None => anyhow::bail!(
@@ -172,6 +292,55 @@ mod tests {
         let again = prepare_out_dir(&dir).unwrap();
         drop(again);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_replaced_folder_keeps_no_file_of_the_earlier_run_and_none_of_the_user() {
+        let dir = std::env::temp_dir().join(format!("dfacs-replace-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // The user's own file and one beyond the folder a damaged list names.
+        std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+        let outside = dir.with_extension("outside");
+        std::fs::write(&outside, "not the folder's").unwrap();
+        let first = prepare_out_dir(&dir).unwrap();
+        write_whole(&dir.join("optimal.csv"), b"1\n").unwrap();
+        write_whole(&dir.join("simple.csv"), b"2\n").unwrap();
+        // A file killed half-written leaves its partial: removed with it.
+        std::fs::write(partial_path(&dir.join("optimal.csv")), "half").unwrap();
+        drop(first);
+        let listed = std::fs::read_to_string(dir.join(FILES_LIST)).unwrap();
+        assert_eq!(listed, "optimal.csv\nsimple.csv\n");
+        std::fs::write(
+            dir.join(FILES_LIST),
+            format!(
+                "{listed}../{}\n",
+                outside.file_name().unwrap().to_str().unwrap()
+            ),
+        )
+        .unwrap();
+        // A resumed run keeps them and lists what it adds.
+        let resumed = prepare_out_dir(&dir).unwrap();
+        write_whole(&dir.join("log.mcap"), b"3").unwrap();
+        drop(resumed);
+        // The next run that replaces the results removes every one of them.
+        let second = prepare_out_dir(&dir).unwrap();
+        let removed = second.replace_previous().unwrap();
+        assert_eq!(removed, ["log.mcap", "optimal.csv", "simple.csv"]);
+        write_whole(&dir.join("simple.csv"), b"4\n").unwrap();
+        drop(second);
+        let mut left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, [FILES_LIST, "notes.txt", "simple.csv"]);
+        assert_eq!(
+            std::fs::read_to_string(dir.join(FILES_LIST)).unwrap(),
+            "simple.csv\n"
+        );
+        assert!(outside.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+        std::fs::remove_file(&outside).unwrap();
     }
 
     #[test]

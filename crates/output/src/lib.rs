@@ -26,4 +26,7 @@ pub mod mcap;
 pub mod plot;
 
 pub use csv::column_name;
-pub use files::{check_owner, partial_path, prepare_out_dir, write_whole, RunDir};
+pub use files::{
+    check_owner, open_run_dir, partial_path, prepare_out_dir, record_output, write_whole, RunDir,
+    FILES_LIST,
+};

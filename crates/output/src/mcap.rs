@@ -430,6 +430,7 @@ impl McapLog {
     ) -> Result<McapLog> {
         let partial = partial_path(path);
         let err = || format!("{}: cannot write MCAP log", partial.display());
+        crate::files::record_output(path)?;
         let file = File::create(&partial).with_context(err)?;
         let compression = match meta.compression {
             LogCompression::Zstd => Some(Compression::Zstd),

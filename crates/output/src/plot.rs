@@ -24,10 +24,9 @@
 //! # }
 //! ```
 
-use std::ffi::OsString;
 use std::fs;
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use plotters::coord::combinators::WithKeyPoints;
@@ -334,9 +333,8 @@ fn write_svg(
         let root = SVGBackend::with_string(&mut svg, SIZE_PX).into_drawing_area();
         render(&root).with_context(|| format!("plot {}: drawing failed", path.display()))?;
     }
-    let mut partial = OsString::from(path.as_os_str());
-    partial.push(".partial");
-    let partial = PathBuf::from(partial);
+    crate::files::record_output(path)?;
+    let partial = crate::files::partial_path(path);
     let written = fs::write(&partial, svg.as_bytes())
         .with_context(|| {
             format!(
@@ -553,7 +551,7 @@ mod tests {
     use super::*;
 
     /// A fresh directory under the system temp dir, unique per test.
-    fn temp_dir(name: &str) -> PathBuf {
+    fn temp_dir(name: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("dfacs-plot-{}-{name}", std::process::id()));
         let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).unwrap();
