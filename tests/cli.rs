@@ -346,6 +346,19 @@ fn noise_errors_are_clear() {
         ],
         &["cannot create /no/such/dir/n.csv.partial"],
     );
+    // --degraded scales the thrust channels only: elsewhere it would do nothing.
+    expect_failure(
+        &[
+            "noise",
+            "--channel",
+            "x1_ifo",
+            "--degraded",
+            "--out",
+            never.to_str().unwrap(),
+        ],
+        &["--degraded", "thrust channels only", "`x1_ifo`"],
+    );
+    assert!(!never.exists());
 }
 
 #[test]
@@ -476,6 +489,13 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
     assert!(
         out.status.success(),
         "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // --quiet silences the progress notes and the closing summary (the flag
+    // walk of tests/flags.rs counts on this check).
+    assert!(
+        out.stderr.is_empty(),
+        "--quiet: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();

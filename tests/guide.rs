@@ -619,3 +619,476 @@ fn quoted_regime_figures_are_the_measured_ones() {
     assert!((slow[1] / fast[1] - 1.0).abs() < 1e-6, "{slow:?} {fast:?}");
     assert_quoted(&guide(), &figures);
 }
+
+/// `text` with every run of whitespace one space, so a figure the guide
+/// wraps over two lines still matches.
+fn flat(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The token of `line` after the first `marker` (up to a space, comma,
+/// semicolon or bracket), e.g. `after(line, "F_y1 jitter ")` -> `0.10`.
+fn after<'a>(line: &'a str, marker: &str) -> &'a str {
+    let at = line
+        .find(marker)
+        .unwrap_or_else(|| panic!("`{marker}` not in `{line}`"))
+        + marker.len();
+    let rest = &line[at..];
+    let end = rest
+        .find([' ', ',', ';', '(', ')', '/'])
+        .unwrap_or(rest.len());
+    &rest[..end]
+}
+
+/// The token after the `n`-th (0-based) `marker` of `line`.
+fn after_nth<'a>(line: &'a str, marker: &str, n: usize) -> &'a str {
+    let (at, _) = line
+        .match_indices(marker)
+        .nth(n)
+        .unwrap_or_else(|| panic!("no {n}-th `{marker}` in `{line}`"));
+    after(&line[at..], marker)
+}
+
+fn value(token: &str) -> f64 {
+    token
+        .parse()
+        .unwrap_or_else(|_| panic!("`{token}` is not a number"))
+}
+
+/// A fall `1 - b/a` in percent, as the guide rounds it.
+fn fall_pct(a: &str, b: &str) -> String {
+    format!("{:.0}", 100.0 * (1.0 - value(b) / value(a)))
+}
+
+/// A full `dfacs reproduce` of `scenario` (None: the embedded one): its
+/// claim lines by label (`E1` -> `premise not met  ...`, spaces collapsed)
+/// and its folder.
+struct Reproduced {
+    lines: BTreeMap<String, String>,
+    dir: PathBuf,
+}
+
+impl Reproduced {
+    fn verdict(&self, label: &str) -> &str {
+        let line = &self.lines[label];
+        [
+            "premise not met",
+            "does not hold",
+            "holds",
+            "partly",
+            "inconclusive",
+        ]
+        .into_iter()
+        .find(|v| line.starts_with(v))
+        .unwrap_or_else(|| panic!("{label}: no verdict in `{line}`"))
+    }
+
+    fn summary(&self, experiment: &str) -> serde_json::Value {
+        let path = self.dir.join(experiment).join("summary.json");
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    }
+}
+
+/// The nominal and lpf reproduce runs, side by side (each keeps about one
+/// core busy), as the guide quotes them.
+fn reproduce_both() -> ([Reproduced; 2], PathBuf) {
+    let base = std::env::temp_dir().join(format!("dfacs-guide-reproduce-{}", std::process::id()));
+    let spawn = |name: &str, scenario: Option<PathBuf>| {
+        let dir = base.join(name);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_dfacs"));
+        cmd.args(["reproduce", "--quiet", "--out"]).arg(&dir);
+        if let Some(s) = scenario {
+            cmd.arg("--scenario").arg(s);
+        }
+        cmd.stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        (cmd.spawn().unwrap(), dir)
+    };
+    let runs = [
+        spawn("nominal", None),
+        spawn("lpf", Some(root().join("scenarios/lpf.toml"))),
+    ];
+    let runs = runs.map(|(child, dir)| {
+        let out = child.wait_with_output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let lines = stdout
+            .lines()
+            .filter_map(|l| {
+                let (label, rest) = l.split_once(' ')?;
+                (label.len() == 2 && label.starts_with('E'))
+                    .then(|| (label.to_string(), flat(rest)))
+            })
+            .collect::<BTreeMap<_, _>>();
+        assert_eq!(lines.len(), 8, "{stdout}");
+        Reproduced { lines, dir }
+    });
+    (runs, base)
+}
+
+/// The figures the guide quotes from full `dfacs reproduce` runs, on the
+/// nominal scenario and on `scenarios/lpf.toml` (the experiment sections,
+/// the `reproduce` section and its premise table): verdicts, line and floor
+/// figures, the E7 medians, recomputed and formatted as the guide prints
+/// them. About a minute: the two runs go side by side.
+#[test]
+fn quoted_reproduce_figures_are_the_measured_ones() {
+    let ([nominal, lpf], base) = reproduce_both();
+    let (n, l) = (&nominal.lines, &lpf.lines);
+    // --scenario reaches every step (the flag walk counts on it).
+    for label in n.keys() {
+        assert_ne!(n[label], l[label], "{label}: the same on both scenarios");
+    }
+    let mut figures: Vec<(String, &str)> = Vec::new();
+    let mut quote = |text: String, what: &'static str| figures.push((flat(&text), what));
+
+    // E1: the floors of F_y1 and F_z2 and their premises.
+    for (run, what) in [(n, "nominal E1"), (l, "lpf E1")] {
+        let e1 = &run["E1"];
+        assert!(e1.contains("F_y1 ") && e1.contains("-> "), "{what}: {e1}");
+    }
+    let e1 = &n["E1"];
+    let (fy_s, fy_o) = (
+        after(e1, "F_y1 "),
+        after(e1, &format!("F_y1 {} -> ", after(e1, "F_y1 "))),
+    );
+    let (fz_s, fz_o) = (
+        after(e1, "F_z2 "),
+        after(e1, &format!("F_z2 {} -> ", after(e1, "F_z2 "))),
+    );
+    let (p_y, p_z) = (fall_pct(fy_s, fy_o), fall_pct(fz_s, fz_o));
+    quote(
+        format!("falls only {p_y} % ({fy_s} to {fy_o} N), F_z2's by {p_z} % ({fz_s} to {fz_o} N)"),
+        "E1 section: nominal floor falls",
+    );
+    let own_y = format!("{:.0}", 100.0 * value(after(e1, "(y1_grs ")));
+    quote(
+        format!(
+            "E1 {} (F_y1's floor falls only {p_y} %, {fy_s} to {fy_o} N, because its own GRS y \
+             sensing sets {own_y} % of it; F_z2's falls {p_z} %)",
+            nominal.verdict("E1")
+        ),
+        "reproduce section: nominal E1",
+    );
+    quote(
+        format!(
+            "| E1 | {} | jitter share F_y1 {} (y1_grs {}), F_z2 {}; floors fall {p_y} %, {p_z} % | {} | F_y1 {}, F_z2 {} (thrust {}, {}); floors fall {} %, {} % |",
+            nominal.verdict("E1"),
+            after(e1, "F_y1 jitter "),
+            after(e1, "(y1_grs "),
+            after(e1, "F_z2 jitter "),
+            lpf.verdict("E1"),
+            after(&l["E1"], "F_y1 jitter "),
+            after(&l["E1"], "F_z2 jitter "),
+            after_nth(&l["E1"], "thrust ", 0),
+            after_nth(&l["E1"], "thrust ", 1),
+            fall_pct(after(&l["E1"], "F_y1 "), after(&l["E1"], &format!("F_y1 {} -> ", after(&l["E1"], "F_y1 ")))),
+            fall_pct(after(&l["E1"], "F_z2 "), after(&l["E1"], &format!("F_z2 {} -> ", after(&l["E1"], "F_z2 ")))),
+        ),
+        "premise table: E1",
+    );
+    // E1's lines and band RMS, from its summary.json.
+    let fi = nominal.summary("force-injection");
+    let injections = |scheme: &str, output: &str| -> Vec<serde_json::Value> {
+        fi["schemes"][scheme]["outputs"][output]["injections"]
+            .as_array()
+            .unwrap()
+            .clone()
+    };
+    let peak = |scheme: &str, output: &str, axis: &str| {
+        injections(scheme, output)
+            .iter()
+            .find(|i| i["axis"] == axis)
+            .unwrap()["peak_to_floor"]
+            .as_f64()
+            .unwrap()
+    };
+    quote(
+        format!(
+            "(peak-to-floor {:.1} and {:.0}) and the Z line in F_z2 ({:.1})",
+            peak("simple", "F_y1", "X"),
+            peak("simple", "F_y1", "Y"),
+            peak("simple", "F_z2", "Z")
+        ),
+        "E1 section: simple peak-to-floor",
+    );
+    let optimal_max = ["optimal", "optimal-no-lever"]
+        .iter()
+        .flat_map(|s| fi["schemes"][s]["outputs"].as_object().unwrap().values())
+        .flat_map(|o| o["injections"].as_array().unwrap())
+        .map(|i| i["peak_to_floor"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    quote(
+        format!("peak-to-floor near 1 ({optimal_max:.1} at most over the ten commands)"),
+        "E1 section: optimal peak-to-floor",
+    );
+    let band = |scheme: &str| {
+        fi["schemes"][scheme]["outputs"]["F_y1"]["band_rms_1_100_mhz"]
+            .as_f64()
+            .unwrap()
+    };
+    quote(
+        format!(
+            "falls from {:.1e} N to {:.1e} N",
+            band("simple"),
+            band("optimal")
+        ),
+        "E1 section: F_y1 band RMS",
+    );
+
+    // E2: the angular floors.
+    let e2 = &n["E2"];
+    let worst_fall = [
+        after(e2, "left out) optimal/simple "),
+        after(e2, "(N_y2), "),
+    ]
+    .iter()
+    .map(|r| 100.0 * (1.0 - value(r)))
+    .fold(0.0, f64::max);
+    let own_ifo = after(e2, "(eta2_ifo ");
+    assert_eq!(own_ifo, after(e2, "(phi1_ifo "), "{e2}");
+    quote(
+        format!(
+            "| E2 | {} | N_y2 {}, N_z1 {} (their own IFO angles {own_ifo}); floors fall {worst_fall:.0} % | {} | N_y2 {}, N_z1 {} (premise not met for N_y2, yet its floor falls {} %",
+            nominal.verdict("E2"),
+            after(e2, "N_y2 jitter "),
+            after(e2, "N_z1 jitter "),
+            lpf.verdict("E2"),
+            after(&l["E2"], "N_y2 jitter "),
+            after(&l["E2"], "N_z1 jitter "),
+            fall_pct("1", after(&l["E2"], "left out) optimal/simple ")),
+        ),
+        "premise table: E2",
+    );
+    quote(
+        format!(
+            "E2 {} (N_y2, N_z1 floors at 15-25 mHz fall {worst_fall:.0} % or less",
+            nominal.verdict("E2")
+        ),
+        "reproduce section: nominal E2",
+    );
+
+    // E3: the fitted line and the undecided one.
+    let e3 = &n["E3"];
+    quote(
+        format!(
+            "E3 {} (exact responses equal in both schemes; F_y1 fitted within 3 sigma at SNR {:.0}; N_z2 undecided)",
+            nominal.verdict("E3"),
+            value(after(e3, "SNR "))
+        ),
+        "reproduce section: E3",
+    );
+    quote(
+        format!("SNR {} in 100 000 s", after_nth(e3, "SNR ", 2)),
+        "reproduce section: E3's undecided line",
+    );
+
+    // E4: the worst band and the jitter RMS.
+    let e4 = &n["E4"];
+    let first = e4[nominal.verdict("E4").len()..]
+        .split(';')
+        .next()
+        .unwrap()
+        .trim();
+    quote(
+        format!("E4 {}  {first}", nominal.verdict("E4")),
+        "reproduce section: E4 line",
+    );
+    let cp = nominal.summary("control-performance");
+    let rms = |output: &str| {
+        let of = |s: &str| {
+            cp["schemes"][s]["outputs"][output]["band_rms_1_100_mhz"]
+                .as_f64()
+                .unwrap()
+        };
+        assert!(
+            (of("optimal") / of("simple") - 1.0).abs() < 0.01,
+            "E4 {output}"
+        );
+        of("simple")
+    };
+    quote(
+        format!(
+            "({:.1e} m, {:.2e} rad, {:.2e} rad: `band_rms_1_100_mhz`",
+            rms("y1"),
+            rms("theta2"),
+            rms("phi1")
+        ),
+        "E4 section: jitter RMS",
+    );
+
+    // E5: the factors and their premises.
+    let (e5, e5_lpf) = (&n["E5"], &l["E5"]);
+    assert_eq!(
+        after(e5, "non-thrust Z jitter at 20 mHz "),
+        after(e5_lpf, "non-thrust Z jitter at 20 mHz "),
+        "the same Z figure"
+    );
+    quote(
+        format!(
+            "| E5 | {} | force: non-thrust Z jitter {} x the curve (not met); torque: {} x (met), factor {:.0} against 2.5 | {} | the same Z figure; torque factor {} |",
+            nominal.verdict("E5"),
+            after(e5, "non-thrust Z jitter at 20 mHz "),
+            after(e5, "non-thrust Phi jitter at 20 mHz "),
+            value(after(e5, "torques ")),
+            lpf.verdict("E5"),
+            after(e5_lpf, "torques "),
+        ),
+        "premise table: E5",
+    );
+    quote(
+        format!("(torque factor {:.0})", value(after(e5, "torques "))),
+        "E5 section: torque factor",
+    );
+    quote(
+        format!(
+            "puts {:.1e} m/sqrt(Hz) of jitter above the 2e-9 stand-in curve",
+            value(after(e5, "nominal Z jitter at 20 mHz "))
+        ),
+        "premise section: the Z jitter",
+    );
+
+    // E6: the open-loop ratios.
+    let e6 = &n["E6"];
+    let tm2 = &e6[e6.find("tm2:").unwrap()..];
+    quote(
+        format!(
+            "{} % at {} mHz (TM1, {}; TM2 {} %, {}), {} % at 30 mHz",
+            after(e6, "max "),
+            after(e6, "(at "),
+            after(e6, "coefficient "),
+            after(
+                tm2,
+                &format!("coefficient {}, ", after(tm2, "coefficient "))
+            ),
+            after(tm2, "coefficient "),
+            after(
+                e6,
+                &format!(
+                    "{} %), ",
+                    after(e6, &format!("coefficient {}, ", after(e6, "coefficient ")))
+                )
+            ),
+        ),
+        "E6 section: the ratios",
+    );
+    quote(
+        format!(
+            "{} % (TM1) and {} % (TM2) at {} mHz",
+            after(e6, "peak over 1-100 mHz "),
+            after(tm2, "peak over 1-100 mHz "),
+            after(
+                e6,
+                &format!(
+                    "peak over 1-100 mHz {} % at ",
+                    after(e6, "peak over 1-100 mHz ")
+                )
+            ),
+        ),
+        "E6 summary table: the peaks",
+    );
+
+    // E7: one seed and the medians over the campaign.
+    let e7 = &n["E7"];
+    quote(
+        format!(
+            "amplitude ratio {}, tracking limit {} mHz, estimate / requirement {} (TM1)",
+            after(e7, "amplitude ratio "),
+            after(e7, "tracking limit "),
+            after(e7, "noise / requirement ")
+        ),
+        "E7 section: seed 1",
+    );
+    let medians = &e7[e7.find("realisations: ").unwrap() + "realisations: ".len()..];
+    let parts: Vec<&str> = medians.split(", ").collect();
+    let (m_amp, m_lim, m_noise) = (parts[0], parts[1].trim_end_matches(" mHz"), parts[2]);
+    let split = |p: &str| {
+        let (m, range) = p.split_once(" (").unwrap();
+        (m.to_string(), range.trim_end_matches(')').to_string())
+    };
+    let lim = m_lim.replace(") mHz", ")");
+    let ((a, ar), (t, tr), (q, qr)) = (split(m_amp), split(&lim), split(m_noise));
+    let tr = tr.trim_end_matches(" mHz");
+    quote(
+        format!(
+            "amplitude ratio {a} ({ar}), tracking limit {t} mHz ({tr}) and noise over requirement {q} ({qr})"
+        ),
+        "E7 section: medians",
+    );
+
+    // E8: the worst residual.
+    let (e8, e8_lpf) = (&n["E8"], &l["E8"]);
+    let worst = value(after(e8, "worst residual "));
+    let at = &e8[e8.find("(").unwrap() + 1..e8.find(")").unwrap()];
+    quote(
+        format!("Nominally the worst residual is {worst:.1} % ({at})"),
+        "E8 section",
+    );
+    quote(
+        format!(
+            "E8 {} ({} {worst:.1} % against \"about 2 % at most\"; the force rows 2.0-{} %)",
+            nominal.verdict("E8"),
+            at.split(' ').next().unwrap(),
+            after(e8, "forces ")
+        ),
+        "reproduce section: E8",
+    );
+    quote(
+        format!(
+            "E8 {} on lpf (its worst residual is {} %, against {}'s {worst:.1} % nominally)",
+            lpf.verdict("E8"),
+            after(e8_lpf, "worst residual "),
+            at.split(' ').next().unwrap()
+        ),
+        "premise section: E8 on lpf",
+    );
+
+    // The verdicts the reproduce section lists and the premise table's rows.
+    quote(
+        format!(
+            "E4 {}, E5 {}, E6 {}, E7 {}, E8 {}",
+            nominal.verdict("E4"),
+            nominal.verdict("E5"),
+            nominal.verdict("E6"),
+            nominal.verdict("E7"),
+            nominal.verdict("E8")
+        ),
+        "reproduce section: verdicts",
+    );
+    quote(
+        format!(
+            "| E6 | {} | (the open loop imposes the jitter: no regime premise) | {} |",
+            nominal.verdict("E6"),
+            lpf.verdict("E6")
+        ),
+        "premise table: E6",
+    );
+    quote(
+        format!(
+            "| E8 | {} | | {} |",
+            nominal.verdict("E8"),
+            lpf.verdict("E8")
+        ),
+        "premise table: E8",
+    );
+    for label in ["E3", "E4"] {
+        assert_eq!(
+            (nominal.verdict(label), lpf.verdict(label)),
+            ("holds", "holds"),
+            "{label}: the guide says it holds on both"
+        );
+    }
+    assert_eq!(
+        (nominal.verdict("E7"), lpf.verdict("E7")),
+        ("partly", "partly"),
+        "E7: the guide says partly on both"
+    );
+
+    let guide = flat(&guide());
+    std::fs::remove_dir_all(&base).ok();
+    assert_quoted(&guide, &figures);
+}

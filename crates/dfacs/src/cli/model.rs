@@ -1,4 +1,6 @@
-//! `dfacs model`: export the discrete closed loop for other tools.
+//! `dfacs model`: export the discrete closed loop for other tools, as one
+//! JSON document `{"dt_s", "a", "b", "c", "d", "states", "inputs",
+//! "outputs", "loops"}` (matrices row-major, `loops` each loop's design).
 
 use std::path::PathBuf;
 
@@ -17,20 +19,9 @@ pub struct Args {
     pub scheme: SchemeKind,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Output format (json only).
-    #[arg(long, value_enum, default_value = "json")]
-    pub format: ModelFormat,
     /// Write to this file instead of stdout (written whole, then renamed into place).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-}
-
-/// Model export formats.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ModelFormat {
-    /// `{"dt_s", "a", "b", "c", "d", "states", "inputs", "outputs", "loops"}`,
-    /// matrices row-major, `loops` each loop's design.
-    Json,
 }
 
 fn parse_kind(s: &str) -> Result<SchemeKind, String> {

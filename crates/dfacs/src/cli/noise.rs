@@ -7,7 +7,7 @@ use dfacs_noise::stream_rng;
 
 use dfacs::scenario::Override;
 
-use super::ScenarioArgs;
+use dfacs::scenario::Scenario;
 
 /// Arguments of `dfacs noise`.
 #[derive(clap::Args, Debug)]
@@ -16,8 +16,10 @@ pub struct Args {
     /// eta1_ldws, thrust_F_X, sus_F_y1, acc_x1, ...
     #[arg(long)]
     pub channel: String,
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
+    /// Scenario file (TOML); the embedded nominal scenario when omitted. (No
+    /// --opening-angle-deg: no noise channel depends on the geometry.)
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Length of the series (default: the scenario's simulation.duration_s).
     #[arg(long, value_name = "S")]
     pub duration_s: Option<f64>,
@@ -27,7 +29,8 @@ pub struct Args {
     /// Realisation index.
     #[arg(long, default_value_t = 0)]
     pub realization: u64,
-    /// Use the "degraded stability" thrust noise (x4.5 forces, x2.5 torques by default).
+    /// Use the "degraded stability" thrust noise (x4.5 forces, x2.5 torques by
+    /// default): thrust channels only, refused for the others.
     #[arg(long)]
     pub degraded: bool,
     /// Write `freq_hz,target_asd,exact_asd` (the scenario shape and the generator's
@@ -52,7 +55,7 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(d) = args.duration_s {
         edits.push(Override::float("simulation.duration_s", d, "--duration-s"));
     }
-    let scenario = args.scenario.load(edits)?;
+    let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?.with_overrides(&edits)?;
     let channels = scenario.noise.channels(args.degraded);
     let Some(channel) = channels.iter().find(|c| c.name == args.channel) else {
         let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
@@ -62,6 +65,12 @@ pub fn run(args: &Args) -> Result<()> {
             names.join(", ")
         );
     };
+    if args.degraded && !channel.name.starts_with("thrust_") {
+        bail!(
+            "--degraded: changes the thrust channels only (thrust_F_X ... thrust_N_Z), not `{}`",
+            channel.name
+        );
+    }
     let fs = scenario.simulation.dfacs_rate_hz;
     let f_low = scenario.simulation.noise_low_freq_limit_hz;
     let source = dfacs_dynamics::generator(channel, fs, f_low)?;
