@@ -29,7 +29,11 @@
 //!    names it as `` `dfacs <subcommand>` ``;
 //! 5. every in-page link of GUIDE.md (`](#anchor)`) names one of its headings.
 //!
-//! Nothing is simulated: the whole file runs in well under a second.
+//! Those run in well under a second. The figures the guide quotes from runs
+//! are recomputed and must appear in it as printed: loop margins, the regime
+//! map's lines, and the full `dfacs reproduce` of the nominal and lpf
+//! scenarios (about a minute). Its Python snippets run too, in a virtual
+//! environment under the target directory.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -1091,4 +1095,64 @@ fn quoted_reproduce_figures_are_the_measured_ones() {
     let guide = flat(&guide());
     std::fs::remove_dir_all(&base).ok();
     assert_quoted(&guide, &figures);
+}
+
+/// The guide's Python snippets (numpy, csv, the MCAP reader) run on the
+/// files the guide's commands make, by `scripts/guide_snippets.py`, in a
+/// virtual environment under the target directory with the pinned packages
+/// of `scripts/guide_snippets_requirements.txt` (installed from PyPI on
+/// first use, a few seconds).
+#[test]
+fn python_snippets_of_the_guide_run() {
+    let requirements = root().join("scripts/guide_snippets_requirements.txt");
+    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guide-venv");
+    let python = venv.join("bin/python");
+    let installed = venv.join("installed.txt");
+    let wanted = std::fs::read_to_string(&requirements).unwrap();
+    if std::fs::read_to_string(&installed).ok().as_deref() != Some(wanted.as_str()) {
+        let made = Command::new("python3")
+            .args(["-m", "venv", "--clear"])
+            .arg(&venv)
+            .output()
+            .expect("python3 (on every machine dfacs is built on) makes a venv");
+        assert!(
+            made.status.success(),
+            "{}",
+            String::from_utf8_lossy(&made.stderr)
+        );
+        let pip = Command::new(&python)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+                "-r",
+            ])
+            .arg(&requirements)
+            .output()
+            .unwrap();
+        assert!(
+            pip.status.success(),
+            "pip install -r {}: {}",
+            requirements.display(),
+            String::from_utf8_lossy(&pip.stderr)
+        );
+        std::fs::write(&installed, &wanted).unwrap();
+    }
+    let work = std::env::temp_dir().join(format!("dfacs-guide-snippets-{}", std::process::id()));
+    std::fs::remove_dir_all(&work).ok();
+    let run = Command::new(&python)
+        .arg(root().join("scripts/guide_snippets.py"))
+        .arg(env!("CARGO_BIN_EXE_dfacs"))
+        .arg(&work)
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&work).ok();
+    assert!(
+        run.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
 }
