@@ -1156,3 +1156,58 @@ fn python_snippets_of_the_guide_run() {
         String::from_utf8_lossy(&run.stderr)
     );
 }
+
+/// The closing summaries the guide prints as examples: E1's per-scheme
+/// headline and file list (`dfacs force-injection --duration-s 3000
+/// --schemes simple,optimal --out out/fi`) and the budget's total and
+/// decade lines (`dfacs budget --output F_y1`, nominal, optimal).
+#[test]
+fn quoted_run_summaries_are_the_printed_ones() {
+    let dir = std::env::temp_dir().join(format!("dfacs-guide-summaries-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = |args: &[&str], out: &str| {
+        let out = dir.join(out);
+        let run = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&run.stderr).into_owned();
+        assert!(run.status.success(), "{text}");
+        text.replace(out.to_str().unwrap(), "out/fi")
+    };
+    let e1 = stderr(
+        &[
+            "force-injection",
+            "--duration-s",
+            "3000",
+            "--schemes",
+            "simple,optimal",
+        ],
+        "fi",
+    );
+    let budget = stderr(&["budget", "--output", "F_y1"], "budget");
+    std::fs::remove_dir_all(&dir).ok();
+    let mut figures: Vec<(String, &str)> = e1
+        .lines()
+        .take(3)
+        .map(|l| (l.to_string(), "E1 summary line"))
+        .collect();
+    let files = e1
+        .lines()
+        .find(|l| l.starts_with("out/fi: "))
+        .expect("a file list");
+    let (count, _) = files.split_once(" MB: ").unwrap();
+    figures.push((count.to_string(), "E1 summary file count and size"));
+    let lines: Vec<&str> = budget.lines().collect();
+    figures.push((lines[0].to_string(), "budget total"));
+    for decade in ["  0.001-0.01 Hz: ", "  0.01-0.1 Hz: "] {
+        let line = lines
+            .iter()
+            .find(|l| l.starts_with(decade))
+            .expect("a decade line");
+        figures.push((line.to_string(), "budget decade"));
+    }
+    assert_quoted(&guide(), &figures);
+}
