@@ -383,3 +383,43 @@ fn the_other_subcommands_map_their_flags() {
         );
     }
 }
+
+/// The closing summary of `dfacs opening-angle` and `dfacs crosstalk` gives
+/// the claim's verdict and figures exactly as the library computes them
+/// from the same run (the line `dfacs reproduce` prints).
+#[test]
+fn summaries_give_the_claims_the_library_computes() {
+    use dfacs::experiments::{crosstalk, opening_angle, RunConfig};
+    let scenario = dfacs::scenario::Scenario::nominal();
+    for (experiment, extra) in [
+        ("opening-angle", vec![]),
+        ("crosstalk", vec!["--points", "20"]),
+    ] {
+        let dir = out_dir(&format!("summary-{experiment}"));
+        let mut args = vec![experiment, "--out", dir.to_str().unwrap()];
+        args.extend(extra);
+        let out = dfacs(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{stderr}");
+        let lib_dir = out_dir(&format!("summary-{experiment}-lib"));
+        let config = RunConfig::new(&lib_dir);
+        let claim = match experiment {
+            "opening-angle" => {
+                dfacs::reproduce::e8(&opening_angle::run(&scenario, &config).unwrap())
+            }
+            _ => dfacs::reproduce::e6(&crosstalk::run(&scenario, &config, 20).unwrap()),
+        };
+        let line = format!(
+            "  {} {:<16} {}",
+            claim.label,
+            claim.verdict(),
+            claim.measured
+        );
+        assert!(
+            stderr.lines().any(|l| l == line),
+            "{experiment}: `{line}` not in\n{stderr}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+        std::fs::remove_dir_all(&lib_dir).ok();
+    }
+}

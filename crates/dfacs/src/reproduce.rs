@@ -739,7 +739,9 @@ fn e4(s: &SineReport) -> Claim {
     }
 }
 
-fn e5(s: &JitterReport) -> Claim {
+/// E5's claim from a `dfacs jitter-requirement` report (its verdict and
+/// figures, as `dfacs reproduce` and the subcommand's summary print them).
+pub fn e5(s: &JitterReport) -> Claim {
     let cal = &s.calibration;
     let (f, t) = (cal.force_factor, cal.torque_factor);
     // Non-thrust jitter at 20 mHz over the curve: below 1, some factor on
@@ -775,7 +777,8 @@ fn e5(s: &JitterReport) -> Claim {
     }
 }
 
-fn e6(s: &CrosstalkReport) -> Claim {
+/// E6's claim from a `dfacs crosstalk` report.
+pub fn e6(s: &CrosstalkReport) -> Claim {
     let tm = |scheme: &str, k: &str| s.schemes.get(scheme).and_then(|t| t.get(k));
     let total = |t: Option<&TmCrosstalk>, pick: fn(&TmCrosstalk) -> Option<f64>| {
         t.and_then(pick).unwrap_or(f64::NAN)
@@ -880,7 +883,8 @@ fn e7(s: &EstimatorReport, campaign: &CampaignSummary) -> Claim {
     }
 }
 
-fn e8(s: &OpeningAngleReport) -> Claim {
+/// E8's claim from a `dfacs opening-angle` report.
+pub fn e8(s: &OpeningAngleReport) -> Claim {
     // The largest residual over the rows at `angles` whose output starts
     // with one of `outputs` (NaN if none).
     let worst = |rows: &[ResidualRow], angles: &[f64], outputs: &[&str]| {

@@ -190,6 +190,11 @@ pub fn run_sines(experiment: &Experiment, args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// A claim's verdict and figures, indented under the summary's head line.
+fn claim_line(c: &dfacs::reproduce::Claim) -> String {
+    format!("  {} {:<16} {}", c.label, c.verdict(), c.measured)
+}
+
 /// `complete` or `interrupted`.
 fn status(s: &dfacs::experiments::RunStatus) -> String {
     format!("{s:?}").to_lowercase()
@@ -257,7 +262,8 @@ pub fn run_jitter_requirement(args: &OneSchemeRunArgs) -> Result<()> {
     let config = config(&args.out, args.scheme.scheme.map(|k| vec![k]), None, None);
     let report = jitter_requirement::run(&scenario, &config, &Bars::new(args.out.quiet))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&args.out.out, &[head], args.out.quiet);
+    let claim = claim_line(&dfacs::reproduce::e5(&report));
+    print_done(&args.out.out, &[head, claim], args.out.quiet);
     Ok(())
 }
 
@@ -277,7 +283,16 @@ pub fn run_estimator(args: &EstimatorArgs) -> Result<()> {
     );
     let report = estimator_run::run(&scenario, &config, &Bars::new(r.out.quiet))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&r.out.out, &[head], r.out.quiet);
+    // E7's verdict is taken on a campaign's medians (`dfacs reproduce`): one
+    // run gives its figures.
+    let figures = format!(
+        "  seed {}: amplitude ratio {:.3}, tracking limit {:.2} mHz, noise / requirement {:.1} (TM1)",
+        report.seed,
+        report.amplitude_ratio,
+        report.tracking_limit_hz * 1e3,
+        report.noise_over_requirement
+    );
+    print_done(&r.out.out, &[head, figures], r.out.quiet);
     Ok(())
 }
 
@@ -297,7 +312,8 @@ pub fn run_opening_angle(args: &OpeningAngleArgs) -> Result<()> {
     let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?;
     let report = opening_angle::run(&scenario, &config(&args.out, None, None, None))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&args.out.out, &[head], args.out.quiet);
+    let claim = claim_line(&dfacs::reproduce::e8(&report));
+    print_done(&args.out.out, &[head, claim], args.out.quiet);
     Ok(())
 }
 
@@ -327,8 +343,29 @@ pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
         None,
     );
     let report = crosstalk::run(&scenario, &config, args.points)?;
-    let head = format!("{}: {}", report.experiment, status(&report.status));
-    print_done(&args.out.out, &[head], args.out.quiet);
+    let mut lines = vec![format!("{}: {}", report.experiment, status(&report.status))];
+    if ["simple", "optimal"]
+        .iter()
+        .all(|k| report.schemes.contains_key(*k))
+    {
+        lines.push(claim_line(&dfacs::reproduce::e6(&report)));
+    } else {
+        // E6 compares the two schemes; one alone gives its totals.
+        for (scheme, tms) in &report.schemes {
+            let pct = |k: &str| {
+                tms.get(k)
+                    .and_then(|t| t.total_max_ratio_10_100_mhz)
+                    .map_or("-".to_string(), |r| format!("{:.1} %", 100.0 * r))
+            };
+            lines.push(format!(
+                "  {scheme}: open-loop cross-talk, max over 10-100 mHz, tm1 {}, tm2 {} of the \
+                 TM acceleration requirement",
+                pct("tm1"),
+                pct("tm2")
+            ));
+        }
+    }
+    print_done(&args.out.out, &lines, args.out.quiet);
     Ok(())
 }
 

@@ -106,13 +106,35 @@ pub fn run(args: &Args) -> Result<()> {
         print!("{row}");
     }
     if let (Some(dir), Some(s)) = (args.resume.as_ref().or(args.out.as_ref()), &outcome.summary) {
-        let head = format!(
+        let mut lines = vec![format!(
             "montecarlo: {} of {} realisations recorded, {} failed",
             s.recorded, s.n_realizations, s.failed
-        );
-        super::print_done(args.out.as_ref().unwrap_or(dir), &[head], args.quiet);
+        )];
+        lines.extend(metric_lines(s));
+        super::print_done(args.out.as_ref().unwrap_or(dir), &lines, args.quiet);
     }
     Ok(())
+}
+
+/// Per metric, its median and 5-95 % range over the finite values, in its unit.
+fn metric_lines(s: &dfacs::montecarlo::records::CampaignSummary) -> Vec<String> {
+    s.metrics
+        .iter()
+        .map(|(name, q)| {
+            let unit = if q.unit.is_empty() || q.unit == "1" {
+                String::new()
+            } else {
+                format!(" {}", q.unit)
+            };
+            match (q.p5, q.p50, q.p95) {
+                (Some(lo), Some(median), Some(hi)) => format!(
+                    "  {name}: median {median:.3e}{unit} (5-95 %: {lo:.3e} to {hi:.3e}) over {} values",
+                    q.count
+                ),
+                _ => format!("  {name}: no finite value"),
+            }
+        })
+        .collect()
 }
 
 /// `dfacs merge`.
