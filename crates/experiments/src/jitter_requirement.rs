@@ -30,6 +30,8 @@ const CALIBRATION_HZ: f64 = 0.02;
 /// The jitter of one output in one noise case at the calibration frequency.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JitterAt {
+    /// The unit of the three ASDs (`m/sqrt(Hz)` for Z, `rad/sqrt(Hz)` for Phi).
+    pub unit: String,
     /// The exact budget's ASD.
     pub budget_asd: f64,
     /// The requirement curve there.
@@ -177,6 +179,10 @@ pub fn run(
             at_20.insert(
                 format!("{axis}_{}", if degraded { "degraded" } else { "nominal" }),
                 JitterAt {
+                    unit: format!(
+                        "{}/sqrt(Hz)",
+                        dfacs_dynamics::output_unit(output).expect("a closed-loop output")
+                    ),
                     budget_asd: total.sqrt(),
                     requirement: requirement(axis, CALIBRATION_HZ),
                     time_domain_asd: f64::NAN,

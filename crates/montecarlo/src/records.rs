@@ -688,12 +688,25 @@ pub fn write_outputs(
             asd_plot(
                 &dir.join(format!("asd_bands_{}.svg", file_safe(o))),
                 &format!("{o}: ASD percentiles over realisations"),
-                &format!("ASD of {o}"),
+                &match asd_unit(o) {
+                    Some(unit) => format!("ASD of {o} [{unit}/sqrt(Hz)]"),
+                    None => format!("ASD of {o}"),
+                },
                 &traces,
             )?;
         }
     }
     Ok(summary)
+}
+
+/// The unit of a recorded spectrum's quantity: a closed-loop output's, or
+/// m/s^2 for the estimator work's acceleration spectra.
+fn asd_unit(name: &str) -> Option<&'static str> {
+    dfacs_dynamics::output_unit(name).or_else(|| {
+        dfacs_experiments::estimator_run::CAMPAIGN_SPECTRA
+            .contains(&name)
+            .then_some("m/s^2")
+    })
 }
 
 fn file_safe(name: &str) -> String {
@@ -743,6 +756,15 @@ mod tests {
             asd: vec![],
         };
         (index, r)
+    }
+
+    #[test]
+    fn every_recorded_spectrum_has_a_unit() {
+        assert_eq!(asd_unit("tm1_x"), Some("m"));
+        assert_eq!(asd_unit("F_y1"), Some("N"));
+        for name in dfacs_experiments::estimator_run::CAMPAIGN_SPECTRA {
+            assert_eq!(asd_unit(name), Some("m/s^2"), "{name}");
+        }
     }
 
     #[test]
