@@ -155,6 +155,41 @@ pub fn contributions(
     Ok((sources.names, psd))
 }
 
+/// Every source's PSD contribution to each of `outputs` at each of `freqs`:
+/// `psd[k][o][j]` for frequency k, output o and source j. Each output has
+/// its own response map (one LU and one right-hand side per frequency, the
+/// arithmetic of [`contributions`], so the same bits), each source's PSD is
+/// evaluated once per frequency for all of them.
+pub fn contributions_to(
+    cl: &ClosedLoop,
+    sources: &Sources,
+    outputs: &[usize],
+    freqs: &[f64],
+) -> Vec<Vec<Vec<f64>>> {
+    let maps: Vec<dfacs_dynamics::ResponseMap> = outputs
+        .iter()
+        .map(|&o| dfacs_dynamics::ResponseMap::new(cl, &sources.inputs, &[o]))
+        .collect();
+    freqs
+        .iter()
+        .map(|&f| {
+            let source_psd: Vec<f64> = (0..sources.names.len())
+                .map(|j| sources.psd(j, f))
+                .collect();
+            maps.iter()
+                .map(|map| {
+                    let h = map.at(f);
+                    source_psd
+                        .iter()
+                        .enumerate()
+                        .map(|(j, s)| h[(0, j)].norm_sqr() * s)
+                        .collect()
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Writes the budget of `config.output` on `scenario` into `config.out`:
 /// `budget.csv`, `budget.svg`, `summary.json`.
 pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
@@ -308,4 +343,27 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         rms,
         decades,
     })
+}
+
+#[cfg(test)]
+mod contribution_tests {
+    use super::*;
+
+    #[test]
+    fn many_outputs_give_the_bits_of_one_output_at_a_time() {
+        let scenario = Scenario::nominal();
+        let cl = ClosedLoop::new(&scenario, SchemeKind::Simple).unwrap();
+        let sources = Sources::new(&cl, &scenario, true).unwrap();
+        let outputs = [cl.output("F_y1").unwrap(), cl.output("tm1_phi").unwrap()];
+        let freqs = [1e-3, 2e-2, 0.3];
+        let together = contributions_to(&cl, &sources, &outputs, &freqs);
+        for (o, &output) in outputs.iter().enumerate() {
+            let (names, alone) = contributions(&cl, &scenario, output, &freqs, true).unwrap();
+            assert_eq!(names, sources.names);
+            for k in 0..freqs.len() {
+                assert_eq!(together[k][o], alone[k], "output {o} at {} Hz", freqs[k]);
+                assert!(alone[k].iter().all(|p| p.is_finite() && *p >= 0.0));
+            }
+        }
+    }
 }

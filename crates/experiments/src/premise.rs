@@ -147,10 +147,12 @@ pub fn thrust_share_of(
     let mut previous: Option<(f64, Vec<Vec<f64>>)> = None;
     for &f in &freqs {
         let h = map.at(f);
+        // Each source's PSD once, for every output.
+        let source_psd: Vec<f64> = (0..n_src).map(|j| sources.psd(j, f)).collect();
         let psd: Vec<Vec<f64>> = (0..outputs.len())
             .map(|o| {
                 (0..n_src)
-                    .map(|j| h[(o, j)].norm_sqr() * sources.psd(j, f))
+                    .map(|j| h[(o, j)].norm_sqr() * source_psd[j])
                     .collect()
             })
             .collect();

@@ -34,7 +34,7 @@ use dfacs_scenario::{Override, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::budget::contributions;
+use crate::budget::{contributions_to, Sources};
 use crate::premise::thrust_share_of;
 use crate::record::{summary_json, ScenarioRecord};
 
@@ -230,15 +230,11 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
         ("tm1_z", rq.jitter_longitudinal_m_per_sqrt_hz),
         ("tm1_phi", rq.jitter_angular_asd(JITTER_HZ)),
     ];
-    for (k, (output, requirement)) in curves.into_iter().enumerate() {
-        let (_, psd) = contributions(
-            &optimal,
-            scenario,
-            optimal.output(output)?,
-            &[JITTER_HZ],
-            true,
-        )?;
-        p.jitter_over_requirement[k] = psd[0].iter().sum::<f64>().sqrt() / requirement;
+    let sources = Sources::new(&optimal, scenario, true)?;
+    let outputs = [optimal.output(curves[0].0)?, optimal.output(curves[1].0)?];
+    let psd = contributions_to(&optimal, &sources, &outputs, &[JITTER_HZ]);
+    for (k, (_, requirement)) in curves.into_iter().enumerate() {
+        p.jitter_over_requirement[k] = psd[0][k].iter().sum::<f64>().sqrt() / requirement;
     }
     let mut coupled = scenario.clone();
     coupled.crosstalk.enabled = true;
@@ -249,10 +245,12 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
         .enumerate()
     {
         let cl = ClosedLoop::new(&coupled, kind)?;
+        let sources = Sources::new(&cl, &coupled, true)?;
+        let outputs = [cl.output("xtalk_F_x1")?, cl.output("xtalk_F_x2")?];
+        let psd = contributions_to(&cl, &sources, &outputs, &freqs);
         let mut worst: f64 = 0.0;
-        for output in ["xtalk_F_x1", "xtalk_F_x2"] {
-            let (_, psd) = contributions(&cl, &coupled, cl.output(output)?, &freqs, true)?;
-            for (f, row) in freqs.iter().zip(&psd) {
+        for (f, per_output) in freqs.iter().zip(&psd) {
+            for row in per_output {
                 let asd = row.iter().sum::<f64>().sqrt() / m;
                 worst = worst.max(asd / coupled.requirements.tm_acceleration.asd(*f));
             }
