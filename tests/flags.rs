@@ -2,9 +2,10 @@
 //!
 //! Each subcommand has a cheap base run (short durations, few points, one
 //! scheme). Each flag its `--help` lists is then set to a valid value other
-//! than its default and the run compared with the base run: its files (the
-//! `--out` folder, recursively, or the `--out` file) and stdout must differ,
-//! or the run must be refused naming the flag. Flags whose effect is not on
+//! than its default and the run compared with the base run: it must succeed
+//! and its files (the `--out` folder, recursively, or the `--out` file) or
+//! stdout must differ. (Flags that refuse values are the flag fuzz's, in
+//! tests/cli.rs.) Flags whose effect is not on
 //! the files are checked for what they do: `--threads` must give the same
 //! bytes (results do not depend on the thread count), `--quiet` silence
 //! stderr, `--overwrite` let a run write into a folder holding another
@@ -399,13 +400,6 @@ fn run_in(dir: &Path, args: &[String]) -> (Output, BTreeMap<String, Vec<u8>>) {
     (output, results)
 }
 
-fn refused_naming(output: &Output, flag: &str) -> bool {
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    !output.status.success()
-        && output.status.code() != Some(101)
-        && (stderr.contains(flag) || stderr.contains(&flag[2..].replace('-', "_")))
-}
-
 /// A run's exit status, stderr and results.
 struct Ran {
     success: bool,
@@ -459,7 +453,9 @@ fn check(
         let mut a = base_args.clone();
         a.extend(extra.iter().cloned());
         if let Some(i) = a.iter().position(|x| x == flag) {
-            a.drain(i..i + 2);
+            // The base run's own setting of it: the flag and, unless a
+            // switch, its value.
+            a.drain(i..i + if value.is_empty() { 1 } else { 2 });
         }
         a.push(flag.to_string());
         if !value.is_empty() {
@@ -489,9 +485,6 @@ fn check(
             let r0 = &r.results;
             let args = with_flag(with, value);
             let (o1, r1) = run_in(&dir.join("flag"), &args);
-            if refused_naming(&o1, flag) {
-                return Ok(format!("refused naming it ({value})"));
-            }
             if !o1.status.success() {
                 return Err(failed(&o1, &args));
             }
@@ -607,7 +600,7 @@ fn check(
 }
 
 #[test]
-fn every_flag_of_every_subcommand_changes_the_output_or_is_refused() {
+fn every_flag_of_every_subcommand_changes_the_output() {
     let root_dir = std::env::temp_dir().join(format!("dfacs-flag-walk-{}", std::process::id()));
     std::fs::remove_dir_all(&root_dir).ok();
     let s = setup(&root_dir.join("setup"));

@@ -270,6 +270,43 @@ fn damaged_records_are_refused_and_a_replaced_folder_keeps_nothing_old() {
         read(&merged, "realizations.csv"),
         read(&shard, "realizations.csv")
     );
+    // Merging into a shard would replace its files while its records are
+    // only in memory: refused, the shard left whole.
+    let into_shard = dfacs(&[
+        "merge",
+        shard.to_str().unwrap(),
+        "--out",
+        shard.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&into_shard.stderr);
+    assert!(
+        !into_shard.status.success() && e.contains("is the shard directory"),
+        "{e}"
+    );
+    assert!(shard.join("realization-2.mcap").exists());
+    ok(resume());
+    // --resume DIR --out OTHER treats OTHER as a new folder: another run's
+    // is refused.
+    let foreign = dir.join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(
+        foreign.join("summary.json"),
+        r#"{"experiment": "crosstalk"}"#,
+    )
+    .unwrap();
+    let elsewhere = dfacs(&[
+        "montecarlo",
+        "--resume",
+        shard.to_str().unwrap(),
+        "--out",
+        foreign.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let e = String::from_utf8_lossy(&elsewhere.stderr);
+    assert!(
+        !elsewhere.status.success() && e.contains("results of `crosstalk`"),
+        "{e}"
+    );
 
     // Another campaign written over it: none of the first one's files (its
     // log, ASD records, plots) is left beside the new ones; the user's stay.

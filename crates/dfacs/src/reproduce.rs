@@ -36,7 +36,7 @@ use dfacs_experiments::{
 use dfacs_geometry::SchemeKind;
 use dfacs_montecarlo::records::{CampaignSummary, MetricQuantiles};
 use dfacs_montecarlo::CampaignConfig;
-use dfacs_output::{prepare_out_dir, write_whole};
+use dfacs_output::write_whole;
 use dfacs_scenario::{Override, Scenario};
 
 /// What `dfacs reproduce` runs and where.
@@ -54,6 +54,9 @@ pub struct ReproduceConfig {
     /// (`Scenario::nominal()` for the paper's; without a `[montecarlo]`
     /// section: the report appends its own campaigns).
     pub scenario: Scenario,
+    /// Write into a folder that holds another run's results (their files
+    /// are removed first).
+    pub overwrite: bool,
 }
 
 /// One experiment of the report.
@@ -1223,10 +1226,12 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
             args.scenario.source
         );
     }
-    let out = prepare_out_dir(&args.out)?;
-    // The report of an earlier reproduce goes first; each experiment's and
-    // campaign's folder clears its own.
-    out.replace_previous()?;
+    // A folder of another run is refused unless `overwrite`; the files of
+    // an earlier run go at the first write (each experiment's and
+    // campaign's folder clears its own). `summary.json` says whose the
+    // folder is and whether the run finished.
+    let _out = dfacs_output::open_run_dir(&args.out, "reproduce", args.overwrite)?;
+    write_summary(args, "incomplete", &[])?;
     let mut timings = Vec::new();
     let start = Instant::now();
     let mut step_reports = Vec::new();
@@ -1289,5 +1294,35 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         &timings,
         args.quick,
     )?;
+    write_summary(args, "complete", &claims)?;
     Ok(claims)
+}
+
+/// `summary.json` of a reproduce folder: the experiment (`reproduce`, so
+/// another run into the folder is refused unless `--overwrite`), the
+/// scenario, whether the run is `complete`, and each claim's label,
+/// verdict and figures as stdout prints them.
+fn write_summary(args: &ReproduceConfig, status: &str, claims: &[Claim]) -> Result<()> {
+    let summary = serde_json::json!({
+        "experiment": "reproduce",
+        "status": status,
+        "quick": args.quick,
+        "scenario": {
+            "name": args.scenario.name,
+            "hash": args.scenario.hash(),
+            "source": args.scenario.source,
+        },
+        "claims": claims
+            .iter()
+            .map(|c| serde_json::json!({
+                "label": c.label,
+                "verdict": c.verdict(),
+                "measured": c.measured,
+            }))
+            .collect::<Vec<_>>(),
+    });
+    write_whole(
+        &args.out.join("summary.json"),
+        &dfacs_experiments::summary_json(&summary)?,
+    )
 }

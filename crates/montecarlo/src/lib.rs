@@ -551,7 +551,8 @@ impl Plan {
 
 /// Locks the campaign's folder and refuses one holding other results
 /// (another campaign's `campaign.json`, an experiment's `summary.json`)
-/// unless resuming it or `overwrite`; a fresh folder gets the campaign's
+/// unless resuming it or `overwrite` (`--resume DIR --out OTHER` checks
+/// and clears OTHER like a new folder); a fresh folder gets the campaign's
 /// header and scenario at once, so a run killed before its first
 /// checkpoint can still be resumed.
 fn open_campaign_dir(
@@ -560,7 +561,12 @@ fn open_campaign_dir(
     args: &CampaignConfig,
 ) -> Result<dfacs_output::RunDir> {
     let held = prepare_out_dir(dir)?;
-    if args.resume.is_none() && !args.overwrite {
+    // `--resume DIR --out OTHER` writes OTHER as a new folder would be.
+    let resumed_here = args
+        .resume
+        .as_ref()
+        .is_some_and(|r| std::fs::canonicalize(r).ok() == std::fs::canonicalize(dir).ok());
+    if !resumed_here && !args.overwrite {
         match load_header(dir) {
             Ok(h) if !h.same_campaign(&plan.header) => bail!(
                 "--out {}: the folder holds another campaign (campaign.json): expected an empty \
@@ -579,11 +585,11 @@ fn open_campaign_dir(
             Err(_) => dfacs_output::check_owner(dir, "montecarlo", false)?,
         }
     }
-    if args.resume.is_none() {
-        // A new run: the files of the folder's earlier runs go (their
-        // records, logs and plots), none is left beside this run's.
-        held.replace_previous()?;
-        if args.only.is_none() {
+    if !resumed_here {
+        // A new folder for this run: the files of its earlier runs go
+        // (their records, logs and plots), none is left beside this run's.
+        held.replace_previous();
+        if args.resume.is_none() && args.only.is_none() {
             write_dir(dir, plan, &BTreeMap::new())?;
         }
     }
@@ -857,6 +863,18 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     if dirs.is_empty() {
         bail!("merge: expected at least one shard directory");
     }
+    // Merging into a shard would replace its own files (its logs among
+    // them) while its records exist only in memory.
+    if let Some(dir) = dirs.iter().find(|d| {
+        std::fs::canonicalize(d).is_ok_and(|d| std::fs::canonicalize(out).is_ok_and(|o| o == d))
+    }) {
+        bail!(
+            "merge --out {}: that is the shard directory {}: expected a new folder for the merged \
+             campaign",
+            out.display(),
+            dir.display()
+        );
+    }
     let mut header: Option<Header> = None;
     let mut scenario_text: Option<Vec<u8>> = None;
     let mut all: BTreeMap<u64, Record> = BTreeMap::new();
@@ -902,7 +920,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
             Err(_) => dfacs_output::check_owner(out, "montecarlo", false)?,
         }
     }
-    held.replace_previous()?;
+    held.replace_previous();
     records::write_outputs(
         out,
         &header,

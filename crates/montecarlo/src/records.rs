@@ -430,14 +430,22 @@ pub struct Checksums {
     pub files: BTreeMap<String, Vec<Checksum>>,
 }
 
+/// The files a checksum list may name: those merge and `--resume` read.
+const CHECKED: [&str; 4] = [
+    "campaign.json",
+    "scenario.toml",
+    "realizations.csv",
+    "asd_records.csv",
+];
+
 const ALGORITHM: &str = "CRC-32 (IEEE 802.3) and length of each file's bytes";
 
 fn read_checksums(dir: &Path) -> Result<Checksums> {
     let path = dir.join(CHECKSUMS);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
-            "cannot read {}: a campaign folder written by dfacs montecarlo or merge has one, \
-             so its records can be verified",
+            "cannot read {}: without it the folder's records cannot be verified (a campaign \
+             folder written by an earlier dfacs has none: run that campaign again with this one)",
             path.display()
         )
     })?;
@@ -454,6 +462,22 @@ fn read_checksums(dir: &Path) -> Result<Checksums> {
 /// dfacs wrote it (a disk or copy fault, an edit) is refused, naming it.
 pub fn verify(dir: &Path) -> Result<()> {
     let sums = read_checksums(dir)?;
+    let path = dir.join(CHECKSUMS);
+    for name in ["campaign.json", "scenario.toml", "realizations.csv"] {
+        if !sums.files.contains_key(name) {
+            bail!(
+                "{}: does not list {name} (the file is damaged)",
+                path.display()
+            );
+        }
+    }
+    if let Some(other) = sums.files.keys().find(|n| !CHECKED.contains(&n.as_str())) {
+        bail!(
+            "{}: lists `{other}`: expected only {} (the file is damaged)",
+            path.display(),
+            CHECKED.join(", ")
+        );
+    }
     for (name, expected) in &sums.files {
         let path = dir.join(name);
         let bytes = std::fs::read(&path)
@@ -514,9 +538,10 @@ fn write_checked(dir: &Path, files: &[(&str, &[u8])]) -> Result<()> {
             (serde_json::to_string_pretty(&sums)? + "\n").as_bytes(),
         )
     };
-    if both != new {
-        write_list(both)?;
-    }
+    // Written even when nothing is old, so every file written after it is
+    // listed: a folder killed before its list is always readable or
+    // visibly incomplete (a listed file missing).
+    write_list(both)?;
     for (name, bytes) in files {
         write_whole(&dir.join(name), bytes)?;
     }

@@ -41,9 +41,31 @@ pub const LOCK_FILE: &str = ".dfacs.lock";
 /// The list of the files runs wrote in their folder, one name per line.
 pub const FILES_LIST: &str = ".dfacs.files";
 
-/// The folders this process's runs hold (canonical paths), each with the
-/// names `.dfacs.files` lists.
-static HELD: Mutex<BTreeMap<PathBuf, BTreeSet<String>>> = Mutex::new(BTreeMap::new());
+/// A folder a run of this process holds: the names `.dfacs.files` lists,
+/// and whether the run replaces them at its first write.
+#[derive(Default)]
+struct Held {
+    names: BTreeSet<String>,
+    replace: bool,
+}
+
+/// The folders this process's runs hold, by canonical path.
+static HELD: Mutex<BTreeMap<PathBuf, Held>> = Mutex::new(BTreeMap::new());
+
+/// Removes the files `names` lists in `dir`, with any `.partial` of them.
+fn remove_listed(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
+    for name in names {
+        let path = dir.join(name);
+        for p in [partial_path(&path), path] {
+            if p.is_file() {
+                std::fs::remove_file(&p).with_context(|| {
+                    format!("cannot remove {} (an earlier run's file)", p.display())
+                })?;
+            }
+        }
+    }
+    Ok(())
+}
 
 /// The folder a file goes into, canonical (`None` if it does not exist).
 fn canonical_parent(path: &Path) -> Option<PathBuf> {
@@ -70,9 +92,10 @@ fn write_list(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
 
 /// Notes that `path` is about to be written: if its folder is held by a
 /// run of this process, `.dfacs.files` lists it from now on (before the
-/// file exists, so a run killed while writing it still lists it). Every
-/// writer of this crate calls it; a writer elsewhere that puts a file into
-/// a run's folder should too.
+/// file exists, so a run killed while writing it still lists it), and a
+/// run that replaces the folder's results ([`RunDir::replace_previous`])
+/// first removes the earlier runs' files. Every writer of this crate calls
+/// it; a writer elsewhere that puts a file into a run's folder should too.
 pub fn record_output(path: &Path) -> Result<()> {
     let (Some(dir), Some(name)) = (
         canonical_parent(path),
@@ -84,15 +107,17 @@ pub fn record_output(path: &Path) -> Result<()> {
         return Ok(());
     }
     let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
-    match held.get_mut(&dir) {
-        Some(names) => {
-            if names.insert(name.to_string()) {
-                write_list(&dir, names)?;
-            }
-            Ok(())
-        }
-        None => Ok(()),
+    let Some(h) = held.get_mut(&dir) else {
+        return Ok(());
+    };
+    if std::mem::take(&mut h.replace) {
+        remove_listed(&dir, &h.names)?;
+        h.names.clear();
     }
+    if h.names.insert(name.to_string()) {
+        write_list(&dir, &h.names)?;
+    }
+    Ok(())
 }
 
 /// An output folder held by one run until dropped: created, checked
@@ -110,29 +135,20 @@ pub struct RunDir {
 }
 
 impl RunDir {
-    /// Removes the files earlier runs wrote here (as `.dfacs.files` lists
-    /// them, with any `.partial` left of them) before this run writes its
-    /// own, and returns their names: a run that replaces a folder's results
-    /// (the same command again, or `--overwrite`) leaves none of the old
-    /// ones beside its own. Files no run of dfacs wrote stay. A resumed
-    /// campaign does not call it: it keeps its records and logs.
-    pub fn replace_previous(&self) -> Result<Vec<String>> {
-        let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
-        let names = held.entry(self.dir.clone()).or_default();
-        let mut removed = Vec::new();
-        for name in std::mem::take(names) {
-            let path = self.dir.join(&name);
-            for p in [partial_path(&path), path] {
-                if p.is_file() {
-                    std::fs::remove_file(&p).with_context(|| {
-                        format!("cannot remove {} (an earlier run's file)", p.display())
-                    })?;
-                }
-            }
-            removed.push(name);
-        }
-        write_list(&self.dir, names)?;
-        Ok(removed)
+    /// Makes this run replace the folder's results: at its first write,
+    /// the files earlier runs wrote here (as `.dfacs.files` lists them,
+    /// with any `.partial` left of them) are removed, all of them, not only
+    /// those it writes again, so no old file is left beside the new ones
+    /// (the same command again, or `--overwrite`). Nothing goes before that
+    /// write: a run refused while it checks its inputs leaves the folder as
+    /// it was. Files no run of dfacs wrote stay. A resumed campaign does
+    /// not call it: it keeps its records and logs.
+    pub fn replace_previous(&self) {
+        HELD.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .entry(self.dir.clone())
+            .or_default()
+            .replace = true;
     }
 }
 
@@ -200,9 +216,13 @@ pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
         .filter(|n| listable(n))
         .map(String::from)
         .collect();
-    HELD.lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .insert(canonical.clone(), listed);
+    HELD.lock().unwrap_or_else(|e| e.into_inner()).insert(
+        canonical.clone(),
+        Held {
+            names: listed,
+            replace: false,
+        },
+    );
     Ok(RunDir {
         file: Some(file),
         lock,
@@ -213,11 +233,11 @@ pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
 /// Opens `dir` for a run of `kind` (an experiment's name): locked
 /// ([`prepare_out_dir`]), refused if it holds another experiment's results
 /// without `overwrite` ([`check_owner`]), and cleared of the files earlier
-/// runs wrote there ([`RunDir::replace_previous`]).
+/// runs wrote there at its first write ([`RunDir::replace_previous`]).
 pub fn open_run_dir(dir: &Path, kind: &str, overwrite: bool) -> Result<RunDir> {
     let held = prepare_out_dir(dir)?;
     check_owner(dir, kind, overwrite)?;
-    held.replace_previous()?;
+    held.replace_previous();
     Ok(held)
 }
 
@@ -322,10 +342,14 @@ mod tests {
         let resumed = prepare_out_dir(&dir).unwrap();
         write_whole(&dir.join("log.mcap"), b"3").unwrap();
         drop(resumed);
-        // The next run that replaces the results removes every one of them.
+        // The next run that replaces the results removes every one of them,
+        // at its first write: a run refused before writing leaves them.
+        let refused = prepare_out_dir(&dir).unwrap();
+        refused.replace_previous();
+        drop(refused);
+        assert!(dir.join("optimal.csv").exists() && dir.join("log.mcap").exists());
         let second = prepare_out_dir(&dir).unwrap();
-        let removed = second.replace_previous().unwrap();
-        assert_eq!(removed, ["log.mcap", "optimal.csv", "simple.csv"]);
+        second.replace_previous();
         write_whole(&dir.join("simple.csv"), b"4\n").unwrap();
         drop(second);
         let mut left: Vec<String> = std::fs::read_dir(&dir)

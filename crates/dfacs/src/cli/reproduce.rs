@@ -27,6 +27,10 @@ pub struct Args {
     /// nominal scenario when omitted. The report names it.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// Write into a folder that holds another run's results (the files dfacs
+    /// wrote there are removed first).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `dfacs reproduce`.
@@ -37,6 +41,7 @@ pub fn run(args: &Args) -> Result<()> {
         quick: args.quick,
         cancel: cancel_token(),
         scenario: dfacs::scenario::Scenario::load_or_nominal(args.scenario.as_deref())?,
+        overwrite: args.overwrite,
     };
     let claims = dfacs::reproduce::run(&config, &Bars::new(args.quiet))?;
     for c in &claims {
