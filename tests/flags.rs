@@ -42,6 +42,15 @@ fn strings(args: &[&str]) -> Vec<String> {
     args.iter().map(|a| a.to_string()).collect()
 }
 
+/// A temporary folder removed when dropped, a failing test's too.
+struct Cleanup(PathBuf);
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
 /// What a flag must do.
 #[derive(Clone, Debug)]
 enum Effect {
@@ -603,6 +612,7 @@ fn check(
 fn every_flag_of_every_subcommand_changes_the_output() {
     let root_dir = std::env::temp_dir().join(format!("dfacs-flag-walk-{}", std::process::id()));
     std::fs::remove_dir_all(&root_dir).ok();
+    let _cleanup = Cleanup(root_dir.clone());
     let s = setup(&root_dir.join("setup"));
     let help = String::from_utf8(ok(&strings(&["--help"])).stdout).unwrap();
     let subcommands: Vec<String> = help
@@ -651,7 +661,6 @@ fn every_flag_of_every_subcommand_changes_the_output() {
             });
         }
     });
-    std::fs::remove_dir_all(&root_dir).ok();
     let mut outcomes = outcomes.into_inner().unwrap();
     outcomes.sort();
     let problems: Vec<String> = outcomes

@@ -695,8 +695,18 @@ impl Reproduced {
 
 /// The nominal and lpf reproduce runs, side by side (each keeps about one
 /// core busy), as the guide quotes them.
-fn reproduce_both() -> ([Reproduced; 2], PathBuf) {
+/// A temporary folder removed when dropped, a failing test's too.
+struct Cleanup(PathBuf);
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+fn reproduce_both() -> ([Reproduced; 2], Cleanup) {
     let base = std::env::temp_dir().join(format!("dfacs-guide-reproduce-{}", std::process::id()));
+    let cleanup = Cleanup(base.clone());
     let spawn = |name: &str, scenario: Option<PathBuf>| {
         let dir = base.join(name);
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_dfacs"));
@@ -731,7 +741,7 @@ fn reproduce_both() -> ([Reproduced; 2], PathBuf) {
         assert_eq!(lines.len(), 8, "{stdout}");
         Reproduced { lines, dir }
     });
-    (runs, base)
+    (runs, cleanup)
 }
 
 /// The figures the guide quotes from full `dfacs reproduce` runs, on the
@@ -741,7 +751,7 @@ fn reproduce_both() -> ([Reproduced; 2], PathBuf) {
 /// them. About a minute: the two runs go side by side.
 #[test]
 fn quoted_reproduce_figures_are_the_measured_ones() {
-    let ([nominal, lpf], base) = reproduce_both();
+    let ([nominal, lpf], _cleanup) = reproduce_both();
     let (n, l) = (&nominal.lines, &lpf.lines);
     // --scenario reaches every step (the flag walk counts on it).
     for label in n.keys() {
@@ -1092,9 +1102,7 @@ fn quoted_reproduce_figures_are_the_measured_ones() {
         "E7: the guide says partly on both"
     );
 
-    let guide = flat(&guide());
-    std::fs::remove_dir_all(&base).ok();
-    assert_quoted(&guide, &figures);
+    assert_quoted(&flat(&guide()), &figures);
 }
 
 /// The guide's Python snippets (numpy, csv, the MCAP reader) run on the
