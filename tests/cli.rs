@@ -8,6 +8,8 @@ use dfacs_geometry::{Command as Cmd, Scheme, SchemeKind, SensorChannel};
 
 use dfacs_scenario::{Scenario, NOMINAL_TOML};
 
+mod common;
+
 fn dfacs(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dfacs"))
         .args(args)
@@ -811,16 +813,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
     ];
     let root = std::env::temp_dir().join(format!("dfacs-cli-flag-fuzz-{}", std::process::id()));
     let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");
-    let help = stdout(&dfacs(&["--help"]));
-    let subcommands: Vec<String> = help
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| !l.trim().is_empty())
-        .filter_map(|l| l.split_whitespace().next())
-        .filter(|s| *s != "help")
-        .map(str::to_owned)
-        .collect();
+    let subcommands = common::subcommands();
     assert!(subcommands.len() >= 15, "{subcommands:?}");
 
     let mut cases: Vec<Vec<String>> = Vec::new();

@@ -409,12 +409,7 @@ fn summaries_give_the_claims_the_library_computes() {
             }
             _ => dfacs::reproduce::e6(&crosstalk::run(&scenario, &config, 20).unwrap()),
         };
-        let line = format!(
-            "  {} {:<16} {}",
-            claim.label,
-            claim.verdict(),
-            claim.measured
-        );
+        let line = format!("  {}", claim.line());
         assert!(
             stderr.lines().any(|l| l == line),
             "{experiment}: `{line}` not in\n{stderr}"

@@ -17,6 +17,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+use common::{subcommands, Cleanup};
+
 const DFACS: &str = env!("CARGO_BIN_EXE_dfacs");
 
 fn root() -> PathBuf {
@@ -40,15 +43,6 @@ fn ok(args: &[String]) -> Output {
 
 fn strings(args: &[&str]) -> Vec<String> {
     args.iter().map(|a| a.to_string()).collect()
-}
-
-/// A temporary folder removed when dropped, a failing test's too.
-struct Cleanup(PathBuf);
-
-impl Drop for Cleanup {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.0).ok();
-    }
 }
 
 /// What a flag must do.
@@ -614,15 +608,10 @@ fn every_flag_of_every_subcommand_changes_the_output() {
     std::fs::remove_dir_all(&root_dir).ok();
     let _cleanup = Cleanup(root_dir.clone());
     let s = setup(&root_dir.join("setup"));
-    let help = String::from_utf8(ok(&strings(&["--help"])).stdout).unwrap();
-    let subcommands: Vec<String> = help
-        .lines()
-        .skip_while(|l| !l.starts_with("Commands:"))
-        .skip(1)
-        .take_while(|l| !l.trim().is_empty())
-        .filter_map(|l| l.split_whitespace().next())
-        .filter(|s| *s != "help" && *s != "scenario")
-        .map(str::to_owned)
+    // `scenario` has only subcommands (show, check), no flags.
+    let subcommands: Vec<String> = subcommands()
+        .into_iter()
+        .filter(|s| s != "scenario")
         .collect();
     assert!(subcommands.len() >= 18, "{subcommands:?}");
 

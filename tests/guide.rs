@@ -42,6 +42,9 @@ use std::process::Command;
 use dfacs_scenario::ScenarioFile;
 use toml::{Table, Value};
 
+mod common;
+use common::{subcommands, Cleanup};
+
 const BEGIN: &str = "<!-- scenario-reference:begin -->";
 const END: &str = "<!-- scenario-reference:end -->";
 
@@ -401,30 +404,6 @@ fn reference_types_and_required_marks_are_right() {
     );
 }
 
-/// The subcommand names of `dfacs --help` (without `help`).
-fn subcommands() -> Vec<String> {
-    let out = Command::new(env!("CARGO_BIN_EXE_dfacs"))
-        .arg("--help")
-        .output()
-        .expect("the dfacs binary runs");
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
-    let commands = text
-        .split_once("Commands:")
-        .expect("`dfacs --help` has a Commands section")
-        .1;
-    let names: Vec<String> = commands
-        .lines()
-        .skip(1)
-        .take_while(|l| l.starts_with("  "))
-        .filter_map(|l| l.split_whitespace().next())
-        .filter(|n| *n != "help")
-        .map(String::from)
-        .collect();
-    assert!(names.len() >= 10, "too few subcommands parsed: {names:?}");
-    names
-}
-
 #[test]
 fn every_subcommand_has_a_section() {
     let guide = guide();
@@ -695,15 +674,6 @@ impl Reproduced {
 
 /// The nominal and lpf reproduce runs, side by side (each keeps about one
 /// core busy), as the guide quotes them.
-/// A temporary folder removed when dropped, a failing test's too.
-struct Cleanup(PathBuf);
-
-impl Drop for Cleanup {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.0).ok();
-    }
-}
-
 fn reproduce_both() -> ([Reproduced; 2], Cleanup) {
     let base = std::env::temp_dir().join(format!("dfacs-guide-reproduce-{}", std::process::id()));
     let cleanup = Cleanup(base.clone());

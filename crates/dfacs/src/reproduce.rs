@@ -330,6 +330,11 @@ pub struct Premise {
 pub const JITTER_DOMINATES: f64 = 0.5;
 
 impl Claim {
+    /// The claim as `dfacs reproduce` prints it: label, verdict, figures.
+    pub fn line(&self) -> String {
+        format!("{} {:<16} {}", self.label, self.verdict(), self.measured)
+    }
+
     /// `holds`, `partly`, `does not hold`, `inconclusive` (no check
     /// decided) or `premise not met` (every failed check rests on a premise
     /// the scenario does not meet).

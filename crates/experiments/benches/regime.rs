@@ -5,9 +5,9 @@
 //!
 //! - `contributions_to`: one `Sources` and one response map per output,
 //!   each source's PSD once per frequency (today's path);
-//! - `one_output_at_a_time`: `budget::contributions` per output, which
-//!   builds its `Sources` and a response map per frequency and evaluates
-//!   the PSDs per output (the path before, as the baseline).
+//! - `one_output_at_a_time`: per output its own `Sources`, and per
+//!   frequency a fresh response (`Sources::gains`) and the PSDs, as
+//!   `budget::contributions` did before (the baseline).
 //!
 //! Both give the same bits (tested in `budget.rs`).
 //!
@@ -19,7 +19,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dfacs_dynamics::ClosedLoop;
-use dfacs_experiments::budget::{contributions, contributions_to, Sources};
+use dfacs_experiments::budget::{contributions_to, Sources};
 use dfacs_experiments::regime::{point, variant};
 use dfacs_experiments::run::log_grid;
 use dfacs_geometry::SchemeKind;
@@ -45,7 +45,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("one_output_at_a_time", |b| {
         b.iter(|| {
             for &o in &outputs {
-                black_box(contributions(&cl, &coupled, o, &freqs, true).unwrap());
+                let sources = Sources::new(&cl, &coupled, true).unwrap();
+                for &f in &freqs {
+                    let gains = sources.gains(&cl, &[o], f);
+                    let psd: Vec<f64> = (0..sources.names.len())
+                        .map(|j| gains[(0, j)] * sources.psd(j, f))
+                        .collect();
+                    black_box(psd);
+                }
             }
         })
     });

@@ -143,22 +143,17 @@ pub fn contributions(
     degraded: bool,
 ) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let sources = Sources::new(cl, scenario, degraded)?;
-    let psd = freqs
-        .iter()
-        .map(|&f| {
-            let g = sources.gains(cl, &[output], f);
-            (0..sources.names.len())
-                .map(|j| g[(0, j)] * sources.psd(j, f))
-                .collect()
-        })
+    let psd = contributions_to(cl, &sources, &[output], freqs)
+        .into_iter()
+        .map(|mut per_output| per_output.remove(0))
         .collect();
     Ok((sources.names, psd))
 }
 
 /// Every source's PSD contribution to each of `outputs` at each of `freqs`:
 /// `psd[k][o][j]` for frequency k, output o and source j. Each output has
-/// its own response map (one LU and one right-hand side per frequency, the
-/// arithmetic of [`contributions`], so the same bits), each source's PSD is
+/// its own response map (one LU and one right-hand side per frequency: the
+/// bits of [`Sources::gains`] one output at a time), each source's PSD is
 /// evaluated once per frequency for all of them.
 pub fn contributions_to(
     cl: &ClosedLoop,
@@ -358,12 +353,17 @@ mod contribution_tests {
         let freqs = [1e-3, 2e-2, 0.3];
         let together = contributions_to(&cl, &sources, &outputs, &freqs);
         for (o, &output) in outputs.iter().enumerate() {
-            let (names, alone) = contributions(&cl, &scenario, output, &freqs, true).unwrap();
-            assert_eq!(names, sources.names);
-            for k in 0..freqs.len() {
-                assert_eq!(together[k][o], alone[k], "output {o} at {} Hz", freqs[k]);
-                assert!(alone[k].iter().all(|p| p.is_finite() && *p >= 0.0));
+            for (k, &f) in freqs.iter().enumerate() {
+                // A fresh response of this output alone at this frequency.
+                let gains = sources.gains(&cl, &[output], f);
+                let alone: Vec<f64> = (0..sources.names.len())
+                    .map(|j| gains[(0, j)] * sources.psd(j, f))
+                    .collect();
+                assert_eq!(together[k][o], alone, "output {o} at {f} Hz");
+                assert!(alone.iter().all(|p| p.is_finite() && *p >= 0.0));
             }
         }
+        let (_, budget) = contributions(&cl, &scenario, outputs[0], &freqs, true).unwrap();
+        assert!((0..freqs.len()).all(|k| budget[k] == together[k][0]));
     }
 }

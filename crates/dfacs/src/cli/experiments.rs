@@ -192,7 +192,7 @@ pub fn run_sines(experiment: &Experiment, args: &Args) -> Result<()> {
 
 /// A claim's verdict and figures, indented under the summary's head line.
 fn claim_line(c: &dfacs::reproduce::Claim) -> String {
-    format!("  {} {:<16} {}", c.label, c.verdict(), c.measured)
+    format!("  {}", c.line())
 }
 
 /// `complete` or `interrupted`.

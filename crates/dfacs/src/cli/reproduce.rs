@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let claims = dfacs::reproduce::run(&config, &Bars::new(args.quiet))?;
     for c in &claims {
-        println!("{} {:<16} {}", c.label, c.verdict(), c.measured);
+        println!("{}", c.line());
     }
     println!("report: {}", args.out.join("report.html").display());
     Ok(())
