@@ -15,11 +15,20 @@
    log-spaced frequencies 1e-5..4.9 Hz (a loop of `numpy.linalg.solve`),
    all inputs to all outputs and the 44 noise sources to F_y1 (the shape
    of a noise budget), against the whole `dfacs budget --output F_y1
-   --points 1000` process (loop assembly, noise fits, responses, CSV, SVG).
+   --points 1000` process (loop assembly, noise fits, responses, CSV, SVG);
+7. times whole `dfacs montecarlo` processes, work noise_rms, 16
+   realisations x 2.02e5 steps (200 s settling + 20000 s at 10 Hz, 44 noise
+   streams each), one thread, default batch of 8: loops identical (only a
+   thrust floor dispersed) and loops dispersed (opening angle 59-61 deg and
+   drag-free bandwidth 0.15-0.25 Hz: every realisation its own loop), in ns
+   per realisation-step against dlsim's time per step.
+
+With `--baseline-dfacs PATH` the budget and campaign processes are timed for
+that binary too, interleaved in the same run (before/after a change).
 
 Run from the repository root (CARGO_TARGET_DIR is honoured):
 
-    python3 scripts/peer_dlsim.py [--steps 20000]
+    python3 scripts/peer_dlsim.py [--steps 20000] [--baseline-dfacs PATH]
 """
 
 import argparse
@@ -37,6 +46,42 @@ TOLERANCE = 1e-9
 DLSIM_RUNS = 3
 FREQ_POINTS = 1000
 FREQ_RUNS = 5
+CAMPAIGN_REALIZATIONS = 16
+CAMPAIGN_RUNS = 3
+
+# The [montecarlo] sections appended to scenarios/nominal.toml.
+CAMPAIGN_BASE = """
+[montecarlo]
+seed = 16
+work = ["noise_rms"]
+scheme = "optimal"
+outputs = ["F_y1", "tm1_x"]
+band_hz = [0.001, 0.1]
+duration_s = 20000.0
+settle_s = 200.0
+"""
+CAMPAIGNS = {
+    "identical loops": CAMPAIGN_BASE + """
+[[montecarlo.dispersion]]
+path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
+distribution = "log_uniform"
+low = 1.0e-7
+high = 4.0e-7
+""",
+    "dispersed loops": CAMPAIGN_BASE + """
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+distribution = "uniform"
+low = 59.0
+high = 61.0
+
+[[montecarlo.dispersion]]
+path = "control.drag_free_bandwidth_hz"
+distribution = "uniform"
+low = 0.15
+high = 0.25
+""",
+}
 
 
 def venv_python() -> Path:
@@ -64,7 +109,54 @@ def run(cmd: list[str]) -> None:
     subprocess.run(cmd, check=True, cwd=ROOT)
 
 
-def compare(steps: int) -> int:
+def dfacs_binaries(baseline: str | None) -> list[tuple[str, str]]:
+    """(label, path) of this tree's dfacs and of the baseline, if any."""
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    if not target.is_absolute():
+        target = ROOT / target
+    bins = [("dfacs", str(target / "release" / "dfacs"))]
+    if baseline:
+        bins.append(("baseline", baseline))
+    return bins
+
+
+def median_of(work, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        work()
+        times.append(time.perf_counter() - start)
+    return float(sorted(times)[len(times) // 2])
+
+
+def campaigns(dlsim_us: float, bins: list[tuple[str, str]]) -> None:
+    """Whole `dfacs montecarlo` processes against dlsim per step."""
+    nominal = (ROOT / "scenarios" / "nominal.toml").read_text()
+    steps = (200.0 + 20000.0) * 10.0
+    print(f"dfacs montecarlo noise_rms, {CAMPAIGN_REALIZATIONS} realisations x {steps:.3g} steps, "
+          f"--threads 1, whole process, median of {CAMPAIGN_RUNS} (interleaved):")
+    for name, section in CAMPAIGNS.items():
+        scenario = OUT / f"campaign-{name.split()[0]}.toml"
+        scenario.write_text(nominal + section)
+        def job(binary):
+            return lambda: subprocess.run(
+                [binary, "montecarlo", "--scenario", str(scenario), "--realizations",
+                 str(CAMPAIGN_REALIZATIONS), "--threads", "1", "--out",
+                 str(OUT / f"campaign-{name.split()[0]}"), "--overwrite", "--quiet"],
+                check=True, capture_output=True,
+            )
+        times = {label: [] for label, _ in bins}
+        for _ in range(CAMPAIGN_RUNS):
+            for label, binary in bins:
+                times[label].append(median_of(job(binary), 1))
+        for label, _ in bins:
+            t = sorted(times[label])[CAMPAIGN_RUNS // 2]
+            ns = 1e9 * t / (CAMPAIGN_REALIZATIONS * steps)
+            print(f"  {label:>8}, {name}: {t:7.2f} s = {ns:7.1f} ns per realisation-step, "
+                  f"dlsim / dfacs {1e3 * dlsim_us / ns:6.1f}")
+
+
+def compare(steps: int, baseline: str | None = None) -> int:
     """Runs inside the venv: the dlsim side and the report."""
     import numpy as np
     import scipy
@@ -123,13 +215,15 @@ def compare(steps: int) -> int:
         d1, dm = timing["dense_r1_us_per_realisation_step"], timing["dense_r_many_us_per_realisation_step"]
         print(f"dense stepper R=1: {d1:9.3f}, R={r_many}: {dm:9.3f} us/realisation-step "
               f"(ratios to dlsim {dlsim_us / d1:.1f}, {dlsim_us / dm:.1f})")
-    freqresp(a, b, c, d, dt_s, model)
+    bins = dfacs_binaries(baseline)
+    freqresp(a, b, c, d, dt_s, model, bins)
+    campaigns(dlsim_us, bins)
     ok = bool(rel[worst] <= TOLERANCE)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
 
 
-def freqresp(a, b, c, d, dt_s, model) -> None:
+def freqresp(a, b, c, d, dt_s, model, bins) -> None:
     """numpy's bare frequency response against the dfacs budget process."""
     import numpy as np
 
@@ -150,44 +244,35 @@ def freqresp(a, b, c, d, dt_s, model) -> None:
             z = np.exp(2j * np.pi * f * dt_s)
             cs @ np.linalg.solve(z * eye - a, bs) + ds
 
-    def median_s(work, runs=FREQ_RUNS):
-        times = []
-        for _ in range(runs):
-            start = time.perf_counter()
-            work()
-            times.append(time.perf_counter() - start)
-        return float(np.median(times))
-
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    if not target.is_absolute():
-        target = ROOT / target
-    dfacs = str(target / "release" / "dfacs")
     budget_out = OUT / "budget"
 
-    def budget_process():
-        subprocess.run(
+    def budget_process(dfacs):
+        return lambda: subprocess.run(
             [dfacs, "budget", "--output", "F_y1", "--points", str(FREQ_POINTS),
              "--out", str(budget_out), "--overwrite", "--quiet"],
             check=True, capture_output=True,
         )
 
-    t_all = median_s(all_to_all)
-    t_budget = median_s(budget_shape)
-    t_process = median_s(budget_process)
+    t_all = median_of(all_to_all, FREQ_RUNS)
+    t_budget = median_of(budget_shape, FREQ_RUNS)
     print(f"frequency domain, {FREQ_POINTS} frequencies, median of {FREQ_RUNS}:")
     print(f"  numpy, all {b.shape[1]} inputs to all {c.shape[0]} outputs: {1e3 * t_all:8.1f} ms")
     print(f"  numpy, {len(sources)} noise sources to F_y1:          {1e3 * t_budget:8.1f} ms")
-    print(f"  dfacs budget --output F_y1 --points {FREQ_POINTS}, whole process: {1e3 * t_process:8.1f} ms")
-    print(f"  ratio numpy all-to-all / dfacs budget process: {t_all / t_process:6.2f}")
+    for label, dfacs in bins:
+        t_process = median_of(budget_process(dfacs), FREQ_RUNS)
+        print(f"  {label} budget --output F_y1 --points {FREQ_POINTS}, whole process: "
+              f"{1e3 * t_process:8.1f} ms (numpy all-to-all / this {t_all / t_process:6.2f})")
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--baseline-dfacs", metavar="PATH",
+                        help="another dfacs binary to time beside this tree's")
     parser.add_argument("--compare-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.compare_only:
-        return compare(args.steps)
+        return compare(args.steps, args.baseline_dfacs)
 
     ensure_venv()
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
@@ -209,6 +294,7 @@ def main() -> int:
     )
     return subprocess.run(
         [str(venv_python()), __file__, "--compare-only", "--steps", str(args.steps)]
+        + (["--baseline-dfacs", args.baseline_dfacs] if args.baseline_dfacs else [])
     ).returncode
 
 

@@ -9,6 +9,17 @@
 //! `batch/1/threads/1` is the one-realisation-at-a-time baseline of the
 //! same run.
 //!
+//! Group `campaign_td_loops`: the same realisations (one thread, batches of
+//! 8) when the campaign disperses the loop itself, each realisation on its
+//! own loop (opening angle 59-61 deg and drag-free bandwidth 0.15-0.25 Hz
+//! drawn): `dispersed/batch/8` steps each batch's loops together
+//! ([`Stepper::for_loops`], coefficients per lane), `dispersed/alone` each
+//! realisation alone (the previous path, the baseline), and
+//! `identical/batch/8` the nominal loop for all (the throughput a
+//! dispersed campaign is measured against). Loops are built outside the
+//! timing (a campaign builds them whatever the stepping); compiling each
+//! loop's program is inside.
+//!
 //! Group `campaign_fd`: a frequency-domain campaign: per realisation a
 //! loop assembled for a drawn opening angle (59-61 deg), its stability
 //! checked (eigenvalues), and the exact noise budget of `F_y1` (every noise
@@ -54,17 +65,8 @@ impl OutputSink for MeanSquare {
 
 /// Runs the realisations `first..first + batch`; the sum of their mean squares.
 fn run_batch(cl: &ClosedLoop, scenario: &Scenario, first: usize, batch: usize) -> f64 {
-    let mut drive = ScenarioDrive::new(cl, scenario, 1, first as u64, batch, true)
-        .expect("the nominal noise channels are valid");
-    let mut stepper = Stepper::new(cl, &OUTPUTS, batch).expect("outputs exist");
-    let mut sink = MeanSquare {
-        sum: DMatrix::zeros(OUTPUTS.len(), batch),
-        steps: 0,
-    };
-    stepper
-        .run(STEPS, &mut drive, &mut sink)
-        .expect("stationary noise stays finite");
-    sink.sum.sum() / sink.steps as f64
+    let scenarios = vec![scenario; first + batch];
+    run_loops(&vec![cl; batch], &members(&scenarios, first, batch))
 }
 
 fn time_domain(c: &mut Criterion) {
@@ -90,6 +92,86 @@ fn time_domain(c: &mut Criterion) {
             });
         });
     }
+    g.finish();
+}
+
+/// Realisations `first..first + n` with their scenarios.
+fn members<'s>(scenarios: &[&'s Scenario], first: usize, n: usize) -> Vec<(u64, &'s Scenario)> {
+    (first..first + n)
+        .map(|r| (r as u64, scenarios[r]))
+        .collect()
+}
+
+/// Runs `members` (realisation index and scenario) on their `loops`
+/// together; the sum of their mean squares.
+fn run_loops(loops: &[&ClosedLoop], members: &[(u64, &Scenario)]) -> f64 {
+    let mut drive = ScenarioDrive::for_members(loops[0], members, 1, true, &mut |ch, fs, f| {
+        dfacs_dynamics::generator(ch, fs, f)
+    })
+    .expect("the nominal noise channels are valid");
+    let mut stepper = Stepper::for_loops(loops, &OUTPUTS).expect("one structure");
+    let mut sink = MeanSquare {
+        sum: DMatrix::zeros(OUTPUTS.len(), loops.len()),
+        steps: 0,
+    };
+    stepper
+        .run(STEPS, &mut drive, &mut sink)
+        .expect("stationary noise stays finite");
+    sink.sum.sum() / sink.steps as f64
+}
+
+fn dispersed_loops(c: &mut Criterion) {
+    let nominal = Scenario::nominal();
+    let scenarios: Vec<Scenario> = (0..REALIZATIONS)
+        .map(|r| {
+            let u = |k: f64| (r as f64 * k + 0.5) % 1.0;
+            let mut s = nominal.clone();
+            s.geometry = s
+                .geometry
+                .with_opening_angle_deg(59.0 + 2.0 * u(0.618_034))
+                .expect("valid angle");
+            s.control.drag_free_bandwidth_hz = 0.15 + 0.1 * u(0.414_214);
+            s
+        })
+        .collect();
+    let loops: Vec<ClosedLoop> = scenarios
+        .iter()
+        .map(|s| ClosedLoop::new(s, SchemeKind::Optimal).expect("stable"))
+        .collect();
+    let nominal_loop = ClosedLoop::new(&nominal, SchemeKind::Optimal).expect("stable");
+    let mut g = c.benchmark_group("campaign_td_loops");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(REALIZATIONS as u64));
+    let batch = 8;
+    let dispersed: Vec<&Scenario> = scenarios.iter().collect();
+    let identical: Vec<&Scenario> = vec![&nominal; REALIZATIONS];
+    g.bench_function("identical/batch/8", |b| {
+        b.iter(|| {
+            (0..REALIZATIONS / batch)
+                .map(|k| {
+                    let loops = vec![&nominal_loop; batch];
+                    run_loops(&loops, &members(&identical, k * batch, batch))
+                })
+                .sum::<f64>()
+        });
+    });
+    g.bench_function("dispersed/batch/8", |b| {
+        b.iter(|| {
+            (0..REALIZATIONS / batch)
+                .map(|k| {
+                    let own: Vec<&ClosedLoop> = loops[k * batch..(k + 1) * batch].iter().collect();
+                    run_loops(&own, &members(&dispersed, k * batch, batch))
+                })
+                .sum::<f64>()
+        });
+    });
+    g.bench_function("dispersed/alone", |b| {
+        b.iter(|| {
+            (0..REALIZATIONS)
+                .map(|r| run_loops(&[&loops[r]], &members(&dispersed, r, 1)))
+                .sum::<f64>()
+        });
+    });
     g.finish();
 }
 
@@ -131,5 +213,5 @@ fn frequency_domain(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, time_domain, frequency_domain);
+criterion_group!(benches, time_domain, dispersed_loops, frequency_domain);
 criterion_main!(benches);

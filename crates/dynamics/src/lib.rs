@@ -83,6 +83,15 @@ pub enum DynamicsError {
         /// The sink's message.
         message: String,
     },
+    /// Loops asked to step together ([`Stepper::for_loops`]) whose
+    /// structures differ.
+    #[error("realisation {realization}'s loop cannot step beside realisation 0's: {why}")]
+    Structure {
+        /// The first realisation whose loop differs from realisation 0's.
+        realization: usize,
+        /// What differs.
+        why: String,
+    },
     /// A signal name that does not exist.
     #[error("unknown {kind} `{name}`")]
     UnknownSignal {

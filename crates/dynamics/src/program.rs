@@ -18,6 +18,15 @@
 //! lanes and Rust never contracts `a * b + c` into a fused multiply-add. A
 //! realisation's results are therefore bit-for-bit the same for any
 //! realisation count, any position in the batch and any CPU.
+//!
+//! Loops of one structure (a campaign's loops with dispersed geometry,
+//! bandwidths or masses: the same factors and sparsity, other values)
+//! compile to programs of the same shape ([`Program::same_shape`]: the
+//! same rows and sources, other coefficients). [`Program::eval_lanes`]
+//! runs such programs side by side, each lane with its own coefficients
+//! ([`Program::lane_coefficients`]) and the same operations as
+//! [`Program::eval`], so a lane's results are bit-for-bit its own
+//! program's run alone.
 
 use nalgebra::DMatrix;
 
@@ -25,7 +34,7 @@ use crate::closed_loop::LoopStructure;
 use crate::ClosedLoop;
 
 /// One row: `v[dst] = sum over terms[start..end]` (see [`Program`]).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Row {
     dst: u32,
     start: u32,
@@ -214,6 +223,40 @@ impl Program {
         self.rows.len()
     }
 
+    /// Whether `other` evaluates the same operations as `self` (the same
+    /// states, active inputs, slots, rows and sources), possibly on other
+    /// coefficients: the programs of loops of one structure.
+    pub fn same_shape(&self, other: &Program) -> bool {
+        self.n_states == other.n_states
+            && self.active == other.active
+            && self.n_slots == other.n_slots
+            && self.rows == other.rows
+            && self.next == other.next
+            && self.outputs == other.outputs
+            && self.src == other.src
+    }
+
+    /// The coefficient of every term, in evaluation order.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coef
+    }
+
+    /// The coefficients of `L` programs of [`Program::same_shape`] as
+    /// lanes for [`Program::eval_lanes`]: term `k`'s lane `l` is
+    /// `programs[l]`'s coefficient `k` (lanes past `programs.len()` are
+    /// zero). Panics if a program has another shape than `self`.
+    pub fn lane_coefficients<const L: usize>(&self, programs: &[&Program]) -> Vec<[f64; L]> {
+        assert!(programs.len() <= L, "more programs than lanes");
+        let mut lanes = vec![[0.0; L]; self.coef.len()];
+        for (l, p) in programs.iter().enumerate() {
+            assert!(self.same_shape(p), "lane {l}: a program of another shape");
+            for (lane, &c) in lanes.iter_mut().zip(&p.coef) {
+                lane[l] = c;
+            }
+        }
+        lanes
+    }
+
     /// One step for `L` realisations: `v` is the work vector (state and
     /// active inputs filled in), `y` receives the selected outputs and
     /// `next` the next state (which the caller copies back into `v`).
@@ -230,61 +273,91 @@ impl Program {
         y: &mut [[f64; L]],
         next: &mut [[f64; L]],
     ) {
+        self.dispatch(&self.coef, v, y, next);
+    }
+
+    /// [`Program::eval`] with lane `l` on its own coefficients,
+    /// `coef[k][l]` for term `k` ([`Program::lane_coefficients`]): each
+    /// lane runs the operations of `eval` in the same order, so its
+    /// results are bit-for-bit those of its own program.
+    #[inline]
+    pub fn eval_lanes<const L: usize>(
+        &self,
+        coef: &[[f64; L]],
+        v: &mut [[f64; L]],
+        y: &mut [[f64; L]],
+        next: &mut [[f64; L]],
+    ) {
+        assert_eq!(coef.len(), self.coef.len(), "one lane coefficient per term");
+        self.dispatch(coef, v, y, next);
+    }
+
+    #[inline(always)]
+    fn dispatch<const L: usize, C: Coef<L>>(
+        &self,
+        coef: &[C],
+        v: &mut [[f64; L]],
+        y: &mut [[f64; L]],
+        next: &mut [[f64; L]],
+    ) {
         #[cfg(target_arch = "x86_64")]
         if L >= 4 {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked just above),
                 // the only requirement of `eval_avx512`.
-                unsafe { self.eval_avx512(v, y, next) };
+                unsafe { self.eval_avx512(coef, v, y, next) };
                 return;
             }
             if std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the CPU supports AVX (checked just above).
-                unsafe { self.eval_avx(v, y, next) };
+                unsafe { self.eval_avx(coef, v, y, next) };
                 return;
             }
         }
-        self.eval_body(v, y, next);
+        self.eval_body(coef, v, y, next);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn eval_avx512<const L: usize>(
+    fn eval_avx512<const L: usize, C: Coef<L>>(
         &self,
+        coef: &[C],
         v: &mut [[f64; L]],
         y: &mut [[f64; L]],
         next: &mut [[f64; L]],
     ) {
-        self.eval_body(v, y, next);
+        self.eval_body(coef, v, y, next);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn eval_avx<const L: usize>(
+    fn eval_avx<const L: usize, C: Coef<L>>(
         &self,
+        coef: &[C],
         v: &mut [[f64; L]],
         y: &mut [[f64; L]],
         next: &mut [[f64; L]],
     ) {
-        self.eval_body(v, y, next);
+        self.eval_body(coef, v, y, next);
     }
 
     #[inline(always)]
-    fn eval_body<const L: usize>(
+    fn eval_body<const L: usize, C: Coef<L>>(
         &self,
+        coef: &[C],
         v: &mut [[f64; L]],
         y: &mut [[f64; L]],
         next: &mut [[f64; L]],
     ) {
         for row in &self.rows {
             let (lo, hi) = v.split_at_mut(row.dst as usize);
-            hi[0] = self.dot(row, lo);
+            hi[0] = self.dot(coef, row, lo);
         }
         for row in &self.outputs {
-            y[row.dst as usize] = self.dot(row, v);
+            y[row.dst as usize] = self.dot(coef, row, v);
         }
         for row in &self.next {
-            next[row.dst as usize] = self.dot(row, v);
+            next[row.dst as usize] = self.dot(coef, row, v);
         }
     }
 
@@ -292,27 +365,28 @@ impl Program {
     /// `k` into sum `k mod 4`, each in term order) combined as
     /// `(s0 + s1) + (s2 + s3)`: four independent addition chains, so even
     /// one lane is not bound by the addition latency. The order is fixed
-    /// by the program alone, never by `L`.
+    /// by the program alone, never by `L` or by where the coefficients
+    /// come from.
     #[inline(always)]
-    fn dot<const L: usize>(&self, row: &Row, v: &[[f64; L]]) -> [f64; L] {
+    fn dot<const L: usize, C: Coef<L>>(&self, coef: &[C], row: &Row, v: &[[f64; L]]) -> [f64; L] {
         let (start, end) = (row.start as usize, row.end as usize);
         let src = &self.src[start..end];
-        let coef = &self.coef[start..end];
+        let coef = &coef[start..end];
         let mut acc = [[0.0; L]; 4];
         let mut quads = src.chunks_exact(4).zip(coef.chunks_exact(4));
         for (s4, c4) in &mut quads {
             for j in 0..4 {
-                let (c, x) = (c4[j], &v[s4[j] as usize]);
+                let (c, x) = (&c4[j], &v[s4[j] as usize]);
                 for l in 0..L {
-                    acc[j][l] += c * x[l];
+                    acc[j][l] += c.lane(l) * x[l];
                 }
             }
         }
         let tail = src.len() - src.len() % 4;
-        for (j, (&s, &c)) in src[tail..].iter().zip(&coef[tail..]).enumerate() {
+        for (j, (&s, c)) in src[tail..].iter().zip(&coef[tail..]).enumerate() {
             let x = &v[s as usize];
             for l in 0..L {
-                acc[j][l] += c * x[l];
+                acc[j][l] += c.lane(l) * x[l];
             }
         }
         let mut out = [0.0; L];
@@ -320,6 +394,26 @@ impl Program {
             out[l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
         }
         out
+    }
+}
+
+/// A term's coefficient as seen by lane `l`: one for every lane (`f64`)
+/// or one per lane (`[f64; L]`).
+trait Coef<const L: usize>: Copy {
+    fn lane(&self, l: usize) -> f64;
+}
+
+impl<const L: usize> Coef<L> for f64 {
+    #[inline(always)]
+    fn lane(&self, _l: usize) -> f64 {
+        *self
+    }
+}
+
+impl<const L: usize> Coef<L> for [f64; L] {
+    #[inline(always)]
+    fn lane(&self, l: usize) -> f64 {
+        self[l]
     }
 }
 

@@ -10,6 +10,12 @@
 //! caller's [`OutputSink`]: the engines own no randomness and no I/O. The
 //! inner loops allocate nothing. One realisation is the same code with
 //! `R = 1`.
+//!
+//! The realisations may each have their own loop ([`Stepper::for_loops`]):
+//! loops of one structure (dispersed geometry, bandwidths, masses) share
+//! the program's shape and step together in lanes, each lane with its own
+//! coefficients, and each realisation's results are bit-for-bit those of
+//! its loop stepped alone.
 
 use nalgebra::DMatrix;
 
@@ -101,21 +107,37 @@ impl Recorder {
 ///
 /// Realisation `r`'s results are bit-for-bit those of a one-realisation
 /// run with the same inputs (see [`Program`]: lanes never interact and
-/// each runs the same operation sequence). They differ from
-/// [`DenseStepper`]'s by rounding only (the factor chain sums in a
-/// different order than the composed dense matrices).
+/// each runs the same operation sequence), whether the realisations share
+/// one loop ([`Stepper::new`]) or each has its own
+/// ([`Stepper::for_loops`]). They differ from [`DenseStepper`]'s by
+/// rounding only (the factor chain sums in a different order than the
+/// composed dense matrices).
 pub struct Stepper<'a> {
+    /// Realisation 0's loop: the names and sizes.
     loop_: &'a ClosedLoop,
+    /// Realisation `r`'s loop (empty: every realisation on `loop_`).
+    loops: Vec<&'a ClosedLoop>,
     selected: Vec<usize>,
     declared: Option<Vec<usize>>,
-    program: Option<Program>,
+    /// The compiled programs, one per shape, each with its realisations
+    /// (empty before the first run and after [`Stepper::set_state`]).
+    groups: Vec<Group>,
     realizations: usize,
     x: DMatrix<f64>,
     w: DMatrix<f64>,
     w_rows: Vec<f64>,
     y: DMatrix<f64>,
-    lanes: Lanes,
     step: u64,
+}
+
+/// Realisations whose programs have one shape, stepped together.
+struct Group {
+    program: Program,
+    /// The realisations, ascending.
+    members: Vec<usize>,
+    /// `members[0]` when the members are consecutive.
+    start: Option<usize>,
+    lanes: Lanes,
 }
 
 /// Work vectors in blocks of `L` realisations.
@@ -128,9 +150,43 @@ enum Lanes {
     L32(Blocks<32>),
 }
 
+impl Lanes {
+    /// The lane width for `realizations` realisations.
+    fn for_count(realizations: usize) -> Lanes {
+        match realizations {
+            0 | 1 => Lanes::L1(Blocks::new()),
+            2 => Lanes::L2(Blocks::new()),
+            3 | 4 => Lanes::L4(Blocks::new()),
+            5..=8 => Lanes::L8(Blocks::new()),
+            9..=16 => Lanes::L16(Blocks::new()),
+            _ => Lanes::L32(Blocks::new()),
+        }
+    }
+}
+
+/// Applies `$body` to the blocks of `$lanes`, whatever their width.
+macro_rules! with_blocks {
+    ($lanes:expr, $b:ident => $body:expr) => {
+        match $lanes {
+            Lanes::L1($b) => $body,
+            Lanes::L2($b) => $body,
+            Lanes::L4($b) => $body,
+            Lanes::L8($b) => $body,
+            Lanes::L16($b) => $body,
+            Lanes::L32($b) => $body,
+        }
+    };
+}
+
+/// The block buffers of one [`Group`]: lane `m` of the blocks is the
+/// group's member `m`, realisation `members[m]` of the stepper's `x`,
+/// `w_rows` and `y`.
 struct Blocks<const L: usize> {
     /// `blocks * n_slots` work lanes, block-major.
     v: Vec<[f64; L]>,
+    /// `blocks * n_terms` coefficient lanes, block-major, when the
+    /// members' loops differ (empty: the program's own, shared).
+    coef: Vec<[f64; L]>,
     y: Vec<[f64; L]>,
     next: Vec<[f64; L]>,
 }
@@ -139,58 +195,98 @@ impl<const L: usize> Blocks<L> {
     fn new() -> Self {
         Blocks {
             v: Vec::new(),
+            coef: Vec::new(),
             y: Vec::new(),
             next: Vec::new(),
         }
     }
 
-    fn blocks(r: usize) -> usize {
-        r.div_ceil(L)
-    }
-
-    /// Sizes the buffers for `p` and copies the state `x` (`n x R`) in.
-    fn load(&mut self, p: &Program, x: &DMatrix<f64>) {
-        let (n, r) = (p.n_slots(), x.ncols());
-        let blocks = Self::blocks(r);
-        self.v = vec![[0.0; L]; blocks * n];
+    /// Sizes the buffers for `p` and copies the members' state in from `x`
+    /// (`n x R`); `lanes[m]`, if given, is member `m`'s program (of `p`'s
+    /// shape).
+    fn load(
+        &mut self,
+        p: &Program,
+        members: &[usize],
+        x: &DMatrix<f64>,
+        lanes: Option<&[&Program]>,
+    ) {
+        let n = p.n_slots();
+        self.v = vec![[0.0; L]; members.len().div_ceil(L) * n];
+        self.coef = match lanes {
+            Some(programs) => programs
+                .chunks(L)
+                .flat_map(|block| p.lane_coefficients::<L>(block))
+                .collect(),
+            None => Vec::new(),
+        };
         self.y = vec![[0.0; L]; p.n_outputs()];
         self.next = vec![[0.0; L]; p.n_states()];
-        for j in 0..r {
+        for (m, &j) in members.iter().enumerate() {
             for i in 0..p.n_states() {
-                self.v[(j / L) * n + i][j % L] = x[(i, j)];
+                self.v[(m / L) * n + i][m % L] = x[(i, j)];
             }
         }
     }
 
-    fn store(&self, p: &Program, x: &mut DMatrix<f64>) {
+    /// Copies the members' state out into `x`.
+    fn store(&self, p: &Program, members: &[usize], x: &mut DMatrix<f64>) {
         let n = p.n_slots();
-        for j in 0..x.ncols() {
+        for (m, &j) in members.iter().enumerate() {
             for i in 0..p.n_states() {
-                x[(i, j)] = self.v[(j / L) * n + i][j % L];
+                x[(i, j)] = self.v[(m / L) * n + i][m % L];
             }
         }
     }
 
-    /// One step: inputs from `w_rows` (`n_active x R`), outputs into `y`.
-    fn step(&mut self, p: &Program, w_rows: &[f64], y: &mut DMatrix<f64>) {
+    /// One step of the members: inputs from `w_rows` (`n_active x R`,
+    /// realisations contiguous), outputs into their columns of `y`.
+    fn step(
+        &mut self,
+        p: &Program,
+        (members, start): (&[usize], Option<usize>),
+        w_rows: &[f64],
+        y: &mut DMatrix<f64>,
+    ) {
         let (n, r) = (p.n_slots(), y.ncols());
         let (nx, na) = (p.n_states(), p.active_inputs().len());
+        let nt = p.n_terms();
         for (b, v) in self.v.chunks_exact_mut(n).enumerate() {
-            let lanes = L.min(r - b * L);
+            let lanes = L.min(members.len() - b * L);
+            let block = &members[b * L..b * L + lanes];
             for k in 0..na {
-                let src = &w_rows[k * r + b * L..k * r + b * L + lanes];
-                for (d, &x) in v[nx + k].iter_mut().zip(src) {
-                    *d = x;
+                let row = &w_rows[k * r..(k + 1) * r];
+                match start {
+                    Some(first) => {
+                        let src = &row[first + b * L..first + b * L + lanes];
+                        v[nx + k][..lanes].copy_from_slice(src);
+                    }
+                    None => {
+                        for (d, &j) in v[nx + k].iter_mut().zip(block) {
+                            *d = row[j];
+                        }
+                    }
                 }
             }
-            p.eval(v, &mut self.y, &mut self.next);
+            if self.coef.is_empty() {
+                p.eval(v, &mut self.y, &mut self.next);
+            } else {
+                let coef = &self.coef[b * nt..(b + 1) * nt];
+                p.eval_lanes(coef, v, &mut self.y, &mut self.next);
+            }
             v[..nx].copy_from_slice(&self.next);
             for (i, yi) in self.y.iter().enumerate() {
-                for (l, &value) in yi[..lanes].iter().enumerate() {
-                    y[(i, b * L + l)] = value;
+                for (&value, &j) in yi.iter().zip(block) {
+                    y[(i, j)] = value;
                 }
             }
         }
+    }
+}
+
+impl Group {
+    fn store(&self, x: &mut DMatrix<f64>) {
+        with_blocks!(&self.lanes, b => b.store(&self.program, &self.members, x));
     }
 }
 
@@ -209,27 +305,61 @@ impl<'a> Stepper<'a> {
             .map(|name| loop_.output(name))
             .collect::<Result<Vec<_>, _>>()?;
         let (n, m) = (loop_.a.nrows(), loop_.b.ncols());
-        let lanes = match realizations {
-            0 | 1 => Lanes::L1(Blocks::new()),
-            2 => Lanes::L2(Blocks::new()),
-            3 | 4 => Lanes::L4(Blocks::new()),
-            5..=8 => Lanes::L8(Blocks::new()),
-            9..=16 => Lanes::L16(Blocks::new()),
-            _ => Lanes::L32(Blocks::new()),
-        };
         Ok(Stepper {
             loop_,
+            loops: Vec::new(),
             y: DMatrix::zeros(selected.len(), realizations),
             selected,
             declared: None,
-            program: None,
+            groups: Vec::new(),
             realizations,
             x: DMatrix::zeros(n, realizations),
             w: DMatrix::zeros(m, realizations),
             w_rows: Vec::new(),
-            lanes,
             step: 0,
         })
+    }
+
+    /// A stepper for one realisation per loop of `loops` (realisation `r`
+    /// on `loops[r]`), starting at rest, emitting the outputs named in
+    /// `outputs`. The loops must have the same states, inputs and outputs
+    /// (a [`DynamicsError::Structure`] otherwise). Loops whose compiled
+    /// programs have one shape ([`Program::same_shape`]: dispersed
+    /// geometry, bandwidths or masses) step together in lanes, each
+    /// realisation on its own coefficients; loops of another sparsity (a
+    /// coupling switched off, a parameter at a value that zeroes a term)
+    /// step in a group of their own. A loop given twice (the same
+    /// reference) is compiled once, and realisations whose loops compile
+    /// to the same coefficients share them as with [`Stepper::new`].
+    pub fn for_loops(loops: &[&'a ClosedLoop], outputs: &[&str]) -> Result<Self, DynamicsError> {
+        let Some(&first) = loops.first() else {
+            return Err(DynamicsError::Structure {
+                realization: 0,
+                why: "no loop given".into(),
+            });
+        };
+        for (r, cl) in loops.iter().enumerate().skip(1) {
+            let differs = if cl.states != first.states {
+                Some("states")
+            } else if cl.inputs != first.inputs {
+                Some("inputs")
+            } else if cl.outputs != first.outputs {
+                Some("outputs")
+            } else {
+                None
+            };
+            if let Some(what) = differs {
+                return Err(DynamicsError::Structure {
+                    realization: r,
+                    why: format!("its {what} differ"),
+                });
+            }
+        }
+        let mut s = Stepper::new(first, outputs, loops.len())?;
+        if loops.iter().any(|cl| !std::ptr::eq(*cl, first)) {
+            s.loops = loops.to_vec();
+        }
+        Ok(s)
     }
 
     /// As [`Stepper::new`], stepping only the inputs named in `inputs`
@@ -255,7 +385,7 @@ impl<'a> Stepper<'a> {
     pub fn set_state(&mut self, x: &DMatrix<f64>) {
         self.x.copy_from(x);
         // Reloaded into the work lanes at the next run.
-        self.program = None;
+        self.groups.clear();
     }
 
     /// The current state (`n x R`).
@@ -263,50 +393,95 @@ impl<'a> Stepper<'a> {
         &self.x
     }
 
-    /// The compiled program of the last run (`None` before the first).
+    /// The compiled program of the last run (`None` before the first):
+    /// realisation 0's, whose shape its group shares.
     pub fn program(&self) -> Option<&Program> {
-        self.program.as_ref()
+        self.groups.first().map(|g| &g.program)
     }
 
-    /// Compiles for `active` if the program is missing or was built for
+    /// The realisations of each program shape of the last run: one group
+    /// when every loop has one structure (or when there is one loop).
+    pub fn shape_groups(&self) -> Vec<&[usize]> {
+        self.groups.iter().map(|g| g.members.as_slice()).collect()
+    }
+
+    /// Whether the last run stepped realisations on coefficients of their
+    /// own (loops of one shape that differ), not on one shared program.
+    pub fn per_lane_coefficients(&self) -> bool {
+        self.groups
+            .iter()
+            .any(|g| with_blocks!(&g.lanes, b => !b.coef.is_empty()))
+    }
+
+    /// Compiles for `active` if the programs are missing or were built for
     /// another input set, carrying the state over.
     fn prepare(&mut self, active: Vec<usize>) {
         if self
-            .program
-            .as_ref()
+            .program()
             .is_some_and(|p| p.active_inputs() == active.as_slice())
         {
             return;
         }
-        if let Some(p) = &self.program {
-            match &self.lanes {
-                Lanes::L1(b) => b.store(p, &mut self.x),
-                Lanes::L2(b) => b.store(p, &mut self.x),
-                Lanes::L4(b) => b.store(p, &mut self.x),
-                Lanes::L8(b) => b.store(p, &mut self.x),
-                Lanes::L16(b) => b.store(p, &mut self.x),
-                Lanes::L32(b) => b.store(p, &mut self.x),
+        for g in &self.groups {
+            g.store(&mut self.x);
+        }
+        // Each distinct loop's program (by reference), and each
+        // realisation's among them.
+        let mut distinct: Vec<(&ClosedLoop, Program)> =
+            vec![(self.loop_, compile(self.loop_, &self.selected, &active))];
+        let mut of_realization = vec![0; self.realizations];
+        for (r, &cl) in self.loops.iter().enumerate() {
+            of_realization[r] = match distinct.iter().position(|(o, _)| std::ptr::eq(*o, cl)) {
+                Some(k) => k,
+                None => {
+                    distinct.push((cl, compile(cl, &self.selected, &active)));
+                    distinct.len() - 1
+                }
+            };
+        }
+        // The shapes among them, each represented by its first program.
+        let mut shape_of = Vec::with_capacity(distinct.len());
+        let mut shapes: Vec<usize> = Vec::new();
+        for (k, (_, q)) in distinct.iter().enumerate() {
+            match shapes.iter().position(|&s| distinct[s].1.same_shape(q)) {
+                Some(s) => shape_of.push(s),
+                None => {
+                    shape_of.push(shapes.len());
+                    shapes.push(k);
+                }
             }
         }
-        let dense;
-        let structure = match &self.loop_.structure {
-            Some(s) => s,
-            None => {
-                dense = Program::dense_structure(self.loop_);
-                &dense
-            }
-        };
-        let p = Program::compile(structure, &self.selected, &active);
-        match &mut self.lanes {
-            Lanes::L1(b) => b.load(&p, &self.x),
-            Lanes::L2(b) => b.load(&p, &self.x),
-            Lanes::L4(b) => b.load(&p, &self.x),
-            Lanes::L8(b) => b.load(&p, &self.x),
-            Lanes::L16(b) => b.load(&p, &self.x),
-            Lanes::L32(b) => b.load(&p, &self.x),
-        }
+        self.groups = shapes
+            .iter()
+            .enumerate()
+            .map(|(s, &rep)| {
+                let members: Vec<usize> = (0..self.realizations)
+                    .filter(|&r| shape_of[of_realization[r]] == s)
+                    .collect();
+                let program = distinct[rep].1.clone();
+                let own: Vec<&Program> = members
+                    .iter()
+                    .map(|&r| &distinct[of_realization[r]].1)
+                    .collect();
+                let shared = own
+                    .iter()
+                    .all(|q| q.coefficients() == program.coefficients());
+                let start = members
+                    .first()
+                    .copied()
+                    .filter(|&f| members.last() == Some(&(f + members.len() - 1)));
+                let mut lanes = Lanes::for_count(members.len());
+                let lane_programs = (!shared).then_some(own.as_slice());
+                with_blocks!(&mut lanes, b => b.load(&program, &members, &self.x, lane_programs));
+                Group {
+                    program,
+                    members,
+                    start,
+                    lanes,
+                }
+            })
+            .collect();
         self.w_rows = vec![0.0; active.len() * self.realizations];
-        self.program = Some(p);
     }
 
     /// Runs `steps` steps, feeding `sink` the outputs of each. Stops at the
@@ -324,26 +499,22 @@ impl<'a> Stepper<'a> {
                 .unwrap_or_else(|| (0..self.loop_.b.ncols()).collect()),
         };
         self.prepare(active);
-        let p = self.program.as_ref().expect("prepared above");
         let r = self.realizations;
         let mut result = Ok(());
         for _ in 0..steps {
-            if !source.fill_rows(self.step, p.active_inputs(), &mut self.w_rows) {
+            let active = self.groups[0].program.active_inputs();
+            if !source.fill_rows(self.step, active, &mut self.w_rows) {
                 self.w.fill(0.0);
                 source.fill(self.step, &mut self.w);
-                for (k, &i) in p.active_inputs().iter().enumerate() {
+                for (k, &i) in active.iter().enumerate() {
                     for j in 0..r {
                         self.w_rows[k * r + j] = self.w[(i, j)];
                     }
                 }
             }
-            match &mut self.lanes {
-                Lanes::L1(b) => b.step(p, &self.w_rows, &mut self.y),
-                Lanes::L2(b) => b.step(p, &self.w_rows, &mut self.y),
-                Lanes::L4(b) => b.step(p, &self.w_rows, &mut self.y),
-                Lanes::L8(b) => b.step(p, &self.w_rows, &mut self.y),
-                Lanes::L16(b) => b.step(p, &self.w_rows, &mut self.y),
-                Lanes::L32(b) => b.step(p, &self.w_rows, &mut self.y),
+            for g in &mut self.groups {
+                let members = (g.members.as_slice(), g.start);
+                with_blocks!(&mut g.lanes, b => b.step(&g.program, members, &self.w_rows, &mut self.y));
             }
             if let Some(bad) = self.y.iter().position(|v| !v.is_finite()) {
                 let row = bad % self.y.nrows();
@@ -363,15 +534,19 @@ impl<'a> Stepper<'a> {
             }
             self.step += 1;
         }
-        match &self.lanes {
-            Lanes::L1(b) => b.store(p, &mut self.x),
-            Lanes::L2(b) => b.store(p, &mut self.x),
-            Lanes::L4(b) => b.store(p, &mut self.x),
-            Lanes::L8(b) => b.store(p, &mut self.x),
-            Lanes::L16(b) => b.store(p, &mut self.x),
-            Lanes::L32(b) => b.store(p, &mut self.x),
+        for g in &self.groups {
+            g.store(&mut self.x);
         }
         result
+    }
+}
+
+/// `cl` compiled for the outputs `selected` and the inputs `active`
+/// (through its dense matrices if it has no factor chain).
+fn compile(cl: &ClosedLoop, selected: &[usize], active: &[usize]) -> Program {
+    match &cl.structure {
+        Some(structure) => Program::compile(structure, selected, active),
+        None => Program::compile(&Program::dense_structure(cl), selected, active),
     }
 }
 

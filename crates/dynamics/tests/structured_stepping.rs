@@ -241,3 +241,166 @@ fn declared_inputs_drop_the_rest() {
     let p = only.program().unwrap();
     assert_eq!(p.active_inputs(), &[input]);
 }
+
+/// The nominal scenario with the opening angle, the drag-free bandwidth
+/// and the S/C mass edited (a dispersed campaign's loop parameters).
+fn dispersed(angle_deg: f64, bandwidth_hz: f64, mass_kg: f64) -> Scenario {
+    use dfacs_scenario::Override;
+    Scenario::nominal()
+        .with_overrides(&[
+            Override::float("geometry.opening_angle_deg", angle_deg, "test"),
+            Override::float("control.drag_free_bandwidth_hz", bandwidth_hz, "test"),
+            Override::float("spacecraft.mass_kg", mass_kg, "test"),
+        ])
+        .unwrap()
+}
+
+#[test]
+fn loops_of_one_structure_step_together_each_as_alone() {
+    // Nine realisations (one block of 16 lanes, seven unused) on six
+    // different loops, realisations 3, 5 and 8 sharing loops with others
+    // by reference, so coefficient lanes are per realisation, not per loop.
+    let params = [
+        (59.1, 0.16, 1900.0),
+        (60.2, 0.20, 2000.0),
+        (60.9, 0.24, 2150.0),
+        (59.6, 0.18, 2050.0),
+        (60.4, 0.22, 1950.0),
+        (59.9, 0.21, 2100.0),
+    ];
+    let scenarios: Vec<Scenario> = params
+        .iter()
+        .map(|&(a, bw, m)| dispersed(a, bw, m))
+        .collect();
+    for kind in [SchemeKind::Optimal, SchemeKind::Simple] {
+        let loops: Vec<ClosedLoop> = scenarios
+            .iter()
+            .map(|s| ClosedLoop::new(s, kind).unwrap())
+            .collect();
+        let of_realization = [0, 1, 2, 0, 3, 1, 4, 5, 2];
+        let batch: Vec<&ClosedLoop> = of_realization.iter().map(|&k| &loops[k]).collect();
+        let members: Vec<(u64, &Scenario)> = of_realization
+            .iter()
+            .enumerate()
+            .map(|(r, &k)| (r as u64 + 10, &scenarios[k]))
+            .collect();
+        let steps = 1200;
+        let make_drive = |cl: &ClosedLoop, members: &[(u64, &Scenario)]| {
+            let mut drive = ScenarioDrive::for_members(cl, members, 3, true, &mut |ch, fs, f| {
+                dfacs_dynamics::generator(ch, fs, f)
+            })
+            .unwrap();
+            for r in 0..members.len() {
+                drive.add_sine_to(cl, r, "inj_F_Y", 1e-6, 3e-2).unwrap();
+            }
+            drive
+        };
+        let mut drive = make_drive(batch[0], &members);
+        let mut stepper = Stepper::for_loops(&batch, &OUTPUTS).unwrap();
+        let mut all = Keep::default();
+        stepper.run(steps / 3, &mut drive, &mut all).unwrap();
+        stepper
+            .run(steps - steps / 3, &mut drive, &mut all)
+            .unwrap();
+        assert!(stepper.per_lane_coefficients(), "{kind}: the loops differ");
+        let mut finals = Vec::new();
+        for (r, &cl) in batch.iter().enumerate() {
+            let mut one = make_drive(cl, &members[r..r + 1]);
+            let mut single = Keep::default();
+            let mut alone = Stepper::new(cl, &OUTPUTS, 1).unwrap();
+            alone.run(steps, &mut one, &mut single).unwrap();
+            assert!(!alone.per_lane_coefficients());
+            for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
+                for (i, name) in OUTPUTS.iter().enumerate() {
+                    assert_eq!(
+                        x[(i, r)].to_bits(),
+                        y[(i, 0)].to_bits(),
+                        "{kind}: realisation {r} (loop {}), step {k}, {name}",
+                        of_realization[r]
+                    );
+                }
+            }
+            for i in 0..stepper.state().nrows() {
+                assert_eq!(
+                    stepper.state()[(i, r)].to_bits(),
+                    alone.state()[(i, 0)].to_bits()
+                );
+            }
+            finals.push(single.0.last().unwrap()[(1, 0)]);
+        }
+        // Same noise streams would not make realisations alike anyway, but
+        // the loops do change the response: the S/C-force line in F_y1 of
+        // two loops differs (a lane on another lane's coefficients would
+        // have failed above).
+        assert_ne!(finals[0].to_bits(), finals[1].to_bits());
+    }
+}
+
+#[test]
+fn loops_of_another_sparsity_step_in_their_own_group() {
+    let s = Scenario::nominal();
+    let nominal = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
+    // A computation delay adds states: refused.
+    let mut delayed = s.clone();
+    delayed.control.computation_delay_samples = 1;
+    let delayed = ClosedLoop::new(&delayed, SchemeKind::Optimal).unwrap();
+    let err = Stepper::for_loops(&[&nominal, &delayed], &OUTPUTS)
+        .err()
+        .expect("another state count is refused");
+    assert!(
+        err.to_string().contains("realisation 1") && err.to_string().contains("states"),
+        "{err}"
+    );
+    // Off the nominal angle, stiffness switched off, and exactly 60 deg
+    // (where two terms of the nominal geometry vanish): three shapes.
+    let off = dispersed(60.3, 0.2, 2000.0);
+    let mut loose = off.clone();
+    loose.stiffness.enabled = !loose.stiffness.enabled;
+    let scenarios = [off.clone(), loose, s.clone(), dispersed(59.4, 0.19, 2030.0)];
+    let loops: Vec<ClosedLoop> = scenarios
+        .iter()
+        .map(|s| ClosedLoop::new(s, SchemeKind::Optimal).unwrap())
+        .collect();
+    let of_realization = [0, 1, 2, 3, 1, 0];
+    let batch: Vec<&ClosedLoop> = of_realization.iter().map(|&k| &loops[k]).collect();
+    let members: Vec<(u64, &Scenario)> = of_realization
+        .iter()
+        .enumerate()
+        .map(|(r, &k)| (r as u64, &scenarios[k]))
+        .collect();
+    let generator = &mut |ch: &_, fs, f| dfacs_dynamics::generator(ch, fs, f);
+    let mut drive = ScenarioDrive::for_members(batch[0], &members, 8, false, generator).unwrap();
+    let mut stepper = Stepper::for_loops(&batch, &OUTPUTS).unwrap();
+    let mut all = Keep::default();
+    stepper.run(800, &mut drive, &mut all).unwrap();
+    assert_eq!(
+        stepper.shape_groups(),
+        [&[0, 3, 5][..], &[1, 4][..], &[2][..]],
+        "60.3 and 59.4 deg share a shape, stiffness off and 60 deg have their own"
+    );
+    assert!(stepper.per_lane_coefficients());
+    for (r, &cl) in batch.iter().enumerate() {
+        let mut one =
+            ScenarioDrive::for_members(cl, &members[r..r + 1], 8, false, generator).unwrap();
+        let mut single = Keep::default();
+        Stepper::new(cl, &OUTPUTS, 1)
+            .unwrap()
+            .run(800, &mut one, &mut single)
+            .unwrap();
+        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
+            for i in 0..OUTPUTS.len() {
+                assert_eq!(
+                    x[(i, r)].to_bits(),
+                    y[(i, 0)].to_bits(),
+                    "realisation {r}, step {k}"
+                );
+            }
+        }
+    }
+    // The same loop by reference is one loop: one group, no coefficient lanes.
+    let mut same = Stepper::for_loops(&[&nominal, &nominal], &OUTPUTS).unwrap();
+    let mut zero = |_: u64, _: &mut DMatrix<f64>| {};
+    same.run(1, &mut zero, &mut Keep::default()).unwrap();
+    assert!(!same.per_lane_coefficients());
+    assert_eq!(same.shape_groups(), [&[0, 1][..]]);
+}

@@ -442,10 +442,11 @@ struct RunMode<'a> {
     full: bool,
 }
 
-/// Steps the loop with the estimator sink: column `r` is realisation `r`
-/// of `drive`, its estimator from `scenarios[r]`; logs column 0 when asked.
+/// Steps the loops with the estimator sink: column `r` is realisation `r`
+/// of `drive` on `loops[r]` (or on `loops[0]` if it is the only one), its
+/// estimator from `scenarios[r]`; logs column 0 when asked.
 fn simulate(
-    cl: &ClosedLoop,
+    loops: &[&ClosedLoop],
     scenarios: &[&Scenario],
     drive: &mut impl InputSource,
     steps: u64,
@@ -463,11 +464,14 @@ fn simulate(
         let (t2, _) = terms(TestMass::Two, s, &mut selected)?;
         terms_per_column.push([t1, t2]);
     }
-    let dt = cl.dt_s;
+    let dt = loops[0].dt_s;
     let block = ((BLOCK_S / dt).round() as usize).max(1);
     let mut sink = EstimatorSink::new(mode.log, terms_per_column, dt, settle, block, mode.full)?;
     let names: Vec<&str> = selected.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &names, scenarios.len())?;
+    let mut stepper = match loops {
+        [cl] => Stepper::new(cl, &names, scenarios.len())?,
+        _ => Stepper::for_loops(loops, &names)?,
+    };
     let was_interrupted = step_in_chunks(
         &mut stepper,
         steps,
@@ -606,13 +610,14 @@ pub struct CampaignResult {
 
 /// E7 for a campaign: realisation `r` of `drive` (its noise, with the
 /// `inj_F_x1` sine of `scenarios[r]`'s `[experiments.estimator]` already
-/// added) and the estimator of `scenarios[r]`, all stepped together on
-/// `cl` for `duration_s` after `settle` steps, analysed exactly as `dfacs
-/// estimator-run` analyses its run. Only the 1 Hz estimate and `Delta
+/// added) and the estimator of `scenarios[r]`, all stepped together, each
+/// on its loop `loops[r]` (loops of the same states, inputs and outputs,
+/// see [`Stepper::for_loops`]), for `duration_s` after `settle` steps,
+/// analysed exactly as `dfacs estimator-run` analyses its run. Only the 1 Hz estimate and `Delta
 /// a_true` are kept while stepping (4 series of `duration_s` samples per
 /// realisation).
 pub fn campaign_run(
-    cl: &ClosedLoop,
+    loops: &[&ClosedLoop],
     scenarios: &[&Scenario],
     drive: &mut impl InputSource,
     duration_s: f64,
@@ -624,8 +629,15 @@ pub fn campaign_run(
         cancel: None,
         full: false,
     };
-    let steps = run_steps(settle, duration_s, cl.dt_s);
-    let run = simulate(cl, scenarios, drive, steps, settle, mode)?;
+    if loops.len() != scenarios.len() {
+        bail!(
+            "{} loops for {} realisations: one loop per realisation",
+            loops.len(),
+            scenarios.len()
+        );
+    }
+    let steps = run_steps(settle, duration_s, loops[0].dt_s);
+    let run = simulate(loops, scenarios, drive, steps, settle, mode)?;
     let cfg = spectrum_config();
     let fs = 1.0 / BLOCK_S;
     run.series
@@ -728,7 +740,7 @@ pub fn run(
         cancel: Some(&c.cancel),
         full: true,
     };
-    let run = simulate(&cl, &[scenario], &mut drive, steps, settle, mode)?;
+    let run = simulate(&[&cl], &[scenario], &mut drive, steps, settle, mode)?;
     if run.interrupted {
         bail!(
             "interrupted: {} holds the run so far, marked interrupted; no analysis",
@@ -977,7 +989,7 @@ mod tests {
             cancel: None,
             full: true,
         };
-        simulate(&cl, &[scenario], drive, steps, 0, mode).unwrap()
+        simulate(&[&cl], &[scenario], drive, steps, 0, mode).unwrap()
     }
 
     fn max_abs(x: &[f64]) -> f64 {
@@ -1063,7 +1075,7 @@ mod tests {
                 full: false,
             };
             let run = simulate(
-                &cl,
+                &[&cl],
                 &[&scenario, &scenario],
                 &mut drive,
                 steps,

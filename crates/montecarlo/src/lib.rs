@@ -16,11 +16,13 @@
 //! split of the indices gives the same records, and every output file is a
 //! function of the records ([`records::write_outputs`]).
 //!
-//! Time-domain work runs `batch` realisations at a time; the
-//! realisations of a batch with identical closed loops step together in one
-//! [`dfacs_dynamics::Stepper`] (each with its own noise drive), the others
-//! alone. A realisation's bits do not depend on its batch (the
-//! stepper's lanes never interact). Spectra are streamed (Welch segment by segment): memory per
+//! Time-domain work runs `batch` realisations at a time, all stepped
+//! together in one [`dfacs_dynamics::Stepper`] with one noise drive (each
+//! realisation its own streams) even when the dispersions change the loop:
+//! loops of one structure share lanes, each on its own coefficients
+//! ([`dfacs_dynamics::Stepper::for_loops`]); only loops of other states
+//! (a dispersed computation delay) step apart. A realisation's bits do not
+//! depend on its batch (the stepper's lanes never interact). Spectra are streamed (Welch segment by segment): memory per
 //! realisation in flight is a few segments per output. Records (a few
 //! numbers per realisation plus its coarse ASDs) are kept until the end.
 //!
@@ -497,7 +499,8 @@ impl Plan {
                 pending.push((k, s, cl));
             }
         }
-        // Group identical loops; each group steps together.
+        // Group loops of the same states, inputs, outputs and step; each
+        // group steps together (the stepper splits it by program shape).
         let mut used = vec![false; pending.len()];
         let offset: usize = self
             .works
@@ -513,9 +516,14 @@ impl Plan {
             let group: Vec<usize> = (a..pending.len())
                 .filter(|&b| {
                     let o = &pending[b].2;
-                    !used[b] && o.a == cl.a && o.b == cl.b && o.c == cl.c && o.d == cl.d
+                    !used[b]
+                        && o.dt_s == cl.dt_s
+                        && o.states == cl.states
+                        && o.inputs == cl.inputs
+                        && o.outputs == cl.outputs
                 })
                 .collect();
+            let loops: Vec<&ClosedLoop> = group.iter().map(|&b| &pending[b].2).collect();
             for &b in &group {
                 used[b] = true;
             }
@@ -523,7 +531,7 @@ impl Plan {
                 .iter()
                 .map(|&b| (records[pending[b].0].index, &pending[b].1))
                 .collect();
-            match work::run_time_domain(time, cl, &members, &self.cache) {
+            match work::run_time_domain(time, &loops, &members, &self.cache) {
                 Ok(results) => {
                     for (&b, res) in group.iter().zip(results) {
                         let r = &mut records[pending[b].0];

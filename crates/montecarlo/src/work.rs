@@ -524,14 +524,18 @@ impl OutputSink for WelchSink {
     }
 }
 
-/// Runs the noise of `members` (realisation index and scenario, all with
-/// the closed loop `cl`) together through the batched engine.
+/// Runs the noise of `members` (realisation index and scenario, member
+/// `r` on the closed loop `loops[r]`) together through the batched engine:
+/// the loops must have the same states, inputs, outputs and step
+/// ([`Stepper::for_loops`] steps each structure's loops together, each on
+/// its own coefficients), the members' results are each one's own run.
 pub fn run_time_domain(
     settings: &TimeSettings,
-    cl: &ClosedLoop,
+    loops: &[&ClosedLoop],
     members: &[(u64, &Scenario)],
     cache: &GeneratorCache,
 ) -> Result<Vec<TimeResult>> {
+    let cl = loops[0];
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
     let settle = settings.settle_steps(first);
@@ -541,7 +545,7 @@ pub fn run_time_domain(
     if settings.work == Work::Estimator {
         let scenarios: Vec<&Scenario> = members.iter().map(|(_, s)| *s).collect();
         return Ok(dfacs_experiments::estimator_run::campaign_run(
-            cl,
+            loops,
             &scenarios,
             &mut source,
             settings.duration_s,
@@ -570,7 +574,7 @@ pub fn run_time_domain(
         dt_s: cl.dt_s,
     };
     let names: Vec<&str> = settings.outputs.iter().map(String::as_str).collect();
-    let mut stepper = Stepper::new(cl, &names, r_count)?;
+    let mut stepper = Stepper::for_loops(loops, &names)?;
     stepper.run(settle + settings.steps, &mut source, &mut sink)?;
     let df = fs / l as f64;
     let [lo, hi] = settings.band_hz;
