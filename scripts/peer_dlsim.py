@@ -47,7 +47,7 @@ DLSIM_RUNS = 3
 FREQ_POINTS = 1000
 FREQ_RUNS = 5
 CAMPAIGN_REALIZATIONS = 16
-CAMPAIGN_RUNS = 3
+CAMPAIGN_RUNS = 5
 
 # The [montecarlo] sections appended to scenarios/nominal.toml.
 CAMPAIGN_BASE = """
@@ -146,8 +146,9 @@ def campaigns(dlsim_us: float, bins: list[tuple[str, str]]) -> None:
                 check=True, capture_output=True,
             )
         times = {label: [] for label, _ in bins}
-        for _ in range(CAMPAIGN_RUNS):
-            for label, binary in bins:
+        for run in range(CAMPAIGN_RUNS):
+            # Alternate the order, so neither binary always runs first.
+            for label, binary in bins[:: 1 if run % 2 == 0 else -1]:
                 times[label].append(median_of(job(binary), 1))
         for label, _ in bins:
             t = sorted(times[label])[CAMPAIGN_RUNS // 2]

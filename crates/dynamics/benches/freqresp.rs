@@ -7,7 +7,8 @@
 //!   `dfacs budget` and of every noise-budget metric.
 //!
 //! Each shape is timed through [`ResponseMap`] (one complex LU of `z I - A`
-//! per frequency, solved from the smaller side) and through the previous
+//! per frequency, solved from the smaller side; `*_at_each`: the same with
+//! the frequencies spread over every core) and through the previous
 //! path as the baseline in the same run (`*_nalgebra_lu`: nalgebra's LU of
 //! `z I - A` solved against every selected column of `B`, then `C X + D`).
 //!
@@ -91,6 +92,13 @@ fn freqresp(c: &mut Criterion) {
                 for &f in &freqs_hz {
                     black_box(map.at(f));
                 }
+            })
+        });
+        // The same on every core (the global rayon pool: 2 threads here).
+        g.bench_function(format!("{shape}_response_map_at_each"), |bch| {
+            bch.iter(|| {
+                let map = ResponseMap::new(&cl, inputs, outputs);
+                black_box(map.at_each(&freqs_hz));
             })
         });
         g.bench_function(format!("{shape}_nalgebra_lu"), |bch| {

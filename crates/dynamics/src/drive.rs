@@ -365,7 +365,13 @@ impl InputSource for ScenarioDrive {
                     &ch.buffer[k * lanes..(k + 1) * lanes],
                 );
                 match &ch.columns {
-                    None => dst.copy_from_slice(src),
+                    // An element loop: `copy_from_slice` calls memmove,
+                    // slower for a few realisations.
+                    None => {
+                        for (d, &x) in dst.iter_mut().zip(src) {
+                            *d = x;
+                        }
+                    }
                     Some(cols) => {
                         for (&c, &x) in cols.iter().zip(src) {
                             dst[c] = x;

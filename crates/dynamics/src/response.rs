@@ -20,6 +20,7 @@
 
 use faer::linalg::solvers::Solve;
 use nalgebra::{Complex, DMatrix};
+use rayon::prelude::*;
 
 use crate::ClosedLoop;
 
@@ -83,6 +84,12 @@ impl ResponseMap {
     /// Number of outputs (rows of every response).
     pub fn n_outputs(&self) -> usize {
         self.c.nrows()
+    }
+
+    /// The responses at each of `freqs_hz`, in order, evaluated in parallel
+    /// on the current rayon pool; each is bit-for-bit [`ResponseMap::at`].
+    pub fn at_each(&self, freqs_hz: &[f64]) -> Vec<DMatrix<Complex<f64>>> {
+        freqs_hz.par_iter().map(|&f| self.at(f)).collect()
     }
 
     /// The complex response at `freq_hz` (rows: outputs, columns: inputs).

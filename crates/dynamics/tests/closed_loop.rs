@@ -594,6 +594,38 @@ fn response_map_matches_a_direct_solve_from_either_side() {
 }
 
 #[test]
+fn responses_in_parallel_are_each_frequency_alone() {
+    // `at_each` on pools of one and three threads, every frequency's bits
+    // against `at` (the budget's and the regime map's bytes do not depend
+    // on --threads).
+    let cl = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal).unwrap();
+    let sources: Vec<usize> = (0..cl.inputs.len())
+        .filter(|&i| cl.inputs[i].starts_with("noise_"))
+        .collect();
+    let outputs = [cl.output("F_y1").unwrap(), cl.output("tm1_acc_x").unwrap()];
+    let map = dfacs_dynamics::ResponseMap::new(&cl, &sources, &outputs);
+    let freqs: Vec<f64> = (0..37).map(|k| 1e-5 * 1.35f64.powi(k)).collect();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let each = pool.install(|| map.at_each(&freqs));
+        assert_eq!(each.len(), freqs.len());
+        for (h, &f) in each.iter().zip(&freqs) {
+            let alone = map.at(f);
+            assert!(
+                h.iter()
+                    .zip(alone.iter())
+                    .all(|(a, b)| a.re.to_bits() == b.re.to_bits()
+                        && a.im.to_bits() == b.im.to_bits()),
+                "{threads} threads, {f} Hz"
+            );
+        }
+    }
+}
+
+#[test]
 fn every_output_has_its_si_unit() {
     let cl = ClosedLoop::new(&Scenario::nominal(), SchemeKind::Optimal).unwrap();
     for name in &cl.outputs {

@@ -6,7 +6,10 @@
 //! frequency, solved once from the output side: `dfacs_dynamics::ResponseMap`) and `S_k` the
 //! exact discrete PSD of that input's generator, so the budget is what a
 //! time-domain run of the same loop measures (tests/noise_budget.rs checks
-//! it against Welch spectra of the stepped loop).
+//! it against Welch spectra of the stepped loop). Frequencies are
+//! evaluated in parallel on the caller's rayon pool (the budget's
+//! `threads`); each is independent, so the bits do not depend on the
+//! thread count.
 
 use std::path::PathBuf;
 
@@ -17,6 +20,7 @@ use dfacs_output::plot::{asd_plot, Trace};
 use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 use serde_json::json;
 
 /// What to budget and where to write it.
@@ -38,6 +42,8 @@ pub struct BudgetConfig {
     pub out: PathBuf,
     /// Write into a folder that holds another experiment's results.
     pub overwrite: bool,
+    /// Worker threads for the frequencies (`None`: one per core).
+    pub threads: Option<usize>,
 }
 
 /// The source that dominates one decade of a budget.
@@ -154,7 +160,8 @@ pub fn contributions(
 /// `psd[k][o][j]` for frequency k, output o and source j. Each output has
 /// its own response map (one LU and one right-hand side per frequency: the
 /// bits of [`Sources::gains`] one output at a time), each source's PSD is
-/// evaluated once per frequency for all of them.
+/// evaluated once per frequency for all of them. Frequencies run in
+/// parallel on the current rayon pool, each with the bits it has alone.
 pub fn contributions_to(
     cl: &ClosedLoop,
     sources: &Sources,
@@ -166,7 +173,7 @@ pub fn contributions_to(
         .map(|&o| dfacs_dynamics::ResponseMap::new(cl, &sources.inputs, &[o]))
         .collect();
     freqs
-        .iter()
+        .par_iter()
         .map(|&f| {
             let source_psd: Vec<f64> = (0..sources.names.len())
                 .map(|j| sources.psd(j, f))
@@ -209,7 +216,8 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let _out = dfacs_output::open_run_dir(&args.out, "budget", args.overwrite)?;
 
     let freqs = crate::run::log_grid(f_min, f_max, args.points);
-    let (names, psd) = contributions(&cl, scenario, output, &freqs, args.degraded)?;
+    let (names, psd) = crate::run::pool(args.threads)?
+        .install(|| contributions(&cl, scenario, output, &freqs, args.degraded))?;
     let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
 
     // CSV: ASDs (unit/sqrt(Hz)); total^2 is the sum of the squares.

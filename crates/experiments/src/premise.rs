@@ -26,6 +26,7 @@ use anyhow::{bail, Result};
 use dfacs_dynamics::{ClosedLoop, ResponseMap};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
+use rayon::prelude::*;
 
 use crate::budget::Sources;
 
@@ -145,17 +146,24 @@ pub fn thrust_share_of(
     let n_src = sources.names.len();
     let mut power = vec![vec![0.0; n_src]; outputs.len()];
     let mut previous: Option<(f64, Vec<Vec<f64>>)> = None;
-    for &f in &freqs {
-        let h = map.at(f);
-        // Each source's PSD once, for every output.
-        let source_psd: Vec<f64> = (0..n_src).map(|j| sources.psd(j, f)).collect();
-        let psd: Vec<Vec<f64>> = (0..outputs.len())
-            .map(|o| {
-                (0..n_src)
-                    .map(|j| h[(o, j)].norm_sqr() * source_psd[j])
-                    .collect()
-            })
-            .collect();
+    // Each frequency's contributions (in parallel: each is independent),
+    // then the trapezoid in frequency order.
+    let per_freq: Vec<Vec<Vec<f64>>> = freqs
+        .par_iter()
+        .map(|&f| {
+            let h = map.at(f);
+            // Each source's PSD once, for every output.
+            let source_psd: Vec<f64> = (0..n_src).map(|j| sources.psd(j, f)).collect();
+            (0..outputs.len())
+                .map(|o| {
+                    (0..n_src)
+                        .map(|j| h[(o, j)].norm_sqr() * source_psd[j])
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    for (&f, psd) in freqs.iter().zip(per_freq) {
         match &previous {
             None if freqs.len() == 1 => power = psd.clone(),
             Some((f0, p0)) => {

@@ -4,14 +4,17 @@
 //! draw (`gaussian/fill`, one draw at a time through `rand::Rng`) is the
 //! in-run baseline every source includes; `gaussian/fill_normal` is the
 //! block sampler of [`StreamRng`](dfacs_noise::StreamRng) (the same
-//! numbers) and `gaussian/u64` the bare generator.
+//! numbers), `gaussian/lanes8` eight streams at once in lane layout
+//! ([`fill_normal_lanes`](dfacs_noise::fill_normal_lanes), the Monte Carlo
+//! drive's sampler, the same numbers per stream) and `gaussian/u64` the
+//! bare generator.
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dfacs_noise::{
-    fill_standard_normal, lpsd, stream_rng, CornerNoise, LpsdConfig, NoiseBank, Welch, WelchConfig,
-    Window,
+    fill_normal_lanes, fill_standard_normal, lpsd, stream_rng, CornerNoise, LpsdConfig, NoiseBank,
+    Welch, WelchConfig, Window,
 };
 
 const BLOCK: usize = 4096;
@@ -49,6 +52,15 @@ fn generation(c: &mut Criterion) {
     g.bench_function("gaussian/fill_normal", |b| {
         b.iter(|| {
             rng_block.fill_normal(&mut buf);
+            black_box(&buf);
+        })
+    });
+    // Eight streams side by side (a campaign batch's channel), BLOCK
+    // samples in all: the lane sampler of the Monte Carlo drive.
+    let mut rngs_lanes: Vec<_> = (0..8).map(|r| stream_rng(1, r, "bench")).collect();
+    g.bench_function("gaussian/lanes8", |b| {
+        b.iter(|| {
+            fill_normal_lanes(&mut rngs_lanes, &mut buf);
             black_box(&buf);
         })
     });

@@ -392,6 +392,8 @@ pub struct BudgetArgs {
     /// Number of log-spaced frequencies.
     #[arg(long, default_value_t = 400)]
     pub points: usize,
+    #[command(flatten)]
+    pub threads: ThreadArgs,
     /// Output directory for budget.csv, budget.svg and summary.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -417,6 +419,7 @@ pub fn run_budget(args: &BudgetArgs) -> Result<()> {
             points: args.points,
             out: args.out.clone(),
             overwrite: args.overwrite,
+            threads: args.threads.threads,
         },
     )?;
     let mut head = vec![format!(
