@@ -337,10 +337,9 @@ impl<'a> Stepper<'a> {
     /// to the same coefficients share them as with [`Stepper::new`].
     pub fn for_loops(loops: &[&'a ClosedLoop], outputs: &[&str]) -> Result<Self, DynamicsError> {
         let Some(&first) = loops.first() else {
-            return Err(DynamicsError::Structure {
-                realization: 0,
-                why: "no loop given".into(),
-            });
+            return Err(DynamicsError::Numerical(
+                "Stepper::for_loops: no loop given (one per realisation)".into(),
+            ));
         };
         for (r, cl) in loops.iter().enumerate().skip(1) {
             let differs = if cl.states != first.states {

@@ -21,8 +21,12 @@
 //! realisation its own streams) even when the dispersions change the loop:
 //! loops of one structure share lanes, each on its own coefficients
 //! ([`dfacs_dynamics::Stepper::for_loops`]); only loops of other states
-//! (a dispersed computation delay) step apart. A realisation's bits do not
-//! depend on its batch (the stepper's lanes never interact). Spectra are streamed (Welch segment by segment): memory per
+//! (a dispersed computation delay) or of another settling length (without
+//! `settle_s`, a dispersed suspension bandwidth) step in a run of their
+//! own. A realisation's bits do not depend on its batch: the stepper's
+//! lanes never interact, and when a run errs (a non-finite output) its
+//! members are rerun one by one, so only the realisation at fault fails.
+//! Spectra are streamed (Welch segment by segment): memory per
 //! realisation in flight is a few segments per output. Records (a few
 //! numbers per realisation plus its coarse ASDs) are kept until the end.
 //!
@@ -205,6 +209,9 @@ struct Plan {
     /// A realisation that panics (the guard's test).
     #[cfg(test)]
     panic_at: Option<u64>,
+    /// A realisation whose time-domain run errs (the isolation's test).
+    #[cfg(test)]
+    error_at: Option<u64>,
 }
 
 impl Plan {
@@ -358,6 +365,8 @@ impl Plan {
             cache: work::GeneratorCache::default(),
             #[cfg(test)]
             panic_at: None,
+            #[cfg(test)]
+            error_at: None,
         })
     }
 
@@ -499,8 +508,10 @@ impl Plan {
                 pending.push((k, s, cl));
             }
         }
-        // Group loops of the same states, inputs, outputs and step; each
-        // group steps together (the stepper splits it by program shape).
+        // Group loops of the same states, inputs, outputs and step, and the
+        // same settling (it depends on the loop's slowest corner when
+        // `settle_s` is not set: a member's run length must be its own);
+        // each group steps together (the stepper splits it by shape).
         let mut used = vec![false; pending.len()];
         let offset: usize = self
             .works
@@ -508,33 +519,62 @@ impl Plan {
             .take_while(|w| w.domain() != Domain::Time)
             .map(|w| w.metric_names(&self.campaign).len())
             .sum();
+        let index_of: Vec<u64> = pending.iter().map(|p| records[p.0].index).collect();
+        let run = |group: &[usize]| -> Result<Vec<work::TimeResult>> {
+            let loops: Vec<&ClosedLoop> = group.iter().map(|&b| &pending[b].2).collect();
+            let members: Vec<(u64, &Scenario)> = group
+                .iter()
+                .map(|&b| (index_of[b], &pending[b].1))
+                .collect();
+            #[cfg(test)]
+            if let Some(i) = self.error_at.filter(|i| members.iter().any(|m| m.0 == *i)) {
+                bail!("injected error in realisation {i}");
+            }
+            work::run_time_domain(time, &loops, &members, &self.cache)
+        };
         for a in 0..pending.len() {
             if used[a] {
                 continue;
             }
             let cl = &pending[a].2;
+            let settle = time.settle_steps(&pending[a].1);
             let group: Vec<usize> = (a..pending.len())
                 .filter(|&b| {
                     let o = &pending[b].2;
                     !used[b]
+                        && time.settle_steps(&pending[b].1) == settle
                         && o.dt_s == cl.dt_s
                         && o.states == cl.states
                         && o.inputs == cl.inputs
                         && o.outputs == cl.outputs
                 })
                 .collect();
-            let loops: Vec<&ClosedLoop> = group.iter().map(|&b| &pending[b].2).collect();
             for &b in &group {
                 used[b] = true;
             }
-            let members: Vec<(u64, &Scenario)> = group
-                .iter()
-                .map(|&b| (records[pending[b].0].index, &pending[b].1))
-                .collect();
-            match work::run_time_domain(time, &loops, &members, &self.cache) {
-                Ok(results) => {
-                    for (&b, res) in group.iter().zip(results) {
-                        let r = &mut records[pending[b].0];
+            // One realisation's error (a non-finite output, ...) stops the
+            // stepper for all: its batch-mates are rerun one by one, so a
+            // row never depends on what ran beside it.
+            let outcomes: Vec<(usize, std::result::Result<work::TimeResult, String>)> =
+                match run(&group) {
+                    Ok(results) => group
+                        .iter()
+                        .copied()
+                        .zip(results.into_iter().map(Ok))
+                        .collect(),
+                    Err(e) if group.len() == 1 => vec![(group[0], Err(format!("{e:#}")))],
+                    Err(_) => group
+                        .iter()
+                        .map(|&b| {
+                            let alone = run(&[b]).map(|mut r| r.remove(0));
+                            (b, alone.map_err(|e| format!("{e:#}")))
+                        })
+                        .collect(),
+                };
+            for (b, outcome) in outcomes {
+                let r = &mut records[pending[b].0];
+                match outcome {
+                    Ok(res) => {
                         for (slot, v) in r.metrics[offset..offset + res.rms.len()]
                             .iter_mut()
                             .zip(&res.rms)
@@ -543,11 +583,8 @@ impl Plan {
                         }
                         r.asd = res.asd;
                     }
-                }
-                Err(e) => {
-                    for &b in &group {
-                        let r = &mut records[pending[b].0];
-                        r.failure = Some(format!("time-domain run: {e:#}"));
+                    Err(e) => {
+                        r.failure = Some(format!("time-domain run: {e}"));
                         r.metrics.iter_mut().for_each(|v| *v = None);
                     }
                 }
@@ -945,8 +982,27 @@ mod tests {
     /// A time-domain campaign of five realisations in one batch, with the
     /// thrust floor dispersed (identical loops: the batch steps together).
     fn plan() -> Plan {
-        let text = format!(
-            "{}{}",
+        plan_with(
+            "path = \"noise.thrust.force_floor_n_per_sqrt_hz[0]\"\n\
+             distribution = \"log_uniform\"\nlow = 1.0e-7\nhigh = 4.0e-7\n",
+        )
+    }
+
+    /// The same campaign with `dispersion` (the body of its one
+    /// `[[montecarlo.dispersion]]`).
+    fn plan_with(dispersion: &str) -> Plan {
+        plan_of(&campaign_text(dispersion))
+    }
+
+    fn plan_of(text: &str) -> Plan {
+        let scenario = Scenario::from_toml("guard.toml", text).expect("a valid campaign");
+        Plan::new(scenario, None, 5, None).expect("a plan")
+    }
+
+    /// The nominal scenario with the campaign of [`plan_with`].
+    fn campaign_text(dispersion: &str) -> String {
+        format!(
+            "{}{}{}",
             dfacs_scenario::NOMINAL_TOML,
             r#"
 [montecarlo]
@@ -961,14 +1017,70 @@ segment_len = 256
 batch = 5
 
 [[montecarlo.dispersion]]
-path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
-distribution = "log_uniform"
-low = 1.0e-7
-high = 4.0e-7
-"#
+"#,
+            dispersion
+        )
+    }
+
+    #[test]
+    fn a_batch_of_loops_that_settle_apart_is_each_one_alone() {
+        // Without settle_s the settling is three time constants of the
+        // slowest design corner: a dispersed suspension bandwidth gives
+        // every realisation its own run length, so a batch must not impose
+        // its first member's.
+        let text = campaign_text(
+            "path = \"control.suspension_bandwidth_hz\"\ndistribution = \"uniform\"\n\
+             low = 1.2e-3\nhigh = 1.8e-3\n",
+        )
+        .replace("settle_s = 20.0\n", "");
+        assert!(!text.contains("settle_s"));
+        let plan = plan_of(&text);
+        let batch = plan.run_unit_guarded(&[0, 1, 2, 3, 4]);
+        let settles: Vec<u64> = (0..5)
+            .map(|i| {
+                plan.time
+                    .as_ref()
+                    .unwrap()
+                    .settle_steps(&plan.prepare(i).1.unwrap().0)
+            })
+            .collect();
+        assert!(settles.windows(2).all(|w| w[0] != w[1]), "{settles:?}");
+        for (i, row) in batch.iter().enumerate() {
+            assert!(row.failure.is_none(), "{row:?}");
+            assert_eq!(
+                *row,
+                plan.run_unit_guarded(&[i as u64])[0],
+                "realisation {i}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_realisation_whose_run_errs_fails_alone() {
+        // Loops dispersed: the batch's five loops step together, each on
+        // its own coefficients; realisation 3's run errs, so the batch's
+        // run does, and the other four are rerun one by one.
+        let indices = [0, 1, 2, 3, 4];
+        let mut plan = plan_with(
+            "path = \"geometry.opening_angle_deg\"\ndistribution = \"uniform\"\n\
+             low = 59.0\nhigh = 61.0\n",
         );
-        let scenario = Scenario::from_toml("guard.toml", &text).expect("a valid campaign");
-        Plan::new(scenario, None, 5, None).expect("a plan")
+        let clean = plan.run_unit_guarded(&indices);
+        assert!(clean.iter().all(|r| r.failure.is_none()), "{clean:?}");
+        let angles: Vec<f64> = clean.iter().map(|r| r.params[0].unwrap()).collect();
+        assert!(angles.windows(2).all(|w| w[0] != w[1]), "{angles:?}");
+        plan.error_at = Some(3);
+        let faulty = plan.run_unit_guarded(&indices);
+        let failure = faulty[3].failure.as_deref().expect("realisation 3 failed");
+        assert!(
+            failure.contains("time-domain run: injected error in realisation 3"),
+            "{failure}"
+        );
+        // Its frequency-domain metrics went with it, as for any failure.
+        assert!(faulty[3].metrics.iter().all(Option::is_none));
+        for k in [0, 1, 2, 4] {
+            assert_eq!(faulty[k], clean[k], "realisation {k}");
+        }
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! ratios) is one more variant: its name in [`Work::parse`], its metric
 //! names and a branch of [`Work::evaluate`].
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Result};
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -535,10 +535,23 @@ pub fn run_time_domain(
     members: &[(u64, &Scenario)],
     cache: &GeneratorCache,
 ) -> Result<Vec<TimeResult>> {
+    if loops.len() != members.len() || members.is_empty() {
+        bail!(
+            "{} loops for {} realisations: one loop per realisation",
+            loops.len(),
+            members.len()
+        );
+    }
     let cl = loops[0];
     let first = members[0].1;
     let fs = first.simulation.dfacs_rate_hz;
     let settle = settings.settle_steps(first);
+    if let Some((i, _)) = members
+        .iter()
+        .find(|(_, s)| settings.settle_steps(s) != settle)
+    {
+        bail!("realisation {i} settles for another number of steps than its batch's first");
+    }
     let sines: Vec<Vec<(String, f64, f64)>> =
         members.iter().map(|(_, s)| settings.sines(s)).collect();
     let mut source = batch_drive(cl, members, &sines, settings.seed, settings.degraded, cache)?;
