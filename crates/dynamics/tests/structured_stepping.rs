@@ -404,3 +404,81 @@ fn loops_of_another_sparsity_step_in_their_own_group() {
     assert!(!same.per_lane_coefficients());
     assert_eq!(same.shape_groups(), [&[0, 1][..]]);
 }
+
+#[test]
+fn many_blocks_a_set_state_and_new_inputs_keep_each_lane_its_own_run() {
+    // 37 realisations on three loops (two blocks of 32 lanes, the second
+    // with five), three runs: the noise drive's inputs, then a state set
+    // from outside, then a source driving every input (a recompilation
+    // with other active inputs). Each column is its loop's own run of the
+    // same sequence.
+    let scenarios = [
+        dispersed(59.3, 0.17, 1950.0),
+        dispersed(60.6, 0.23, 2080.0),
+        dispersed(60.1, 0.19, 2010.0),
+    ];
+    let loops: Vec<ClosedLoop> = scenarios
+        .iter()
+        .map(|s| ClosedLoop::new(s, SchemeKind::Optimal).unwrap())
+        .collect();
+    let r_count = 37;
+    let of = |r: usize| (r * 7 + r / 5) % 3;
+    let batch: Vec<&ClosedLoop> = (0..r_count).map(|r| &loops[of(r)]).collect();
+    let members: Vec<(u64, &Scenario)> = (0..r_count)
+        .map(|r| (r as u64, &scenarios[of(r)]))
+        .collect();
+    let generator = &mut |ch: &_, fs, f| dfacs_dynamics::generator(ch, fs, f);
+    let push = batch[0].input("inj_F_x1").unwrap();
+    let value = |step: u64, r: usize| 1e-9 * (0.013 * step as f64 + r as f64).sin();
+    let shift = |x: &DMatrix<f64>, r: usize| x.map(|v| v * (1.0 + 1e-3 * r as f64));
+    let (first, second) = (400, 300);
+
+    let mut drive = ScenarioDrive::for_members(batch[0], &members, 6, false, generator).unwrap();
+    let mut stepper = Stepper::for_loops(&batch, &OUTPUTS).unwrap();
+    let mut all = Keep::default();
+    stepper.run(first, &mut drive, &mut all).unwrap();
+    let noise_inputs = stepper.program().unwrap().active_inputs().len();
+    let moved = DMatrix::from_fn(stepper.state().nrows(), r_count, |i, r| {
+        stepper.state()[(i, r)] * (1.0 + 1e-3 * r as f64)
+    });
+    stepper.set_state(&moved);
+    let mut every = |step: u64, w: &mut DMatrix<f64>| {
+        for r in 0..w.ncols() {
+            w[(push, r)] = value(step, r);
+        }
+    };
+    stepper.run(second, &mut every, &mut all).unwrap();
+    // Recompiled for every input (the closure declares none).
+    let active = stepper.program().unwrap().active_inputs().len();
+    assert!(active == batch[0].inputs.len() && active > noise_inputs);
+    assert_eq!(stepper.shape_groups().len(), 1);
+    assert!(stepper.per_lane_coefficients());
+
+    for (r, &cl) in batch.iter().enumerate() {
+        let mut one =
+            ScenarioDrive::for_members(cl, &members[r..r + 1], 6, false, generator).unwrap();
+        let mut alone = Stepper::new(cl, &OUTPUTS, 1).unwrap();
+        let mut single = Keep::default();
+        alone.run(first, &mut one, &mut single).unwrap();
+        let moved = shift(alone.state(), r);
+        alone.set_state(&moved);
+        let mut mine = |step: u64, w: &mut DMatrix<f64>| w[(push, 0)] = value(step, r);
+        alone.run(second, &mut mine, &mut single).unwrap();
+        assert_eq!(single.0.len(), all.0.len());
+        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
+            for i in 0..OUTPUTS.len() {
+                assert_eq!(
+                    x[(i, r)].to_bits(),
+                    y[(i, 0)].to_bits(),
+                    "realisation {r}, step {k}"
+                );
+            }
+        }
+        for i in 0..alone.state().nrows() {
+            assert_eq!(
+                stepper.state()[(i, r)].to_bits(),
+                alone.state()[(i, 0)].to_bits()
+            );
+        }
+    }
+}
