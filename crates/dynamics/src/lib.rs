@@ -3,7 +3,11 @@
 //! ([`discrete`]), SISO stabilisers and the MIMO controller of a scheme
 //! ([`control`], [`closed_loop`]), and the closed loop as one discrete state
 //! space with named inputs and outputs, its stability and its frequency
-//! response ([`response`]).
+//! response ([`response`]). Time-domain stepping ([`stepping`]) runs the
+//! loop's factor chain compiled to a straight-line program ([`program`])
+//! for many realisations at once in SIMD lanes, on one loop or on one loop
+//! per realisation (dispersed campaigns); the noise and sines that drive it
+//! come from [`drive`].
 //!
 //! ```
 //! use dfacs_dynamics::ClosedLoop;
