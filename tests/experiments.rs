@@ -357,7 +357,6 @@ fn the_other_subcommands_map_their_flags() {
     // its --help and refused by name.
     for (sub, flag) in [
         ("jitter-requirement", "--schemes"),
-        ("jitter-requirement", "--threads"),
         ("jitter-requirement", "--log-rate-hz"),
         ("estimator-run", "--threads"),
         ("crosstalk", "--seed"),

@@ -38,7 +38,7 @@ enum Command {
     /// E4: TM-to-S/C jitter (y1, theta2, phi1) of the simple and optimal schemes.
     ControlPerformance(ex::Args),
     /// E5: TM1-to-S/C jitter along z1 and about phi1, nominal and degraded thrust noise, against the requirement.
-    JitterRequirement(ex::OneSchemeRunArgs),
+    JitterRequirement(ex::JitterArgs),
     /// E6: actuation cross-talk into the TM x axes from S/C jitter, per coefficient and scheme.
     Crosstalk(ex::CrosstalkArgs),
     /// E7: the differential-acceleration estimator on a run with a 0.1 pN sine on TM1.

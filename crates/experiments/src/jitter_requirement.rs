@@ -129,8 +129,19 @@ impl OutputSink for Keep {
     }
 }
 
-/// Runs the experiment.
+/// Runs the experiment on `config.threads` worker threads (the exact
+/// budgets' frequencies in parallel; the same bytes for any count).
 pub fn run(
+    scenario: &Scenario,
+    config: &RunConfig,
+    observer: &dyn Observer,
+) -> Result<JitterReport> {
+    config
+        .pool()?
+        .install(|| run_on_pool(scenario, config, observer))
+}
+
+fn run_on_pool(
     scenario: &Scenario,
     config: &RunConfig,
     observer: &dyn Observer,

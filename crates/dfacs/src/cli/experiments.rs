@@ -243,6 +243,15 @@ pub struct OneSchemeRunArgs {
     pub scheme: OneSchemeArgs,
 }
 
+/// Arguments of E5 `dfacs jitter-requirement`.
+#[derive(clap::Args, Debug)]
+pub struct JitterArgs {
+    #[command(flatten)]
+    pub run: OneSchemeRunArgs,
+    #[command(flatten)]
+    pub threads: ThreadArgs,
+}
+
 /// Arguments of E7 `dfacs estimator-run`.
 #[derive(clap::Args, Debug)]
 pub struct EstimatorArgs {
@@ -253,13 +262,19 @@ pub struct EstimatorArgs {
 }
 
 /// E5 `dfacs jitter-requirement` (`--duration-s` edits `simulation.duration_s`).
-pub fn run_jitter_requirement(args: &OneSchemeRunArgs) -> Result<()> {
+pub fn run_jitter_requirement(jitter: &JitterArgs) -> Result<()> {
+    let args = &jitter.run;
     let scenario = load(
         &args.scenario,
         Some((&args.noise, "simulation.duration_s")),
         Vec::new(),
     )?;
-    let config = config(&args.out, args.scheme.scheme.map(|k| vec![k]), None, None);
+    let config = config(
+        &args.out,
+        args.scheme.scheme.map(|k| vec![k]),
+        jitter.threads.threads,
+        None,
+    );
     let report = jitter_requirement::run(&scenario, &config, &Bars::new(args.out.quiet))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
     let claim = claim_line(&dfacs::reproduce::e5(&report));
