@@ -30,6 +30,34 @@ impl OutputSink for Keep {
     }
 }
 
+/// Asserts that column `r` of every step of `batch` is, bit for bit,
+/// column 0 of `alone` (the same number of steps); `what` names the
+/// realisation.
+fn assert_column_is_alone(batch: &Keep, r: usize, alone: &Keep, what: &str) {
+    assert_eq!(batch.0.len(), alone.0.len(), "{what}: steps");
+    for (k, (x, y)) in batch.0.iter().zip(&alone.0).enumerate() {
+        for (i, name) in OUTPUTS.iter().enumerate() {
+            assert_eq!(
+                x[(i, r)].to_bits(),
+                y[(i, 0)].to_bits(),
+                "{what}, step {k}, {name}"
+            );
+        }
+    }
+}
+
+/// Asserts that column `r` of the state `batch` is, bit for bit, the
+/// one-realisation state `alone`.
+fn assert_state_column_is_alone(batch: &DMatrix<f64>, r: usize, alone: &DMatrix<f64>) {
+    for i in 0..alone.nrows() {
+        assert_eq!(
+            batch[(i, r)].to_bits(),
+            alone[(i, 0)].to_bits(),
+            "state {i}"
+        );
+    }
+}
+
 fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).amax() / b.amax().max(f64::MIN_POSITIVE)
 }
@@ -155,15 +183,7 @@ fn batch_of_eight_with_noise_is_bit_for_bit_eight_single_runs() {
             .unwrap()
             .run(steps, &mut one, &mut single)
             .unwrap();
-        for (k, (a, b)) in all.0.iter().zip(&single.0).enumerate() {
-            for (i, name) in OUTPUTS.iter().enumerate() {
-                assert_eq!(
-                    a[(i, r)].to_bits(),
-                    b[(i, 0)].to_bits(),
-                    "realisation {r}, step {k}, {name}"
-                );
-            }
-        }
+        assert_column_is_alone(&all, r, &single, &format!("realisation {r}"));
     }
 }
 
@@ -204,15 +224,12 @@ fn a_batch_of_different_members_is_each_members_own_run() {
             .unwrap()
             .run(steps, &mut one, &mut single)
             .unwrap();
-        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
-            for (i, name) in OUTPUTS.iter().enumerate() {
-                assert_eq!(
-                    x[(i, r)].to_bits(),
-                    y[(i, 0)].to_bits(),
-                    "member {r} (realisation {index}), step {k}, {name}"
-                );
-            }
-        }
+        assert_column_is_alone(
+            &all,
+            r,
+            &single,
+            &format!("member {r} (realisation {index})"),
+        );
     }
 }
 
@@ -310,22 +327,9 @@ fn loops_of_one_structure_step_together_each_as_alone() {
             let mut alone = Stepper::new(cl, &OUTPUTS, 1).unwrap();
             alone.run(steps, &mut one, &mut single).unwrap();
             assert!(!alone.per_lane_coefficients());
-            for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
-                for (i, name) in OUTPUTS.iter().enumerate() {
-                    assert_eq!(
-                        x[(i, r)].to_bits(),
-                        y[(i, 0)].to_bits(),
-                        "{kind}: realisation {r} (loop {}), step {k}, {name}",
-                        of_realization[r]
-                    );
-                }
-            }
-            for i in 0..stepper.state().nrows() {
-                assert_eq!(
-                    stepper.state()[(i, r)].to_bits(),
-                    alone.state()[(i, 0)].to_bits()
-                );
-            }
+            let what = format!("{kind}: realisation {r} (loop {})", of_realization[r]);
+            assert_column_is_alone(&all, r, &single, &what);
+            assert_state_column_is_alone(stepper.state(), r, alone.state());
             finals.push(single.0.last().unwrap()[(1, 0)]);
         }
         // Same noise streams would not make realisations alike anyway, but
@@ -387,15 +391,7 @@ fn loops_of_another_sparsity_step_in_their_own_group() {
             .unwrap()
             .run(800, &mut one, &mut single)
             .unwrap();
-        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
-            for i in 0..OUTPUTS.len() {
-                assert_eq!(
-                    x[(i, r)].to_bits(),
-                    y[(i, 0)].to_bits(),
-                    "realisation {r}, step {k}"
-                );
-            }
-        }
+        assert_column_is_alone(&all, r, &single, &format!("realisation {r}"));
     }
     // The same loop by reference is one loop: one group, no coefficient lanes.
     let mut same = Stepper::for_loops(&[&nominal, &nominal], &OUTPUTS).unwrap();
@@ -464,21 +460,7 @@ fn many_blocks_a_set_state_and_new_inputs_keep_each_lane_its_own_run() {
         alone.set_state(&moved);
         let mut mine = |step: u64, w: &mut DMatrix<f64>| w[(push, 0)] = value(step, r);
         alone.run(second, &mut mine, &mut single).unwrap();
-        assert_eq!(single.0.len(), all.0.len());
-        for (k, (x, y)) in all.0.iter().zip(&single.0).enumerate() {
-            for i in 0..OUTPUTS.len() {
-                assert_eq!(
-                    x[(i, r)].to_bits(),
-                    y[(i, 0)].to_bits(),
-                    "realisation {r}, step {k}"
-                );
-            }
-        }
-        for i in 0..alone.state().nrows() {
-            assert_eq!(
-                stepper.state()[(i, r)].to_bits(),
-                alone.state()[(i, 0)].to_bits()
-            );
-        }
+        assert_column_is_alone(&all, r, &single, &format!("realisation {r}"));
+        assert_state_column_is_alone(stepper.state(), r, alone.state());
     }
 }
