@@ -723,10 +723,26 @@ fn reproduce_both() -> ([Reproduced; 2], Cleanup) {
 fn quoted_reproduce_figures_are_the_measured_ones() {
     let ([nominal, lpf], _cleanup) = reproduce_both();
     let (n, l) = (&nominal.lines, &lpf.lines);
-    // --scenario reaches every step (the flag walk counts on it).
-    for label in n.keys() {
+    // --scenario reaches every step (the flag walk counts on it): each
+    // claim line differs, except E7's, whose TM1 estimate barely depends on
+    // the S/C and may print the same digits on both; there the estimator's
+    // results at full precision (single run and campaign medians) differ.
+    for label in n.keys().filter(|l| *l != "E7") {
         assert_ne!(n[label], l[label], "{label}: the same on both scenarios");
     }
+    let e7 = |run: &Reproduced| {
+        let single = run.summary("estimator-run");
+        let campaign = run.summary("campaign-e7");
+        (
+            single["tm1"].clone(),
+            single["tm2"].clone(),
+            campaign["metrics"].clone(),
+        )
+    };
+    assert!(
+        n["E7"] != l["E7"] || e7(&nominal) != e7(&lpf),
+        "E7: the same on both scenarios"
+    );
     let mut figures: Vec<(String, &str)> = Vec::new();
     let mut quote = |text: String, what: &'static str| figures.push((flat(&text), what));
 

@@ -213,6 +213,8 @@ batch = 4
 
 #[test]
 fn force_injection_lines_match_the_frequency_response() {
+    // Default settling and 8000 s: the line's noise error is about 4 %
+    // (1 sigma; see dispersed_line_frequencies_are_the_ones_applied).
     let dir = TempDir::new("lines");
     let c = Campaign::run(
         &dir,
@@ -223,8 +225,7 @@ seed = 6
 work = ["force_injection"]
 scheme = "simple"
 outputs = ["F_y1"]
-duration_s = 2000.0
-settle_s = 200.0
+duration_s = 8000.0
 segment_len = 512
 "#,
         2,
@@ -233,6 +234,7 @@ segment_len = 512
     let expected = simple_response("inj_F_Y", "F_y1", fi.freq_hz[1]) * fi.amplitude;
     for a in c.metric("force_injection:F_y1@F_Y") {
         let ratio = a / expected;
+        println!("F_y1@F_Y: measured / analytic {ratio:.4}");
         assert!((ratio - 1.0).abs() < 0.2, "measured / analytic = {ratio}");
     }
 }
@@ -364,6 +366,12 @@ segment_len = 512
 fn dispersed_line_frequencies_are_the_ones_applied() {
     // The drawn frequency of a sine is the one injected and locked in on:
     // each realisation's line matches |H| at its own read-back frequency.
+    // The lock-in's noise error on F_y1 at this line (60 realisations at a
+    // fixed 17 mHz, measured): with 200 s of settling, 22 % (1 sigma) over
+    // 2000 s, the suspension's start-up transient sitting on the line; with
+    // the default settling (three time constants of its slow integral
+    // mode) 7.2 % over 2000 s, as the floor's sqrt(S / T) predicts (6.9 %),
+    // and 3.7 % over 8000 s, where the 20 % bound is 5 sigma.
     let dir = TempDir::new("line-freq");
     let c = Campaign::run(
         &dir,
@@ -374,8 +382,7 @@ seed = 9
 work = ["force_injection"]
 scheme = "simple"
 outputs = ["F_y1"]
-duration_s = 2000.0
-settle_s = 200.0
+duration_s = 8000.0
 segment_len = 512
 
 [[montecarlo.dispersion]]

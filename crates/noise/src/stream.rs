@@ -13,8 +13,19 @@
 //! enough bit transitions). Each step is an addition and a mix with no
 //! long dependency chain, about twice as fast as the PCG64 it replaced.
 //! Normal samples come from [`standard_normal`], a 256-layer ziggurat
-//! (Marsaglia and Tsang 2000) written here: exact, one `u64` per sample
-//! 99 % of the time.
+//! (Marsaglia and Tsang 2000) written here. A sample's first try takes 32
+//! bits, half a word (8 for the layer, 24 for the abscissa), so two
+//! samples share one `u64`, and 98.5 % of samples need nothing more; the
+//! rare tail, wedge and later tries take whole words (52-bit abscissae). The distribution is
+//! the normal one exactly, except that a first try's abscissa lies on a
+//! grid of 2^-23 of its layer's width (at most 4.7e-7 in x, in the base
+//! layer), far below anything a spectrum or a moment of a simulation can
+//! see.
+//!
+//! The normal sampler changed in the throughput round (issue 16): before,
+//! every try took a whole word (one sample per `u64`). Results of a seed
+//! from before that change differ in their digits, not in their
+//! statistics.
 //!
 //! ```
 //! use dfacs_noise::{fill_standard_normal, stream_rng};
@@ -32,6 +43,9 @@ use rand::Rng;
 pub struct StreamRng {
     state: u64,
     gamma: u64,
+    /// The high half of the last word [`rand::RngCore::next_u32`] split,
+    /// not yet handed out.
+    spare: Option<u32>,
 }
 
 /// The SplitMix64 finaliser (Stafford's "Mix13" variant).
@@ -52,10 +66,15 @@ impl StreamRng {
         if (gamma ^ (gamma >> 1)).count_ones() < 24 {
             gamma ^= 0xAAAA_AAAA_AAAA_AAAA;
         }
-        StreamRng { state: base, gamma }
+        StreamRng {
+            state: base,
+            gamma,
+            spare: None,
+        }
     }
 
-    /// Next 64 random bits.
+    /// Next 64 random bits (a fresh word: a spare half from
+    /// [`rand::RngCore::next_u32`] stays for the next `next_u32`).
     #[inline(always)]
     pub fn next_bits(&mut self) -> u64 {
         self.state = self.state.wrapping_add(self.gamma);
@@ -64,9 +83,17 @@ impl StreamRng {
 }
 
 impl rand::RngCore for StreamRng {
+    /// Half a word: the low half of a fresh word, then its high half.
     #[inline]
     fn next_u32(&mut self) -> u32 {
-        (self.next_bits() >> 32) as u32
+        match self.spare.take() {
+            Some(half) => half,
+            None => {
+                let w = self.next_bits();
+                self.spare = Some((w >> 32) as u32);
+                w as u32
+            }
+        }
     }
 
     #[inline]
@@ -161,11 +188,19 @@ fn ziggurat() -> &'static Ziggurat {
     })
 }
 
-/// Uniform in (-1, 1) from the top 52 bits: `(2k + 1) / 2^52 - 1`, exact,
-/// symmetric (`k` and `2^52 - 1 - k` give opposite values), never 0 or +-1.
+/// Uniform in (-1, 1) from the top 52 bits of a word: `(2k + 1) / 2^52 - 1`,
+/// exact, symmetric (`k` and `2^52 - 1 - k` give opposite values), never
+/// 0 or +-1.
 #[inline(always)]
 fn signed_unit(bits: u64) -> f64 {
     ((bits >> 12) as f64 + 0.5) * (1.0 / (1u64 << 51) as f64) - 1.0
+}
+
+/// [`signed_unit`] of a half word: `(2k + 1) / 2^24 - 1` from its top 24
+/// bits (an `i32` conversion, which every vector level has).
+#[inline(always)]
+fn signed_unit_half(half: u32) -> f64 {
+    (f64::from((half >> 8) as i32) + 0.5) * (1.0 / (1u32 << 23) as f64) - 1.0
 }
 
 /// Uniform in (0, 1] from the top 53 bits.
@@ -174,29 +209,50 @@ fn open_unit(bits: u64) -> f64 {
     ((bits >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
 }
 
-/// One sample from the ziggurat: layer from the low 8 bits, abscissa from
-/// the top 52; outside the fast path, the tail (Marsaglia 1964) or the
-/// wedge test, each drawing further words from `next`.
+/// A full-word try: layer from the low 8 bits, abscissa from the top 52.
 #[inline(always)]
 fn ziggurat_sample(z: &Ziggurat, mut next: impl FnMut() -> u64) -> f64 {
     loop {
         let bits = next();
-        if let Some(x) = ziggurat_word(z, bits, &mut next) {
+        let i = (bits & 0xff) as usize;
+        let x = signed_unit(bits) * z.x[i];
+        if x.abs() < z.x[i + 1] {
+            return x;
+        }
+        if let Some(x) = ziggurat_slow(z, (i, x), &mut next) {
             return x;
         }
     }
 }
 
-/// The ziggurat's verdict on one word `bits`: the fast path, else the
-/// tail or the wedge test (drawing further words from `next`); `None` if
-/// the wedge test rejects and the sampler must start again.
+/// The first try of a sample, from a half word: layer from its low 8
+/// bits, abscissa from its top 24.
 #[inline(always)]
-fn ziggurat_word(z: &Ziggurat, bits: u64, next: &mut impl FnMut() -> u64) -> Option<f64> {
-    let i = (bits & 0xff) as usize;
-    let x = signed_unit(bits) * z.x[i];
-    if x.abs() < z.x[i + 1] {
-        return Some(x);
+fn half_candidate(z: &Ziggurat, half: u32) -> (usize, f64) {
+    let i = (half & 0xff) as usize;
+    (i, signed_unit_half(half) * z.x[i])
+}
+
+/// A sample whose first try `(layer, x)` (from a half word) left the fast
+/// path: the tail or the wedge test, then, if the wedge rejects, full-word
+/// tries ([`ziggurat_sample`]), all drawing words from `next`.
+#[inline(always)]
+fn finish_slow(z: &Ziggurat, candidate: (usize, f64), mut next: impl FnMut() -> u64) -> f64 {
+    match ziggurat_slow(z, candidate, &mut next) {
+        Some(x) => x,
+        None => ziggurat_sample(z, next),
     }
+}
+
+/// The verdict on a try `(layer i, abscissa x)` outside the fast path:
+/// the tail (Marsaglia 1964) in the base layer, else the wedge test, each
+/// drawing further words from `next`; `None` if the wedge rejects.
+#[inline(always)]
+fn ziggurat_slow(
+    z: &Ziggurat,
+    (i, x): (usize, f64),
+    next: &mut impl FnMut() -> u64,
+) -> Option<f64> {
     if i == 0 {
         // Tail beyond r: exponential proposals accepted with
         // probability exp(-t^2 / 2), the normal tail conditioned on |x| > r.
@@ -217,67 +273,107 @@ fn ziggurat_word(z: &Ziggurat, bits: u64, next: &mut impl FnMut() -> u64) -> Opt
     }
 }
 
-/// Words per block of [`StreamRng::fill_normal`].
-const WORDS: usize = 64;
-
-/// The next `n <= WORDS` words after `state` and their fast-path
-/// candidates: `x[j]` is word `j`'s abscissa, `ok[j]` whether the fast
-/// path accepts it.
-#[inline(always)]
-fn candidates(
-    z: &Ziggurat,
-    (state, gamma, n): (u64, u64, usize),
-    words: &mut [u64; WORDS],
-    x: &mut [f64; WORDS],
-    ok: &mut [bool; WORDS],
-) {
-    for j in 0..n.min(WORDS) {
-        let w = mix64(state.wrapping_add(gamma.wrapping_mul(j as u64 + 1)));
-        words[j] = w;
-        let i = (w & 0xff) as usize;
-        let v = signed_unit(w) * z.x[i];
-        x[j] = v;
-        ok[j] = v.abs() < z.x[i + 1];
-    }
-}
-
-/// [`candidates`] compiled for AVX-512 (64-bit multiplies, conversions
-/// and gathers in vectors). Integer arithmetic is exact and the one
-/// floating-point multiplication is IEEE, so the results are the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
-fn candidates_avx512(
-    z: &Ziggurat,
-    key: (u64, u64, usize),
-    words: &mut [u64; WORDS],
-    x: &mut [f64; WORDS],
-    ok: &mut [bool; WORDS],
-) {
-    candidates(z, key, words, x, ok);
-}
-
-/// Draw one standard normal sample (256-layer ziggurat over `rng`'s
-/// 64-bit words).
+/// Draw one standard normal sample: a 256-layer ziggurat whose first try
+/// takes 32 bits (`rng.next_u32()`, half a [`StreamRng`] word) and whose
+/// rare slow path and later tries take whole 64-bit words
+/// (`rng.next_u64()`).
 #[inline]
 pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    ziggurat_sample(ziggurat(), || rng.next_u64())
+    let z = ziggurat();
+    let (i, x) = half_candidate(z, rng.next_u32());
+    if x.abs() < z.x[i + 1] {
+        return x;
+    }
+    finish_slow(z, (i, x), || rng.next_u64())
 }
 
 /// Fill `out` with independent standard normal samples from `rng`
 /// (the same numbers as as many [`standard_normal`] calls).
 pub fn fill_standard_normal<R: Rng + ?Sized>(rng: &mut R, out: &mut [f64]) {
-    let z = ziggurat();
     for v in out.iter_mut() {
-        *v = ziggurat_sample(z, || rng.next_u64());
+        *v = standard_normal(rng);
+    }
+}
+
+/// Words per block of [`StreamRng::fill_normal`].
+const WORDS: usize = 32;
+
+/// A block's first tries: the next `n <= WORDS` words after `state`, each
+/// split into its low half (`lo`, the earlier sample) and its high half
+/// (`hi`); `x` is a half's fast-path candidate, `ok_lo` and `ok_hi`
+/// whether the fast path accepts it.
+struct HalfBlock {
+    lo: [u32; WORDS],
+    hi: [u32; WORDS],
+    x_lo: [f64; WORDS],
+    x_hi: [f64; WORDS],
+    ok_lo: [bool; WORDS],
+    ok_hi: [bool; WORDS],
+    /// Both halves pass.
+    ok: [bool; WORDS],
+}
+
+impl HalfBlock {
+    const EMPTY: HalfBlock = HalfBlock {
+        lo: [0; WORDS],
+        hi: [0; WORDS],
+        x_lo: [0.0; WORDS],
+        x_hi: [0.0; WORDS],
+        ok_lo: [false; WORDS],
+        ok_hi: [false; WORDS],
+        ok: [false; WORDS],
+    };
+}
+
+/// Fill `b` with the fast-path tries of the `n` words after `state`
+/// (independent vector operations: word `j` ahead is
+/// `mix(state + (j + 1) gamma)`).
+#[inline(always)]
+fn half_block(z: &Ziggurat, (state, gamma, n): (u64, u64, usize), b: &mut HalfBlock) {
+    let n = n.min(WORDS);
+    for j in 0..n {
+        let w = mix64(state.wrapping_add(gamma.wrapping_mul(j as u64 + 1)));
+        b.lo[j] = w as u32;
+        b.hi[j] = (w >> 32) as u32;
+    }
+    for j in 0..n {
+        let (i, v) = half_candidate(z, b.lo[j]);
+        b.x_lo[j] = v;
+        b.ok_lo[j] = v.abs() < z.x[i + 1];
+        let (i, v) = half_candidate(z, b.hi[j]);
+        b.x_hi[j] = v;
+        b.ok_hi[j] = v.abs() < z.x[i + 1];
+        b.ok[j] = b.ok_lo[j] & b.ok_hi[j];
+    }
+}
+
+/// [`half_block`] compiled for AVX2 (integer arithmetic is exact and the
+/// one floating-point multiplication is IEEE: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn half_block_avx2(z: &Ziggurat, key: (u64, u64, usize), b: &mut HalfBlock) {
+    half_block(z, key, b);
+}
+
+/// Whether [`half_block`] and the lane sampler run their AVX2 builds.
+#[inline]
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
 impl StreamRng {
     /// [`fill_standard_normal`] for this generator (the same numbers),
-    /// faster: the words of a block and their fast-path candidates are
+    /// faster: a block's words and the fast-path tries of their halves are
     /// computed first, as independent vector operations (the generator is
     /// a counter, so word `k` ahead is `mix(state + k gamma)`), then the
-    /// sequential sampler walks them, taking the rare slow path's extra
+    /// sequential sampler walks them, taking the rare slow path's whole
     /// words from the same sequence.
     pub fn fill_normal(&mut self, out: &mut [f64]) {
         let n = out.len();
@@ -290,66 +386,93 @@ impl StreamRng {
     ///
     /// # Panics
     /// If `out` is too short for the last sample.
-    pub fn fill_normal_strided(
+    pub fn fill_normal_strided(&mut self, out: &mut [f64], column: (usize, usize, usize)) {
+        self.fill_strided_at(out, column, has_avx2());
+    }
+
+    /// [`StreamRng::fill_normal_strided`] with the AVX2 build of the block
+    /// step if `avx2` (the CPU must have it) or the portable one.
+    fn fill_strided_at(
         &mut self,
         out: &mut [f64],
         (start, stride, count): (usize, usize, usize),
+        avx2: bool,
     ) {
         if count == 0 {
             return;
         }
         assert!(start + (count - 1) * stride < out.len(), "out too short");
         let z = ziggurat();
-        let mut words = [0u64; WORDS];
-        let mut x = [0.0; WORDS];
-        let mut ok = [false; WORDS];
-        #[cfg(target_arch = "x86_64")]
-        let wide = std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512dq");
         let mut done = 0;
+        // The half word the last call left comes first.
+        if self.spare.is_some() {
+            out[start] = standard_normal(self);
+            done = 1;
+        }
+        let mut b = HalfBlock::EMPTY;
         while done < count {
-            let n = (count - done).min(WORDS);
+            let n = (count - done).div_ceil(2).min(WORDS);
             let key = (self.state, self.gamma, n);
             #[cfg(target_arch = "x86_64")]
-            if wide {
-                // SAFETY: the CPU supports AVX-512F and DQ (checked above).
-                unsafe { candidates_avx512(z, key, &mut words, &mut x, &mut ok) };
+            if avx2 {
+                // SAFETY: the callers pass avx2 only when has_avx2() holds.
+                unsafe { half_block_avx2(z, key, &mut b) };
             } else {
-                candidates(z, key, &mut words, &mut x, &mut ok);
+                half_block(z, key, &mut b);
             }
             #[cfg(not(target_arch = "x86_64"))]
-            candidates(z, key, &mut words, &mut x, &mut ok);
-            // Words consumed from this block (may run past its end).
+            {
+                let _ = avx2;
+                half_block(z, key, &mut b);
+            }
+            let (state, gamma) = (self.state, self.gamma);
+            // Words consumed from the counter since `state` (slow paths
+            // may take words past the block's end).
             let mut used = 0usize;
+            let next = |used: &mut usize| {
+                *used += 1;
+                mix64(state.wrapping_add(gamma.wrapping_mul(*used as u64)))
+            };
             while used < n && done < count {
-                // The run of accepted candidates, written at once.
-                let end = ok[used..n].iter().position(|&o| !o).map_or(n, |p| used + p);
-                let take = (end - used).min(count - done);
-                for (t, &v) in x[used..used + take].iter().enumerate() {
-                    out[start + (done + t) * stride] = v;
+                // The run of words whose two halves both pass, in pairs.
+                let pairs = (count - done) / 2;
+                let end = b.ok[used..n]
+                    .iter()
+                    .position(|&o| !o)
+                    .map_or(n, |p| used + p)
+                    .min(used + pairs);
+                for j in used..end {
+                    out[start + done * stride] = b.x_lo[j];
+                    out[start + (done + 1) * stride] = b.x_hi[j];
+                    done += 2;
                 }
-                done += take;
-                used += take;
+                used = end;
                 if used == n || done == count {
                     break;
                 }
-                let (state, gamma) = (self.state, self.gamma);
-                let mut m = used as u64 + 1;
-                let mut next = || {
-                    m += 1;
-                    mix64(state.wrapping_add(gamma.wrapping_mul(m)))
+                // A word with a slow half, or the last sample of the call.
+                let j = used;
+                used += 1;
+                out[start + done * stride] = if b.ok_lo[j] {
+                    b.x_lo[j]
+                } else {
+                    let c = half_candidate(z, b.lo[j]);
+                    finish_slow(z, c, || next(&mut used))
                 };
-                let v = match ziggurat_word(z, words[used], &mut next) {
-                    Some(v) => v,
-                    None => ziggurat_sample(z, &mut next),
-                };
-                out[start + done * stride] = v;
                 done += 1;
-                used = m as usize;
+                if done == count {
+                    self.spare = Some(b.hi[j]);
+                    break;
+                }
+                out[start + done * stride] = if b.ok_hi[j] {
+                    b.x_hi[j]
+                } else {
+                    let c = half_candidate(z, b.hi[j]);
+                    finish_slow(z, c, || next(&mut used))
+                };
+                done += 1;
             }
-            self.state = self
-                .state
-                .wrapping_add(self.gamma.wrapping_mul(used as u64));
+            self.state = state.wrapping_add(gamma.wrapping_mul(used as u64));
         }
     }
 }
@@ -357,47 +480,54 @@ impl StreamRng {
 /// Streams sampled side by side by [`fill_normal_lanes`] (at most).
 const LANE_CHUNK: usize = 64;
 
-/// One step of `n <= LANE_CHUNK` streams: each counter advances once,
-/// `x[l]` is its word's fast-path candidate; returns the mask of the lanes
-/// whose candidate the fast path rejects.
+/// The fast-path tries of one row of lanes from their half words `halves`
+/// into `row`; returns the mask of the lanes the fast path rejects.
 #[inline(always)]
-fn lane_candidates(
-    z: &Ziggurat,
-    state: &mut [u64; LANE_CHUNK],
-    gamma: &[u64; LANE_CHUNK],
-    words: &mut [u64; LANE_CHUNK],
-    x: &mut [f64],
-) -> u64 {
-    let n = x.len().min(LANE_CHUNK);
+fn lane_fast(z: &Ziggurat, halves: &[u32; LANE_CHUNK], row: &mut [f64]) -> u64 {
+    let n = row.len().min(LANE_CHUNK);
+    let mut u = [0.0; LANE_CHUNK];
     for l in 0..n {
-        let s = state[l].wrapping_add(gamma[l]);
-        state[l] = s;
-        words[l] = mix64(s);
+        u[l] = signed_unit_half(halves[l]);
     }
-    lane_fast(z, words, x)
-}
-
-/// The fast-path half of [`lane_candidates`], compiled without wide
-/// vectors on purpose: its two table look-ups per word are no slower as
-/// scalar loads than as AVX-512 gathers.
-#[inline(never)]
-fn lane_fast(z: &Ziggurat, words: &[u64; LANE_CHUNK], x: &mut [f64]) -> u64 {
     let mut miss = 0u64;
-    for (l, (x, &w)) in x.iter_mut().zip(words).enumerate() {
-        let i = (w & 0xff) as usize;
-        let v = signed_unit(w) * z.x[i];
-        *x = v;
+    for l in 0..n {
+        let i = (halves[l] & 0xff) as usize;
+        let v = u[l] * z.x[i];
+        row[l] = v;
         miss |= u64::from(v.abs() >= z.x[i + 1]) << l;
     }
     miss
 }
 
-/// Lanes `lo .. lo + n` (`n <= LANE_CHUNK`) of [`fill_normal_lanes`]:
-/// every step, one fast-path candidate per stream from its counter, all
-/// lanes in one vector loop; the rare lanes that miss it finish on their
-/// own stream with the scalar sampler.
+/// Finish the lanes of `row` in `miss` on their own streams (the slow
+/// path's whole words from each lane's counter).
 #[inline(always)]
-fn normal_lanes(
+fn lane_slow(
+    z: &Ziggurat,
+    mut miss: u64,
+    halves: &[u32; LANE_CHUNK],
+    row: &mut [f64],
+    (state, gamma): (&mut [u64; LANE_CHUNK], &[u64; LANE_CHUNK]),
+) {
+    while miss != 0 {
+        let l = miss.trailing_zeros() as usize;
+        miss &= miss - 1;
+        let (s, g) = (&mut state[l], gamma[l]);
+        row[l] = finish_slow(z, half_candidate(z, halves[l]), || {
+            *s = s.wrapping_add(g);
+            mix64(*s)
+        });
+    }
+}
+
+/// Lanes `lo .. lo + n` (`n <= LANE_CHUNK`) of [`fill_normal_lanes`] over
+/// pairs of rows, no stream holding a spare half: each pair, one word per
+/// stream from its counter, its low half the first row's try and its high
+/// half the second's, all lanes in vector loops; the rare lanes that miss
+/// the fast path finish on their own stream, the first row's before the
+/// second's (the sequential order of each stream).
+#[inline(always)]
+fn normal_lane_pairs(
     z: &Ziggurat,
     rngs: &mut [StreamRng],
     out: &mut [f64],
@@ -406,26 +536,27 @@ fn normal_lanes(
     let n = (lanes - lo).min(LANE_CHUNK);
     let mut state = [0u64; LANE_CHUNK];
     let mut gamma = [0u64; LANE_CHUNK];
-    let mut words = [0u64; LANE_CHUNK];
+    let mut low = [0u32; LANE_CHUNK];
+    let mut high = [0u32; LANE_CHUNK];
     for (l, rng) in rngs[lo..lo + n].iter().enumerate() {
         state[l] = rng.state;
         gamma[l] = rng.gamma;
     }
-    for row in out.chunks_exact_mut(lanes) {
-        let row = &mut row[lo..lo + n];
-        let mut miss = lane_candidates(z, &mut state, &gamma, &mut words, row);
-        while miss != 0 {
-            let l = miss.trailing_zeros() as usize;
-            miss &= miss - 1;
-            let (s, g) = (&mut state[l], gamma[l]);
-            let mut next = || {
-                *s = s.wrapping_add(g);
-                mix64(*s)
-            };
-            row[l] = match ziggurat_word(z, words[l], &mut next) {
-                Some(v) => v,
-                None => ziggurat_sample(z, &mut next),
-            };
+    for pair in out.chunks_exact_mut(2 * lanes) {
+        let (first, second) = pair.split_at_mut(lanes);
+        let (first, second) = (&mut first[lo..lo + n], &mut second[lo..lo + n]);
+        for l in 0..n {
+            let s = state[l].wrapping_add(gamma[l]);
+            state[l] = s;
+            let w = mix64(s);
+            low[l] = w as u32;
+            high[l] = (w >> 32) as u32;
+        }
+        let miss_first = lane_fast(z, &low, first);
+        let miss_second = lane_fast(z, &high, second);
+        if (miss_first | miss_second) != 0 {
+            lane_slow(z, miss_first, &low, first, (&mut state, &gamma));
+            lane_slow(z, miss_second, &high, second, (&mut state, &gamma));
         }
     }
     for (l, rng) in rngs[lo..lo + n].iter_mut().enumerate() {
@@ -433,43 +564,96 @@ fn normal_lanes(
     }
 }
 
-/// [`fill_normal_lanes`] compiled for AVX-512 (the same integer arithmetic
-/// and IEEE multiplication, so the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
-fn fill_normal_lanes_avx512(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
-    fill_normal_lanes_body(z, rngs, out);
-}
-
 #[inline(always)]
-fn fill_normal_lanes_body(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
+fn lane_pairs_body(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
     let lanes = rngs.len();
     for lo in (0..lanes).step_by(LANE_CHUNK) {
-        normal_lanes(z, rngs, out, (lanes, lo));
+        normal_lane_pairs(z, rngs, out, (lanes, lo));
     }
+}
+
+/// [`lane_pairs_body`] compiled for AVX2 (the same integer arithmetic and
+/// IEEE multiplication, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn lane_pairs_body_avx2(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
+    lane_pairs_body(z, rngs, out);
 }
 
 /// Standard normal samples from several streams at once, in lane layout:
 /// `out` is `steps x lanes` (sample `k` of stream `l` at `k * lanes + l`,
 /// `lanes = rngs.len()`). Each stream draws exactly the numbers, and ends
 /// in exactly the state, of [`StreamRng::fill_normal`] of `steps` samples
-/// (the streams' counters advance side by side in vector lanes).
+/// (the streams' counters advance side by side in vector lanes, two rows
+/// per word).
 ///
 /// # Panics
 /// If `rngs` is empty or `out.len()` is not a multiple of `rngs.len()`.
 pub fn fill_normal_lanes(rngs: &mut [StreamRng], out: &mut [f64]) {
+    fill_lanes_at(rngs, out, has_avx2());
+}
+
+/// [`fill_normal_lanes`] with the AVX2 builds if `avx2` (the CPU must have
+/// it) or the portable ones.
+fn fill_lanes_at(rngs: &mut [StreamRng], out: &mut [f64], avx2: bool) {
     assert!(
         !rngs.is_empty() && out.len().is_multiple_of(rngs.len()),
         "out is steps x lanes"
     );
-    let z = ziggurat();
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512dq")
-    {
-        // SAFETY: the CPU supports AVX-512F and DQ (checked just above).
-        unsafe { fill_normal_lanes_avx512(z, rngs, out) };
+    let lanes = rngs.len();
+    let steps = out.len() / lanes;
+    if steps == 0 {
         return;
     }
-    fill_normal_lanes_body(z, rngs, out);
+    let spare = rngs[0].spare.is_some();
+    if rngs.iter().any(|r| r.spare.is_some() != spare) {
+        // Streams half a word apart: each on its own.
+        for (l, rng) in rngs.iter_mut().enumerate() {
+            rng.fill_strided_at(out, (l, lanes, steps), avx2);
+        }
+        return;
+    }
+    let mut rows = out;
+    if spare {
+        // Every stream's spare half is its first row.
+        for (v, rng) in rows.iter_mut().zip(rngs.iter_mut()) {
+            *v = standard_normal(rng);
+        }
+        rows = &mut rows[lanes..];
+    }
+    let whole = rows.len() / (2 * lanes) * (2 * lanes);
+    let (pairs, last) = rows.split_at_mut(whole);
+    let z = ziggurat();
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: the callers pass avx2 only when has_avx2() holds.
+        unsafe { lane_pairs_body_avx2(z, rngs, pairs) };
+    } else {
+        lane_pairs_body(z, rngs, pairs);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    lane_pairs_body(z, rngs, pairs);
+    // An odd last row: each stream keeps its word's high half.
+    for (v, rng) in last.iter_mut().zip(rngs.iter_mut()) {
+        *v = standard_normal(rng);
+    }
+}
+
+/// The portable builds of [`StreamRng::fill_normal`] and
+/// [`fill_normal_lanes`], whatever the CPU: for tests that compare them
+/// with the dispatched (AVX2) builds, which must give the same bits.
+#[doc(hidden)]
+pub mod portable {
+    use super::{fill_lanes_at, StreamRng};
+
+    /// [`StreamRng::fill_normal`], portable build.
+    pub fn fill_normal(rng: &mut StreamRng, out: &mut [f64]) {
+        let n = out.len();
+        rng.fill_strided_at(out, (0, 1, n), false);
+    }
+
+    /// [`super::fill_normal_lanes`], portable build.
+    pub fn fill_normal_lanes(rngs: &mut [StreamRng], out: &mut [f64]) {
+        fill_lanes_at(rngs, out, false);
+    }
 }

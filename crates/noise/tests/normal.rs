@@ -146,8 +146,12 @@ fn strided_draws_are_the_same_numbers() {
     stream_rng(6, 0, "z").fill_normal(&mut a);
     let mut b = vec![f64::NAN; 3 * 1000 + 2];
     let mut rng = stream_rng(6, 0, "z");
-    rng.fill_normal_strided(&mut b, (2, 3, 600));
-    rng.fill_normal_strided(&mut b, (2 + 3 * 600, 3, 400));
+    // Odd pieces and single samples: calls that start on a spare half.
+    let mut from = 0;
+    for count in [601, 1, 1, 397] {
+        rng.fill_normal_strided(&mut b, (2 + 3 * from, 3, count));
+        from += count;
+    }
     let picked: Vec<f64> = (0..1000).map(|k| b[2 + 3 * k]).collect();
     assert_eq!(a, picked);
     assert!(b[0].is_nan() && b[1].is_nan() && b[3].is_nan());
@@ -156,14 +160,18 @@ fn strided_draws_are_the_same_numbers() {
 #[test]
 fn lane_draws_are_each_streams_own_numbers() {
     use dfacs_noise::{fill_normal_lanes, stream_rng};
-    for lanes in [1usize, 3, 8, 13, 32] {
+    for lanes in [1usize, 3, 8, 13, 32, 65, 70] {
         let steps = 300;
         let mut rngs: Vec<_> = (0..lanes as u64)
             .map(|r| stream_rng(5, r, "lanes"))
             .collect();
         let mut out = vec![0.0; steps * lanes];
-        fill_normal_lanes(&mut rngs, &mut out[..100 * lanes]);
-        fill_normal_lanes(&mut rngs, &mut out[100 * lanes..]);
+        // Odd pieces: streams holding a spare half word start a call.
+        let mut from = 0;
+        for rows in [101, 1, 99, 99] {
+            fill_normal_lanes(&mut rngs, &mut out[from * lanes..(from + rows) * lanes]);
+            from += rows;
+        }
         for (l, rng) in rngs.iter().enumerate() {
             let mut own = stream_rng(5, l as u64, "lanes");
             let mut col = vec![0.0; steps];
@@ -174,3 +182,125 @@ fn lane_draws_are_each_streams_own_numbers() {
         }
     }
 }
+
+#[test]
+fn lanes_half_a_word_apart_are_each_streams_own_numbers() {
+    use dfacs_noise::{fill_normal_lanes, stream_rng};
+    // Streams 1 and 2 are one sample ahead (they hold a spare half, the
+    // others do not), stream 4 three; then all draw side by side, one row
+    // and then 77.
+    let lanes = 5;
+    let ahead = [0usize, 1, 1, 0, 3];
+    let mut rngs: Vec<_> = (0..lanes as u64)
+        .map(|r| stream_rng(8, r, "apart"))
+        .collect();
+    for (rng, &a) in rngs.iter_mut().zip(&ahead) {
+        rng.fill_normal(&mut vec![0.0; a]);
+    }
+    let steps = 78;
+    let mut out = vec![0.0; steps * lanes];
+    let (one, rest) = out.split_at_mut(lanes);
+    fill_normal_lanes(&mut rngs, one);
+    fill_normal_lanes(&mut rngs, rest);
+    for (l, rng) in rngs.iter().enumerate() {
+        let mut own = stream_rng(8, l as u64, "apart");
+        let mut col = vec![0.0; steps + ahead[l]];
+        own.fill_normal(&mut col);
+        let lane: Vec<f64> = (0..steps).map(|k| out[k * lanes + l]).collect();
+        assert_eq!(lane, col[ahead[l]..], "lane {l}");
+        assert_eq!(*rng, own, "lane {l}: final state");
+    }
+}
+
+#[test]
+fn random_pieces_through_every_slow_path_are_the_sequential_numbers() {
+    // 1e6 samples in pieces of random length (0 to 200, so calls start and
+    // end on either half of a word), block sampler against the sequential
+    // one: about 260 tail samples beyond r and 4000 wedge tests among them.
+    let mut block = stream_rng(10, 0, "pieces");
+    let mut one = stream_rng(10, 0, "pieces");
+    let mut lengths = stream_rng(10, 1, "lengths");
+    let (mut total, mut tails) = (0usize, 0usize);
+    while total < 1_000_000 {
+        let len = (lengths.next_bits() % 201) as usize;
+        let mut v = vec![0.0; len];
+        block.fill_normal(&mut v);
+        for &x in &v {
+            assert_eq!(x, standard_normal(&mut one), "sample {total}");
+            tails += usize::from(x.abs() > 3.654_152_885_361_009);
+            total += 1;
+        }
+        assert_eq!(block, one, "after {total} samples");
+    }
+    assert!(tails > 150, "{tails} tail samples");
+}
+
+#[test]
+fn vector_levels_draw_the_same_bits() {
+    // The dispatched samplers (AVX2 where the CPU has it) against the
+    // portable builds: the same numbers and states. On a CPU without AVX2
+    // both are the portable build.
+    use dfacs_noise::stream::portable;
+    use dfacs_noise::{fill_normal_lanes, stream_rng};
+    let mut a = stream_rng(11, 3, "levels");
+    let mut b = a.clone();
+    for len in [1usize, 63, 64, 65, 2, 1000, 129, 0, 7] {
+        let (mut x, mut y) = (vec![0.0; len], vec![0.0; len]);
+        a.fill_normal(&mut x);
+        portable::fill_normal(&mut b, &mut y);
+        assert_eq!(x, y, "length {len}");
+        assert_eq!(a, b, "length {len}");
+    }
+    for lanes in [1usize, 2, 8, 65, 70] {
+        let mut one: Vec<_> = (0..lanes as u64).map(|r| stream_rng(12, r, "l")).collect();
+        let mut two = one.clone();
+        for rows in [301usize, 1, 2, 64] {
+            let (mut x, mut y) = (vec![0.0; rows * lanes], vec![0.0; rows * lanes]);
+            fill_normal_lanes(&mut one, &mut x);
+            portable::fill_normal_lanes(&mut two, &mut y);
+            assert_eq!(x, y, "lanes {lanes}, rows {rows}");
+            assert_eq!(one, two, "lanes {lanes}, rows {rows}");
+        }
+    }
+}
+
+#[test]
+fn two_samples_share_a_word() {
+    // The first tries of samples 2k and 2k + 1 are the low and high halves
+    // of one word: 100000 samples take 50000 words plus the slow paths'
+    // own, for about 1.5 % of the samples (tail and wedge), one to a few
+    // words each.
+    use dfacs_noise::stream_rng;
+    let mut rng = stream_rng(9, 0, "share");
+    let mut v = vec![0.0; 100_000];
+    rng.fill_normal(&mut v);
+    let mut counter = stream_rng(9, 0, "share");
+    let mut words = 0u64;
+    while counter != rng && words < 200_000 {
+        counter.next_bits();
+        words += 1;
+    }
+    assert_eq!(counter, rng, "the stream is a counter");
+    let extra_per_sample = (words as f64 - 50_000.0) / 100_000.0;
+    assert!(
+        (0.01..0.04).contains(&extra_per_sample),
+        "{words} words for 100000 samples"
+    );
+}
+
+#[test]
+fn the_normal_stream_is_pinned() {
+    // Every stored Monte Carlo result depends on these numbers: a change of
+    // the sampler or of the generator must be deliberate (and documented).
+    let mut v = [0.0; 3];
+    stream_rng(1, 2, "x1_ifo").fill_normal(&mut v);
+    let bits = v.map(f64::to_bits);
+    println!("{v:?} {bits:x?}");
+    assert_eq!(bits, PINNED_NORMALS);
+}
+
+const PINNED_NORMALS: [u64; 3] = [
+    0x3fe6_ac93_c90c_b67c,
+    0x3ff2_981c_4a54_0167,
+    0x3fe1_77a2_8bc0_bbf1,
+];
