@@ -116,11 +116,27 @@ impl Channel {
     }
 }
 
+/// `dst.copy_from_slice(src)` for one row of lanes: for a batch of 8 a
+/// fixed-size copy (two vector moves) instead of a call to memmove, which
+/// is slow for 64 bytes (an element loop of unknown length becomes one
+/// too).
+#[inline(always)]
+pub(crate) fn copy_lanes(dst: &mut [f64], src: &[f64]) {
+    if dst.len() == 8 && src.len() == 8 {
+        let d: &mut [f64; 8] = dst.try_into().expect("8 lanes");
+        let s: &[f64; 8] = src.try_into().expect("8 lanes");
+        *d = *s;
+    } else {
+        dst.copy_from_slice(src);
+    }
+}
+
 /// The input source of a run: scenario noise and sine injections.
 pub struct ScenarioDrive {
     channels: Vec<Channel>,
-    /// The `inputs` of the last `fill_rows` and each channel's slot in it.
-    slots: (Vec<usize>, Vec<Option<usize>>),
+    /// The `inputs` of the last `fill_rows`, each channel's slot in it and
+    /// the slots no channel writes in full (zeroed every step).
+    slots: (Vec<usize>, Vec<Option<usize>>, Vec<usize>),
     /// Sines on every realisation.
     sines: Vec<Sine>,
     /// Sines on one realisation: (column, sine).
@@ -219,7 +235,7 @@ impl ScenarioDrive {
         }
         Ok(Self {
             channels,
-            slots: (Vec::new(), Vec::new()),
+            slots: (Vec::new(), Vec::new(), Vec::new()),
             sines: Vec::new(),
             column_sines: Vec::new(),
             dt_s: cl.dt_s,
@@ -231,7 +247,7 @@ impl ScenarioDrive {
     pub fn noiseless(cl: &ClosedLoop, realizations: usize) -> Self {
         Self {
             channels: Vec::new(),
-            slots: (Vec::new(), Vec::new()),
+            slots: (Vec::new(), Vec::new(), Vec::new()),
             sines: Vec::new(),
             column_sines: Vec::new(),
             dt_s: cl.dt_s,
@@ -349,14 +365,23 @@ impl InputSource for ScenarioDrive {
         let k = self.advance(step);
         let r = self.realizations;
         if self.slots.0 != inputs {
-            let slots = self
+            let slots: Vec<Option<usize>> = self
                 .channels
                 .iter()
                 .map(|ch| inputs.iter().position(|&i| i == ch.input))
                 .collect();
-            self.slots = (inputs.to_vec(), slots);
+            let full: Vec<usize> = self
+                .channels
+                .iter()
+                .zip(&slots)
+                .filter_map(|(ch, slot)| slot.filter(|_| ch.columns.is_none()))
+                .collect();
+            let zeroed = (0..inputs.len()).filter(|s| !full.contains(s)).collect();
+            self.slots = (inputs.to_vec(), slots, zeroed);
         }
-        w.fill(0.0);
+        for &slot in &self.slots.2 {
+            w[slot * r..(slot + 1) * r].fill(0.0);
+        }
         for (ch, slot) in self.channels.iter().zip(&self.slots.1) {
             if let Some(slot) = *slot {
                 let lanes = ch.rngs.len();
@@ -365,13 +390,7 @@ impl InputSource for ScenarioDrive {
                     &ch.buffer[k * lanes..(k + 1) * lanes],
                 );
                 match &ch.columns {
-                    // An element loop: `copy_from_slice` calls memmove,
-                    // slower for a few realisations.
-                    None => {
-                        for (d, &x) in dst.iter_mut().zip(src) {
-                            *d = x;
-                        }
-                    }
+                    None => copy_lanes(dst, src),
                     Some(cols) => {
                         for (&c, &x) in cols.iter().zip(src) {
                             dst[c] = x;

@@ -258,12 +258,8 @@ impl<const L: usize> Blocks<L> {
                 let row = &w_rows[k * r..(k + 1) * r];
                 match start {
                     Some(first) => {
-                        // An element loop, not `copy_from_slice` (a call
-                        // to memmove for a few lanes).
                         let src = &row[first + b * L..first + b * L + lanes];
-                        for (d, &x) in v[nx + k].iter_mut().zip(src) {
-                            *d = x;
-                        }
+                        crate::drive::copy_lanes(&mut v[nx + k][..lanes], src);
                     }
                     None => {
                         for (d, &j) in v[nx + k].iter_mut().zip(block) {

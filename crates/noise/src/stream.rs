@@ -477,20 +477,17 @@ impl StreamRng {
     }
 }
 
-/// Streams sampled side by side by [`fill_normal_lanes`] (at most).
-const LANE_CHUNK: usize = 64;
-
-/// The fast-path tries of one row of lanes from their half words `halves`
-/// into `row`; returns the mask of the lanes the fast path rejects.
+/// The fast-path tries of one row of `N` lanes from their half words
+/// `halves` into `row`; returns the mask of the lanes the fast path
+/// rejects.
 #[inline(always)]
-fn lane_fast(z: &Ziggurat, halves: &[u32; LANE_CHUNK], row: &mut [f64]) -> u64 {
-    let n = row.len().min(LANE_CHUNK);
-    let mut u = [0.0; LANE_CHUNK];
-    for l in 0..n {
+fn lane_fast<const N: usize>(z: &Ziggurat, halves: &[u32; N], row: &mut [f64; N]) -> u64 {
+    let mut u = [0.0; N];
+    for l in 0..N {
         u[l] = signed_unit_half(halves[l]);
     }
     let mut miss = 0u64;
-    for l in 0..n {
+    for l in 0..N {
         let i = (halves[l] & 0xff) as usize;
         let v = u[l] * z.x[i];
         row[l] = v;
@@ -502,12 +499,12 @@ fn lane_fast(z: &Ziggurat, halves: &[u32; LANE_CHUNK], row: &mut [f64]) -> u64 {
 /// Finish the lanes of `row` in `miss` on their own streams (the slow
 /// path's whole words from each lane's counter).
 #[inline(always)]
-fn lane_slow(
+fn lane_slow<const N: usize>(
     z: &Ziggurat,
     mut miss: u64,
-    halves: &[u32; LANE_CHUNK],
-    row: &mut [f64],
-    (state, gamma): (&mut [u64; LANE_CHUNK], &[u64; LANE_CHUNK]),
+    halves: &[u32; N],
+    row: &mut [f64; N],
+    (state, gamma): (&mut [u64; N], &[u64; N]),
 ) {
     while miss != 0 {
         let l = miss.trailing_zeros() as usize;
@@ -520,32 +517,32 @@ fn lane_slow(
     }
 }
 
-/// Lanes `lo .. lo + n` (`n <= LANE_CHUNK`) of [`fill_normal_lanes`] over
-/// pairs of rows, no stream holding a spare half: each pair, one word per
-/// stream from its counter, its low half the first row's try and its high
-/// half the second's, all lanes in vector loops; the rare lanes that miss
-/// the fast path finish on their own stream, the first row's before the
-/// second's (the sequential order of each stream).
+/// Lanes `lo .. lo + N` (`N <= 64`) of [`fill_normal_lanes`] over pairs of
+/// rows, no stream holding a spare half: each pair, one word per stream
+/// from its counter, its low half the first row's try and its high half
+/// the second's, all `N` lanes in fixed-length vector loops; the rare
+/// lanes that miss the fast path finish on their own stream, the first
+/// row's before the second's (the sequential order of each stream).
 #[inline(always)]
-fn normal_lane_pairs(
+fn normal_lane_pairs<const N: usize>(
     z: &Ziggurat,
     rngs: &mut [StreamRng],
     out: &mut [f64],
     (lanes, lo): (usize, usize),
 ) {
-    let n = (lanes - lo).min(LANE_CHUNK);
-    let mut state = [0u64; LANE_CHUNK];
-    let mut gamma = [0u64; LANE_CHUNK];
-    let mut low = [0u32; LANE_CHUNK];
-    let mut high = [0u32; LANE_CHUNK];
-    for (l, rng) in rngs[lo..lo + n].iter().enumerate() {
+    let mut state = [0u64; N];
+    let mut gamma = [0u64; N];
+    let mut low = [0u32; N];
+    let mut high = [0u32; N];
+    for (l, rng) in rngs[lo..lo + N].iter().enumerate() {
         state[l] = rng.state;
         gamma[l] = rng.gamma;
     }
     for pair in out.chunks_exact_mut(2 * lanes) {
         let (first, second) = pair.split_at_mut(lanes);
-        let (first, second) = (&mut first[lo..lo + n], &mut second[lo..lo + n]);
-        for l in 0..n {
+        let first: &mut [f64; N] = (&mut first[lo..lo + N]).try_into().expect("N lanes");
+        let second: &mut [f64; N] = (&mut second[lo..lo + N]).try_into().expect("N lanes");
+        for l in 0..N {
             let s = state[l].wrapping_add(gamma[l]);
             state[l] = s;
             let w = mix64(s);
@@ -559,16 +556,37 @@ fn normal_lane_pairs(
             lane_slow(z, miss_second, &high, second, (&mut state, &gamma));
         }
     }
-    for (l, rng) in rngs[lo..lo + n].iter_mut().enumerate() {
+    for (l, rng) in rngs[lo..lo + N].iter_mut().enumerate() {
         rng.state = state[l];
     }
 }
 
+/// [`normal_lane_pairs`] over every lane, in fixed-width groups of 8
+/// (then 4, 2, 1 for the rest), whose loops the compiler unrolls.
 #[inline(always)]
 fn lane_pairs_body(z: &Ziggurat, rngs: &mut [StreamRng], out: &mut [f64]) {
     let lanes = rngs.len();
-    for lo in (0..lanes).step_by(LANE_CHUNK) {
-        normal_lane_pairs(z, rngs, out, (lanes, lo));
+    let mut lo = 0;
+    while lo < lanes {
+        let key = (lanes, lo);
+        lo += match lanes - lo {
+            8.. => {
+                normal_lane_pairs::<8>(z, rngs, out, key);
+                8
+            }
+            4.. => {
+                normal_lane_pairs::<4>(z, rngs, out, key);
+                4
+            }
+            2.. => {
+                normal_lane_pairs::<2>(z, rngs, out, key);
+                2
+            }
+            _ => {
+                normal_lane_pairs::<1>(z, rngs, out, key);
+                1
+            }
+        };
     }
 }
 
