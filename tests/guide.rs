@@ -730,19 +730,15 @@ fn quoted_reproduce_figures_are_the_measured_ones() {
     for label in n.keys().filter(|l| *l != "E7") {
         assert_ne!(n[label], l[label], "{label}: the same on both scenarios");
     }
-    let e7 = |run: &Reproduced| {
-        let single = run.summary("estimator-run");
-        let campaign = run.summary("campaign-e7");
-        (
-            single["tm1"].clone(),
-            single["tm2"].clone(),
-            campaign["metrics"].clone(),
-        )
-    };
-    assert!(
-        n["E7"] != l["E7"] || e7(&nominal) != e7(&lpf),
-        "E7: the same on both scenarios"
-    );
+    if n["E7"] == l["E7"] {
+        let single = |run: &Reproduced| {
+            let s = run.summary("estimator-run");
+            (s["tm1"].clone(), s["tm2"].clone())
+        };
+        let campaign = |run: &Reproduced| run.summary("campaign-e7")["metrics"].clone();
+        assert_ne!(single(&nominal), single(&lpf), "E7: the same single run");
+        assert_ne!(campaign(&nominal), campaign(&lpf), "E7: the same campaign");
+    }
     let mut figures: Vec<(String, &str)> = Vec::new();
     let mut quote = |text: String, what: &'static str| figures.push((flat(&text), what));
 

@@ -213,8 +213,9 @@ batch = 4
 
 #[test]
 fn force_injection_lines_match_the_frequency_response() {
-    // Default settling and 8000 s: the line's noise error is about 4 %
-    // (1 sigma; see dispersed_line_frequencies_are_the_ones_applied).
+    // Default settling and 8000 s: the line's noise error should be about
+    // 4 % (1 sigma), as measured at 17 mHz in
+    // dispersed_line_frequencies_are_the_ones_applied; 15 % is 4 sigma.
     let dir = TempDir::new("lines");
     let c = Campaign::run(
         &dir,
@@ -235,7 +236,7 @@ segment_len = 512
     for a in c.metric("force_injection:F_y1@F_Y") {
         let ratio = a / expected;
         println!("F_y1@F_Y: measured / analytic {ratio:.4}");
-        assert!((ratio - 1.0).abs() < 0.2, "measured / analytic = {ratio}");
+        assert!((ratio - 1.0).abs() < 0.15, "measured / analytic = {ratio}");
     }
 }
 
@@ -371,7 +372,8 @@ fn dispersed_line_frequencies_are_the_ones_applied() {
     // 2000 s, the suspension's start-up transient sitting on the line; with
     // the default settling (three time constants of its slow integral
     // mode) 7.2 % over 2000 s, as the floor's sqrt(S / T) predicts (6.9 %),
-    // and 3.7 % over 8000 s, where the 20 % bound is 5 sigma.
+    // and 3.7 % over 8000 s, where the 15 % bound is 4 sigma (a line locked
+    // in at the wrong frequency reads next to nothing).
     let dir = TempDir::new("line-freq");
     let c = Campaign::run(
         &dir,
@@ -401,7 +403,7 @@ high = 0.025
         let ratio = a / (simple_response("inj_F_Y", "F_y1", *f) * amplitude);
         println!("f {f:.5} Hz: measured / analytic {ratio:.4}");
         assert!(
-            (ratio - 1.0).abs() < 0.2,
+            (ratio - 1.0).abs() < 0.15,
             "at {f} Hz: measured / analytic = {ratio}"
         );
     }

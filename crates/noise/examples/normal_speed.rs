@@ -1,8 +1,10 @@
 //! Times the stream generator and the normal samplers (ns per draw):
 //! `fill_normal` in blocks of 64 (one stream), `fill_normal_lanes` over
-//! 8 streams in blocks of 64 rows (a Monte Carlo batch's channel) and the
-//! bare 64-bit generator. Prints the median of 9 repetitions of each.
-use dfacs_noise::{fill_normal_lanes, stream_rng};
+//! 8 streams in blocks of 64 rows (a Monte Carlo batch's channel), the
+//! generic one-at-a-time `fill_standard_normal` (what `CornerNoise::fill`
+//! draws through) and the bare 64-bit generator. Prints the median of 9
+//! repetitions of each.
+use dfacs_noise::{fill_normal_lanes, fill_standard_normal, stream_rng};
 use rand::RngCore;
 use std::time::Instant;
 
@@ -35,6 +37,12 @@ fn main() {
             std::hint::black_box(&v);
         }
     });
+    let generic = median_ns(n, || {
+        for _ in 0..n / 64 {
+            fill_standard_normal(&mut rng, &mut v[..64]);
+            std::hint::black_box(&v);
+        }
+    });
     let mut acc = 0u64;
     let bits = median_ns(n, || {
         for _ in 0..n {
@@ -42,5 +50,7 @@ fn main() {
         }
     });
     std::hint::black_box(acc);
-    println!("fill_normal {block:.2} ns, lanes8 {lanes:.2} ns, u64 {bits:.2} ns");
+    println!(
+        "fill_normal {block:.2} ns, lanes8 {lanes:.2} ns, generic {generic:.2} ns, u64 {bits:.2} ns"
+    );
 }

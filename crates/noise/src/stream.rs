@@ -16,11 +16,11 @@
 //! (Marsaglia and Tsang 2000) written here. A sample's first try takes 32
 //! bits, half a word (8 for the layer, 24 for the abscissa), so two
 //! samples share one `u64`, and 98.5 % of samples need nothing more; the
-//! rare tail, wedge and later tries take whole words (52-bit abscissae). The distribution is
-//! the normal one exactly, except that a first try's abscissa lies on a
-//! grid of 2^-23 of its layer's width (at most 4.7e-7 in x, in the base
-//! layer), far below anything a spectrum or a moment of a simulation can
-//! see.
+//! rare tail, wedge and later tries take whole words (52-bit abscissae).
+//! The distribution is the normal one exactly, except that a first try's
+//! abscissa lies on a grid of 2^-23 of its layer's width (at most 4.7e-7
+//! in x, in the base layer), far below anything a spectrum or a moment of
+//! a simulation can see.
 //!
 //! The normal sampler changed in the throughput round (issue 16): before,
 //! every try took a whole word (one sample per `u64`). Results of a seed
@@ -517,12 +517,12 @@ fn lane_slow<const N: usize>(
     }
 }
 
-/// Lanes `lo .. lo + N` (`N <= 64`) of [`fill_normal_lanes`] over pairs of
-/// rows, no stream holding a spare half: each pair, one word per stream
-/// from its counter, its low half the first row's try and its high half
-/// the second's, all `N` lanes in fixed-length vector loops; the rare
-/// lanes that miss the fast path finish on their own stream, the first
-/// row's before the second's (the sequential order of each stream).
+/// Lanes `lo .. lo + N` (`N` of 1, 2, 4 or 8) of [`fill_normal_lanes`]
+/// over pairs of rows, no stream holding a spare half: each pair, one word
+/// per stream from its counter, its low half the first row's try and its
+/// high half the second's, all `N` lanes in fixed-length vector loops; the
+/// rare lanes that miss the fast path finish on their own stream, the
+/// first row's before the second's (the sequential order of each stream).
 #[inline(always)]
 fn normal_lane_pairs<const N: usize>(
     z: &Ziggurat,
