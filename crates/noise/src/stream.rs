@@ -309,8 +309,6 @@ struct HalfBlock {
     x_hi: [f64; WORDS],
     ok_lo: [bool; WORDS],
     ok_hi: [bool; WORDS],
-    /// Both halves pass.
-    ok: [bool; WORDS],
 }
 
 impl HalfBlock {
@@ -321,7 +319,6 @@ impl HalfBlock {
         x_hi: [0.0; WORDS],
         ok_lo: [false; WORDS],
         ok_hi: [false; WORDS],
-        ok: [false; WORDS],
     };
 }
 
@@ -343,7 +340,6 @@ fn half_block(z: &Ziggurat, (state, gamma, n): (u64, u64, usize), b: &mut HalfBl
         let (i, v) = half_candidate(z, b.hi[j]);
         b.x_hi[j] = v;
         b.ok_hi[j] = v.abs() < z.x[i + 1];
-        b.ok[j] = b.ok_lo[j] & b.ok_hi[j];
     }
 }
 
@@ -429,16 +425,22 @@ impl StreamRng {
             // Words consumed from the counter since `state` (slow paths
             // may take words past the block's end).
             let mut used = 0usize;
-            let next = |used: &mut usize| {
-                *used += 1;
-                mix64(state.wrapping_add(gamma.wrapping_mul(*used as u64)))
+            // A half's sample: its fast-path candidate, or the slow path
+            // drawing the words after the `used` ones.
+            let sample = |(ok, x, half): (bool, f64, u32), used: &mut usize| {
+                if ok {
+                    return x;
+                }
+                finish_slow(z, half_candidate(z, half), || {
+                    *used += 1;
+                    mix64(state.wrapping_add(gamma.wrapping_mul(*used as u64)))
+                })
             };
             while used < n && done < count {
                 // The run of words whose two halves both pass, in pairs.
                 let pairs = (count - done) / 2;
-                let end = b.ok[used..n]
-                    .iter()
-                    .position(|&o| !o)
+                let end = (used..n)
+                    .position(|j| !(b.ok_lo[j] && b.ok_hi[j]))
                     .map_or(n, |p| used + p)
                     .min(used + pairs);
                 for j in used..end {
@@ -453,23 +455,13 @@ impl StreamRng {
                 // A word with a slow half, or the last sample of the call.
                 let j = used;
                 used += 1;
-                out[start + done * stride] = if b.ok_lo[j] {
-                    b.x_lo[j]
-                } else {
-                    let c = half_candidate(z, b.lo[j]);
-                    finish_slow(z, c, || next(&mut used))
-                };
+                out[start + done * stride] = sample((b.ok_lo[j], b.x_lo[j], b.lo[j]), &mut used);
                 done += 1;
                 if done == count {
                     self.spare = Some(b.hi[j]);
                     break;
                 }
-                out[start + done * stride] = if b.ok_hi[j] {
-                    b.x_hi[j]
-                } else {
-                    let c = half_candidate(z, b.hi[j]);
-                    finish_slow(z, c, || next(&mut used))
-                };
+                out[start + done * stride] = sample((b.ok_hi[j], b.x_hi[j], b.hi[j]), &mut used);
                 done += 1;
             }
             self.state = state.wrapping_add(gamma.wrapping_mul(used as u64));
