@@ -65,11 +65,11 @@ fn scheme_json_has_the_documented_shape_and_values() {
     assert_eq!(doc["cols"][0], "Theta_ldws");
     assert_eq!(doc["cols"][20], "phi2_grs");
     let scenario = Scenario::nominal();
-    let lever = scenario.geometry.lever_m();
+    let lever = scenario.geometry().lever_m();
     for i in 0..3 {
         assert_eq!(doc["lever_m"][i].as_f64().unwrap(), lever[i]);
     }
-    let scheme = Scheme::build(SchemeKind::Optimal, &scenario.geometry);
+    let scheme = Scheme::build(SchemeKind::Optimal, scenario.geometry());
     for cmd in Cmd::ALL {
         for ch in SensorChannel::ALL {
             let v = doc["matrix"][cmd.index()][ch.index()].as_f64().unwrap();
@@ -580,12 +580,12 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
     assert_eq!(attachment.name, "nominal.toml");
     let text = String::from_utf8(attachment.data.to_vec()).unwrap();
     let attached = Scenario::from_toml("attached.toml", &text).unwrap();
-    assert!((attached.geometry.opening_angle_deg() - 62.0).abs() < 1e-12);
-    assert_eq!(attached.experiments.force_injection.duration_s, 1000.0);
+    assert!((attached.geometry().opening_angle_deg() - 62.0).abs() < 1e-12);
+    assert_eq!(attached.experiments().force_injection.duration_s, 1000.0);
     // Everything else is the nominal scenario's.
     let nominal = Scenario::nominal();
-    assert_eq!(attached.noise, nominal.noise);
-    assert_eq!(attached.control, nominal.control);
+    assert_eq!(attached.noise(), nominal.noise());
+    assert_eq!(attached.control(), nominal.control());
 
     let meta = dfacs::output::mcap::read_metadata(&log).unwrap();
     let hash = dfacs_scenario::text_hash(&text);

@@ -168,7 +168,7 @@ fn unusable(s: &Scenario) -> Option<String> {
             .iter()
             .map(|o| cl.output(o).expect("known"))
             .collect();
-        for f in [1e-4, 0.4 * s.simulation.dfacs_rate_hz] {
+        for f in [1e-4, 0.4 * s.simulation().dfacs_rate_hz] {
             let h = cl.frequency_response(&inputs, &outs, f);
             if h.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
                 return Some(format!("{kind:?}: non-finite frequency response at {f} Hz"));

@@ -584,7 +584,7 @@ fn quoted_regime_figures_are_the_measured_ones() {
     let nominal = dfacs::scenario::Scenario::nominal();
     let grid = RegimeConfig::new(PathBuf::new());
     let corner = |mass_kg: f64, crossover_hz: f64| {
-        point(&variant(&nominal, mass_kg, crossover_hz)).crosstalk_over_requirement
+        point(&variant(&nominal, mass_kg, crossover_hz).unwrap()).crosstalk_over_requirement
     };
     let fast = corner(grid.mass_kg[0], grid.crossover_hz[1]);
     let slow = corner(grid.mass_kg[0], grid.crossover_hz[0]);

@@ -47,7 +47,7 @@ fn noise_driven_spectra_match_the_exact_budget() {
         .run(skip + kept as u64, &mut source, &mut series)
         .unwrap();
 
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let mut config = WelchConfig::new(Window::BlackmanHarris92, 8192);
     config.detrend = Detrend::Linear;
     let welch = Welch::new(config, fs).unwrap();
@@ -59,9 +59,9 @@ fn noise_driven_spectra_match_the_exact_budget() {
         .collect();
     let freqs = &spectra[0].freq_hz;
     // The exact discrete PSD of every generator, and its input index.
-    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let f_low = scenario.simulation().noise_low_freq_limit_hz;
     let generators: Vec<(usize, CornerNoise)> = scenario
-        .noise
+        .noise()
         .channels(false)
         .into_iter()
         .filter_map(|ch| {

@@ -19,7 +19,7 @@ fn set(m: &mut SchemeMatrix, row: Command, entries: &[(S, f64)]) {
 
 fn assert_matches(kind: SchemeKind, expected: &SchemeMatrix) {
     let scenario = Scenario::nominal();
-    let got = Scheme::build(kind, &scenario.geometry);
+    let got = Scheme::build(kind, scenario.geometry());
     for cmd in Command::ALL {
         for ch in S::ALL {
             let (g, e) = (
@@ -37,7 +37,7 @@ fn assert_matches(kind: SchemeKind, expected: &SchemeMatrix) {
 #[test]
 #[rustfmt::skip]
 fn optimal_scheme_equals_the_coupling_matrix_table() {
-    let lever = Scenario::nominal().geometry.lever_m();
+    let lever = Scenario::nominal().geometry().lever_m();
     let (dx, dy, dz) = (lever.x, lever.y, lever.z);
     let r3 = 3f64.sqrt();
     let mut m = SchemeMatrix::zeros();

@@ -23,8 +23,8 @@
 //! # fn main() -> anyhow::Result<()> {
 //! // E1 on the nominal scenario at a 62-deg opening angle, 1000 s.
 //! let scenario = Scenario::nominal().with_overrides(&[
-//!     Override::float("geometry.opening_angle_deg", 62.0, "opening angle"),
-//!     Override::float("experiments.force_injection.duration_s", 1000.0, "duration"),
+//!     Override::new("geometry.opening_angle_deg", 62.0).by("opening angle"),
+//!     Override::new("experiments.force_injection.duration_s", 1000.0).by("duration"),
 //! ])?;
 //! force_injection::EXPERIMENT.run(&scenario, &RunConfig::new("out/e1"), &Silent)?;
 //! # Ok(()) }

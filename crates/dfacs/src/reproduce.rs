@@ -181,7 +181,7 @@ fn run_campaign(
     // The campaign creates and locks its own folder.
     let dir = args.out.join(name);
     let path = args.out.join(format!("{name}.toml"));
-    let text = format!("{}{toml}", args.scenario.text);
+    let text = format!("{}{toml}", args.scenario.text());
     write_whole(&path, text.as_bytes())?;
     // The folder is the report's: a quick run's campaign (fewer
     // realisations, shorter E7) is replaced by a full one and back.
@@ -274,7 +274,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         _ => None,
     };
     let edits: Vec<Override> = match (args.quick, step.quick_duration_s, duration_key) {
-        (true, Some(d), Some(key)) => vec![Override::float(&key, d, "--quick")],
+        (true, Some(d), Some(key)) => vec![Override::new(&key, d).by("--quick")],
         _ => Vec::new(),
     };
     let scenario = args.scenario.with_overrides(&edits)?;
@@ -1033,15 +1033,15 @@ fn write_reports(
     timings: &[(String, f64)],
     quick: bool,
 ) -> Result<()> {
-    let on = if scenario.source == dfacs_scenario::NOMINAL_SOURCE {
+    let on = if scenario.source() == dfacs_scenario::NOMINAL_SOURCE {
         "the embedded scenario".to_string()
     } else {
-        format!("scenario `{}`", scenario.name)
+        format!("scenario `{}`", scenario.name())
     };
     let identity = format!(
         "Scenario: `{}` from {} ({}).",
-        scenario.name,
-        scenario.source,
+        scenario.name(),
+        scenario.source(),
         scenario.hash()
     );
     let mut md = format!("# dfacs reproduce: the paper's claims on {on}\n\n{identity}\n\n");
@@ -1224,11 +1224,11 @@ fn collect(
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md` and `report.html`; returns the claims with their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
-    if args.scenario.montecarlo.is_some() {
+    if args.scenario.montecarlo().is_some() {
         anyhow::bail!(
             "{}: a [montecarlo] section: expected a scenario without one (reproduce appends \
              its own campaigns)",
-            args.scenario.source
+            args.scenario.source()
         );
     }
     // A folder of another run is refused unless `overwrite`; the files of
@@ -1275,7 +1275,7 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         .expect("E7 is a step");
     let duration_s = match (args.quick, e7.quick_duration_s) {
         (true, Some(d)) => d,
-        _ => args.scenario.experiments.estimator_duration_s,
+        _ => args.scenario.experiments().estimator_duration_s,
     };
     let campaign_e7 = run_campaign(
         args,
@@ -1313,9 +1313,9 @@ fn write_summary(args: &ReproduceConfig, status: &str, claims: &[Claim]) -> Resu
         "status": status,
         "quick": args.quick,
         "scenario": {
-            "name": args.scenario.name,
+            "name": args.scenario.name(),
             "hash": args.scenario.hash(),
-            "source": args.scenario.source,
+            "source": args.scenario.source(),
         },
         "claims": claims
             .iter()

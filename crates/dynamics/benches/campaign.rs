@@ -38,7 +38,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -125,13 +125,12 @@ fn dispersed_loops(c: &mut Criterion) {
     let scenarios: Vec<Scenario> = (0..REALIZATIONS)
         .map(|r| {
             let u = |k: f64| (r as f64 * k + 0.5) % 1.0;
-            let mut s = nominal.clone();
-            s.geometry = s
-                .geometry
-                .with_opening_angle_deg(59.0 + 2.0 * u(0.618_034))
-                .expect("valid angle");
-            s.control.drag_free_bandwidth_hz = 0.15 + 0.1 * u(0.414_214);
-            s
+            nominal
+                .with_overrides(&[
+                    Override::new("geometry.opening_angle_deg", 59.0 + 2.0 * u(0.618_034)),
+                    Override::new("control.drag_free_bandwidth_hz", 0.15 + 0.1 * u(0.414_214)),
+                ])
+                .expect("valid angle and bandwidth")
         })
         .collect();
     let loops: Vec<ClosedLoop> = scenarios
@@ -188,10 +187,10 @@ fn frequency_domain(c: &mut Criterion) {
         b.iter(|| {
             draw = draw.wrapping_add(1);
             let angle = 59.0 + 2.0 * ((draw as f64 * 0.618_034) % 1.0);
-            let mut s = scenario.clone();
-            s.geometry = s
-                .geometry
-                .with_opening_angle_deg(angle)
+            // As a campaign realisation: the edited scenario validated,
+            // then its loop built.
+            let s = scenario
+                .with_overrides(&[Override::new("geometry.opening_angle_deg", angle)])
                 .expect("valid angle");
             let cl = ClosedLoop::new(&s, SchemeKind::Optimal).expect("stable");
             let inputs: Vec<usize> = (0..cl.inputs.len())

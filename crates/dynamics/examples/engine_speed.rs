@@ -83,10 +83,10 @@ fn main() {
 #[allow(dead_code)]
 fn orders() {
     let s = Scenario::nominal();
-    let fs = s.simulation.dfacs_rate_hz;
-    let f_low = s.simulation.noise_low_freq_limit_hz;
+    let fs = s.simulation().dfacs_rate_hz;
+    let f_low = s.simulation().noise_low_freq_limit_hz;
     let mut total = 0;
-    for ch in s.noise.channels(true) {
+    for ch in s.noise().channels(true) {
         if let Some(g) = dfacs_dynamics::generator(&ch, fs, f_low).unwrap() {
             total += g.state().len();
             print!("{}:{} ", ch.name, g.state().len());

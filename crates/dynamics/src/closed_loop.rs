@@ -370,8 +370,8 @@ fn unit_row(n: usize, i: usize, v: f64) -> DMatrix<f64> {
 impl ClosedLoop {
     /// The closed loop of `scenario` with `kind` built for the scenario's own geometry.
     pub fn new(scenario: &Scenario, kind: SchemeKind) -> Result<ClosedLoop, DynamicsError> {
-        let scheme = Scheme::build(kind, &scenario.geometry);
-        ClosedLoop::with_scheme(scenario, &scheme, &scenario.geometry)
+        let scheme = Scheme::build(kind, scenario.geometry());
+        ClosedLoop::with_scheme(scenario, &scheme, scenario.geometry())
     }
 
     /// The closed loop of a plant built as `plant_geometry`, controlled by
@@ -393,10 +393,10 @@ impl ClosedLoop {
         scheme: &Scheme,
         plant_geometry: &Geometry,
     ) -> Result<ClosedLoop, DynamicsError> {
-        let dt = scenario.simulation.dt_s;
+        let dt = scenario.simulation().dt_s;
         let plant = Plant::new(scenario, plant_geometry);
         let sens = Sensitivity::new(plant_geometry, scheme.design());
-        let delay = scenario.control.computation_delay_samples == 1;
+        let delay = scenario.control().computation_delay_samples == 1;
 
         // Discrete plant.
         let b_all = {
@@ -505,7 +505,7 @@ impl ClosedLoop {
         let sisos: Vec<DiscreteSiso> = LOOPS
             .iter()
             .map(|&(cmd, group)| {
-                let (bw, design) = loop_design(&scenario.control, cmd, group);
+                let (bw, design) = loop_design(scenario.control(), cmd, group);
                 designed_stabiliser(bw, &design, dt)
             })
             .collect();

@@ -189,9 +189,9 @@ impl ScenarioDrive {
         let mut groups: Vec<((String, [u64; 5]), usize)> = Vec::new();
         let mut channels: Vec<Channel> = Vec::new();
         for (column, &(index, scenario)) in members.iter().enumerate() {
-            let fs = scenario.simulation.dfacs_rate_hz;
-            let f_low = scenario.simulation.noise_low_freq_limit_hz;
-            for ch in scenario.noise.channels(degraded) {
+            let fs = scenario.simulation().dfacs_rate_hz;
+            let f_low = scenario.simulation().noise_low_freq_limit_hz;
+            for ch in scenario.noise().channels(degraded) {
                 let Some(template) = generator(&ch, fs, f_low)? else {
                     continue;
                 };

@@ -77,14 +77,14 @@ pub struct Plant {
 impl Plant {
     /// The plant of `scenario` with the given (plant) geometry.
     pub fn new(scenario: &Scenario, geometry: &Geometry) -> Plant {
-        let m_sc = scenario.spacecraft.mass_kg;
+        let m_sc = scenario.spacecraft().mass_kg;
         let i_sc_inv = scenario
-            .spacecraft
+            .spacecraft()
             .inertia_kg_m2
             .try_inverse()
             .expect("validated inertia is positive definite");
-        let m = scenario.test_mass.mass_kg;
-        let j = scenario.test_mass.inertia_kg_m2;
+        let m = scenario.test_mass().mass_kg;
+        let j = scenario.test_mass().inertia_kg_m2;
         let j_inv = j
             .try_inverse()
             .expect("validated TM inertia is positive definite");
@@ -147,14 +147,14 @@ impl Plant {
         for i in 0..N_STRAY {
             g_stray[(18 + i, i)] = 1.0;
         }
-        let ct = &scenario.crosstalk;
+        let ct = scenario.crosstalk();
         let mut crosstalk = DMatrix::<f64>::zeros(2, N_COMMANDS);
         if ct.enabled {
             for tm in TestMass::BOTH {
                 use dfacs_geometry::TmAxis as X;
                 for axis in [X::Y, X::Z, X::Theta, X::Eta, X::Phi] {
                     crosstalk[(tm.index(), Command::suspension(tm, axis).index())] =
-                        ct.x_force_per_command(axis.index(), &scenario.test_mass);
+                        ct.x_force_per_command(axis.index(), scenario.test_mass());
                 }
             }
         }
@@ -166,13 +166,13 @@ impl Plant {
             }
         }
         let mut g_stiffness = DMatrix::<f64>::zeros(N_GENERALISED, N_POSITIONS);
-        if scenario.stiffness.enabled {
+        if scenario.stiffness().enabled {
             let mut mass = nalgebra::Matrix6::<f64>::zeros();
             mass.view_mut((0, 0), (3, 3))
                 .copy_from(&(Matrix3::identity() * m));
             mass.view_mut((3, 3), (3, 3)).copy_from(&j);
             for tm in TestMass::BOTH {
-                let k = -mass * scenario.stiffness.per_s2[tm.index()];
+                let k = -mass * scenario.stiffness().per_s2[tm.index()];
                 let f = 6 + 6 * tm.index();
                 g_stiffness
                     .view_mut((f, tm_offset(tm)), (6, 6))
@@ -235,7 +235,7 @@ mod tests {
     #[test]
     fn sc_force_moves_tms_rigidly() {
         let s = Scenario::nominal();
-        let plant = Plant::new(&s, &s.geometry);
+        let plant = Plant::new(&s, s.geometry());
         let acc = plant.position_accel_per_command();
         for (c, cmd) in [Command::FX, Command::FY, Command::FZ]
             .into_iter()
@@ -243,8 +243,8 @@ mod tests {
         {
             let col = acc.column(cmd.index());
             for tm in TestMass::BOTH {
-                let k = s.geometry.kinematics(tm);
-                let expected = k.position_from_sc_translation.column(c) / s.spacecraft.mass_kg;
+                let k = s.geometry().kinematics(tm);
+                let expected = k.position_from_sc_translation.column(c) / s.spacecraft().mass_kg;
                 for i in 0..3 {
                     assert!((col[tm_offset(tm) + i] - expected[i]).abs() < 1e-18);
                 }
@@ -259,14 +259,14 @@ mod tests {
         // lever term of the S/C rotation is removed, TM1 moves against its
         // housing at F (1/m + 1/M).
         let s = Scenario::nominal();
-        let g = &s.geometry;
+        let g = s.geometry();
         let plant = Plant::new(&s, g);
         let acc = plant.position_accel_per_command();
         let col = acc.column(Command::Fy1.index());
         let alpha_acc = col.rows(SC_ATTITUDE_OFFSET, 3).into_owned();
         let lever = g.housing_from_body(TestMass::One) * skew(&g.housing_from_com_m(TestMass::One));
         let translational = col.rows(0, 3) - lever * alpha_acc;
-        let expected = 1.0 / s.test_mass.mass_kg + 1.0 / s.spacecraft.mass_kg;
+        let expected = 1.0 / s.test_mass().mass_kg + 1.0 / s.spacecraft().mass_kg;
         assert!((translational[1] - expected).abs() < 1e-12 * expected);
         assert!(translational[0].abs() < 1e-15 && translational[2].abs() < 1e-15);
     }

@@ -362,7 +362,7 @@ fn every_shipped_loop_is_stable() {
             let worst = cl.worst_eigenvalue().unwrap().norm();
             println!(
                 "{} {kind}: {} states, worst |z| = {worst:.8}",
-                s.name,
+                s.name(),
                 cl.a.nrows()
             );
             assert!(worst < 1.0);
@@ -403,7 +403,7 @@ fn noise_inputs_are_the_scenario_noise_channels_in_order() {
         .filter_map(|n| n.strip_prefix("noise_"))
         .collect();
     let channels: Vec<String> = s
-        .noise
+        .noise()
         .channels(false)
         .into_iter()
         .map(|c| c.name)
@@ -417,7 +417,7 @@ fn opening_angle_residual_in_time_domain_matches_the_frequency_response() {
     // 61-deg plant, against the simple scheme on the same plant, F_y1's
     // response to E1's Y force sine.
     let s = Scenario::nominal();
-    let design = s.geometry.clone();
+    let design = s.geometry().clone();
     let plant = design.with_opening_angle_deg(61.0).unwrap();
     let f = 0.02;
     let response = |kind: SchemeKind| {
@@ -454,10 +454,10 @@ fn opening_angle_residual_in_time_domain_matches_the_frequency_response() {
 fn a_loop_keeps_its_plant_and_design_geometry() {
     let s = Scenario::nominal();
     let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
-    assert_eq!(cl.plant_geometry, s.geometry);
-    assert_eq!(cl.design_geometry, s.geometry);
-    let plant = s.geometry.with_opening_angle_deg(61.0).unwrap();
-    let scheme = dfacs_geometry::Scheme::build(SchemeKind::Optimal, &s.geometry);
+    assert_eq!(cl.plant_geometry, *s.geometry());
+    assert_eq!(cl.design_geometry, *s.geometry());
+    let plant = s.geometry().with_opening_angle_deg(61.0).unwrap();
+    let scheme = dfacs_geometry::Scheme::build(SchemeKind::Optimal, s.geometry());
     let cl = ClosedLoop::with_scheme(&s, &scheme, &plant).unwrap();
     assert!((cl.plant_geometry.opening_angle_deg() - 61.0).abs() < 1e-12);
     assert!((cl.design_geometry.opening_angle_deg() - 60.0).abs() < 1e-12);

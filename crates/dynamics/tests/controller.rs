@@ -5,7 +5,7 @@
 
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Command, SchemeKind, SensorChannel};
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 use nalgebra::Complex;
 
 fn check(scenario: &Scenario, kind: SchemeKind) {
@@ -51,8 +51,9 @@ fn commands_are_the_controller_applied_to_the_sensors() {
     for kind in [SchemeKind::Simple, SchemeKind::Optimal] {
         check(&nominal, kind);
     }
-    let mut delayed = Scenario::nominal();
-    delayed.control.computation_delay_samples = 1;
+    let delayed = nominal
+        .with_overrides(&[Override::new("control.computation_delay_samples", 1)])
+        .unwrap();
     check(&delayed, SchemeKind::Optimal);
 }
 
@@ -61,7 +62,7 @@ fn optimal_suspension_rows_are_blind_to_sensed_sc_motion() {
     // Open loop: the optimal scheme's suspension commands do not see S/C
     // translation or rotation at all (the isolation identity through K).
     let s = Scenario::nominal();
-    let sens = dfacs_geometry::Sensitivity::matched(&s.geometry);
+    let sens = dfacs_geometry::Sensitivity::matched(s.geometry());
     let motion = sens.sc_motion();
     let motion = nalgebra::DMatrix::from_fn(21, 6, |i, j| Complex::new(motion[(i, j)], 0.0));
     let simple = ClosedLoop::new(&s, SchemeKind::Simple).unwrap();
@@ -90,24 +91,29 @@ fn optimal_suspension_rows_are_blind_to_sensed_sc_motion() {
 #[test]
 fn angular_crosstalk_convention_scales_torque_terms_by_mass_over_inertia() {
     use dfacs_dynamics::plant::Plant;
-    let mut s = Scenario::nominal();
-    s.crosstalk.enabled = true;
-    let per_torque = Plant::new(&s, &s.geometry);
-    s.crosstalk.angular_convention =
-        dfacs_scenario::AngularCrosstalk::AccelerationPerAngularAcceleration;
-    let per_acceleration = Plant::new(&s, &s.geometry);
-    let m = s.test_mass.mass_kg;
+    let s = Scenario::nominal()
+        .with_overrides(&[Override::new("crosstalk.enabled", true)])
+        .unwrap();
+    let per_torque = Plant::new(&s, s.geometry());
+    let per_inertia = s
+        .with_overrides(&[Override::new(
+            "crosstalk.angular_convention",
+            "acceleration_per_angular_acceleration",
+        )])
+        .unwrap();
+    let per_acceleration = Plant::new(&per_inertia, per_inertia.geometry());
+    let m = s.test_mass().mass_kg;
     for (k, tm) in dfacs_geometry::TestMass::BOTH.iter().enumerate() {
         for (axis, c, inertia) in [
-            (dfacs_geometry::TmAxis::Y, s.crosstalk.c_xy, None),
+            (dfacs_geometry::TmAxis::Y, s.crosstalk().c_xy, None),
             (
                 dfacs_geometry::TmAxis::Phi,
-                s.crosstalk.c_xphi_m_per_rad,
+                s.crosstalk().c_xphi_m_per_rad,
                 Some(2),
             ),
             (
                 dfacs_geometry::TmAxis::Theta,
-                s.crosstalk.c_xtheta_m_per_rad,
+                s.crosstalk().c_xtheta_m_per_rad,
                 Some(0),
             ),
         ] {
@@ -115,7 +121,7 @@ fn angular_crosstalk_convention_scales_torque_terms_by_mass_over_inertia() {
             assert_eq!(per_torque.crosstalk[(k, j)], c);
             let expected = match inertia {
                 None => c,
-                Some(i) => c * m / s.test_mass.inertia_kg_m2[(i, i)],
+                Some(i) => c * m / s.test_mass().inertia_kg_m2[(i, i)],
             };
             assert!(
                 (per_acceleration.crosstalk[(k, j)] - expected).abs() <= 1e-15 * expected.abs()

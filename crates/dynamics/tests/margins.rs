@@ -18,13 +18,13 @@ fn check(scenario: &Scenario) {
         let cl = ClosedLoop::new(scenario, kind).unwrap();
         for m in loop_margins(&cl, 1e-5, 200).unwrap() {
             let bw = match m.group {
-                LoopGroup::Attitude => scenario.control.attitude_bandwidth_hz,
-                LoopGroup::DragFree => scenario.control.drag_free_bandwidth_hz,
-                LoopGroup::Suspension => scenario.control.suspension_bandwidth_hz,
+                LoopGroup::Attitude => scenario.control().attitude_bandwidth_hz,
+                LoopGroup::DragFree => scenario.control().drag_free_bandwidth_hz,
+                LoopGroup::Suspension => scenario.control().suspension_bandwidth_hz,
             };
             println!(
                 "{} {kind} {:>5}: crossover {:.4e} Hz ({:+.1} %), PM {:.1} deg, GM {:.1} dB, lower GM {:.1} dB",
-                scenario.name,
+                scenario.name(),
                 m.command,
                 m.crossover_hz,
                 100.0 * (m.crossover_hz / bw - 1.0),
@@ -94,7 +94,7 @@ fn one_sample_computation_delay_keeps_the_margins() {
             d.command, p.phase_margin_deg, d.phase_margin_deg
         );
         // A sample of delay costs 360 f_c dt degrees of phase at crossover.
-        let expected_loss = 360.0 * d.crossover_hz * s.simulation.dt_s;
+        let expected_loss = 360.0 * d.crossover_hz * s.simulation().dt_s;
         let loss = p.phase_margin_deg - d.phase_margin_deg;
         assert!(
             (loss - expected_loss).abs() < 0.2 * expected_loss + 0.05,
@@ -129,7 +129,7 @@ fn phase_margin_follows_the_lead_ratio_and_the_integral_corner() {
         ))
         .unwrap();
         let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
-        let dt = s.simulation.dt_s;
+        let dt = s.simulation().dt_s;
         let predicted = |r: f64, fi: f64, crossover_hz: f64| {
             (((r - 1.0) / (r + 1.0)).asin() - fi.atan()).to_degrees()
                 - (std::f64::consts::PI * crossover_hz * dt).to_degrees()
@@ -251,7 +251,7 @@ fn roll_off_costs_its_phase_lag_and_steepens_the_fall() {
              [control.suspension]\nroll_off_hz = 7.5e-3\nroll_off_order = {order}\n"
         ))
         .unwrap();
-        let dt = s.simulation.dt_s;
+        let dt = s.simulation().dt_s;
         let cl = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
         assert_eq!(
             cl.a.nrows(),
@@ -260,7 +260,7 @@ fn roll_off_costs_its_phase_lag_and_steepens_the_fall() {
         );
         for m in loop_margins(&cl, 1e-5, 200).unwrap() {
             let &(cmd, group) = LOOPS.iter().find(|(c, _)| c.label() == m.command).unwrap();
-            let (bw, design) = loop_design(&s.control, cmd, group);
+            let (bw, design) = loop_design(s.control(), cmd, group);
             let (crossover_hz, pm) = continuous_margin(bw, &design);
             let zoh_lag_deg = 180.0 * crossover_hz * dt;
             let lag_deg = design

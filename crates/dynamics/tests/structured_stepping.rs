@@ -5,7 +5,7 @@
 
 use dfacs_dynamics::{ClosedLoop, DenseStepper, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 use nalgebra::DMatrix;
 
 const OUTPUTS: [&str; 8] = [
@@ -67,8 +67,12 @@ fn factor_chain_composes_to_the_dense_matrices() {
     let s = Scenario::nominal();
     for kind in SchemeKind::ALL {
         for delay in [false, true] {
-            let mut s = s.clone();
-            s.control.computation_delay_samples = u32::from(delay);
+            let s = s
+                .with_overrides(&[Override::new(
+                    "control.computation_delay_samples",
+                    i64::from(delay),
+                )])
+                .unwrap();
             let cl = ClosedLoop::new(&s, kind).unwrap();
             let (a, b, c, d) = cl.structure.as_ref().unwrap().compose();
             for (name, x, y) in [
@@ -194,9 +198,18 @@ fn a_batch_of_different_members_is_each_members_own_run() {
     // bit for bit that realisation run alone with `ScenarioDrive::new`,
     // whether its channel shares lanes (four members of `a`) or not (`b`).
     let a = Scenario::nominal();
-    let mut b = Scenario::nominal();
-    b.noise.grs[1].floor *= 2.0;
-    b.noise.thrust_force[0].floor *= 0.5;
+    let b = a
+        .with_overrides(&[
+            Override::new(
+                "noise.grs.position_floor_m_per_sqrt_hz[1]",
+                a.noise().grs[1].floor * 2.0,
+            ),
+            Override::new(
+                "noise.thrust.force_floor_n_per_sqrt_hz[0]",
+                a.noise().thrust_force[0].floor * 0.5,
+            ),
+        ])
+        .unwrap();
     let cl = ClosedLoop::new(&a, SchemeKind::Optimal).unwrap();
     assert_eq!(ClosedLoop::new(&b, SchemeKind::Optimal).unwrap().a, cl.a);
     let members: Vec<(u64, &Scenario)> = vec![(5, &a), (2, &b), (9, &a), (3, &a), (4, &a)];
@@ -265,9 +278,9 @@ fn dispersed(angle_deg: f64, bandwidth_hz: f64, mass_kg: f64) -> Scenario {
     use dfacs_scenario::Override;
     Scenario::nominal()
         .with_overrides(&[
-            Override::float("geometry.opening_angle_deg", angle_deg, "test"),
-            Override::float("control.drag_free_bandwidth_hz", bandwidth_hz, "test"),
-            Override::float("spacecraft.mass_kg", mass_kg, "test"),
+            Override::new("geometry.opening_angle_deg", angle_deg).by("test"),
+            Override::new("control.drag_free_bandwidth_hz", bandwidth_hz).by("test"),
+            Override::new("spacecraft.mass_kg", mass_kg).by("test"),
         ])
         .unwrap()
 }
@@ -345,8 +358,9 @@ fn loops_of_another_sparsity_step_in_their_own_group() {
     let s = Scenario::nominal();
     let nominal = ClosedLoop::new(&s, SchemeKind::Optimal).unwrap();
     // A computation delay adds states: refused.
-    let mut delayed = s.clone();
-    delayed.control.computation_delay_samples = 1;
+    let delayed = s
+        .with_overrides(&[Override::new("control.computation_delay_samples", 1)])
+        .unwrap();
     let delayed = ClosedLoop::new(&delayed, SchemeKind::Optimal).unwrap();
     let err = Stepper::for_loops(&[&nominal, &delayed], &OUTPUTS)
         .err()
@@ -358,8 +372,9 @@ fn loops_of_another_sparsity_step_in_their_own_group() {
     // Off the nominal angle, stiffness switched off, and exactly 60 deg
     // (where two terms of the nominal geometry vanish): three shapes.
     let off = dispersed(60.3, 0.2, 2000.0);
-    let mut loose = off.clone();
-    loose.stiffness.enabled = !loose.stiffness.enabled;
+    let loose = off
+        .with_overrides(&[Override::new("stiffness.enabled", !off.stiffness().enabled)])
+        .unwrap();
     let scenarios = [off.clone(), loose, s.clone(), dispersed(59.4, 0.19, 2030.0)];
     let loops: Vec<ClosedLoop> = scenarios
         .iter()

@@ -23,11 +23,12 @@ use dfacs_experiments::budget::{contributions_to, Sources};
 use dfacs_experiments::regime::{point, variant};
 use dfacs_experiments::run::log_grid;
 use dfacs_geometry::SchemeKind;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 
 fn bench(c: &mut Criterion) {
-    let mut coupled = Scenario::nominal();
-    coupled.crosstalk.enabled = true;
+    let coupled = Scenario::nominal()
+        .with_overrides(&[Override::new("crosstalk.enabled", true)])
+        .unwrap();
     let cl = ClosedLoop::new(&coupled, SchemeKind::Simple).unwrap();
     let outputs = [
         cl.output("xtalk_F_x1").unwrap(),
@@ -58,7 +59,7 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
     let nominal = Scenario::nominal();
-    let at = variant(&nominal, 2000.0, 0.2);
+    let at = variant(&nominal, 2000.0, 0.2).expect("a valid grid point");
     let mut g = c.benchmark_group("regime");
     g.sample_size(10);
     g.bench_function("point", |b| b.iter(|| black_box(point(&at))));

@@ -108,14 +108,14 @@ impl Sources {
             f64,
         ) -> Result<Option<dfacs_noise::CornerNoise>>,
     ) -> Result<Sources> {
-        let fs = scenario.simulation.dfacs_rate_hz;
-        let f_low = scenario.simulation.noise_low_freq_limit_hz;
+        let fs = scenario.simulation().dfacs_rate_hz;
+        let f_low = scenario.simulation().noise_low_freq_limit_hz;
         let mut sources = Sources {
             names: Vec::new(),
             inputs: Vec::new(),
             generators: Vec::new(),
         };
-        for ch in scenario.noise.channels(degraded) {
+        for ch in scenario.noise().channels(degraded) {
             if let Some(gen) = generator(&ch, fs, f_low)? {
                 sources
                     .inputs
@@ -200,8 +200,8 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let output = cl.output(&args.output)?;
     let unit =
         dfacs_dynamics::output_unit(&args.output).expect("every closed-loop output has a unit");
-    let fs = scenario.simulation.dfacs_rate_hz;
-    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
+    let f_low = scenario.simulation().noise_low_freq_limit_hz;
     let f_min = args.freq_min_hz.unwrap_or(10.0 * f_low);
     let f_max = args.freq_max_hz.unwrap_or(0.45 * fs);
     let min_hz = crate::run::MIN_GRID_FREQ_HZ;
@@ -335,7 +335,9 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         &args.out.join("budget.svg"),
         &format!(
             "{} budget of {} ({})",
-            scenario.name, args.output, args.scheme
+            scenario.name(),
+            args.output,
+            args.scheme
         ),
         &format!("ASD of {} [{unit}/sqrt(Hz)]", args.output),
         &traces,

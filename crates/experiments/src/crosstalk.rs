@@ -41,7 +41,7 @@
 use anyhow::Result;
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Command, SchemeKind, Sensitivity, TestMass, TmAxis};
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario, ScenarioError};
 use nalgebra::{Complex, DMatrix};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -77,7 +77,7 @@ pub const COEFFICIENTS: [(&str, TmAxis); 5] = [
 
 /// The scenario value of a coefficient.
 fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
-    let c = &scenario.crosstalk;
+    let c = scenario.crosstalk();
     match axis {
         TmAxis::Y => c.c_xy,
         TmAxis::Z => c.c_xz,
@@ -88,31 +88,33 @@ fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
     }
 }
 
-/// The scenario with cross-talk on and only `axis`'s coefficient nonzero.
-fn only(scenario: &Scenario, axis: TmAxis) -> Scenario {
-    let mut s = scenario.clone();
-    let value = coefficient(scenario, axis);
-    let c = &mut s.crosstalk;
-    c.enabled = true;
-    c.c_xy = 0.0;
-    c.c_xz = 0.0;
-    c.c_xtheta_m_per_rad = 0.0;
-    c.c_xeta_m_per_rad = 0.0;
-    c.c_xphi_m_per_rad = 0.0;
+/// The scenario key of `axis`'s cross-talk coefficient.
+fn coefficient_key(axis: TmAxis) -> Option<&'static str> {
     match axis {
-        TmAxis::Y => c.c_xy = value,
-        TmAxis::Z => c.c_xz = value,
-        TmAxis::Theta => c.c_xtheta_m_per_rad = value,
-        TmAxis::Eta => c.c_xeta_m_per_rad = value,
-        TmAxis::Phi => c.c_xphi_m_per_rad = value,
-        TmAxis::X => {}
+        TmAxis::Y => Some("crosstalk.c_xy"),
+        TmAxis::Z => Some("crosstalk.c_xz"),
+        TmAxis::Theta => Some("crosstalk.c_xtheta_m_per_rad"),
+        TmAxis::Eta => Some("crosstalk.c_xeta_m_per_rad"),
+        TmAxis::Phi => Some("crosstalk.c_xphi_m_per_rad"),
+        TmAxis::X => None,
     }
-    s
+}
+
+/// The scenario with cross-talk on and only `axis`'s coefficient nonzero.
+fn only(scenario: &Scenario, axis: TmAxis) -> Result<Scenario, ScenarioError> {
+    let value = coefficient(scenario, axis);
+    let mut edits = vec![Override::new("crosstalk.enabled", true)];
+    for (_, other) in COEFFICIENTS {
+        if let Some(key) = coefficient_key(other) {
+            edits.push(Override::new(key, if other == axis { value } else { 0.0 }));
+        }
+    }
+    scenario.with_overrides(&edits)
 }
 
 /// The six S/C jitter ASDs at `freq_hz` (X, Y, Z in m, Theta, H, Phi in rad).
 pub fn jitter_requirement(scenario: &Scenario, freq_hz: f64) -> [f64; 6] {
-    let r = &scenario.requirements;
+    let r = scenario.requirements();
     let (l, a) = (
         r.jitter_longitudinal_m_per_sqrt_hz,
         r.jitter_angular_asd(freq_hz),
@@ -137,9 +139,9 @@ pub fn open_loop(scenario: &Scenario, kind: SchemeKind, freqs: &[f64]) -> Result
 
 /// [`open_loop`] with the controller of `cl` (built from `scenario`).
 pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Result<OpenLoop> {
-    let motion = Sensitivity::matched(&scenario.geometry).sc_motion();
+    let motion = Sensitivity::matched(scenario.geometry()).sc_motion();
     let motion = DMatrix::from_fn(motion.nrows(), 6, |i, j| Complex::new(motion[(i, j)], 0.0));
-    let m = scenario.test_mass.mass_kg;
+    let m = scenario.test_mass().mass_kg;
     let mut contribution: [Vec<Vec<f64>>; 2] = Default::default();
     let mut total: [Vec<f64>; 2] = Default::default();
     for tm in TestMass::BOTH {
@@ -154,8 +156,8 @@ pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Resu
             for (c, (_, axis)) in COEFFICIENTS.iter().enumerate() {
                 let row = Command::suspension(tm, *axis).index();
                 let gain = scenario
-                    .crosstalk
-                    .x_force_per_command(axis.index(), &scenario.test_mass)
+                    .crosstalk()
+                    .x_force_per_command(axis.index(), scenario.test_mass())
                     / m;
                 let mut power = 0.0;
                 for j in 0..6 {
@@ -192,9 +194,9 @@ fn closed_loop_part(
     axis: TmAxis,
     freqs: &[f64],
 ) -> Result<ClosedLoopPart> {
-    let s = only(scenario, axis);
+    let s = only(scenario, axis)?;
     let cl = ClosedLoop::new(&s, kind)?;
-    let m = s.test_mass.mass_kg;
+    let m = s.test_mass().mass_kg;
     let outputs = [cl.output("xtalk_F_x1")?, cl.output("xtalk_F_x2")?];
     let nominal = Sources::new(&cl, &s, false)?;
     let degraded = Sources::new(&cl, &s, true)?;
@@ -410,11 +412,11 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         SchemeKind::Optimal,
         SchemeKind::OptimalNoLever,
     ])?;
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let freqs = grid(1e-4, 0.45 * fs, points);
     let requirement: Vec<f64> = freqs
         .iter()
-        .map(|&f| scenario.requirements.tm_acceleration.asd(f))
+        .map(|&f| scenario.requirements().tm_acceleration.asd(f))
         .collect();
     let pool = c.pool()?;
     let (open, closed): (Vec<OpenLoop>, Vec<Vec<ClosedLoopPart>>) = pool.install(|| {
@@ -511,7 +513,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         schemes.insert(kind.name().to_string(), tms);
         closed_summary.insert(kind.name().to_string(), closed_tms);
     }
-    let ct = &scenario.crosstalk;
+    let ct = scenario.crosstalk();
     let report = CrosstalkReport {
         experiment: "crosstalk".to_string(),
         status: RunStatus::Complete,

@@ -355,7 +355,7 @@ fn terms(
     scenario: &Scenario,
     selected: &mut Vec<String>,
 ) -> Result<(Terms, AccelerationEstimator)> {
-    let est = AccelerationEstimator::build(tm, &scenario.geometry, scenario.grs_y_noise_floors())?;
+    let est = AccelerationEstimator::build(tm, scenario.geometry(), scenario.grs_y_noise_floors())?;
     let mut index = |name: String| -> usize {
         match selected.iter().position(|n| *n == name) {
             Some(i) => i,
@@ -365,8 +365,8 @@ fn terms(
             }
         }
     };
-    let sens = Sensitivity::matched(&scenario.geometry);
-    let m = scenario.test_mass.mass_kg;
+    let sens = Sensitivity::matched(scenario.geometry());
+    let m = scenario.test_mass().mass_kg;
     let mut channels = Vec::new();
     let mut truth: Vec<(String, f64)> = Vec::new();
     for ch in SensorChannel::ALL {
@@ -526,7 +526,7 @@ fn tm_metrics(
     injected: f64,
 ) -> Result<TmMetrics> {
     let fs = 1.0 / BLOCK_S;
-    let req = &scenario.requirements.tm_acceleration;
+    let req = &scenario.requirements().tm_acceleration;
     // Fitted on the low-passed series (the rectangular window of a plain
     // fit leaks the second-differenced sensing noise, PSD ~ f^4 up to
     // 0.5 Hz, onto the line) together with a quadratic trend (the red
@@ -644,8 +644,8 @@ pub fn campaign_run(
         .iter()
         .zip(scenarios)
         .map(|(series, scenario)| {
-            let ex = &scenario.experiments;
-            let injected = ex.estimator_force_amplitude_n / scenario.test_mass.mass_kg;
+            let ex = scenario.experiments();
+            let injected = ex.estimator_force_amplitude_n / scenario.test_mass().mass_kg;
             let mut metrics = Vec::with_capacity(6);
             let mut asd = Vec::with_capacity(4);
             for s in series {
@@ -692,7 +692,7 @@ pub fn run(
     observer: &dyn Observer,
 ) -> Result<EstimatorReport> {
     let c = config;
-    let ex = &scenario.experiments;
+    let ex = scenario.experiments();
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
         Some([k]) => *k,
@@ -704,12 +704,12 @@ pub fn run(
         bail!(
             "{}: experiments.estimator.duration_s = {duration} (--duration-s): expected at \
              least four periods of the {freq_hz} Hz injection, {} s",
-            scenario.source,
+            scenario.source(),
             4.0 / freq_hz
         );
     }
-    let decimation = c.decimation(scenario.simulation.dfacs_rate_hz)?;
-    let seed = scenario.simulation.seed;
+    let decimation = c.decimation(scenario.simulation().dfacs_rate_hz)?;
+    let seed = scenario.simulation().seed;
     // Both TMs' six series at 1 s, kept to the end of the run.
     crate::run::check_memory(
         8.0 * 12.0 * duration / BLOCK_S,
@@ -718,7 +718,7 @@ pub fn run(
     let _out = c.open_out("estimator-run")?;
     crate::log::write_layout(&c.out)?;
     let cl = ClosedLoop::new(scenario, kind)?;
-    let dt = scenario.simulation.dt_s;
+    let dt = scenario.simulation().dt_s;
     let settle = settle_steps(scenario);
     let steps = run_steps(settle, duration, dt);
     let mut drive = ScenarioDrive::new(&cl, scenario, seed, 0, 1, false)?;
@@ -764,13 +764,13 @@ fn analyse(
     out: &Path,
 ) -> Result<EstimatorReport> {
     let fs = 1.0 / BLOCK_S;
-    let m = scenario.test_mass.mass_kg;
+    let m = scenario.test_mass().mass_kg;
     let injected = amplitude / m;
-    let req = &scenario.requirements.tm_acceleration;
+    let req = &scenario.requirements().tm_acceleration;
     let series = &run.series[0];
 
     // Series CSV; sample j is centred 1.5 (1 s - dt) after the j-th second.
-    let centre_s = 1.5 * (BLOCK_S - scenario.simulation.dt_s);
+    let centre_s = 1.5 * (BLOCK_S - scenario.simulation().dt_s);
     let mut csv = String::from("time_s");
     for tm in TestMass::BOTH {
         for (name, _) in series[tm.index()].columns() {
@@ -973,6 +973,7 @@ fn analyse(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dfacs_scenario::Override;
 
     /// Runs `seconds` of `scenario` (no settling) and returns the series.
     fn series(
@@ -982,7 +983,7 @@ mod tests {
         seconds: f64,
     ) -> Run {
         let cl = ClosedLoop::new(scenario, kind).unwrap();
-        let steps = (seconds / scenario.simulation.dt_s) as u64;
+        let steps = (seconds / scenario.simulation().dt_s) as u64;
         let mode = RunMode {
             log: None,
             observer: &Silent,
@@ -1033,15 +1034,16 @@ mod tests {
 
     #[test]
     fn without_sensing_noise_the_estimate_is_the_true_differential_acceleration() {
-        let mut scenario = Scenario::nominal();
-        let n = &mut scenario.noise;
-        for shape in [&mut n.ifo_x, &mut n.ifo_angle, &mut n.ldws]
-            .into_iter()
-            .chain(n.grs.iter_mut())
-        {
-            // Negligible but nonzero: the estimator weights need GRS levels.
-            shape.floor = 1e-30;
-        }
+        // Negligible but nonzero: the estimator weights need GRS levels.
+        let scenario = Scenario::nominal()
+            .with_overrides(&[
+                Override::new("noise.ifo.x_floor_m_per_sqrt_hz", 1e-30),
+                Override::new("noise.ifo.angle_floor_rad_per_sqrt_hz", 1e-30),
+                Override::new("noise.ldws.angle_floor_rad_per_sqrt_hz", 1e-30),
+                Override::new("noise.grs.position_floor_m_per_sqrt_hz", vec![1e-30; 3]),
+                Override::new("noise.grs.angle_floor_rad_per_sqrt_hz", vec![1e-30; 3]),
+            ])
+            .unwrap();
         let cl = ClosedLoop::new(&scenario, SchemeKind::Simple).unwrap();
         let mut drive = ScenarioDrive::new(&cl, &scenario, 7, 0, 1, true).unwrap();
         drive.add_sine(&cl, "inj_F_x1", 1e-13, 1e-3).unwrap();

@@ -12,7 +12,7 @@ pub const EXPERIMENT: Experiment = Experiment {
     table: "experiments.force_injection",
     amplitude_key: "amplitude_n",
     inputs: [("inj_F_X", "X"), ("inj_F_Y", "Y"), ("inj_F_Z", "Z")],
-    sines: |s| &s.experiments.force_injection,
+    sines: |s| &s.experiments().force_injection,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &[],

@@ -16,7 +16,7 @@ pub const EXPERIMENT: Experiment = Experiment {
         ("guidance_H", "H"),
         ("guidance_Phi", "Phi"),
     ],
-    sines: |s| &s.experiments.guidance,
+    sines: |s| &s.experiments().guidance,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &["F_y1", "N_z2"],

@@ -244,9 +244,9 @@ struct SchemeRun {
 /// [`dfacs_dynamics::slowest_design_corner_hz`]: the suspension integral
 /// corner in the paper's design) are simulated and logged first.
 pub fn settle_steps(scenario: &Scenario) -> u64 {
-    let slowest_s =
-        1.0 / (std::f64::consts::TAU * dfacs_dynamics::slowest_design_corner_hz(&scenario.control));
-    (3.0 * slowest_s / scenario.simulation.dt_s).round() as u64
+    let slowest_s = 1.0
+        / (std::f64::consts::TAU * dfacs_dynamics::slowest_design_corner_hz(scenario.control()));
+    (3.0 * slowest_s / scenario.simulation().dt_s).round() as u64
 }
 
 /// A sine-injection experiment: where its sines come from in the scenario
@@ -335,12 +335,12 @@ pub fn run_spec(
     observer: &dyn Observer,
 ) -> Result<SineReport> {
     let duration = spec.duration_s;
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let decimation = config.decimation(fs)?;
     let schemes = config.schemes_or(&spec.default_schemes)?;
-    let seed = scenario.simulation.seed;
+    let seed = scenario.simulation().seed;
     let settle_steps = settle_steps(scenario);
-    let analysed_steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let analysed_steps = (duration / scenario.simulation().dt_s).round() as u64;
     let steps = settle_steps + analysed_steps;
     check_memory(
         8.0 * analysed_steps as f64 * (spec.outputs.len() * schemes.len()) as f64,
@@ -373,7 +373,7 @@ pub fn run_spec(
             })
             .collect::<Result<Vec<_>>>()
     })?;
-    let settle_s = settle_steps as f64 * scenario.simulation.dt_s;
+    let settle_s = settle_steps as f64 * scenario.simulation().dt_s;
     let written = write_results(
         spec,
         scenario,
@@ -409,7 +409,7 @@ fn run_scheme(
     config: &RunConfig,
     observer: &dyn Observer,
 ) -> Result<SchemeRun> {
-    let seed = scenario.simulation.seed;
+    let seed = scenario.simulation().seed;
     let mut drive = ScenarioDrive::new(cl, scenario, seed, 0, 1, true)?;
     for inj in &spec.injections {
         drive.add_sine(cl, &inj.input, inj.amplitude, inj.freq_hz)?;
@@ -579,7 +579,7 @@ fn write_results(
     runs: &[SchemeRun],
     out: &Path,
 ) -> Result<SineReport> {
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let samples = runs.iter().map(|r| r.series[0].len()).min().unwrap_or(0);
     if samples < 64 {
         bail!("the run is too short for spectra: {samples} samples");

@@ -152,21 +152,21 @@ fn run_on_pool(
         Some([k]) => *k,
         Some(_) => bail!("schemes: jitter-requirement runs one scheme (--scheme)"),
     };
-    let duration = scenario.simulation.duration_s;
+    let duration = scenario.simulation().duration_s;
     crate::run::check_memory(
-        8.0 * 2.0 * (duration / scenario.simulation.dt_s),
+        8.0 * 2.0 * (duration / scenario.simulation().dt_s),
         &format!("jitter-requirement: a {duration} s run"),
     )?;
-    let seed = scenario.simulation.seed;
+    let seed = scenario.simulation().seed;
     let _out = c.open_out("jitter-requirement")?;
     let cl = ClosedLoop::new(scenario, kind)?;
-    let rq = &scenario.requirements;
+    let rq = scenario.requirements();
     let outputs: [(&str, &str, &str); 2] = [("Z", "tm1_z", "m"), ("Phi", "tm1_phi", "rad")];
     let requirement = |axis: &str, f: f64| match axis {
         "Z" => rq.jitter_longitudinal_m_per_sqrt_hz,
         _ => rq.jitter_angular_asd(f),
     };
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let (f_lo, f_hi) = (1e-4, 0.45 * fs);
     let n_freq = 300;
     let freqs = crate::run::log_grid(f_lo, f_hi, n_freq);
@@ -245,7 +245,7 @@ fn run_on_pool(
 
     // Time domain, nominal and degraded, same noise streams.
     let settle = settle_steps(scenario);
-    let steps = (duration / scenario.simulation.dt_s).round() as u64;
+    let steps = (duration / scenario.simulation().dt_s).round() as u64;
     let names: Vec<&str> = outputs.iter().map(|o| o.1).collect();
     let welch = Welch::new(
         WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
@@ -358,7 +358,7 @@ fn run_on_pool(
         scheme: kind.name().to_string(),
         seed,
         duration_s: duration,
-        settling_s: settle as f64 * scenario.simulation.dt_s,
+        settling_s: settle as f64 * scenario.simulation().dt_s,
         scenario: ScenarioRecord::of(scenario),
         outputs: outputs
             .iter()

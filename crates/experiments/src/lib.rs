@@ -35,10 +35,9 @@
 //! # fn main() -> anyhow::Result<()> {
 //! // 1000 s analysed (the scenario says 20 000 s): an edit of the scenario,
 //! // so the logs and summary.json record it.
-//! let scenario = Scenario::nominal().with_overrides(&[Override::float(
+//! let scenario = Scenario::nominal().with_overrides(&[Override::new(
 //!     "experiments.force_injection.duration_s",
 //!     1000.0,
-//!     "example",
 //! )])?;
 //! let out = std::env::temp_dir().join(format!("dfacs-doc-e1-{}", std::process::id()));
 //! let config = RunConfig {

@@ -56,14 +56,18 @@ pub fn log_meta(
     (settling_s, duration_s): (f64, f64),
     (decimation, compression): (u64, LogCompression),
 ) -> Result<LogMeta> {
-    let dt_s = 1.0 / scenario.simulation.dfacs_rate_hz;
+    let dt_s = 1.0 / scenario.simulation().dfacs_rate_hz;
     Ok(LogMeta {
         experiment: experiment.to_string(),
         scheme: scheme.to_string(),
         seed,
-        scenario_name: scenario.name.clone(),
+        scenario_name: scenario.name().to_string(),
         scenario_hash: scenario.hash(),
-        scenario_overrides: scenario.overrides.clone(),
+        scenario_overrides: scenario
+            .overrides()
+            .iter()
+            .map(ToString::to_string)
+            .collect(),
         dfacs_version: env!("CARGO_PKG_VERSION").to_string(),
         settling_s,
         duration_s,
@@ -216,7 +220,7 @@ impl StepLog {
         let meta = log_meta(
             experiment,
             scheme,
-            scenario.simulation.seed,
+            scenario.simulation().seed,
             scenario,
             times,
             (decimation, compression),
@@ -229,7 +233,7 @@ impl StepLog {
         StepLog::create(
             &out.join(format!("{scheme}.mcap")),
             &meta,
-            (&scenario.attachment_name(), &scenario.text),
+            (&scenario.attachment_name(), scenario.text()),
             cl,
             decimation,
             sines,

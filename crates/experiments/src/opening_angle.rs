@@ -82,7 +82,7 @@ impl OpeningAngleReport {
 /// The lines the residual is the worst over: the S/C force and torque
 /// sines of E1 and E2, as (closed-loop input, Hz).
 pub fn residual_injections(scenario: &Scenario) -> Vec<(String, f64)> {
-    let ex = &scenario.experiments;
+    let ex = scenario.experiments();
     let forces = ["X", "Y", "Z"]
         .iter()
         .zip(ex.force_injection.freq_hz)
@@ -121,14 +121,14 @@ pub fn residual(
 pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport> {
     let c = config;
     let _out = c.open_out("opening-angle")?;
-    let ex = &scenario.experiments;
+    let ex = scenario.experiments();
     let design = scenario
-        .geometry
+        .geometry()
         .with_opening_angle_deg(ex.scheme_angle_deg)?;
     if ex.plant_angles_deg.is_empty() {
         bail!(
             "{}: experiments.opening_angle.plant_angles_deg is empty",
-            scenario.source
+            scenario.source()
         );
     }
     let injections = residual_injections(scenario);

@@ -128,7 +128,7 @@ pub fn thrust_share_of(
     degraded: bool,
 ) -> Result<Vec<SourceShare>> {
     let [lo, hi] = band_hz;
-    if !(lo > 0.0 && hi >= lo && hi < 0.5 * scenario.simulation.dfacs_rate_hz) {
+    if !(lo > 0.0 && hi >= lo && hi < 0.5 * scenario.simulation().dfacs_rate_hz) {
         bail!("band {lo}..{hi} Hz: expected 0 < low <= high < Nyquist");
     }
     let sources = Sources::new(cl, scenario, degraded)?;

@@ -23,10 +23,14 @@ impl ScenarioRecord {
     /// The record of `scenario`.
     pub fn of(scenario: &Scenario) -> ScenarioRecord {
         ScenarioRecord {
-            name: scenario.name.clone(),
-            source: scenario.source.clone(),
+            name: scenario.name().to_string(),
+            source: scenario.source().to_string(),
             hash: scenario.hash(),
-            overrides: scenario.overrides.clone(),
+            overrides: scenario
+                .overrides()
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
         }
     }
 }

@@ -30,7 +30,7 @@ use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::SchemeKind;
 use dfacs_output::plot::{heatmap_plot, Heatmap, Trace};
 use dfacs_output::write_whole;
-use dfacs_scenario::{Override, Scenario};
+use dfacs_scenario::{Override, Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -150,42 +150,78 @@ fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
 }
 
 /// `scenario` with the S/C mass `mass_kg` (inertia scaled with it) and
-/// the drag-free (z included) and attitude crossovers at `crossover_hz`.
-/// A roll-off keeps its ratio to the crossover (the loop's shape is kept;
-/// [`point`] fails a point where that puts it at or above Nyquist).
-/// The fields are edited in place: the variant keeps the base scenario's
-/// text, source and hash (the map records its grid values itself).
-pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Scenario {
-    let mut s = scenario.clone();
-    let scale = mass_kg / s.spacecraft.mass_kg;
-    s.spacecraft.mass_kg = mass_kg;
-    s.spacecraft.inertia_kg_m2 *= scale;
-    let drag_free_hz = s
-        .control
-        .drag_free_bandwidth_hz
-        .max(s.control.drag_free_z_hz());
-    for (design, old_hz) in [
-        (&mut s.control.drag_free_design, drag_free_hz),
+/// the drag-free (z included) and attitude crossovers at `crossover_hz`,
+/// through the validated edit path. A roll-off keeps its ratio to the
+/// crossover (the loop's shape is kept); a variant that puts it at or
+/// above Nyquist is refused, naming the key. The variant's text, hash and
+/// overrides say which point it is.
+pub fn variant(
+    scenario: &Scenario,
+    mass_kg: f64,
+    crossover_hz: f64,
+) -> Result<Scenario, ScenarioError> {
+    let sc = scenario.spacecraft();
+    let scale = mass_kg / sc.mass_kg;
+    let inertia = sc.inertia_kg_m2 * scale;
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| inertia[(i, j)]).collect())
+        .collect();
+    let control = scenario.control();
+    let mut edits = vec![
+        Override::new("spacecraft.mass_kg", mass_kg),
+        Override::serialized("spacecraft.inertia_kg_m2", &rows)?,
+        Override::new("control.drag_free_bandwidth_hz", crossover_hz),
+        Override::new("control.attitude_bandwidth_hz", crossover_hz),
+    ];
+    if control.drag_free_z_bandwidth_hz.is_some() {
+        edits.push(Override::new(
+            "control.drag_free.z_bandwidth_hz",
+            crossover_hz,
+        ));
+    }
+    let drag_free_hz = control.drag_free_bandwidth_hz.max(control.drag_free_z_hz());
+    for (group, design, old_hz) in [
+        ("drag_free", &control.drag_free_design, drag_free_hz),
         (
-            &mut s.control.attitude_design,
-            s.control.attitude_bandwidth_hz,
+            "attitude",
+            &control.attitude_design,
+            control.attitude_bandwidth_hz,
         ),
     ] {
-        if let Some(r) = design.roll_off.as_mut() {
-            r.corner_hz *= crossover_hz / old_hz;
+        if let Some(r) = design.roll_off {
+            edits.push(Override::new(
+                format!("control.{group}.roll_off_hz"),
+                r.corner_hz * (crossover_hz / old_hz),
+            ));
         }
     }
-    s.control.drag_free_bandwidth_hz = crossover_hz;
-    s.control.drag_free_z_bandwidth_hz = None;
-    s.control.attitude_bandwidth_hz = crossover_hz;
-    s
+    scenario.with_overrides(&edits)
+}
+
+/// The figures of the grid point (`mass_kg`, `crossover_hz`) of
+/// `scenario` ([`variant`], then [`point`]); a variant the validation
+/// refuses is a failed point with the refusal as its reason.
+pub fn point_at(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> RegimePoint {
+    match variant(scenario, mass_kg, crossover_hz) {
+        Ok(s) => point(&s),
+        Err(e) => RegimePoint {
+            mass_kg,
+            crossover_hz,
+            failure: Some(e.to_string()),
+            floor_ratio: [f64::NAN; 4],
+            jitter_share: [f64::NAN; 4],
+            thrust_share: [f64::NAN; 4],
+            jitter_over_requirement: [f64::NAN; 2],
+            crosstalk_over_requirement: [f64::NAN; 2],
+        },
+    }
 }
 
 /// The figures of one scenario (its own mass and crossovers).
 pub fn point(scenario: &Scenario) -> RegimePoint {
     let mut p = RegimePoint {
-        mass_kg: scenario.spacecraft.mass_kg,
-        crossover_hz: scenario.control.drag_free_bandwidth_hz,
+        mass_kg: scenario.spacecraft().mass_kg,
+        crossover_hz: scenario.control().drag_free_bandwidth_hz,
         failure: None,
         floor_ratio: [f64::NAN; 4],
         jitter_share: [f64::NAN; 4],
@@ -202,8 +238,8 @@ pub fn point(scenario: &Scenario) -> RegimePoint {
 fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
     // A roll-off that moved with the crossover must stay below Nyquist (the
     // scenario's own check, which a variant does not rerun).
-    let nyquist = 0.5 * scenario.simulation.dfacs_rate_hz;
-    let c = &scenario.control;
+    let nyquist = 0.5 * scenario.simulation().dfacs_rate_hz;
+    let c = scenario.control();
     for (group, design) in [
         ("drag_free", &c.drag_free_design),
         ("attitude", &c.attitude_design),
@@ -225,7 +261,7 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
         p.jitter_share[k] = s[k].jitter();
         p.thrust_share[k] = s[k].thrust;
     }
-    let rq = &scenario.requirements;
+    let rq = scenario.requirements();
     let curves = [
         ("tm1_z", rq.jitter_longitudinal_m_per_sqrt_hz),
         ("tm1_phi", rq.jitter_angular_asd(JITTER_HZ)),
@@ -236,10 +272,9 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
     for (k, (_, requirement)) in curves.into_iter().enumerate() {
         p.jitter_over_requirement[k] = psd[0][k].iter().sum::<f64>().sqrt() / requirement;
     }
-    let mut coupled = scenario.clone();
-    coupled.crosstalk.enabled = true;
+    let coupled = scenario.with_overrides(&[Override::new("crosstalk.enabled", true)])?;
     let freqs: Vec<f64> = log_grid(BAND_HZ, CROSSTALK_POINTS);
-    let m = coupled.test_mass.mass_kg;
+    let m = coupled.test_mass().mass_kg;
     for (k, kind) in [SchemeKind::Simple, SchemeKind::Optimal]
         .into_iter()
         .enumerate()
@@ -252,7 +287,7 @@ fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
         for (f, per_output) in freqs.iter().zip(&psd) {
             for row in per_output {
                 let asd = row.iter().sum::<f64>().sqrt() / m;
-                worst = worst.max(asd / coupled.requirements.tm_acceleration.asd(*f));
+                worst = worst.max(asd / coupled.requirements().tm_acceleration.asd(*f));
             }
         }
         p.crosstalk_over_requirement[k] = worst;
@@ -307,9 +342,9 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
     for (m, x) in [(0, 0), (1, 1), (0, 1), (1, 0)] {
         let origin = "the regime grid";
         scenario.with_overrides(&[
-            Override::float("spacecraft.mass_kg", c.mass_kg[m], origin),
-            Override::float("control.drag_free_bandwidth_hz", c.crossover_hz[x], origin),
-            Override::float("control.attitude_bandwidth_hz", c.crossover_hz[x], origin),
+            Override::new("spacecraft.mass_kg", c.mass_kg[m]).by(origin),
+            Override::new("control.drag_free_bandwidth_hz", c.crossover_hz[x]).by(origin),
+            Override::new("control.attitude_bandwidth_hz", c.crossover_hz[x]).by(origin),
         ])?;
     }
     let _out = dfacs_output::open_run_dir(&c.out, "regime", c.overwrite)?;
@@ -322,14 +357,14 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
     let (points, marks) = crate::run::pool(c.threads)?.install(|| {
         let points: Vec<RegimePoint> = grid
             .par_iter()
-            .map(|&(m, x)| point(&variant(scenario, m, x)))
+            .map(|&(m, x)| point_at(scenario, m, x))
             .collect();
         let marks: Vec<RegimeMark> = std::iter::once(scenario)
             .chain(&c.marks)
             .collect::<Vec<_>>()
             .par_iter()
             .map(|s| RegimeMark {
-                name: s.name.clone(),
+                name: s.name().to_string(),
                 point: point(s),
             })
             .collect();
@@ -407,7 +442,7 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
         heatmap_plot(
             &c.out.join(file),
             &Heatmap {
-                title: &format!("{}: {title}", scenario.name),
+                title: &format!("{}: {title}", scenario.name()),
                 x_label: "S/C mass (kg)",
                 y_label: "drag-free and attitude crossover (Hz)",
                 x: &masses,

@@ -13,7 +13,7 @@ pub const EXPERIMENT: Experiment = Experiment {
     table: "experiments.torque_injection",
     amplitude_key: "amplitude_n_m",
     inputs: [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
-    sines: |s| &s.experiments.torque_injection,
+    sines: |s| &s.experiments().torque_injection,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
     time_series: &[],

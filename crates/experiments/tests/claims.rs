@@ -411,11 +411,7 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
 fn estimator_recovers_the_injected_tm1_force() {
     let dir = TempDir::new("estimator");
     // Four periods of the 0.1 mHz line; a sparse log keeps the test light.
-    let sc = scenario(&[Override::float(
-        "experiments.estimator.duration_s",
-        40000.0,
-        "test",
-    )]);
+    let sc = scenario(&[Override::new("experiments.estimator.duration_s", 40000.0).by("test")]);
     let s = estimator_run::run(&sc, &dir.config(0.01, None), &Silent).unwrap();
     let (ratio, limit, noise) = (
         s.amplitude_ratio,
@@ -481,11 +477,8 @@ fn a_1_hz_log_has_the_full_rate_spectrum_below_0_3_hz() {
     use dfacs_output::mcap::{read_field, read_metadata};
 
     let dir = TempDir::new("log-asd");
-    let sc = scenario(&[Override::float(
-        "experiments.force_injection.duration_s",
-        8000.0,
-        "test",
-    )]);
+    let sc =
+        scenario(&[Override::new("experiments.force_injection.duration_s", 8000.0).by("test")]);
     let simple = [SchemeKind::Simple];
     let s = force_injection::EXPERIMENT
         .run(&sc, &dir.config(1.0, Some(&simple)), &Silent)
@@ -610,18 +603,24 @@ fn premise_shares_predict_what_the_isolating_scheme_leaves() {
 
 #[test]
 fn a_regime_variant_keeps_the_roll_off_ratio_and_fails_past_nyquist() {
-    use dfacs_experiments::regime::{point, variant};
+    use dfacs_experiments::regime::{point, point_at, variant};
     let text = dfacs_scenario::NOMINAL_TOML.replacen(
         "computation_delay_samples = 0",
         "computation_delay_samples = 0\n[control.drag_free]\nroll_off_hz = 1.0\n",
         1,
     );
     let s = Scenario::from_toml("roll-off.toml", &text).unwrap();
-    let corner = |v: &Scenario| v.control.drag_free_design.roll_off.unwrap().corner_hz;
-    assert!((corner(&variant(&s, 1000.0, 0.1)) - 0.5).abs() < 1e-12);
-    assert!(point(&variant(&s, 1000.0, 0.5)).failure.is_none());
-    // 5 x 1 Hz is the Nyquist frequency of the 10 Hz loop.
-    let failed = point(&variant(&s, 1000.0, 1.0)).failure.unwrap();
+    let corner = |v: &Scenario| v.control().drag_free_design.roll_off.unwrap().corner_hz;
+    assert!((corner(&variant(&s, 1000.0, 0.1).unwrap()) - 0.5).abs() < 1e-12);
+    assert!(point(&variant(&s, 1000.0, 0.5).unwrap()).failure.is_none());
+    // 5 x 1 Hz is the Nyquist frequency of the 10 Hz loop: refused by the
+    // validation, a failed point of the map.
+    let refused = variant(&s, 1000.0, 1.0).unwrap_err();
+    assert_eq!(
+        refused.key.as_deref(),
+        Some("control.drag_free.roll_off_hz")
+    );
+    let failed = point_at(&s, 1000.0, 1.0).failure.unwrap();
     assert!(
         failed.contains("control.drag_free.roll_off_hz") && failed.contains("Nyquist"),
         "{failed}"
@@ -709,7 +708,7 @@ fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
     let nominal = Scenario::nominal();
     for mass_kg in [300.0, 1000.0, 3000.0] {
         let share = |crossover_hz: f64| {
-            let s = variant(&nominal, mass_kg, crossover_hz);
+            let s = variant(&nominal, mass_kg, crossover_hz).unwrap();
             thrust_share(&s, SchemeKind::Simple, &["F_y1"], [f, f], true).unwrap()[0].thrust
         };
         let (mut lo, mut hi) = (0.02f64.ln(), 1.0f64.ln());
@@ -726,7 +725,7 @@ fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
             }
         }
         let crossover_hz = (0.5 * (lo + hi)).exp();
-        let s = variant(&nominal, mass_kg, crossover_hz);
+        let s = variant(&nominal, mass_kg, crossover_hz).unwrap();
         let cl = dfacs_dynamics::ClosedLoop::new(&s, SchemeKind::Simple).unwrap();
         let t = cl.frequency_response(
             &[cl.input("loop_F_Y").unwrap()],
@@ -739,7 +738,7 @@ fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
             let j = sources.names.iter().position(|n| n == name).unwrap();
             sources.psd(j, f)
         };
-        let half: f64 = 0.5 * s.geometry.opening_angle_rad();
+        let half: f64 = 0.5 * s.geometry().opening_angle_rad();
         let f_n = (half.sin().powi(2) * psd("thrust_F_X") + half.cos().powi(2) * psd("thrust_F_Y"))
             .sqrt();
         let n = psd("y1_grs").sqrt();

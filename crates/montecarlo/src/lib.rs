@@ -216,17 +216,17 @@ struct Plan {
 
 impl Plan {
     fn new(base: Scenario, seed: Option<u64>, n: u64, shard: Option<(u64, u64)>) -> Result<Plan> {
-        let Some(mut campaign) = base.montecarlo.clone() else {
+        let Some(mut campaign) = base.montecarlo().cloned() else {
             bail!(
                 "{}: no [montecarlo] section: expected a campaign (see the Monte Carlo section of GUIDE.md)",
-                base.source
+                base.source()
             );
         };
         if let Some(s) = seed {
             campaign.seed = s;
         }
         let fail = |key: String, message: String| -> anyhow::Error {
-            anyhow::anyhow!("{}: {key}: {message}", base.source)
+            anyhow::anyhow!("{}: {key}: {message}", base.source())
         };
         let mut works = Vec::new();
         for (k, name) in campaign.work.iter().enumerate() {
@@ -261,8 +261,8 @@ impl Plan {
         }
         // Output names against the nominal loop (assembled without the
         // stability check: the names do not depend on the values).
-        let scheme = dfacs_geometry::Scheme::build(kind, &base.geometry);
-        let cl = ClosedLoop::assemble(&base, &scheme, &base.geometry)?;
+        let scheme = dfacs_geometry::Scheme::build(kind, base.geometry());
+        let cl = ClosedLoop::assemble(&base, &scheme, base.geometry())?;
         for (k, o) in campaign.outputs.iter().enumerate() {
             if cl.output(o).is_err() {
                 return Err(fail(
@@ -274,7 +274,7 @@ impl Plan {
             }
         }
         if works.contains(&Work::Estimator) {
-            let f = base.experiments.estimator_freq_hz;
+            let f = base.experiments().estimator_freq_hz;
             if campaign.duration_s * f < 4.0 {
                 return Err(fail(
                     "montecarlo.duration_s".into(),
@@ -309,7 +309,7 @@ impl Plan {
             .map(|(unit, band)| (unit.to_string(), band))
             .unzip();
         let header = Header {
-            scenario_name: base.name.clone(),
+            scenario_name: base.name().to_string(),
             scenario_hash: base.hash(),
             n_realizations: n,
             seed: campaign.seed,
@@ -410,7 +410,10 @@ impl Plan {
         // scenario was read from (a resumed run reads DIR/scenario.toml).
         let scenario = match self.draws(index).and_then(|v| {
             self.campaign.apply(&v).map_err(|e| match e.key {
-                Some(k) => format!("invalid scenario: {k}: {}", e.message),
+                Some(k) => match &e.value {
+                    Some(v) => format!("invalid scenario: {k} = {v}: {}", e.message),
+                    None => format!("invalid scenario: {k}: {}", e.message),
+                },
                 None => format!("invalid scenario: {}", e.message),
             })
         }) {
@@ -755,7 +758,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         }
         dfacs_experiments::run::log_decimation(
             args.log_rate_hz,
-            plan.base.simulation.dfacs_rate_hz,
+            plan.base.simulation().dfacs_rate_hz,
         )?;
         if out.is_none() {
             bail!("--log-realizations: expected --out DIR for the logs");
@@ -896,7 +899,7 @@ fn write_dir(
     plan: &Plan,
     records: &BTreeMap<u64, Record>,
 ) -> Result<records::CampaignSummary> {
-    records::write_outputs(dir, &plan.header, plan.base.text.as_bytes(), records)
+    records::write_outputs(dir, &plan.header, plan.base.text().as_bytes(), records)
 }
 
 /// Merges shard directories written by `dfacs montecarlo --shard` into

@@ -39,7 +39,7 @@ pub fn write_log(
     cache: &GeneratorCache,
     (log_rate_hz, compression): (Option<f64>, LogCompression),
 ) -> Result<PathBuf> {
-    let fs = scenario.simulation.dfacs_rate_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
     let settle = settings.settle_steps(scenario);
     let applied = settings.sines(scenario);
     let names = logged_outputs();
@@ -61,7 +61,7 @@ pub fn write_log(
     let log = StepLog::create(
         &path,
         &meta,
-        (&format!("realization-{index}.toml"), &scenario.text),
+        (&format!("realization-{index}.toml"), scenario.text()),
         cl,
         decimation,
         sines,

@@ -260,11 +260,11 @@ impl Work {
                     .collect())
             }
             Work::IsolationResidual => {
-                let ex = &scenario.experiments;
+                let ex = scenario.experiments();
                 let design = scenario
-                    .geometry
+                    .geometry()
                     .with_opening_angle_deg(ex.scheme_angle_deg)?;
-                let plant = &scenario.geometry;
+                let plant = scenario.geometry();
                 let optimal = Scheme::build(SchemeKind::Optimal, &design);
                 let simple = Scheme::build(SchemeKind::Simple, &design);
                 let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
@@ -286,7 +286,7 @@ impl Work {
                 let freqs = xt::grid(xt::BAND_HZ.0, xt::BAND_HZ.1, 60);
                 let requirement: Vec<f64> = freqs
                     .iter()
-                    .map(|&f| scenario.requirements.tm_acceleration.asd(f))
+                    .map(|&f| scenario.requirements().tm_acceleration.asd(f))
                     .collect();
                 let open = xt::open_loop_of(cl, scenario, &freqs)?;
                 Ok(open
@@ -337,7 +337,7 @@ pub struct TimeSettings {
 impl TimeSettings {
     /// Settings from the campaign; `fs_hz` of the base scenario.
     pub fn new(campaign: &Campaign, work: Work, base: &Scenario) -> TimeSettings {
-        let fs_hz = base.simulation.dfacs_rate_hz;
+        let fs_hz = base.simulation().dfacs_rate_hz;
         let l = campaign.segment_len;
         TimeSettings {
             outputs: campaign.outputs.clone(),
@@ -358,7 +358,7 @@ impl TimeSettings {
     /// amplitude or frequency is the one applied. For the sine works their
     /// line amplitudes are the metrics.
     pub fn sines(&self, scenario: &Scenario) -> Vec<(String, f64, f64)> {
-        let ex = &scenario.experiments;
+        let ex = scenario.experiments();
         if self.work == Work::Estimator {
             return vec![(
                 dfacs_experiments::estimator_run::INJECTION_INPUT.to_string(),
@@ -383,7 +383,7 @@ impl TimeSettings {
     /// Settling steps of a realisation of `scenario`.
     pub fn settle_steps(&self, scenario: &Scenario) -> u64 {
         match self.settle_s {
-            Some(s) => (s * scenario.simulation.dfacs_rate_hz).round() as u64,
+            Some(s) => (s * scenario.simulation().dfacs_rate_hz).round() as u64,
             None => dfacs_experiments::settle_steps(scenario),
         }
     }
@@ -405,9 +405,9 @@ impl TimeSettings {
             Work::Estimator => dfacs_experiments::estimator_run::campaign_freqs(
                 self.settle_steps(base),
                 self.duration_s,
-                base.simulation.dt_s,
+                base.simulation().dt_s,
             ),
-            _ => Ok(self.coarse_freqs(base.simulation.dfacs_rate_hz)),
+            _ => Ok(self.coarse_freqs(base.simulation().dfacs_rate_hz)),
         }
     }
 
@@ -544,7 +544,7 @@ pub fn run_time_domain(
     }
     let cl = loops[0];
     let first = members[0].1;
-    let fs = first.simulation.dfacs_rate_hz;
+    let fs = first.simulation().dfacs_rate_hz;
     let settle = settings.settle_steps(first);
     if let Some((i, _)) = members
         .iter()

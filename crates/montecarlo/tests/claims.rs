@@ -59,10 +59,7 @@ impl Campaign {
         let path = dir.path().join(format!("{name}.toml"));
         std::fs::write(&path, format!("{NOMINAL_TOML}\n{campaign}")).unwrap();
         let scenario = Scenario::load(&path).unwrap();
-        let mc = scenario
-            .montecarlo
-            .as_ref()
-            .expect("a [montecarlo] section");
+        let mc = scenario.montecarlo().expect("a [montecarlo] section");
         let metrics: Vec<String> = mc
             .work
             .iter()
@@ -231,7 +228,8 @@ segment_len = 512
 "#,
         2,
     );
-    let fi = &Scenario::nominal().experiments.force_injection;
+    let nominal = Scenario::nominal();
+    let fi = &nominal.experiments().force_injection;
     let expected = simple_response("inj_F_Y", "F_y1", fi.freq_hz[1]) * fi.amplitude;
     for a in c.metric("force_injection:F_y1@F_Y") {
         let ratio = a / expected;
@@ -293,8 +291,11 @@ high = 4.0e-3
         .position(|(name, _)| *name == "C_xz")
         .unwrap();
     let e6 = open.contribution[1][c_xz][0]
-        / nominal.requirements.tm_acceleration.asd(crosstalk::PEAK_HZ)
-        / nominal.crosstalk.c_xz;
+        / nominal
+            .requirements()
+            .tm_acceleration
+            .asd(crosstalk::PEAK_HZ)
+        / nominal.crosstalk().c_xz;
     println!("E6 per unit C_xz at 30 mHz: {e6}");
     assert!(
         (per_unit[0] / e6 - 1.0).abs() < 1e-9,
@@ -311,7 +312,7 @@ fn torque_injection_and_guidance_lines_match_the_frequency_response() {
     // torque lines reach the suspension, whose start-up transient would
     // otherwise sit on the line.
     let scenario = Scenario::nominal();
-    let ex = &scenario.experiments;
+    let ex = scenario.experiments();
     for (work, output, input, line, table, duration) in [
         (
             "torque_injection",
@@ -395,7 +396,7 @@ high = 0.025
 "#,
         3,
     );
-    let amplitude = Scenario::nominal().experiments.force_injection.amplitude;
+    let amplitude = Scenario::nominal().experiments().force_injection.amplitude;
     let freqs = c.param("experiments.force_injection.freq_hz[1]");
     let lines = c.metric("force_injection:F_y1@F_Y");
     for (f, a) in freqs.iter().zip(&lines) {
@@ -431,8 +432,8 @@ batch = 2
     );
     let single = Scenario::nominal()
         .with_overrides(&[
-            Override::integer("simulation.seed", 5, "test").unwrap(),
-            Override::float("experiments.estimator.duration_s", 40000.0, "test"),
+            Override::integer("simulation.seed", 5).unwrap().by("test"),
+            Override::new("experiments.estimator.duration_s", 40000.0).by("test"),
         ])
         .unwrap();
     let alone =

@@ -36,7 +36,7 @@ pub struct ScenarioFile {
     pub experiments: ExperimentsFile,
     /// A Monte Carlo campaign over this scenario (optional).
     #[serde(default)]
-    pub montecarlo: Option<crate::montecarlo::MonteCarloFile>,
+    pub montecarlo: Option<MonteCarloFile>,
 }
 
 /// `[simulation]`.
@@ -401,6 +401,73 @@ pub struct OpeningAngleFile {
     pub scheme_angle_deg: f64,
     /// Plant opening angles to test it on.
     pub plant_angles_deg: Vec<f64>,
+}
+
+/// `[montecarlo]` as written in the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloFile {
+    /// Campaign seed (default: `simulation.seed`).
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Per-realisation work: names of metric sets.
+    pub work: Vec<String>,
+    /// Scheme of the controller (default `optimal`).
+    #[serde(default)]
+    pub scheme: Option<String>,
+    /// Outputs whose band RMS (and ASD) the band-RMS works report.
+    #[serde(default)]
+    pub outputs: Vec<String>,
+    /// Band of the band-RMS metrics, Hz (default: 1e-3 to 0.1 Hz).
+    #[serde(default, deserialize_with = "exact::option_array")]
+    pub band_hz: Option<[f64; 2]>,
+    /// "Degraded stability" thrust noise.
+    #[serde(default)]
+    pub degraded: bool,
+    /// Log-spaced frequencies of the frequency-domain band RMS (default 200).
+    #[serde(default)]
+    pub frequency_points: Option<usize>,
+    /// Analysed length of a time-domain run (default `simulation.duration_s`).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Simulated time before the analysis starts (default: three slowest
+    /// loop time constants, chosen by the program).
+    #[serde(default)]
+    pub settle_s: Option<f64>,
+    /// Welch segment length of time-domain spectra, samples (default 1024).
+    #[serde(default)]
+    pub segment_len: Option<usize>,
+    /// Realisations stepped together in the batched engine (default 8).
+    #[serde(default)]
+    pub batch: Option<usize>,
+    /// The dispersed parameters.
+    #[serde(default)]
+    pub dispersion: Vec<DispersionFile>,
+}
+
+/// One `[[montecarlo.dispersion]]` entry as written in the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DispersionFile {
+    /// Dotted key path with indices, `noise.grs.position_floor_m_per_sqrt_hz[2]`.
+    pub path: String,
+    /// `fixed`, `uniform`, `normal`, `truncated_normal` or `log_uniform`.
+    pub distribution: String,
+    /// `fixed`: the value.
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// Lower bound (`uniform`, `log_uniform`, `truncated_normal`).
+    #[serde(default)]
+    pub low: Option<f64>,
+    /// Upper bound (`uniform`, `log_uniform`, `truncated_normal`).
+    #[serde(default)]
+    pub high: Option<f64>,
+    /// Mean (`normal`, `truncated_normal`).
+    #[serde(default)]
+    pub mean: Option<f64>,
+    /// Standard deviation (`normal`, `truncated_normal`).
+    #[serde(default)]
+    pub sigma: Option<f64>,
 }
 
 /// Fixed-size arrays that refuse a wrong number of elements: serde's own

@@ -3,44 +3,72 @@
 //! physical parameters in SI units that every experiment reads.
 //!
 //! Every error names the file, the key path (and line where it can) and
-//! what was expected:
+//! what was expected, and says what kind of error it is
+//! ([`ErrorKind`]), so a caller can match it:
 //!
 //! ```
+//! use dfacs_scenario::{ErrorKind, Scenario};
+//!
 //! let text = dfacs_scenario::NOMINAL_TOML.replace(
 //!     "opening_angle_deg = 60.0",
 //!     "opening_angle_deg = 160.0",
 //! );
-//! let err = dfacs_scenario::Scenario::from_toml("x.toml", &text).unwrap_err();
+//! let err = Scenario::from_toml("x.toml", &text).unwrap_err();
+//! assert_eq!(err.kind, ErrorKind::OutOfRange);
+//! assert_eq!(err.key.as_deref(), Some("geometry.opening_angle_deg"));
+//! assert_eq!(err.value.as_deref(), Some("160"));
 //! assert!(err.to_string().starts_with("x.toml: geometry.opening_angle_deg = 160"));
 //! assert!(err.to_string().contains("expected 50..70 deg"));
 //! ```
 //!
-//! A change of the physics is an edit of the file's value tree, validated
-//! again ([`Scenario::with_overrides`]): the edited scenario's text, hash
-//! and [`Scenario::overrides`] describe the run, so logs that attach it
-//! can be re-run.
+//! A `Scenario` is valid by construction: its fields are read through
+//! accessors, and the one way to change it is an edit of its file's value
+//! tree, validated again ([`Scenario::with_overrides`]). The edited
+//! scenario's text, hash and [`Scenario::overrides`] describe the run, so
+//! logs that attach it can be re-run. Any TOML value can be set (a float,
+//! an integer, a bool, a string, an array or a table); the key registry
+//! ([`keys`]) checks its type first.
 //!
 //! ```
 //! use dfacs_scenario::{Override, Scenario};
 //!
 //! let nominal = Scenario::nominal();
-//! let edit = Override::float("geometry.opening_angle_deg", 61.0, "--opening-angle-deg");
-//! let s = nominal.with_overrides(&[edit]).unwrap();
-//! assert!((s.geometry.opening_angle_deg() - 61.0).abs() < 1e-12);
+//! let s = nominal
+//!     .with_overrides(&[
+//!         Override::new("geometry.opening_angle_deg", 61.0),
+//!         Override::new("crosstalk.enabled", true),
+//!     ])
+//!     .unwrap();
+//! assert!((s.geometry().opening_angle_deg() - 61.0).abs() < 1e-12);
+//! assert!(s.crosstalk().enabled);
 //! assert_ne!(s.hash(), nominal.hash());
-//! assert_eq!(s.overrides, ["geometry.opening_angle_deg = 61.0"]);
+//! assert_eq!(s.overrides()[0].to_string(), "geometry.opening_angle_deg = 61.0");
+//! ```
+//!
+//! Fields cannot be assigned: this does not compile.
+//!
+//! ```compile_fail
+//! let mut s = dfacs_scenario::Scenario::nominal();
+//! s.spacecraft.mass_kg = 600.0; // private field: use with_overrides
+//! ```
+//!
+//! ```compile_fail
+//! let s = dfacs_scenario::Scenario::nominal();
+//! s.spacecraft().mass_kg = 600.0; // a shared reference: read-only
 //! ```
 //!
 //! The nominal LISA scenario is embedded ([`NOMINAL_TOML`],
 //! [`Scenario::nominal`]); `scenarios/lpf.toml` carries LISA Pathfinder mass
 //! properties.
 
+mod edit;
 pub mod file;
+pub mod keys;
+mod locate;
 pub mod montecarlo;
-mod overrides;
 mod validate;
 
-pub use overrides::Override;
+pub use edit::Override;
 
 use std::fmt;
 use std::path::Path;
@@ -61,28 +89,88 @@ pub const NOMINAL_TOML: &str = include_str!("../../../scenarios/nominal.toml");
 /// Name under which the embedded nominal scenario reports errors.
 pub const NOMINAL_SOURCE: &str = "<embedded scenarios/nominal.toml>";
 
-/// A scenario file that could not be read, parsed or validated.
+/// What is wrong with a scenario, for a caller to match on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// The file could not be read.
+    Io,
+    /// Not valid TOML.
+    Syntax,
+    /// A key the scenario does not have (misspelt, or in the wrong table).
+    UnknownKey,
+    /// A required key is missing.
+    MissingKey,
+    /// A value of the wrong type or shape (a string for a number, two
+    /// numbers for three).
+    WrongType,
+    /// A value outside the key's allowed range.
+    OutOfRange,
+    /// Values that do not fit together (two housings at one place, a
+    /// stiffness given twice, an order without a roll-off corner).
+    Inconsistent,
+    /// An edit's or a dispersion's path is not a key path.
+    InvalidPath,
+}
+
+/// A scenario that could not be read, parsed, edited or validated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}: {}{message}", describe(key.as_deref(), *line))]
+#[error("{file}: {}{message}", describe(self))]
 pub struct ScenarioError {
+    /// What kind of error.
+    pub kind: ErrorKind,
     /// The file, as given.
     pub file: String,
-    /// Dotted key path (`geometry.opening_angle_deg`, `noise.grs.position_floor_m_per_sqrt_hz[2]`),
-    /// `None` for a syntax error outside any key.
+    /// Dotted key path (`geometry.opening_angle_deg`,
+    /// `noise.grs.position_floor_m_per_sqrt_hz[2]`), `None` for an error
+    /// outside any key (a syntax error, an unreadable file).
     pub key: Option<String>,
-    /// 1-based line in the file, where known.
+    /// The refused value, as the message shows it, where there is one.
+    pub value: Option<String>,
+    /// 1-based line in the file, where known (not for an edited value).
     pub line: Option<usize>,
+    /// Who set the refused value, for an edit ([`Override::origin`]).
+    pub origin: Option<String>,
     /// What is wrong and what was expected.
     pub message: String,
 }
 
-fn describe(key: Option<&str>, line: Option<usize>) -> String {
-    match (key, line) {
-        (Some(k), Some(l)) => format!("{k} (line {l}): "),
-        (Some(k), None) => format!("{k}: "),
-        (None, Some(l)) => format!("line {l}: "),
-        (None, None) => String::new(),
+impl ScenarioError {
+    /// An error of `kind` at `key` of `file`.
+    pub(crate) fn at(kind: ErrorKind, file: &str, key: Option<&str>, message: String) -> Self {
+        ScenarioError {
+            kind,
+            file: file.to_string(),
+            key: key.map(str::to_string),
+            value: None,
+            line: None,
+            origin: None,
+            message,
+        }
     }
+}
+
+fn describe(e: &ScenarioError) -> String {
+    let mut out = String::new();
+    if let Some(k) = &e.key {
+        out.push_str(k);
+        if let Some(v) = &e.value {
+            out.push_str(&format!(" = {v}"));
+        }
+    }
+    let mut notes = Vec::new();
+    if let Some(l) = e.line {
+        notes.push(format!("line {l}"));
+    }
+    if let Some(o) = &e.origin {
+        notes.push(format!("set by {o}"));
+    }
+    match (out.is_empty(), notes.is_empty()) {
+        (true, true) => {}
+        (true, false) => out = format!("{}: ", notes.join(", ")),
+        (false, true) => out.push_str(": "),
+        (false, false) => out.push_str(&format!(" ({}): ", notes.join(", "))),
+    }
+    out
 }
 
 /// Amplitude spectral density `floor * sqrt(1 + (corner_hz/f)^(2 slope))`.
@@ -466,42 +554,30 @@ pub struct Experiments {
 }
 
 /// A validated scenario: every physical parameter of a run, in SI units.
+///
+/// Valid by construction: it is read from a file ([`Scenario::load`],
+/// [`Scenario::from_toml`], [`Scenario::nominal`]) or edited from another
+/// ([`Scenario::with_overrides`]), both validated; its parts are read
+/// through accessors of the same names.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
-    /// Where it came from (a path, or [`NOMINAL_SOURCE`]).
-    pub source: String,
-    /// The file's text, verbatim (for hashing and attaching to logs).
-    pub text: String,
-    /// Short name.
-    pub name: String,
-    /// Description.
-    pub description: String,
-    /// Run-wide settings.
-    pub simulation: Simulation,
-    /// Spacecraft mass properties (B axes).
-    pub spacecraft: MassProperties,
-    /// Test-mass mass properties (housing axes), same for both TMs.
-    pub test_mass: MassProperties,
-    /// Opening angle and housing positions.
-    pub geometry: Geometry,
-    /// Controller settings.
-    pub control: Control,
-    /// Noise of every channel.
-    pub noise: Noise,
-    /// Stiffness coupling.
-    pub stiffness: Stiffness,
-    /// Cross-talk coupling.
-    pub crosstalk: Crosstalk,
-    /// Requirement curves.
-    pub requirements: Requirements,
-    /// Experiment parameters.
-    pub experiments: Experiments,
-    /// The file's `[montecarlo]` campaign, if it has one.
-    pub montecarlo: Option<montecarlo::Campaign>,
-    /// The edits applied to the file by [`Scenario::with_overrides`]
-    /// (`geometry.opening_angle_deg = 62.0`, ...), in order; empty for a
-    /// scenario as read. `text` already holds them.
-    pub overrides: Vec<String>,
+    pub(crate) source: String,
+    pub(crate) text: String,
+    pub(crate) name: String,
+    pub(crate) description: String,
+    pub(crate) simulation: Simulation,
+    pub(crate) spacecraft: MassProperties,
+    pub(crate) test_mass: MassProperties,
+    pub(crate) test_mass_side_m: f64,
+    pub(crate) geometry: Geometry,
+    pub(crate) control: Control,
+    pub(crate) noise: Noise,
+    pub(crate) stiffness: Stiffness,
+    pub(crate) crosstalk: Crosstalk,
+    pub(crate) requirements: Requirements,
+    pub(crate) experiments: Experiments,
+    pub(crate) montecarlo: Option<montecarlo::Campaign>,
+    pub(crate) overrides: Vec<Override>,
 }
 
 impl Scenario {
@@ -520,11 +596,13 @@ impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: source.clone(),
-            key: None,
-            line: None,
-            message: format!("cannot read the file: {e}"),
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ScenarioError::at(
+                ErrorKind::Io,
+                &source,
+                None,
+                format!("cannot read the file: {e}"),
+            )
         })?;
         Scenario::from_toml(&source, &text)
     }
@@ -535,6 +613,95 @@ impl Scenario {
             Some(p) => Scenario::load(p),
             None => Ok(Scenario::nominal()),
         }
+    }
+
+    /// Where it came from (a path, or [`NOMINAL_SOURCE`]); an edited
+    /// scenario keeps its original's.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The scenario file's text: verbatim as read, or the edited file
+    /// (what logs attach, and what a re-run reads).
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// Short name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// One-line description.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Run-wide settings.
+    pub fn simulation(&self) -> &Simulation {
+        &self.simulation
+    }
+
+    /// Spacecraft mass properties (B axes).
+    pub fn spacecraft(&self) -> &MassProperties {
+        &self.spacecraft
+    }
+
+    /// Test-mass mass properties (housing axes), the same for both TMs.
+    pub fn test_mass(&self) -> &MassProperties {
+        &self.test_mass
+    }
+
+    /// Side of the cubic TMs, m.
+    pub fn test_mass_side_m(&self) -> f64 {
+        self.test_mass_side_m
+    }
+
+    /// Opening angle and housing positions.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// Controller settings.
+    pub fn control(&self) -> &Control {
+        &self.control
+    }
+
+    /// Noise of every channel.
+    pub fn noise(&self) -> &Noise {
+        &self.noise
+    }
+
+    /// Stiffness coupling.
+    pub fn stiffness(&self) -> &Stiffness {
+        &self.stiffness
+    }
+
+    /// Cross-talk coupling.
+    pub fn crosstalk(&self) -> &Crosstalk {
+        &self.crosstalk
+    }
+
+    /// Requirement curves.
+    pub fn requirements(&self) -> &Requirements {
+        &self.requirements
+    }
+
+    /// Parameters of the paper's experiments.
+    pub fn experiments(&self) -> &Experiments {
+        &self.experiments
+    }
+
+    /// The file's `[montecarlo]` campaign, if it has one.
+    pub fn montecarlo(&self) -> Option<&montecarlo::Campaign> {
+        self.montecarlo.as_ref()
+    }
+
+    /// The edits applied to the file by [`Scenario::with_overrides`], in
+    /// order; empty for a scenario as read. [`text`](Self::text) already
+    /// holds them.
+    pub fn overrides(&self) -> &[Override] {
+        &self.overrides
     }
 
     /// The scenario's identity in logs and summaries: a 64-bit FNV-1a hash
@@ -581,33 +748,10 @@ impl fmt::Display for Scenario {
 }
 
 /// The SI unit of the scenario key `path` (`noise.grs.corner_hz`,
-/// `spacecraft.inertia_kg_m2[0][1]`), read from its unit suffix as the
-/// scenario reference spells it (`Hz`, `N m/sqrt(Hz)`, `s^-2`, ...); `1`
-/// for a dimensionless key (ratios, slopes, factors, counts, the seed).
+/// `spacecraft.inertia_kg_m2[0][1]`) as the key registry declares it
+/// ([`keys::Key::unit`]: `Hz`, `N m/sqrt(Hz)`, `s^-2`, ...); `1` for a
+/// dimensionless key (ratios, slopes, factors, counts, the seed) and for a
+/// path that is no scenario key.
 pub fn key_unit(path: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 17] = [
-        ("_n_m_per_sqrt_hz", "N m/sqrt(Hz)"),
-        ("_n_per_sqrt_hz", "N/sqrt(Hz)"),
-        ("_m_per_s2_per_sqrt_hz", "m s^-2/sqrt(Hz)"),
-        ("_rad_per_sqrt_hz", "rad/sqrt(Hz)"),
-        ("_m_per_sqrt_hz", "m/sqrt(Hz)"),
-        ("_m_per_rad", "m/rad"),
-        ("_per_s2", "s^-2"),
-        ("_kg_m2", "kg m^2"),
-        ("_samples", "samples"),
-        ("_hz", "Hz"),
-        ("_kg", "kg"),
-        ("_deg", "deg"),
-        ("_rad", "rad"),
-        ("_n_m", "N m"),
-        ("_n", "N"),
-        ("_m", "m"),
-        ("_s", "s"),
-    ];
-    let key = path.split('[').next().unwrap_or_default();
-    let leaf = key.rsplit('.').next().unwrap_or_default();
-    SUFFIXES
-        .iter()
-        .find(|(suffix, _)| leaf.ends_with(suffix))
-        .map_or("1", |(_, unit)| unit)
+    keys::key(path).map_or("1", |k| k.unit)
 }

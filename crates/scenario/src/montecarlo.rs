@@ -29,77 +29,9 @@
 //! running the campaign; this module only checks the values' types and
 //! ranges.
 
-use serde::Deserialize;
-
-use crate::{Scenario, ScenarioError};
-use dfacs_geometry::TestMass;
-
-/// `[montecarlo]` as written in the file.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MonteCarloFile {
-    /// Campaign seed (default: `simulation.seed`).
-    #[serde(default)]
-    pub seed: Option<u64>,
-    /// Per-realisation work: names of metric sets.
-    pub work: Vec<String>,
-    /// Scheme of the controller (default `optimal`).
-    #[serde(default)]
-    pub scheme: Option<String>,
-    /// Outputs whose band RMS (and ASD) the band-RMS works report.
-    #[serde(default)]
-    pub outputs: Vec<String>,
-    /// Band of the band-RMS metrics, Hz (default: 1e-3 to 0.1 Hz).
-    #[serde(default, deserialize_with = "crate::file::exact::option_array")]
-    pub band_hz: Option<[f64; 2]>,
-    /// "Degraded stability" thrust noise.
-    #[serde(default)]
-    pub degraded: bool,
-    /// Log-spaced frequencies of the frequency-domain band RMS (default 200).
-    #[serde(default)]
-    pub frequency_points: Option<usize>,
-    /// Analysed length of a time-domain run (default `simulation.duration_s`).
-    #[serde(default)]
-    pub duration_s: Option<f64>,
-    /// Simulated time before the analysis starts (default: three slowest
-    /// loop time constants, chosen by the program).
-    #[serde(default)]
-    pub settle_s: Option<f64>,
-    /// Welch segment length of time-domain spectra, samples (default 1024).
-    #[serde(default)]
-    pub segment_len: Option<usize>,
-    /// Realisations stepped together in the batched engine (default 8).
-    #[serde(default)]
-    pub batch: Option<usize>,
-    /// The dispersed parameters.
-    #[serde(default)]
-    pub dispersion: Vec<DispersionFile>,
-}
-
-/// One `[[montecarlo.dispersion]]` entry as written in the file.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DispersionFile {
-    /// Dotted key path with indices, `noise.grs.position_floor_m_per_sqrt_hz[2]`.
-    pub path: String,
-    /// `fixed`, `uniform`, `normal`, `truncated_normal` or `log_uniform`.
-    pub distribution: String,
-    /// `fixed`: the value.
-    #[serde(default)]
-    pub value: Option<f64>,
-    /// Lower bound (`uniform`, `log_uniform`, `truncated_normal`).
-    #[serde(default)]
-    pub low: Option<f64>,
-    /// Upper bound (`uniform`, `log_uniform`, `truncated_normal`).
-    #[serde(default)]
-    pub high: Option<f64>,
-    /// Mean (`normal`, `truncated_normal`).
-    #[serde(default)]
-    pub mean: Option<f64>,
-    /// Standard deviation (`normal`, `truncated_normal`).
-    #[serde(default)]
-    pub sigma: Option<f64>,
-}
+use crate::file::MonteCarloFile;
+use crate::locate::{dispersion_line, find_line, parse_path, KeyPath};
+use crate::{ErrorKind, Override, Scenario, ScenarioError};
 
 /// A validated distribution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -274,37 +206,6 @@ pub struct Campaign {
     source: String,
 }
 
-/// A parsed key path: table keys, each with its array indices.
-pub(crate) type Path = Vec<(String, Vec<usize>)>;
-
-pub(crate) fn parse_path(path: &str) -> Option<Path> {
-    let mut out = Vec::new();
-    for segment in path.split('.') {
-        let (name, mut rest) = match segment.find('[') {
-            Some(i) => (&segment[..i], &segment[i..]),
-            None => (segment, ""),
-        };
-        if name.is_empty()
-            || !name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            return None;
-        }
-        let mut indices = Vec::new();
-        while !rest.is_empty() {
-            let close = rest.find(']')?;
-            indices.push(rest.get(1..close)?.parse().ok()?);
-            rest = &rest[close + 1..];
-            if !rest.is_empty() && !rest.starts_with('[') {
-                return None;
-            }
-        }
-        out.push((name.to_string(), indices));
-    }
-    Some(out)
-}
-
 /// The standard normal CDF (Abramowitz and Stegun 7.1.26 for erf,
 /// absolute error below 1.5e-7: enough to tell an empty interval).
 fn normal_cdf(x: f64) -> f64 {
@@ -341,7 +242,7 @@ fn normal_quantile(q: f64) -> f64 {
 }
 
 /// The value at `path` in `table`, mutable.
-fn lookup<'a>(table: &'a mut toml::Table, path: &Path) -> Option<&'a mut toml::Value> {
+fn lookup<'a>(table: &'a mut toml::Table, path: &KeyPath) -> Option<&'a mut toml::Value> {
     let ((first, first_indices), rest) = path.split_first()?;
     let mut v = index(table.get_mut(first)?, first_indices)?;
     for (name, indices) in rest {
@@ -385,190 +286,28 @@ fn not_applied_by_a_campaign(path: &str) -> Option<&'static str> {
     }
 }
 
-/// The applied value of `path` read back from a validated scenario, in the
-/// file's unit; `None` if the scenario carries no such value.
+/// The applied value of `path` (a numeric key, with its array indices)
+/// read back from a validated scenario through the key registry
+/// ([`Key::read`](crate::keys::Key::read)), in the file's unit; `None` if
+/// the scenario carries no such value.
 pub fn read_back(s: &Scenario, path: &str) -> Option<f64> {
     let parsed = parse_path(path)?;
-    let key: Vec<&str> = parsed.iter().map(|(n, _)| n.as_str()).collect();
-    let idx: Vec<usize> = parsed.iter().flat_map(|(_, i)| i.iter().copied()).collect();
-    let last_has_all = parsed[..parsed.len() - 1].iter().all(|(_, i)| i.is_empty());
-    if !last_has_all {
+    let (last, parents) = parsed.split_last()?;
+    if parents.iter().any(|(_, indices)| !indices.is_empty()) {
         return None;
     }
-    let key = key.join(".");
-    let n = &s.noise;
-    let ex = &s.experiments;
-    let one = |v: f64| idx.is_empty().then_some(v);
-    let at = |v: &[f64]| match idx.as_slice() {
-        [i] => v.get(*i).copied(),
-        _ => None,
-    };
-    let tm = |k: usize| match k {
-        1 => TestMass::One,
-        _ => TestMass::Two,
-    };
-    let housing = |k: usize| -> Vec<f64> {
-        let h = s.geometry.housing_from_com_m(tm(k));
-        vec![h[0], h[1], h[2]]
-    };
-    let stiff = |k: usize, diagonal: bool| -> Option<f64> {
-        let m = &s.stiffness.per_s2[k];
-        match (diagonal, idx.as_slice()) {
-            (true, [i]) if *i < 6 => Some(m[(*i, *i)]),
-            (false, [i, j]) if *i < 6 && *j < 6 => Some(m[(*i, *j)]),
-            _ => None,
-        }
-    };
-    match key.as_str() {
-        "simulation.dfacs_rate_hz" => one(s.simulation.dfacs_rate_hz),
-        "simulation.duration_s" => one(s.simulation.duration_s),
-        "simulation.seed" => one(s.simulation.seed as f64),
-        "simulation.noise_low_freq_limit_hz" => one(s.simulation.noise_low_freq_limit_hz),
-        "spacecraft.mass_kg" => one(s.spacecraft.mass_kg),
-        "spacecraft.inertia_kg_m2" => match idx.as_slice() {
-            [i, j] if *i < 3 && *j < 3 => Some(s.spacecraft.inertia_kg_m2[(*i, *j)]),
-            _ => None,
-        },
-        "test_masses.mass_kg" => one(s.test_mass.mass_kg),
-        "test_masses.side_m" => {
-            one((6.0 * s.test_mass.inertia_kg_m2[(0, 0)] / s.test_mass.mass_kg).sqrt())
-        }
-        "geometry.opening_angle_deg" => one(s.geometry.opening_angle_deg()),
-        "geometry.housing1_from_com_m" => at(&housing(1)),
-        "geometry.housing2_from_com_m" => at(&housing(2)),
-        "control.drag_free_bandwidth_hz" => one(s.control.drag_free_bandwidth_hz),
-        "control.attitude_bandwidth_hz" => one(s.control.attitude_bandwidth_hz),
-        "control.suspension_bandwidth_hz" => one(s.control.suspension_bandwidth_hz),
-        "control.computation_delay_samples" => one(s.control.computation_delay_samples as f64),
-        "control.drag_free.lead_ratio" => one(s.control.drag_free_design.lead_ratio),
-        "control.drag_free.integral_fraction" => one(s.control.drag_free_design.integral_fraction),
-        "control.drag_free.z_bandwidth_hz" => one(s.control.drag_free_z_hz()),
-        "control.attitude.lead_ratio" => one(s.control.attitude_design.lead_ratio),
-        "control.attitude.integral_fraction" => one(s.control.attitude_design.integral_fraction),
-        "control.suspension.lead_ratio" => one(s.control.suspension_design.lead_ratio),
-        "control.suspension.integral_fraction" => {
-            one(s.control.suspension_design.integral_fraction)
-        }
-        "control.drag_free.roll_off_hz" => s
-            .control
-            .drag_free_design
-            .roll_off
-            .and_then(|r| one(r.corner_hz)),
-        "control.attitude.roll_off_hz" => s
-            .control
-            .attitude_design
-            .roll_off
-            .and_then(|r| one(r.corner_hz)),
-        "control.suspension.roll_off_hz" => s
-            .control
-            .suspension_design
-            .roll_off
-            .and_then(|r| one(r.corner_hz)),
-        "noise.ifo.x_floor_m_per_sqrt_hz" => one(n.ifo_x.floor),
-        "noise.ifo.x_corner_hz" => one(n.ifo_x.corner_hz),
-        "noise.ifo.x_slope" => one(n.ifo_x.slope),
-        "noise.ifo.angle_floor_rad_per_sqrt_hz" => one(n.ifo_angle.floor),
-        "noise.ifo.angle_corner_hz" => one(n.ifo_angle.corner_hz),
-        "noise.ifo.angle_slope" => one(n.ifo_angle.slope),
-        "noise.grs.position_floor_m_per_sqrt_hz" => {
-            at(&n.grs[..3].iter().map(|g| g.floor).collect::<Vec<_>>())
-        }
-        "noise.grs.angle_floor_rad_per_sqrt_hz" => {
-            at(&n.grs[3..].iter().map(|g| g.floor).collect::<Vec<_>>())
-        }
-        "noise.grs.corner_hz" => one(n.grs[0].corner_hz),
-        "noise.grs.slope" => one(n.grs[0].slope),
-        "noise.ldws.angle_floor_rad_per_sqrt_hz" => one(n.ldws.floor),
-        "noise.ldws.corner_hz" => one(n.ldws.corner_hz),
-        "noise.ldws.slope" => one(n.ldws.slope),
-        "noise.thrust.force_floor_n_per_sqrt_hz" => {
-            at(&n.thrust_force.iter().map(|g| g.floor).collect::<Vec<_>>())
-        }
-        "noise.thrust.torque_floor_n_m_per_sqrt_hz" => {
-            at(&n.thrust_torque.iter().map(|g| g.floor).collect::<Vec<_>>())
-        }
-        "noise.thrust.corner_hz" => one(n.thrust_force[0].corner_hz),
-        "noise.thrust.slope" => one(n.thrust_force[0].slope),
-        "noise.thrust.degraded_force_factor" => one(n.degraded_force_factor),
-        "noise.thrust.degraded_torque_factor" => one(n.degraded_torque_factor),
-        "noise.suspension.force_floor_n_per_sqrt_hz" => at(&n
-            .suspension_force
-            .iter()
-            .map(|g| g.floor)
-            .collect::<Vec<_>>()),
-        "noise.suspension.torque_floor_n_m_per_sqrt_hz" => at(&n
-            .suspension_torque
-            .iter()
-            .map(|g| g.floor)
-            .collect::<Vec<_>>()),
-        "noise.suspension.corner_hz" => one(n.suspension_force[0].corner_hz),
-        "noise.suspension.slope" => one(n.suspension_force[0].slope),
-        "noise.tm_acceleration.floor_m_per_s2_per_sqrt_hz" => {
-            one(n.tm_acceleration.floor_m_per_s2_per_sqrt_hz)
-        }
-        "noise.tm_acceleration.low_corner_hz" => one(n.tm_acceleration.low_corner_hz),
-        "noise.tm_acceleration.high_corner_hz" => one(n.tm_acceleration.high_corner_hz),
-        "stiffness.tm1.diagonal_per_s2" => stiff(0, true),
-        "stiffness.tm2.diagonal_per_s2" => stiff(1, true),
-        "stiffness.tm1.matrix_per_s2" => stiff(0, false),
-        "stiffness.tm2.matrix_per_s2" => stiff(1, false),
-        "crosstalk.c_xy" => one(s.crosstalk.c_xy),
-        "crosstalk.c_xz" => one(s.crosstalk.c_xz),
-        "crosstalk.c_xtheta_m_per_rad" => one(s.crosstalk.c_xtheta_m_per_rad),
-        "crosstalk.c_xeta_m_per_rad" => one(s.crosstalk.c_xeta_m_per_rad),
-        "crosstalk.c_xphi_m_per_rad" => one(s.crosstalk.c_xphi_m_per_rad),
-        "requirements.jitter_longitudinal_m_per_sqrt_hz" => {
-            one(s.requirements.jitter_longitudinal_m_per_sqrt_hz)
-        }
-        "requirements.jitter_angular_rad_per_sqrt_hz" => {
-            one(s.requirements.jitter_angular_rad_per_sqrt_hz)
-        }
-        "requirements.jitter_angular_corner_hz" => one(s.requirements.jitter_angular_corner_hz),
-        "experiments.force_injection.amplitude_n" => one(ex.force_injection.amplitude),
-        "experiments.force_injection.freq_hz" => at(&ex.force_injection.freq_hz),
-        "experiments.force_injection.duration_s" => one(ex.force_injection.duration_s),
-        "experiments.torque_injection.amplitude_n_m" => one(ex.torque_injection.amplitude),
-        "experiments.torque_injection.freq_hz" => at(&ex.torque_injection.freq_hz),
-        "experiments.torque_injection.duration_s" => one(ex.torque_injection.duration_s),
-        "experiments.guidance.amplitude_rad" => one(ex.guidance.amplitude),
-        "experiments.guidance.freq_hz" => at(&ex.guidance.freq_hz),
-        "experiments.guidance.duration_s" => one(ex.guidance.duration_s),
-        "experiments.estimator.force_amplitude_n" => one(ex.estimator_force_amplitude_n),
-        "experiments.estimator.freq_hz" => one(ex.estimator_freq_hz),
-        "experiments.estimator.duration_s" => one(ex.estimator_duration_s),
-        "experiments.opening_angle.scheme_angle_deg" => one(ex.scheme_angle_deg),
-        "experiments.opening_angle.plant_angles_deg" => at(&ex.plant_angles_deg),
+    let mut v = crate::keys::key(path)?.read(s)?;
+    for &i in &last.1 {
+        v = match v {
+            toml::Value::Array(mut a) if i < a.len() => a.swap_remove(i),
+            _ => return None,
+        };
+    }
+    match v {
+        toml::Value::Float(f) => Some(f),
+        toml::Value::Integer(i) => Some(i as f64),
         _ => None,
     }
-}
-
-/// The line of entry `k`'s key `leaf` (or of the entry's header) in `text`.
-fn dispersion_line(text: &str, k: usize, leaf: Option<&str>) -> Option<usize> {
-    let mut seen = 0usize;
-    let mut header = None;
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
-        if t.starts_with('[') {
-            if header.is_some() {
-                break;
-            }
-            let name: String = t.chars().filter(|c| !c.is_whitespace()).collect();
-            if name.starts_with("[[montecarlo.dispersion]]") {
-                if seen == k {
-                    header = Some(i + 1);
-                    if leaf.is_none() {
-                        return header;
-                    }
-                }
-                seen += 1;
-            }
-        } else if let (Some(_), Some(leaf), Some((key, _))) = (header, leaf, t.split_once('=')) {
-            if key.trim() == leaf {
-                return Some(i + 1);
-            }
-        }
-    }
-    header
 }
 
 impl Campaign {
@@ -580,18 +319,30 @@ impl Campaign {
         raw: &MonteCarloFile,
         base: &Scenario,
     ) -> Result<Campaign, ScenarioError> {
-        let error = |key: String, line: Option<usize>, message: String| ScenarioError {
-            file: source.to_string(),
-            line: line.or_else(|| crate::validate::find_line(text, &key)),
-            key: Some(key),
-            message,
+        let error =
+            |kind: ErrorKind, key: String, line: Option<usize>, message: String| ScenarioError {
+                line: line.or_else(|| find_line(text, &key)),
+                ..ScenarioError::at(kind, source, Some(&key), message)
+            };
+        // `key = value: expected ...`.
+        let refuse = |key: &str, value: String, expected: String| {
+            Err(ScenarioError {
+                value: Some(value),
+                ..error(ErrorKind::OutOfRange, key.to_string(), None, expected)
+            })
         };
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e| error("montecarlo".into(), None, format!("invalid TOML: {e}")))?;
+        let mut table: toml::Table = text.parse().map_err(|e| {
+            error(
+                ErrorKind::Syntax,
+                "montecarlo".into(),
+                None,
+                format!("invalid TOML: {e}"),
+            )
+        })?;
         table.remove("montecarlo");
         if raw.work.is_empty() {
             return Err(error(
+                ErrorKind::OutOfRange,
                 "montecarlo.work".into(),
                 None,
                 "empty: expected at least one per-realisation work".into(),
@@ -600,87 +351,83 @@ impl Campaign {
         let nyquist = 0.5 * base.simulation.dfacs_rate_hz;
         let band_hz = raw.band_hz.unwrap_or([1e-3, 0.1]);
         if !(band_hz[0] > 0.0 && band_hz[1] > band_hz[0] && band_hz[1] < nyquist) {
-            return Err(error(
-                "montecarlo.band_hz".into(),
-                None,
-                format!(
-                    "[{}, {}]: expected 0 < low < high < {nyquist} Hz (Nyquist)",
-                    band_hz[0], band_hz[1]
-                ),
-            ));
+            return refuse(
+                "montecarlo.band_hz",
+                format!("[{}, {}]", band_hz[0], band_hz[1]),
+                format!("expected 0 < low < high < {nyquist} Hz (Nyquist)"),
+            );
         }
         let frequency_points = raw.frequency_points.unwrap_or(200);
         if !(2..=crate::MAX_FREQUENCY_POINTS).contains(&frequency_points) {
-            return Err(error(
-                "montecarlo.frequency_points".into(),
-                None,
-                format!(
-                    "{frequency_points}: expected between 2 and {}",
-                    crate::MAX_FREQUENCY_POINTS
-                ),
-            ));
+            return refuse(
+                "montecarlo.frequency_points",
+                frequency_points.to_string(),
+                format!("expected between 2 and {}", crate::MAX_FREQUENCY_POINTS),
+            );
         }
         let segment_len = raw.segment_len.unwrap_or(1024);
         if !(16..=1 << 24).contains(&segment_len) {
-            return Err(error(
-                "montecarlo.segment_len".into(),
-                None,
-                format!("{segment_len}: expected 16 to 2^24 samples"),
-            ));
+            return refuse(
+                "montecarlo.segment_len",
+                segment_len.to_string(),
+                "expected 16 to 2^24 samples".into(),
+            );
         }
         let duration_s = raw.duration_s.unwrap_or(base.simulation.duration_s);
         let min_s = segment_len as f64 * base.simulation.dt_s;
         if !(duration_s.is_finite() && duration_s >= min_s) {
-            return Err(error(
-                "montecarlo.duration_s".into(),
-                None,
-                format!("{duration_s}: expected at least one Welch segment, {min_s} s"),
-            ));
+            return refuse(
+                "montecarlo.duration_s",
+                duration_s.to_string(),
+                format!("expected at least one Welch segment, {min_s} s"),
+            );
         }
         if let Some(settle) = raw.settle_s {
             if !(settle.is_finite() && settle >= 0.0) {
-                return Err(error(
-                    "montecarlo.settle_s".into(),
-                    None,
-                    format!("{settle}: expected a non-negative time in s"),
-                ));
+                return refuse(
+                    "montecarlo.settle_s",
+                    settle.to_string(),
+                    "expected a non-negative time in s".into(),
+                );
             }
         }
         let batch = raw.batch.unwrap_or(8);
         if !(1..=1024).contains(&batch) {
-            return Err(error(
-                "montecarlo.batch".into(),
-                None,
-                format!("{batch}: expected 1 to 1024 realisations"),
-            ));
+            return refuse(
+                "montecarlo.batch",
+                batch.to_string(),
+                "expected 1 to 1024 realisations".into(),
+            );
         }
         let scheme = raw.scheme.clone().unwrap_or_else(|| "optimal".into());
         if let Err(e) = scheme.parse::<dfacs_geometry::SchemeKind>() {
-            return Err(error(
-                "montecarlo.scheme".into(),
-                None,
-                format!("\"{scheme}\": {e}"),
-            ));
+            return refuse("montecarlo.scheme", format!("\"{scheme}\""), e.to_string());
         }
 
         let mut dispersions: Vec<Dispersion> = Vec::new();
         for (k, d) in raw.dispersion.iter().enumerate() {
             let prefix = format!("montecarlo.dispersion[{k}]");
-            let fail = |leaf: &str, message: String| {
-                error(
-                    format!("{prefix}.{leaf}"),
-                    dispersion_line(text, k, Some(leaf)),
-                    message,
-                )
+            let fail = |kind: ErrorKind, leaf: &str, value: Option<String>, message: String| {
+                ScenarioError {
+                    value,
+                    ..error(
+                        kind,
+                        format!("{prefix}.{leaf}"),
+                        dispersion_line(text, k, Some(leaf)),
+                        message,
+                    )
+                }
             };
+            let quoted = |v: &str| Some(format!("\"{v}\""));
             let bad_path = |what: &str| {
                 fail(
+                    ErrorKind::InvalidPath,
                     "path",
+                    quoted(&d.path),
                     format!(
-                        "\"{}\": {what}: expected the dotted path of a numeric scenario value, \
+                        "{what}: expected the dotted path of a numeric scenario value, \
                          e.g. \"geometry.opening_angle_deg\" or \
-                         \"noise.grs.position_floor_m_per_sqrt_hz[2]\"",
-                        d.path
+                         \"noise.grs.position_floor_m_per_sqrt_hz[2]\""
                     ),
                 )
             };
@@ -700,10 +447,20 @@ impl Campaign {
                 return Err(bad_path("not a value the validated scenario carries"));
             }
             if let Some(why) = not_applied_by_a_campaign(&d.path) {
-                return Err(fail("path", format!("\"{}\": {why}", d.path)));
+                return Err(fail(
+                    ErrorKind::Inconsistent,
+                    "path",
+                    quoted(&d.path),
+                    why.to_string(),
+                ));
             }
             if dispersions.iter().any(|e| e.path == d.path) {
-                return Err(fail("path", format!("\"{}\": dispersed twice", d.path)));
+                return Err(fail(
+                    ErrorKind::Inconsistent,
+                    "path",
+                    quoted(&d.path),
+                    "dispersed twice".to_string(),
+                ));
             }
             let given = [
                 ("value", d.value),
@@ -719,11 +476,11 @@ impl Campaign {
                 "truncated_normal" => &["mean", "sigma", "low", "high"],
                 other => {
                     return Err(fail(
+                        ErrorKind::OutOfRange,
                         "distribution",
-                        format!(
-                            "\"{other}\": expected one of fixed, uniform, normal, \
-                             truncated_normal, log_uniform"
-                        ),
+                        quoted(other),
+                        "expected one of fixed, uniform, normal, truncated_normal, log_uniform"
+                            .to_string(),
                     ))
                 }
             };
@@ -731,7 +488,9 @@ impl Campaign {
                 match (needs.contains(&name), v) {
                     (true, None) => {
                         return Err(fail(
+                            ErrorKind::MissingKey,
                             name,
+                            None,
                             format!(
                                 "missing key: a {} distribution needs {}",
                                 d.distribution,
@@ -741,7 +500,9 @@ impl Campaign {
                     }
                     (false, Some(_)) => {
                         return Err(fail(
+                            ErrorKind::Inconsistent,
                             name,
+                            None,
                             format!(
                                 "does not apply to a {} distribution: expected only {}",
                                 d.distribution,
@@ -750,7 +511,12 @@ impl Campaign {
                         ))
                     }
                     (true, Some(x)) if !x.is_finite() => {
-                        return Err(fail(name, format!("{x}: expected a finite number")))
+                        return Err(fail(
+                            ErrorKind::OutOfRange,
+                            name,
+                            Some(x.to_string()),
+                            "expected a finite number".to_string(),
+                        ))
                     }
                     _ => {}
                 }
@@ -760,8 +526,10 @@ impl Campaign {
                 let (low, high) = (get("low"), get("high"));
                 if low >= high {
                     return Err(fail(
+                        ErrorKind::OutOfRange,
                         "high",
-                        format!("{high}: expected above low = {low} ({what})"),
+                        Some(high.to_string()),
+                        format!("expected above low = {low} ({what})"),
                     ));
                 }
                 Ok((low, high))
@@ -770,8 +538,10 @@ impl Campaign {
                 let sigma = get("sigma");
                 if sigma <= 0.0 {
                     return Err(fail(
+                        ErrorKind::OutOfRange,
                         "sigma",
-                        format!("{sigma}: expected a positive standard deviation"),
+                        Some(sigma.to_string()),
+                        "expected a positive standard deviation".to_string(),
                     ));
                 }
                 Ok(sigma)
@@ -788,8 +558,10 @@ impl Campaign {
                     let (low, high) = interval("a non-empty interval")?;
                     if low <= 0.0 {
                         return Err(fail(
+                            ErrorKind::OutOfRange,
                             "low",
-                            format!("{low}: expected a positive lower bound for log_uniform"),
+                            Some(low.to_string()),
+                            "expected a positive lower bound for log_uniform".to_string(),
                         ));
                     }
                     Distribution::LogUniform { low, high }
@@ -833,6 +605,7 @@ impl Campaign {
         };
         campaign.check_support(base, &|k| {
             error(
+                ErrorKind::OutOfRange,
                 format!("montecarlo.dispersion[{k}]"),
                 dispersion_line(text, k, None),
                 String::new(),
@@ -915,34 +688,26 @@ impl Campaign {
             self.dispersions.len(),
             "one value per dispersion"
         );
-        let mut table = self.base.clone();
-        for (d, &v) in self.dispersions.iter().zip(values) {
-            let parsed = parse_path(&d.path).expect("validated path");
-            let slot = lookup(&mut table, &parsed).expect("validated path");
-            *slot = if d.integer {
+        let mut edits = Vec::with_capacity(values.len());
+        for (k, (d, &v)) in self.dispersions.iter().zip(values).enumerate() {
+            let value = if d.integer {
                 if !(v.is_finite() && v.abs() < 9.0e18) {
                     return Err(ScenarioError {
-                        file: self.source.clone(),
-                        key: Some(format!("{} = {v}", d.path)),
-                        line: None,
-                        message: "expected a value that rounds to a 64-bit integer".into(),
+                        value: Some(v.to_string()),
+                        ..ScenarioError::at(
+                            ErrorKind::OutOfRange,
+                            &self.source,
+                            Some(&d.path),
+                            "expected a value that rounds to a 64-bit integer".into(),
+                        )
                     });
                 }
                 toml::Value::Integer(v.round() as i64)
             } else {
                 toml::Value::Float(v)
             };
+            edits.push(Override::new(&d.path, value).by(format!("montecarlo.dispersion[{k}]")));
         }
-        let text = toml::to_string(&table).map_err(|e| ScenarioError {
-            file: self.source.clone(),
-            key: None,
-            line: None,
-            message: format!("cannot write the dispersed scenario: {e}"),
-        })?;
-        Scenario::from_toml(&self.source, &text).map_err(|mut e| {
-            // Lines of the regenerated text mean nothing in the user's file.
-            e.line = None;
-            e
-        })
+        crate::edit::edited(&self.source, self.base.clone(), &edits)
     }
 }

@@ -1,25 +1,24 @@
-//! Parsing (TOML -> [`ScenarioFile`]) and validation ([`ScenarioFile`] -> [`Scenario`]).
+//! Parsing (TOML -> [`ScenarioFile`]) and validation ([`ScenarioFile`] ->
+//! [`Scenario`]). Each key's range is the key registry's ([`crate::keys`]);
+//! what depends on several keys (inertia, housings, roll-offs, the
+//! acceleration corners, the stiffness spellings) is checked here.
 
 use dfacs_geometry::Geometry;
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use crate::file::{ScenarioFile, TmStiffnessFile};
+use crate::keys::Bounds;
+use crate::locate::{find_line, line_of};
 use crate::*;
 
 /// Parses `text` into the raw file structure, with key paths in errors.
 pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioError> {
-    let error = |key: Option<String>, span: Option<std::ops::Range<usize>>, message: String| {
-        ScenarioError {
-            file: source.to_string(),
-            line: span.map(|s| line_of(text, s.start)),
-            key,
-            message,
-        }
-    };
-    let deserializer = toml::Deserializer::parse(text).map_err(|e| {
-        error(
+    let deserializer = toml::Deserializer::parse(text).map_err(|e| ScenarioError {
+        line: e.span().map(|s| line_of(text, s.start)),
+        ..ScenarioError::at(
+            ErrorKind::Syntax,
+            source,
             None,
-            e.span(),
             format!("invalid TOML: {}", first_line(e.message())),
         )
     })?;
@@ -28,10 +27,13 @@ pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioEr
         let inner = e.into_inner();
         let message = first_line(inner.message()).to_string();
         let mut key = (path != ".").then_some(path);
+        let mut kind = ErrorKind::WrongType;
         let message = if let Some(field) = backticked(&message, "missing field `") {
             key = Some(join_key(key.as_deref(), field));
+            kind = ErrorKind::MissingKey;
             "missing key: expected a value".to_string()
         } else if let Some(field) = backticked(&message, "unknown field `") {
+            kind = ErrorKind::UnknownKey;
             let expected = message
                 .split_once(", expected ")
                 .map(|(_, rest)| format!(": expected {rest}"))
@@ -48,9 +50,12 @@ pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioEr
             .map(|s| line_of(text, s.start))
             .or_else(|| key.as_deref().and_then(|k| find_line(text, k)));
         ScenarioError {
+            kind,
             file: source.to_string(),
             key,
+            value: None,
             line,
+            origin: None,
             message,
         }
     })
@@ -72,187 +77,66 @@ fn join_key(parent: Option<&str>, leaf: &str) -> String {
     }
 }
 
-/// 1-based line of byte offset `offset`.
-fn line_of(text: &str, offset: usize) -> usize {
-    let end = offset.min(text.len());
-    text.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
-}
-
-/// The line where the (non-inline) key `key` is set, if it can be found.
-pub(crate) fn find_line(text: &str, key: &str) -> Option<usize> {
-    let key = key.split('[').next().unwrap_or(key);
-    let (table, leaf) = key.rsplit_once('.').unwrap_or(("", key));
-    let mut current = String::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if let Some(header) = line.strip_prefix('[').and_then(|l| l.split(']').next()) {
-            current = header.trim().to_string();
-        } else if let Some((k, _)) = line.split_once('=') {
-            if current == table && k.trim() == leaf {
-                return Some(i + 1);
-            }
-        }
-    }
-    None
-}
-
-/// Builds errors that name the file, key and line.
+/// Builds errors that name the file, key and line, and checks values
+/// against the key registry's ranges.
 struct Checker<'a> {
     source: &'a str,
     text: &'a str,
+    /// What the frequency-like ranges depend on, known once
+    /// `[simulation]` is checked (NaN before).
+    bounds: Bounds,
 }
 
 type Check<T> = Result<T, ScenarioError>;
 
 impl Checker<'_> {
-    fn error(&self, key: &str, message: String) -> ScenarioError {
+    fn error(&self, kind: ErrorKind, key: &str, message: String) -> ScenarioError {
         ScenarioError {
-            file: self.source.to_string(),
-            key: Some(key.to_string()),
             line: find_line(self.text, key),
-            message,
+            ..ScenarioError::at(kind, self.source, Some(key), message)
         }
     }
 
+    /// `value` of `key` refused: `key = value: expected ...`.
     fn fail<T>(&self, key: &str, value: f64, expected: &str) -> Check<T> {
-        Err(self
-            .error(key, format!("{value}: expected {expected}"))
-            .with_value_in_key())
+        Err(ScenarioError {
+            value: Some(value.to_string()),
+            ..self.error(ErrorKind::OutOfRange, key, format!("expected {expected}"))
+        })
     }
 
-    /// A finite value in `[lo, hi]`.
-    fn range(&self, key: &str, value: f64, lo: f64, hi: f64, expected: &str) -> Check<f64> {
-        if value.is_finite() && value >= lo && value <= hi {
-            Ok(value)
-        } else {
-            self.fail(key, value, expected)
+    /// `value` of the registered `key` (array indices allowed) within the
+    /// registry's range for it.
+    fn check(&self, key: &str, value: f64) -> Check<f64> {
+        let k = keys::key(key).unwrap_or_else(|| panic!("`{key}` is in the key registry"));
+        match k.allowed.check(value, k.unit, &self.bounds) {
+            Ok(()) => Ok(value),
+            Err(expected) => self.fail(key, value, &expected),
         }
     }
 
-    fn finite(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            self.fail(key, value, &format!("a finite value in {unit}"))
-        }
-    }
-
-    /// A noise floor: non-negative, at most 1 in its SI unit per sqrt(Hz)
-    /// (no sensor or actuator of the model is within orders of magnitude
-    /// of it; the PSD, its square, must stay far from overflow).
-    fn floor(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        self.range(
-            key,
-            value,
-            0.0,
-            1.0,
-            &format!("a floor between 0 and 1 {unit}"),
-        )
-    }
-
-    /// A noise corner: above the noise low-frequency limit (below it the
-    /// generators are flat) and below the Nyquist frequency.
-    fn corner(&self, key: &str, value: f64, (f_low_hz, nyquist_hz): (f64, f64)) -> Check<f64> {
-        if value.is_finite() && value > f_low_hz && value < nyquist_hz {
-            Ok(value)
-        } else {
-            self.fail(
-                key,
-                value,
-                &format!(
-                    "a corner in Hz above simulation.noise_low_freq_limit_hz = {f_low_hz} Hz \
-                     and below the Nyquist frequency {nyquist_hz} Hz"
-                ),
-            )
-        }
-    }
-
-    /// A requirement level: positive, at most 1 in its SI unit per sqrt(Hz).
-    fn requirement(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        if value.is_finite() && value > 0.0 && value <= 1.0 {
-            Ok(value)
-        } else {
-            self.fail(key, value, &format!("a level above 0 and at most 1 {unit}"))
-        }
-    }
-
-    /// A sine amplitude: non-negative, at most 1 in its SI unit (the model
-    /// is linearised about rest).
-    fn amplitude(&self, key: &str, value: f64, unit: &str) -> Check<f64> {
-        self.range(
-            key,
-            value,
-            0.0,
-            1.0,
-            &format!("an amplitude between 0 and 1 {unit} (the loop is linearised)"),
-        )
-    }
-
-    /// A run length: at least one sample, at most 1e9 s (32 years).
-    fn duration(&self, key: &str, value: f64, dt_s: f64) -> Check<f64> {
-        self.range(
-            key,
-            value,
-            dt_s,
-            1e9,
-            &format!("a duration between one sample ({dt_s} s) and 1e9 s"),
-        )
-    }
-
-    fn slope(&self, key: &str, value: f64) -> Check<f64> {
-        if [0.0, 0.5, 1.0, 2.0].contains(&value) {
-            Ok(value)
-        } else {
-            self.fail(
-                key,
-                value,
-                "one of 0 (white), 0.5 (1/sqrt(f)), 1 (1/f), 2 (1/f^2)",
-            )
-        }
-    }
-
-    /// A frequency in (0, Nyquist).
-    fn frequency(&self, key: &str, value: f64, nyquist_hz: f64) -> Check<f64> {
-        if value.is_finite() && value > 0.0 && value < nyquist_hz {
-            Ok(value)
-        } else {
-            self.fail(
-                key,
-                value,
-                &format!("a frequency in Hz between 0 and the Nyquist frequency {nyquist_hz} Hz"),
-            )
-        }
-    }
-
+    /// `[prefix.floor, prefix.corner, prefix.slope]` as a noise shape.
     fn shape(
         &self,
         prefix: &str,
         floor: (&str, f64),
         corner: (&str, f64),
         slope: (&str, f64),
-        (unit, band): (&str, (f64, f64)),
     ) -> Check<NoiseShape> {
         Ok(NoiseShape {
-            floor: self.floor(&format!("{prefix}.{}", floor.0), floor.1, unit)?,
-            corner_hz: self.corner(&format!("{prefix}.{}", corner.0), corner.1, band)?,
-            slope: self.slope(&format!("{prefix}.{}", slope.0), slope.1)?,
+            floor: self.check(&format!("{prefix}.{}", floor.0), floor.1)?,
+            corner_hz: self.check(&format!("{prefix}.{}", corner.0), corner.1)?,
+            slope: self.check(&format!("{prefix}.{}", slope.0), slope.1)?,
         })
     }
-}
 
-impl ScenarioError {
-    /// Moves a leading `value: ` of the message into the key (`key = value: expected ...`).
-    fn with_value_in_key(mut self) -> Self {
-        if let (Some(key), Some((value, rest))) = (self.key.as_mut(), self.message.split_once(": "))
-        {
-            key.push_str(&format!(" = {value}"));
-            self.message = rest.to_string();
+    /// Every element of the array `key`, checked.
+    fn each<const N: usize>(&self, key: &str, values: &[f64; N]) -> Check<[f64; N]> {
+        let mut out = [0.0; N];
+        for (i, v) in values.iter().enumerate() {
+            out[i] = self.check(&indexed(key, i), *v)?;
         }
-        self
+        Ok(out)
     }
 }
 
@@ -261,132 +145,75 @@ fn indexed(key: &str, i: usize) -> String {
 }
 
 pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Scenario> {
-    let c = Checker { source, text };
+    let mut c = Checker {
+        source,
+        text,
+        bounds: Bounds {
+            dt_s: f64::NAN,
+            nyquist_hz: f64::NAN,
+            noise_low_freq_limit_hz: f64::NAN,
+        },
+    };
 
     let sim = &raw.simulation;
-    let rate = c.range(
-        "simulation.dfacs_rate_hz",
-        sim.dfacs_rate_hz,
-        0.01,
-        1000.0,
-        "a rate between 0.01 and 1000 Hz",
-    )?;
+    let rate = c.check("simulation.dfacs_rate_hz", sim.dfacs_rate_hz)?;
     let nyquist = 0.5 * rate;
+    c.bounds.dt_s = 1.0 / rate;
+    c.bounds.nyquist_hz = nyquist;
     let simulation = Simulation {
         dfacs_rate_hz: rate,
         dt_s: 1.0 / rate,
-        duration_s: c.duration("simulation.duration_s", sim.duration_s, 1.0 / rate)?,
+        duration_s: c.check("simulation.duration_s", sim.duration_s)?,
         seed: sim.seed,
-        // Below 1e-9 Hz (32 years a cycle) a 1/f^2 generator's gain
-        // overflows before the first sample.
-        noise_low_freq_limit_hz: c.range(
+        noise_low_freq_limit_hz: c.check(
             "simulation.noise_low_freq_limit_hz",
             sim.noise_low_freq_limit_hz,
-            1e-9,
-            0.5 * nyquist,
-            &format!(
-                "a frequency between 1e-9 Hz and half the Nyquist frequency, {} Hz",
-                0.5 * nyquist
-            ),
         )?,
     };
-    let band = (simulation.noise_low_freq_limit_hz, nyquist);
+    c.bounds.noise_low_freq_limit_hz = simulation.noise_low_freq_limit_hz;
 
     let sc = &raw.spacecraft;
     let spacecraft = MassProperties {
-        mass_kg: c.range(
-            "spacecraft.mass_kg",
-            sc.mass_kg,
-            10.0,
-            1e5,
-            "a spacecraft mass between 10 and 100 000 kg (LISA Pathfinder 423 kg, LISA about 2000 kg)",
-        )?,
+        mass_kg: c.check("spacecraft.mass_kg", sc.mass_kg)?,
         inertia_kg_m2: inertia(&c, "spacecraft.inertia_kg_m2", &sc.inertia_kg_m2)?,
     };
 
     let tm = &raw.test_masses;
-    let tm_mass = c.range(
-        "test_masses.mass_kg",
-        tm.mass_kg,
-        1e-3,
-        100.0,
-        "a test-mass mass between 0.001 and 100 kg (LISA 1.93 kg)",
-    )?;
-    let side = c.range(
-        "test_masses.side_m",
-        tm.side_m,
-        1e-3,
-        1.0,
-        "a cube side between 0.001 and 1 m",
-    )?;
+    let tm_mass = c.check("test_masses.mass_kg", tm.mass_kg)?;
+    let side = c.check("test_masses.side_m", tm.side_m)?;
     let test_mass = MassProperties {
         mass_kg: tm_mass,
         inertia_kg_m2: Matrix3::identity() * (tm_mass * side * side / 6.0),
     };
 
     let g = &raw.geometry;
-    let angle = c.range(
-        "geometry.opening_angle_deg",
-        g.opening_angle_deg,
-        50.0,
-        70.0,
-        "50..70 deg",
-    )?;
-    let housing = |key: &str, r: &[f64; 3]| -> Check<Vector3<f64>> {
-        for (i, v) in r.iter().enumerate() {
-            c.range(
-                &indexed(key, i),
-                *v,
-                -10.0,
-                10.0,
-                "a coordinate between -10 and 10 m",
-            )?;
-        }
-        Ok(Vector3::from(*r))
-    };
-    let h1 = housing("geometry.housing1_from_com_m", &g.housing1_from_com_m)?;
-    let h2 = housing("geometry.housing2_from_com_m", &g.housing2_from_com_m)?;
+    let angle = c.check("geometry.opening_angle_deg", g.opening_angle_deg)?;
+    let h1 = Vector3::from(c.each("geometry.housing1_from_com_m", &g.housing1_from_com_m)?);
+    let h2 = Vector3::from(c.each("geometry.housing2_from_com_m", &g.housing2_from_com_m)?);
     if (h2 - h1).norm() < 1e-3 {
         return Err(c.error(
+            ErrorKind::Inconsistent,
             "geometry.housing2_from_com_m",
             "the two housings coincide: expected them at least 1 mm apart".into(),
         ));
     }
-    let geometry =
-        Geometry::from_degrees(angle, h1, h2).map_err(|e| c.error("geometry", e.to_string()))?;
+    let geometry = Geometry::from_degrees(angle, h1, h2)
+        .map_err(|e| c.error(ErrorKind::Inconsistent, "geometry", e.to_string()))?;
 
     let ctl = &raw.control;
-    let control = Control {
-        drag_free_bandwidth_hz: c.range(
-            "control.drag_free_bandwidth_hz",
-            ctl.drag_free_bandwidth_hz,
-            1e-6,
-            nyquist,
-            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
-        )?,
-        attitude_bandwidth_hz: c.range(
-            "control.attitude_bandwidth_hz",
-            ctl.attitude_bandwidth_hz,
-            1e-6,
-            nyquist,
-            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
-        )?,
-        suspension_bandwidth_hz: c.range(
+    let mut control = Control {
+        drag_free_bandwidth_hz: c
+            .check("control.drag_free_bandwidth_hz", ctl.drag_free_bandwidth_hz)?,
+        attitude_bandwidth_hz: c
+            .check("control.attitude_bandwidth_hz", ctl.attitude_bandwidth_hz)?,
+        suspension_bandwidth_hz: c.check(
             "control.suspension_bandwidth_hz",
             ctl.suspension_bandwidth_hz,
-            1e-6,
-            nyquist,
-            &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
         )?,
-        computation_delay_samples: if ctl.computation_delay_samples <= 1 {
-            ctl.computation_delay_samples
-        } else {
-            return c.fail(
-                "control.computation_delay_samples",
-                ctl.computation_delay_samples as f64,
-                "0 or 1 samples",
-            );
-        },
+        computation_delay_samples: c.check(
+            "control.computation_delay_samples",
+            f64::from(ctl.computation_delay_samples),
+        )? as u32,
         drag_free_design: design(
             &c,
             "drag_free",
@@ -398,18 +225,10 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         attitude_design: design(&c, "attitude", ctl.attitude.as_ref().map(shape))?,
         suspension_design: design(&c, "suspension", ctl.suspension.as_ref().map(shape))?,
         drag_free_z_bandwidth_hz: match ctl.drag_free.as_ref().and_then(|d| d.z_bandwidth_hz) {
-            Some(v) => Some(c.range(
-                "control.drag_free.z_bandwidth_hz",
-                v,
-                1e-6,
-                nyquist,
-                &format!("a bandwidth between 1e-6 Hz and the Nyquist frequency, {nyquist} Hz"),
-            )?),
+            Some(v) => Some(c.check("control.drag_free.z_bandwidth_hz", v)?),
             None => None,
         },
     };
-
-    let mut control = control;
     for (group, crossover_hz, keys) in [
         (
             "drag_free",
@@ -444,82 +263,76 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let n = &raw.noise;
     let ifo = &n.ifo;
     let grs = &n.grs;
-    let grs_corner = c.corner("noise.grs.corner_hz", grs.corner_hz, band)?;
-    let grs_slope = c.slope("noise.grs.slope", grs.slope)?;
-    let mut grs_shapes = [NoiseShape {
-        floor: 0.0,
+    let grs_corner = c.check("noise.grs.corner_hz", grs.corner_hz)?;
+    let grs_slope = c.check("noise.grs.slope", grs.slope)?;
+    interleaved(
+        &c,
+        (
+            "noise.grs.position_floor_m_per_sqrt_hz",
+            &grs.position_floor_m_per_sqrt_hz,
+        ),
+        (
+            "noise.grs.angle_floor_rad_per_sqrt_hz",
+            &grs.angle_floor_rad_per_sqrt_hz,
+        ),
+    )?;
+    let grs_shapes: [NoiseShape; 6] = std::array::from_fn(|i| NoiseShape {
+        floor: if i < 3 {
+            grs.position_floor_m_per_sqrt_hz[i]
+        } else {
+            grs.angle_floor_rad_per_sqrt_hz[i - 3]
+        },
         corner_hz: grs_corner,
         slope: grs_slope,
-    }; 6];
-    for i in 0..3 {
-        grs_shapes[i].floor = c.floor(
-            &indexed("noise.grs.position_floor_m_per_sqrt_hz", i),
-            grs.position_floor_m_per_sqrt_hz[i],
-            "m/sqrt(Hz)",
-        )?;
-        grs_shapes[i + 3].floor = c.floor(
-            &indexed("noise.grs.angle_floor_rad_per_sqrt_hz", i),
-            grs.angle_floor_rad_per_sqrt_hz[i],
-            "rad/sqrt(Hz)",
-        )?;
-    }
+    });
     let th = &n.thrust;
-    let th_corner = c.corner("noise.thrust.corner_hz", th.corner_hz, band)?;
-    let th_slope = c.slope("noise.thrust.slope", th.slope)?;
-    let mut thrust_force = [NoiseShape {
-        floor: 0.0,
-        corner_hz: th_corner,
-        slope: th_slope,
-    }; 3];
-    let mut thrust_torque = thrust_force;
-    for i in 0..3 {
-        thrust_force[i].floor = c.floor(
-            &indexed("noise.thrust.force_floor_n_per_sqrt_hz", i),
-            th.force_floor_n_per_sqrt_hz[i],
-            "N/sqrt(Hz)",
-        )?;
-        thrust_torque[i].floor = c.floor(
-            &indexed("noise.thrust.torque_floor_n_m_per_sqrt_hz", i),
-            th.torque_floor_n_m_per_sqrt_hz[i],
-            "N m/sqrt(Hz)",
-        )?;
-    }
+    let thrust_shape = |floor: f64| NoiseShape {
+        floor,
+        corner_hz: th.corner_hz,
+        slope: th.slope,
+    };
+    c.check("noise.thrust.corner_hz", th.corner_hz)?;
+    c.check("noise.thrust.slope", th.slope)?;
+    interleaved(
+        &c,
+        (
+            "noise.thrust.force_floor_n_per_sqrt_hz",
+            &th.force_floor_n_per_sqrt_hz,
+        ),
+        (
+            "noise.thrust.torque_floor_n_m_per_sqrt_hz",
+            &th.torque_floor_n_m_per_sqrt_hz,
+        ),
+    )?;
+    let thrust_force = th.force_floor_n_per_sqrt_hz.map(thrust_shape);
+    let thrust_torque = th.torque_floor_n_m_per_sqrt_hz.map(thrust_shape);
     let su = &n.suspension;
-    let su_corner = c.corner("noise.suspension.corner_hz", su.corner_hz, band)?;
-    let su_slope = c.slope("noise.suspension.slope", su.slope)?;
-    let mut suspension_force = [NoiseShape {
-        floor: 0.0,
-        corner_hz: su_corner,
-        slope: su_slope,
-    }; 2];
-    let mut suspension_torque = [NoiseShape {
-        floor: 0.0,
-        corner_hz: su_corner,
-        slope: su_slope,
-    }; 3];
-    for (i, shape) in suspension_force.iter_mut().enumerate() {
-        shape.floor = c.floor(
-            &indexed("noise.suspension.force_floor_n_per_sqrt_hz", i),
-            su.force_floor_n_per_sqrt_hz[i],
-            "N/sqrt(Hz)",
-        )?;
-    }
-    for (i, shape) in suspension_torque.iter_mut().enumerate() {
-        shape.floor = c.floor(
-            &indexed("noise.suspension.torque_floor_n_m_per_sqrt_hz", i),
-            su.torque_floor_n_m_per_sqrt_hz[i],
-            "N m/sqrt(Hz)",
-        )?;
-    }
-    let tm_acceleration =
-        acceleration_shape(&c, "noise.tm_acceleration", &n.tm_acceleration, band)?;
+    let suspension_shape = |floor: f64| NoiseShape {
+        floor,
+        corner_hz: su.corner_hz,
+        slope: su.slope,
+    };
+    c.check("noise.suspension.corner_hz", su.corner_hz)?;
+    c.check("noise.suspension.slope", su.slope)?;
+    let suspension_force = c
+        .each(
+            "noise.suspension.force_floor_n_per_sqrt_hz",
+            &su.force_floor_n_per_sqrt_hz,
+        )?
+        .map(suspension_shape);
+    let suspension_torque = c
+        .each(
+            "noise.suspension.torque_floor_n_m_per_sqrt_hz",
+            &su.torque_floor_n_m_per_sqrt_hz,
+        )?
+        .map(suspension_shape);
+    let tm_acceleration = acceleration_shape(&c, "noise.tm_acceleration", &n.tm_acceleration)?;
     let noise = Noise {
         ifo_x: c.shape(
             "noise.ifo",
             ("x_floor_m_per_sqrt_hz", ifo.x_floor_m_per_sqrt_hz),
             ("x_corner_hz", ifo.x_corner_hz),
             ("x_slope", ifo.x_slope),
-            ("m/sqrt(Hz)", band),
         )?,
         ifo_angle: c.shape(
             "noise.ifo",
@@ -529,7 +342,6 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             ),
             ("angle_corner_hz", ifo.angle_corner_hz),
             ("angle_slope", ifo.angle_slope),
-            ("rad/sqrt(Hz)", band),
         )?,
         grs: grs_shapes,
         ldws: c.shape(
@@ -540,23 +352,16 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
             ),
             ("corner_hz", n.ldws.corner_hz),
             ("slope", n.ldws.slope),
-            ("rad/sqrt(Hz)", band),
         )?,
         thrust_force,
         thrust_torque,
-        degraded_force_factor: c.range(
+        degraded_force_factor: c.check(
             "noise.thrust.degraded_force_factor",
             th.degraded_force_factor,
-            0.0,
-            1e3,
-            "a factor between 0 and 1000",
         )?,
-        degraded_torque_factor: c.range(
+        degraded_torque_factor: c.check(
             "noise.thrust.degraded_torque_factor",
             th.degraded_torque_factor,
-            0.0,
-            1e3,
-            "a factor between 0 and 1000",
         )?,
         suspension_force,
         suspension_torque,
@@ -573,63 +378,43 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     };
 
     let ct = &raw.crosstalk;
-    let coefficient = |key: &str, v: f64| {
-        c.range(
-            &format!("crosstalk.{key}"),
-            v,
-            -1.0,
-            1.0,
-            "a coefficient between -1 and 1",
-        )
-    };
     let crosstalk = Crosstalk {
         enabled: ct.enabled,
         angular_convention: ct.angular_convention,
-        c_xy: coefficient("c_xy", ct.c_xy)?,
-        c_xz: coefficient("c_xz", ct.c_xz)?,
-        c_xtheta_m_per_rad: coefficient("c_xtheta_m_per_rad", ct.c_xtheta_m_per_rad)?,
-        c_xeta_m_per_rad: coefficient("c_xeta_m_per_rad", ct.c_xeta_m_per_rad)?,
-        c_xphi_m_per_rad: coefficient("c_xphi_m_per_rad", ct.c_xphi_m_per_rad)?,
+        c_xy: c.check("crosstalk.c_xy", ct.c_xy)?,
+        c_xz: c.check("crosstalk.c_xz", ct.c_xz)?,
+        c_xtheta_m_per_rad: c.check("crosstalk.c_xtheta_m_per_rad", ct.c_xtheta_m_per_rad)?,
+        c_xeta_m_per_rad: c.check("crosstalk.c_xeta_m_per_rad", ct.c_xeta_m_per_rad)?,
+        c_xphi_m_per_rad: c.check("crosstalk.c_xphi_m_per_rad", ct.c_xphi_m_per_rad)?,
     };
 
     let rq = &raw.requirements;
     let requirements = Requirements {
         tm_acceleration,
-        jitter_longitudinal_m_per_sqrt_hz: c.requirement(
+        jitter_longitudinal_m_per_sqrt_hz: c.check(
             "requirements.jitter_longitudinal_m_per_sqrt_hz",
             rq.jitter_longitudinal_m_per_sqrt_hz,
-            "m/sqrt(Hz)",
         )?,
-        jitter_angular_rad_per_sqrt_hz: c.requirement(
+        jitter_angular_rad_per_sqrt_hz: c.check(
             "requirements.jitter_angular_rad_per_sqrt_hz",
             rq.jitter_angular_rad_per_sqrt_hz,
-            "rad/sqrt(Hz)",
         )?,
-        jitter_angular_corner_hz: c.corner(
+        jitter_angular_corner_hz: c.check(
             "requirements.jitter_angular_corner_hz",
             rq.jitter_angular_corner_hz,
-            band,
         )?,
     };
 
     let ex = &raw.experiments;
     let sines = |prefix: &str,
-                 amplitude: (&str, f64, &str),
+                 amplitude: (&str, f64),
                  freq_hz: &[f64; 3],
                  duration_s: f64|
      -> Check<SineInjection> {
-        let mut freqs = [0.0; 3];
-        for (i, f) in freq_hz.iter().enumerate() {
-            freqs[i] = c.frequency(&indexed(&format!("{prefix}.freq_hz"), i), *f, nyquist)?;
-        }
         Ok(SineInjection {
-            amplitude: c.amplitude(
-                &format!("{prefix}.{}", amplitude.0),
-                amplitude.1,
-                amplitude.2,
-            )?,
-            freq_hz: freqs,
-            duration_s: c.duration(&format!("{prefix}.duration_s"), duration_s, 1.0 / rate)?,
+            freq_hz: c.each(&format!("{prefix}.freq_hz"), freq_hz)?,
+            amplitude: c.check(&format!("{prefix}.{}", amplitude.0), amplitude.1)?,
+            duration_s: c.check(&format!("{prefix}.duration_s"), duration_s)?,
         })
     };
     let fi = &ex.force_injection;
@@ -639,57 +424,50 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let oa = &ex.opening_angle;
     let mut plant_angles_deg = Vec::with_capacity(oa.plant_angles_deg.len());
     for (i, a) in oa.plant_angles_deg.iter().enumerate() {
-        plant_angles_deg.push(c.range(
+        plant_angles_deg.push(c.check(
             &indexed("experiments.opening_angle.plant_angles_deg", i),
             *a,
-            50.0,
-            70.0,
-            "50..70 deg",
         )?);
     }
     let experiments = Experiments {
         force_injection: sines(
             "experiments.force_injection",
-            ("amplitude_n", fi.amplitude_n, "N"),
+            ("amplitude_n", fi.amplitude_n),
             &fi.freq_hz,
             fi.duration_s,
         )?,
         torque_injection: sines(
             "experiments.torque_injection",
-            ("amplitude_n_m", ti.amplitude_n_m, "N m"),
+            ("amplitude_n_m", ti.amplitude_n_m),
             &ti.freq_hz,
             ti.duration_s,
         )?,
         guidance: sines(
             "experiments.guidance",
-            ("amplitude_rad", gu.amplitude_rad, "rad"),
+            ("amplitude_rad", gu.amplitude_rad),
             &gu.freq_hz,
             gu.duration_s,
         )?,
-        estimator_force_amplitude_n: c.amplitude(
+        estimator_force_amplitude_n: c.check(
             "experiments.estimator.force_amplitude_n",
             es.force_amplitude_n,
-            "N",
         )?,
-        estimator_freq_hz: c.frequency("experiments.estimator.freq_hz", es.freq_hz, nyquist)?,
-        estimator_duration_s: c.duration(
-            "experiments.estimator.duration_s",
-            es.duration_s,
-            1.0 / rate,
-        )?,
-        scheme_angle_deg: c.range(
+        estimator_freq_hz: c.check("experiments.estimator.freq_hz", es.freq_hz)?,
+        estimator_duration_s: c.check("experiments.estimator.duration_s", es.duration_s)?,
+        scheme_angle_deg: c.check(
             "experiments.opening_angle.scheme_angle_deg",
             oa.scheme_angle_deg,
-            50.0,
-            70.0,
-            "50..70 deg",
         )?,
         plant_angles_deg,
     };
 
     let name = raw.name.trim();
     if name.is_empty() {
-        return Err(c.error("name", "empty: expected a short scenario name".into()));
+        return Err(c.error(
+            ErrorKind::OutOfRange,
+            "name",
+            "empty: expected a short scenario name".into(),
+        ));
     }
 
     let campaign = raw.montecarlo.clone();
@@ -701,6 +479,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         simulation,
         spacecraft,
         test_mass,
+        test_mass_side_m: side,
         geometry,
         control,
         noise,
@@ -719,14 +498,22 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     Ok(scenario)
 }
 
+/// Checks `a[i]` then `b[i]` for each `i` (the order errors are found in).
+fn interleaved(c: &Checker, a: (&str, &[f64; 3]), b: (&str, &[f64; 3])) -> Check<()> {
+    for i in 0..3 {
+        c.check(&indexed(a.0, i), a.1[i])?;
+        c.check(&indexed(b.0, i), b.1[i])?;
+    }
+    Ok(())
+}
+
 fn acceleration_shape(
     c: &Checker,
     prefix: &str,
     f: &crate::file::TmAccelerationFile,
-    band: (f64, f64),
 ) -> Check<AccelerationShape> {
-    let low = c.corner(&format!("{prefix}.low_corner_hz"), f.low_corner_hz, band)?;
-    let high = c.corner(&format!("{prefix}.high_corner_hz"), f.high_corner_hz, band)?;
+    let low = c.check(&format!("{prefix}.low_corner_hz"), f.low_corner_hz)?;
+    let high = c.check(&format!("{prefix}.high_corner_hz"), f.high_corner_hz)?;
     if high <= low {
         return c.fail(
             &format!("{prefix}.high_corner_hz"),
@@ -735,10 +522,9 @@ fn acceleration_shape(
         );
     }
     Ok(AccelerationShape {
-        floor_m_per_s2_per_sqrt_hz: c.floor(
+        floor_m_per_s2_per_sqrt_hz: c.check(
             &format!("{prefix}.floor_m_per_s2_per_sqrt_hz"),
             f.floor_m_per_s2_per_sqrt_hz,
-            "m s^-2/sqrt(Hz)",
         )?,
         low_corner_hz: low,
         high_corner_hz: high,
@@ -749,12 +535,15 @@ fn acceleration_shape(
 fn inertia(c: &Checker, key: &str, rows: &[[f64; 3]; 3]) -> Check<Matrix3<f64>> {
     for (i, row) in rows.iter().enumerate() {
         for (j, v) in row.iter().enumerate() {
-            c.finite(&format!("{key}[{i}][{j}]"), *v, "kg m^2")?;
+            if !v.is_finite() {
+                return c.fail(&format!("{key}[{i}][{j}]"), *v, "a finite value in kg m^2");
+            }
         }
     }
     let m = Matrix3::from_fn(|i, j| rows[i][j]);
     if (m - m.transpose()).amax() > 1e-9 * m.amax() {
         return Err(c.error(
+            ErrorKind::Inconsistent,
             key,
             "not symmetric: expected a symmetric inertia tensor".into(),
         ));
@@ -762,6 +551,7 @@ fn inertia(c: &Checker, key: &str, rows: &[[f64; 3]; 3]) -> Check<Matrix3<f64>> 
     let eigen = m.symmetric_eigenvalues();
     if eigen.iter().any(|&l| !(1e-2..=1e7).contains(&l)) {
         return Err(c.error(
+            ErrorKind::OutOfRange,
             key,
             format!(
                 "eigenvalues {:?}: expected a positive-definite inertia tensor with principal \
@@ -774,39 +564,25 @@ fn inertia(c: &Checker, key: &str, rows: &[[f64; 3]; 3]) -> Check<Matrix3<f64>> 
 }
 
 fn stiffness_matrix(c: &Checker, key: &str, f: &TmStiffnessFile) -> Check<Matrix6<f64>> {
-    let limit = 1e-2;
-    let expected = "a stiffness between -0.01 and 0.01 s^-2";
     match (&f.diagonal_per_s2, &f.matrix_per_s2) {
         (Some(_), Some(_)) => Err(c.error(
+            ErrorKind::Inconsistent,
             key,
             "both diagonal_per_s2 and matrix_per_s2 are given: expected one of them".into(),
         )),
         (None, None) => Err(c.error(
+            ErrorKind::MissingKey,
             key,
             "missing key: expected diagonal_per_s2 or matrix_per_s2".into(),
         )),
         (Some(d), None) => {
-            for (i, v) in d.iter().enumerate() {
-                c.range(
-                    &indexed(&format!("{key}.diagonal_per_s2"), i),
-                    *v,
-                    -limit,
-                    limit,
-                    expected,
-                )?;
-            }
+            c.each(&format!("{key}.diagonal_per_s2"), d)?;
             Ok(Matrix6::from_diagonal(&d.to_owned().into()))
         }
         (None, Some(m)) => {
             for (i, row) in m.iter().enumerate() {
                 for (j, v) in row.iter().enumerate() {
-                    c.range(
-                        &format!("{key}.matrix_per_s2[{i}][{j}]"),
-                        *v,
-                        -limit,
-                        limit,
-                        expected,
-                    )?;
+                    c.check(&format!("{key}.matrix_per_s2[{i}][{j}]"), *v)?;
                 }
             }
             Ok(Matrix6::from_fn(|i, j| m[i][j]))
@@ -842,11 +618,16 @@ fn roll_off(
 ) -> Result<Option<RollOff>, ScenarioError> {
     let Some(corner_hz) = corner_hz else {
         return match order {
-            Some(v) => c.fail(
-                &format!("control.{group}.roll_off_order"),
-                v,
-                &format!("no order without a corner: set control.{group}.roll_off_hz too"),
-            ),
+            Some(v) => Err(ScenarioError {
+                value: Some(v.to_string()),
+                ..c.error(
+                    ErrorKind::Inconsistent,
+                    &format!("control.{group}.roll_off_order"),
+                    format!(
+                        "expected no order without a corner: set control.{group}.roll_off_hz too"
+                    ),
+                )
+            }),
             None => Ok(None),
         };
     };
@@ -886,24 +667,11 @@ fn design(c: &Checker, group: &str, keys: Option<DesignKeys>) -> Result<LoopDesi
     } = keys.unwrap_or_default();
     Ok(LoopDesign {
         lead_ratio: match lead_ratio {
-            Some(v) => c.range(
-                &format!("control.{group}.lead_ratio"),
-                v,
-                1.5,
-                1000.0,
-                "a lead ratio w_p/w_z from 1.5 to 1000 (11.5 to 86 deg of lead)",
-            )?,
+            Some(v) => c.check(&format!("control.{group}.lead_ratio"), v)?,
             None => d.lead_ratio,
         },
         integral_fraction: match integral_fraction {
-            Some(v) => c.range(
-                &format!("control.{group}.integral_fraction"),
-                v,
-                1e-4,
-                0.5,
-                "an integral corner from 1e-4 to 0.5 of the crossover (every loop keeps integral \
-                 action against its DC force)",
-            )?,
+            Some(v) => c.check(&format!("control.{group}.integral_fraction"), v)?,
             None => d.integral_fraction,
         },
         roll_off: None,

@@ -25,7 +25,7 @@ fn every_shipped_scenario_is_valid() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            assert!(!s.name.is_empty());
+            assert!(!s.name().is_empty());
             count += 1;
         }
     }
@@ -38,33 +38,33 @@ fn every_shipped_scenario_is_valid() {
 #[test]
 fn nominal_holds_the_paper_and_lisa_values() {
     let s = Scenario::nominal();
-    assert_eq!(s.simulation.dt_s, 0.1);
-    assert!((s.geometry.opening_angle_deg() - 60.0).abs() < 1e-12);
-    assert_eq!(s.test_mass.mass_kg, 1.928);
+    assert_eq!(s.simulation().dt_s, 0.1);
+    assert!((s.geometry().opening_angle_deg() - 60.0).abs() < 1e-12);
+    assert_eq!(s.test_mass().mass_kg, 1.928);
     // Cube inertia m s^2 / 6.
-    assert!((s.test_mass.inertia_kg_m2[(0, 0)] - 1.928 * 0.046f64.powi(2) / 6.0).abs() < 1e-15);
-    assert_eq!(s.noise.thrust_force[2].floor, 3.6e-7);
-    assert_eq!(s.noise.grs[2].floor, 3.0e-9);
-    assert_eq!(s.noise.grs[2].slope, 0.5);
-    assert_eq!(s.noise.ldws.floor, 0.2e-9);
-    assert_eq!(s.control.suspension_bandwidth_hz, 1.5e-3);
+    assert!((s.test_mass().inertia_kg_m2[(0, 0)] - 1.928 * 0.046f64.powi(2) / 6.0).abs() < 1e-15);
+    assert_eq!(s.noise().thrust_force[2].floor, 3.6e-7);
+    assert_eq!(s.noise().grs[2].floor, 3.0e-9);
+    assert_eq!(s.noise().grs[2].slope, 0.5);
+    assert_eq!(s.noise().ldws.floor, 0.2e-9);
+    assert_eq!(s.control().suspension_bandwidth_hz, 1.5e-3);
     // LISA acceleration requirement at 1 mHz: 3e-15 * sqrt(1.16) * sqrt(1 + (1/8)^4).
     let expected = 3e-15 * (1.0f64 + 0.16).sqrt() * (1.0 + 0.125f64.powi(4)).sqrt();
-    assert!((s.requirements.tm_acceleration.asd(1e-3) - expected).abs() < 1e-30);
+    assert!((s.requirements().tm_acceleration.asd(1e-3) - expected).abs() < 1e-30);
     // Every lever component is exercised.
-    assert!(s.geometry.lever_m().iter().all(|v| v.abs() > 1e-3));
-    assert!(!s.stiffness.enabled && !s.crosstalk.enabled);
+    assert!(s.geometry().lever_m().iter().all(|v| v.abs() > 1e-3));
+    assert!(!s.stiffness().enabled && !s.crosstalk().enabled);
 }
 
 #[test]
 fn lpf_scenario_has_pathfinder_mass_properties() {
     let s = Scenario::load(&scenarios_dir().join("lpf.toml")).unwrap();
-    assert_eq!(s.spacecraft.mass_kg, 422.7);
+    assert_eq!(s.spacecraft().mass_kg, 422.7);
     assert_eq!(
-        s.spacecraft.inertia_kg_m2.diagonal().as_slice(),
+        s.spacecraft().inertia_kg_m2.diagonal().as_slice(),
         &[202.5, 209.7, 191.7]
     );
-    assert!((s.geometry.lever_m().norm() - 0.376).abs() < 1e-3);
+    assert!((s.geometry().lever_m().norm() - 0.376).abs() < 1e-3);
 }
 
 fn message(r: Result<Scenario, ScenarioError>) -> String {
@@ -235,7 +235,7 @@ proptest! {
     fn mutated_scenarios_never_panic_and_errors_are_located(kind in 0u8..5, a in 0usize..20000, b in 0usize..20000) {
         let text = mutate(NOMINAL_TOML, kind, a, b);
         match Scenario::from_toml("mutated.toml", &text) {
-            Ok(s) => prop_assert!(s.simulation.dt_s > 0.0),
+            Ok(s) => prop_assert!(s.simulation().dt_s > 0.0),
             Err(e) => {
                 prop_assert_eq!(&e.file, "mutated.toml");
                 prop_assert!(e.key.is_some() || e.line.is_some(), "error names neither key nor line: {}", e);
@@ -336,7 +336,7 @@ fn physical_ranges_refuse_absurd_values_by_key() {
         "plant_angles_deg = [59.0, 59.5, 60.5, 61.0, 62.0]",
     )
     .unwrap();
-    assert_eq!(s.experiments.plant_angles_deg.len(), 5);
+    assert_eq!(s.experiments().plant_angles_deg.len(), 5);
 }
 
 /// A dispersion no realisation could use is refused at load; one that

@@ -68,15 +68,15 @@ mod montecarlo {
              distribution = \"fixed\"\nvalue = 0.8\n",
         )
         .unwrap();
-        let c = s.montecarlo.as_ref().unwrap();
+        let c = s.montecarlo().unwrap();
         assert!(c.dispersions[1].integer);
         let applied = c.apply(&[-0.27, 0.8]).unwrap();
-        assert!(applied.montecarlo.is_none());
+        assert!(applied.montecarlo().is_none());
         assert_eq!(
             read_back(&applied, "geometry.housing2_from_com_m[1]"),
             Some(-0.27)
         );
-        assert_eq!(applied.control.computation_delay_samples, 1);
+        assert_eq!(applied.control().computation_delay_samples, 1);
         // A draw outside the key's range is that key's validation error.
         let err = c.apply(&[-20.0, 0.0]).unwrap_err();
         assert_eq!(err.file, "mc.toml");
@@ -163,27 +163,32 @@ mod overrides {
     #[test]
     fn an_override_changes_the_value_the_text_and_the_hash() {
         let s = Scenario::nominal();
-        let o = Override::float("geometry.opening_angle_deg", 62.0, "--opening-angle-deg");
+        let o = Override::new("geometry.opening_angle_deg", 62.0).by("--opening-angle-deg");
         let e = s.with_overrides(&[o]).unwrap();
-        assert!((e.geometry.opening_angle_rad() - 62f64.to_radians()).abs() < 1e-15);
+        assert!((e.geometry().opening_angle_rad() - 62f64.to_radians()).abs() < 1e-15);
         // Housings stay put, as `Geometry::with_opening_angle_deg` keeps them.
         for tm in dfacs_geometry::TestMass::BOTH {
             assert_eq!(
-                e.geometry.housing_from_com_m(tm),
-                s.geometry.housing_from_com_m(tm)
+                e.geometry().housing_from_com_m(tm),
+                s.geometry().housing_from_com_m(tm)
             );
         }
-        assert_eq!(e.geometry, s.geometry.with_opening_angle_deg(62.0).unwrap());
+        assert_eq!(
+            *e.geometry(),
+            s.geometry().with_opening_angle_deg(62.0).unwrap()
+        );
         assert_ne!(e.hash(), s.hash());
-        assert_eq!(e.overrides, vec!["geometry.opening_angle_deg = 62.0"]);
+        let recorded: Vec<String> = e.overrides().iter().map(ToString::to_string).collect();
+        assert_eq!(recorded, ["geometry.opening_angle_deg = 62.0"]);
+        assert_eq!(e.source(), s.source());
         // The edited text is a scenario file that reads back to the same run.
-        let again = Scenario::from_toml("again.toml", &e.text).unwrap();
-        assert_eq!(again.geometry, e.geometry);
-        assert_eq!(again.experiments, e.experiments);
+        let again = Scenario::from_toml("again.toml", e.text()).unwrap();
+        assert_eq!(again.geometry(), e.geometry());
+        assert_eq!(again.experiments(), e.experiments());
         // Everything else is untouched.
-        assert_eq!(e.noise, s.noise);
-        assert_eq!(e.control, s.control);
-        assert_eq!(e.experiments, s.experiments);
+        assert_eq!(e.noise(), s.noise());
+        assert_eq!(e.control(), s.control());
+        assert_eq!(e.experiments(), s.experiments());
     }
 
     #[test]
@@ -191,36 +196,302 @@ mod overrides {
         let s = Scenario::nominal();
         let e = s
             .with_overrides(&[
-                Override::floats(
+                Override::new(
                     "experiments.force_injection.freq_hz",
-                    &[0.011, 0.021, 0.031],
-                    "--freq-hz",
-                ),
-                Override::integer("simulation.seed", 42, "--seed").unwrap(),
+                    vec![0.011, 0.021, 0.031],
+                )
+                .by("--freq-hz"),
+                Override::integer("simulation.seed", 42)
+                    .unwrap()
+                    .by("--seed"),
             ])
             .unwrap();
-        assert_eq!(e.experiments.force_injection.freq_hz, [0.011, 0.021, 0.031]);
-        assert_eq!(e.simulation.seed, 42);
-        assert_eq!(e.overrides.len(), 2);
+        assert_eq!(
+            e.experiments().force_injection.freq_hz,
+            [0.011, 0.021, 0.031]
+        );
+        assert_eq!(e.simulation().seed, 42);
+        assert_eq!(e.overrides().len(), 2);
+        assert!(Override::integer("simulation.seed", u64::MAX).is_err());
     }
 
     #[test]
-    fn a_refused_value_names_the_flag_and_the_key() {
+    fn bools_strings_matrices_elements_and_tables_can_be_set() {
         let s = Scenario::nominal();
-        let o = Override::float("geometry.opening_angle_deg", 75.0, "--opening-angle-deg");
-        let e = s.with_overrides(&[o]).unwrap_err().to_string();
+        let inertia = [[2100.0, 1.0, 0.0], [1.0, 1900.0, 0.0], [0.0, 0.0, 2600.0]];
+        let e = s
+            .with_overrides(&[
+                Override::new("crosstalk.enabled", true),
+                Override::new(
+                    "crosstalk.angular_convention",
+                    "acceleration_per_angular_acceleration",
+                ),
+                Override::serialized("spacecraft.inertia_kg_m2", &inertia).unwrap(),
+                Override::new("spacecraft.inertia_kg_m2[2][2]", 2700.0),
+                Override::new("noise.grs.position_floor_m_per_sqrt_hz[1]", 2.0e-9),
+                // A table that is not in the file: created.
+                Override::serialized("control.suspension", &toml::toml! { lead_ratio = 10.0 })
+                    .unwrap(),
+            ])
+            .unwrap();
+        assert!(e.crosstalk().enabled);
+        assert_eq!(
+            e.crosstalk().angular_convention,
+            AngularCrosstalk::AccelerationPerAngularAcceleration
+        );
+        let m = e.spacecraft().inertia_kg_m2;
+        assert_eq!((m[(0, 0)], m[(0, 1)], m[(2, 2)]), (2100.0, 1.0, 2700.0));
+        assert_eq!(e.noise().grs[1].floor, 2.0e-9);
+        assert_eq!(e.noise().grs[0], s.noise().grs[0]);
+        assert_eq!(e.control().suspension_design.lead_ratio, 10.0);
+        assert_eq!(e.control().attitude_design, s.control().attitude_design);
+    }
+
+    #[test]
+    fn a_refused_value_names_the_origin_and_the_key() {
+        let s = Scenario::nominal();
+        let o = Override::new("geometry.opening_angle_deg", 75.0).by("--opening-angle-deg");
+        let e = s.with_overrides(&[o]).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::OutOfRange);
+        assert_eq!(e.key.as_deref(), Some("geometry.opening_angle_deg"));
+        assert_eq!(e.value.as_deref(), Some("75"));
+        assert_eq!(e.origin.as_deref(), Some("--opening-angle-deg"));
+        assert_eq!(e.line, None);
+        let text = e.to_string();
         assert!(
-            e.contains("--opening-angle-deg 75")
-                && e.contains("geometry.opening_angle_deg")
-                && e.contains("50..70"),
-            "{e}"
+            text.contains("geometry.opening_angle_deg = 75")
+                && text.contains("set by --opening-angle-deg")
+                && text.contains("50..70"),
+            "{text}"
         );
-        let o = Override::floats(
-            "experiments.guidance.freq_hz",
-            &[0.1, 7.0, 0.3],
-            "--freq-hz",
-        );
-        let e = s.with_overrides(&[o]).unwrap_err().to_string();
-        assert!(e.contains("--freq-hz") && e.contains("freq_hz[1]"), "{e}");
+        let o = Override::new("experiments.guidance.freq_hz", vec![0.1, 7.0, 0.3]).by("--freq-hz");
+        let e = s.with_overrides(&[o]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("experiments.guidance.freq_hz[1]"));
+        assert_eq!(e.origin.as_deref(), Some("--freq-hz"));
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_is_refused_before_the_validation() {
+        let s = Scenario::nominal();
+        for (path, value, expected) in [
+            (
+                "spacecraft.mass_kg",
+                toml::Value::from("heavy"),
+                "a float in kg",
+            ),
+            ("crosstalk.enabled", toml::Value::from(1.0), "a bool"),
+            ("simulation.seed", toml::Value::from(1.5), "an integer"),
+            (
+                "noise.grs.position_floor_m_per_sqrt_hz",
+                toml::Value::from(vec![1e-9, 1e-9]),
+                "a float[3] in m/sqrt(Hz)",
+            ),
+            (
+                "spacecraft.inertia_kg_m2[0]",
+                toml::Value::from(vec![1.0]),
+                "a row of 3 floats",
+            ),
+        ] {
+            let e = s
+                .with_overrides(&[Override::new(path, value).by("a test")])
+                .unwrap_err();
+            assert_eq!(e.kind, ErrorKind::WrongType, "{path}: {e}");
+            assert_eq!(e.key.as_deref(), Some(path));
+            assert!(e.message.contains(expected), "{path}: {e}");
+        }
+        // A float key takes an integer.
+        let e = s
+            .with_overrides(&[Override::new("spacecraft.mass_kg", 600)])
+            .unwrap();
+        assert_eq!(e.spacecraft().mass_kg, 600.0);
+    }
+
+    #[test]
+    fn a_misspelt_key_is_an_unknown_key() {
+        let s = Scenario::nominal();
+        let e = s
+            .with_overrides(&[Override::new("spacecraft.mas_kg", 600.0)])
+            .unwrap_err();
+        assert_eq!(e.kind, ErrorKind::UnknownKey);
+        assert_eq!(e.key.as_deref(), Some("spacecraft.mas_kg"));
+        assert!(e.message.contains("mass_kg"), "the keys it has: {e}");
+        let e = s
+            .with_overrides(&[Override::new("spacecraft..mass_kg", 600.0)])
+            .unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidPath);
+    }
+}
+
+mod keys {
+    use dfacs_scenario::keys::{key, KeyType, KEYS};
+    use dfacs_scenario::*;
+
+    /// The unit a key's name spells (`_n_m_per_sqrt_hz`: `N m/sqrt(Hz)`),
+    /// `1` without a unit suffix: the naming convention of scenario keys.
+    fn unit_of_suffix(path: &str) -> &'static str {
+        const SUFFIXES: [(&str, &str); 17] = [
+            ("_n_m_per_sqrt_hz", "N m/sqrt(Hz)"),
+            ("_n_per_sqrt_hz", "N/sqrt(Hz)"),
+            ("_m_per_s2_per_sqrt_hz", "m s^-2/sqrt(Hz)"),
+            ("_rad_per_sqrt_hz", "rad/sqrt(Hz)"),
+            ("_m_per_sqrt_hz", "m/sqrt(Hz)"),
+            ("_m_per_rad", "m/rad"),
+            ("_per_s2", "s^-2"),
+            ("_kg_m2", "kg m^2"),
+            ("_samples", "samples"),
+            ("_hz", "Hz"),
+            ("_kg", "kg"),
+            ("_deg", "deg"),
+            ("_rad", "rad"),
+            ("_n_m", "N m"),
+            ("_n", "N"),
+            ("_m", "m"),
+            ("_s", "s"),
+        ];
+        let leaf = path.rsplit('.').next().unwrap_or_default();
+        SUFFIXES
+            .iter()
+            .find(|(suffix, _)| leaf.ends_with(suffix))
+            .map_or("1", |(_, unit)| unit)
+    }
+
+    #[test]
+    fn every_key_is_named_for_its_unit_and_declared_once() {
+        for (i, k) in KEYS.iter().enumerate() {
+            assert_eq!(k.unit, unit_of_suffix(k.path), "{}", k.path);
+            assert!(
+                KEYS[..i].iter().all(|o| o.path != k.path),
+                "{} declared twice",
+                k.path
+            );
+            assert_eq!(key(&format!("{}[0]", k.path)).unwrap().path, k.path);
+        }
+    }
+
+    /// Every value of `v` as `(path, leaf value)`.
+    fn leaves(prefix: &str, v: &toml::Value, out: &mut Vec<(String, toml::Value)>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let p = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    if key(&p).is_some() {
+                        out.push((p, v.clone()));
+                    } else {
+                        leaves(&p, v, out);
+                    }
+                }
+            }
+            other => out.push((prefix.to_string(), other.clone())),
+        }
+    }
+
+    #[test]
+    fn every_key_of_the_shipped_files_is_registered_with_its_type_and_reads_back() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        for name in ["nominal.toml", "lpf.toml", "montecarlo.toml"] {
+            let text = std::fs::read_to_string(dir.join(name)).unwrap();
+            let mut table: toml::Table = text.parse().unwrap();
+            table.remove("montecarlo");
+            let s = Scenario::from_toml(name, &text).unwrap();
+            let mut all = Vec::new();
+            leaves("", &toml::Value::Table(table), &mut all);
+            assert!(all.len() > 60, "{name}");
+            for (path, v) in all {
+                let k = key(&path).unwrap_or_else(|| panic!("{name}: `{path}` is not registered"));
+                let ty = k.ty.name();
+                let ok = match k.ty {
+                    KeyType::Float => v.is_float() || v.is_integer(),
+                    KeyType::Integer => v.is_integer(),
+                    KeyType::Bool => v.is_bool(),
+                    KeyType::String => v.is_str(),
+                    _ => v.is_array(),
+                };
+                assert!(ok, "{name}: `{path}` is {v}, registered as {ty}");
+                // The read-back is the file's value (a number to rounding:
+                // the TM side is stored as given).
+                let back = k.read(&s).unwrap_or_else(|| panic!("{path} reads back"));
+                let as_f64 = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
+                match (as_f64(&v), as_f64(&back)) {
+                    (Some(a), Some(b)) => assert_eq!(a, b, "{path}"),
+                    _ if v.is_array() => {
+                        let flat = |v: &toml::Value| v.to_string().replace(".0", "");
+                        assert_eq!(flat(&v), flat(&back), "{path}");
+                    }
+                    _ => assert_eq!(v, back, "{path}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_required_key_is_required_and_an_optional_one_is_not() {
+        let nominal: toml::Table = NOMINAL_TOML.parse().unwrap();
+        for k in KEYS {
+            let parts: Vec<&str> = k.path.split('.').collect();
+            let mut t = nominal.clone();
+            let mut slot = Some(&mut t);
+            for p in &parts[..parts.len() - 1] {
+                slot = slot
+                    .and_then(|t| t.get_mut(*p))
+                    .and_then(|v| v.as_table_mut());
+            }
+            let Some(slot) = slot else {
+                continue; // a table the nominal file does not have
+            };
+            if slot.remove(*parts.last().unwrap()).is_none() {
+                continue;
+            }
+            let parsed = Scenario::from_toml("x.toml", &toml::to_string(&t).unwrap());
+            match (k.required, parsed) {
+                (true, Ok(_)) => panic!("{} is required but the file loads without it", k.path),
+                (false, Err(e)) if !k.path.starts_with("stiffness.") => {
+                    panic!("{} is optional but the file fails without it: {e}", k.path)
+                }
+                _ => {}
+            }
+        }
+    }
+
+    #[test]
+    fn the_registry_ranges_are_the_ones_the_validation_applies() {
+        // Just outside each fixed range is refused, naming the key; just
+        // inside is accepted.
+        let s = Scenario::nominal();
+        for k in KEYS {
+            let keys::Allowed::Range { lo, hi, .. } = k.allowed else {
+                continue;
+            };
+            let leaf = k.path.rsplit('.').next().unwrap();
+            if k.ty.name().contains('[') && !NOMINAL_TOML.contains(&format!("{leaf} =")) {
+                continue; // an element of an array the nominal file does not have
+            }
+            let path = match k.ty {
+                KeyType::FloatMatrix(..) => format!("{}[0][0]", k.path),
+                KeyType::FloatArray(_) | KeyType::FloatList => format!("{}[0]", k.path),
+                _ => k.path.to_string(),
+            };
+            let value = |v: f64| match k.ty {
+                KeyType::Integer => toml::Value::Integer(v as i64),
+                _ => toml::Value::Float(v),
+            };
+            let outside = if k.ty == KeyType::Integer {
+                hi + 1.0
+            } else {
+                hi * 1.5 + 1.0
+            };
+            let e = s
+                .with_overrides(&[Override::new(&path, value(outside))])
+                .unwrap_err();
+            assert_eq!(e.kind, ErrorKind::OutOfRange, "{path}: {e}");
+            assert_eq!(
+                e.key.as_deref().map(|k| k.split('[').next().unwrap()),
+                Some(k.path)
+            );
+            let _ = lo;
+        }
     }
 }

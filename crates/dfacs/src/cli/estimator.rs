@@ -39,7 +39,7 @@ struct EstimatorJson {
 /// Runs the subcommand, printing to stdout.
 pub fn run(args: &Args) -> Result<()> {
     let scenario = args.scenario.load(Vec::new())?;
-    let geometry = &scenario.geometry;
+    let geometry = scenario.geometry();
     let noise = scenario.grs_y_noise_floors();
     let [tm1, tm2] = TestMass::BOTH.map(|tm| AccelerationEstimator::build(tm, geometry, noise));
     let (tm1, tm2) = (tm1?, tm2?);

@@ -91,10 +91,10 @@ fn load(
     let mut edits = Vec::new();
     if let Some((n, duration_key)) = noise {
         if let Some(seed) = n.seed {
-            edits.push(Override::integer("simulation.seed", seed, "--seed")?);
+            edits.push(Override::integer("simulation.seed", seed)?.by("--seed"));
         }
         if let Some(d) = n.duration_s {
-            edits.push(Override::float(duration_key, d, "--duration-s"));
+            edits.push(Override::new(duration_key, d).by("--duration-s"));
         }
     }
     edits.extend(extra);
@@ -155,7 +155,7 @@ impl InjectionArgs {
         let mut edits = Vec::new();
         if let Some(a) = self.amplitude {
             let key = format!("{}.{}", experiment.table, experiment.amplitude_key);
-            edits.push(Override::float(&key, a, "--amplitude"));
+            edits.push(Override::new(&key, a).by("--amplitude"));
         }
         if let Some(f) = &self.freq_hz {
             if f.len() != 3 {
@@ -165,7 +165,7 @@ impl InjectionArgs {
                 );
             }
             let key = format!("{}.freq_hz", experiment.table);
-            edits.push(Override::floats(&key, f, "--freq-hz"));
+            edits.push(Override::new(&key, f.to_vec()).by("--freq-hz"));
         }
         Ok(edits)
     }

@@ -69,7 +69,7 @@ pub fn run(args: &Args) -> Result<()> {
     let rows: Vec<_> = LOOPS
         .iter()
         .zip(&margins)
-        .map(|(&(cmd, group), m)| (loop_design(&scenario.control, cmd, group), m))
+        .map(|(&(cmd, group), m)| (loop_design(scenario.control(), cmd, group), m))
         .collect();
     if args.format == Format::Json {
         let loops: Vec<_> = rows
@@ -88,7 +88,7 @@ pub fn run(args: &Args) -> Result<()> {
             })
             .collect();
         let doc =
-            json!({ "scheme": args.scheme.name(), "scenario": scenario.name, "loops": loops });
+            json!({ "scheme": args.scheme.name(), "scenario": scenario.name(), "loops": loops });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -133,7 +133,7 @@ pub fn run(args: &Args) -> Result<()> {
     println!(
         "{} scheme on `{}`: each loop broken at its actuator, the others closed",
         args.scheme.name(),
-        scenario.name
+        scenario.name()
     );
     print!("{}", aligned(&table));
     Ok(())

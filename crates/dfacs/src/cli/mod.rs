@@ -43,7 +43,7 @@ impl ScenarioArgs {
         let scenario = Scenario::load_or_nominal(self.scenario.as_deref())?;
         let mut edits: Vec<Override> = self
             .opening_angle_deg
-            .map(|deg| Override::float("geometry.opening_angle_deg", deg, "--opening-angle-deg"))
+            .map(|deg| Override::new("geometry.opening_angle_deg", deg).by("--opening-angle-deg"))
             .into_iter()
             .collect();
         edits.extend(extra);

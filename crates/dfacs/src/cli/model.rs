@@ -61,7 +61,7 @@ pub fn run(args: &Args) -> Result<()> {
         states: &cl.states,
         inputs: &cl.inputs,
         outputs: &cl.outputs,
-        loops: super::margins::designs_json(&scenario.control),
+        loops: super::margins::designs_json(scenario.control()),
     };
     let text = dfacs::output::json::json_document(&doc)?;
     match &args.out {

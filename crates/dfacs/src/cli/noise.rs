@@ -50,13 +50,13 @@ pub fn run(args: &Args) -> Result<()> {
     // --seed and --duration-s are scenario edits (validated, recorded).
     let mut edits = Vec::new();
     if let Some(seed) = args.seed {
-        edits.push(Override::integer("simulation.seed", seed, "--seed")?);
+        edits.push(Override::integer("simulation.seed", seed)?.by("--seed"));
     }
     if let Some(d) = args.duration_s {
-        edits.push(Override::float("simulation.duration_s", d, "--duration-s"));
+        edits.push(Override::new("simulation.duration_s", d).by("--duration-s"));
     }
     let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?.with_overrides(&edits)?;
-    let channels = scenario.noise.channels(args.degraded);
+    let channels = scenario.noise().channels(args.degraded);
     let Some(channel) = channels.iter().find(|c| c.name == args.channel) else {
         let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
         bail!(
@@ -71,8 +71,8 @@ pub fn run(args: &Args) -> Result<()> {
             channel.name
         );
     }
-    let fs = scenario.simulation.dfacs_rate_hz;
-    let f_low = scenario.simulation.noise_low_freq_limit_hz;
+    let fs = scenario.simulation().dfacs_rate_hz;
+    let f_low = scenario.simulation().noise_low_freq_limit_hz;
     let source = dfacs_dynamics::generator(channel, fs, f_low)?;
     let mut csv = String::new();
     let unit = channel.unit;
@@ -89,7 +89,7 @@ pub fn run(args: &Args) -> Result<()> {
             channel.name
         )
     } else {
-        let duration = scenario.simulation.duration_s;
+        let duration = scenario.simulation().duration_s;
         let steps = (duration * fs).round() as usize;
         // The series and its CSV text (about 28 bytes a line).
         dfacs::experiments::run::check_memory(
@@ -98,7 +98,7 @@ pub fn run(args: &Args) -> Result<()> {
         )?;
         let mut values = vec![0.0; steps];
         if let Some(mut s) = source {
-            let seed = scenario.simulation.seed;
+            let seed = scenario.simulation().seed;
             s.fill(
                 &mut stream_rng(seed, args.realization, &channel.name),
                 &mut values,
@@ -113,7 +113,9 @@ pub fn run(args: &Args) -> Result<()> {
         format!(
             "noise {}: {steps} samples at {fs} Hz ({duration} s, seed {}, realisation {}), \
              RMS {rms:.3e} {unit}",
-            channel.name, scenario.simulation.seed, args.realization
+            channel.name,
+            scenario.simulation().seed,
+            args.realization
         )
     };
     dfacs::output::write_whole(&args.out, csv.as_bytes())?;

@@ -38,14 +38,14 @@ pub fn run(args: &Args) -> Result<()> {
                 Some(path) => Scenario::load(path)?,
                 None => Scenario::nominal(),
             };
-            print!("{}", scenario.text);
+            print!("{}", scenario.text());
             eprintln!(
                 "scenario `{}` ({}), {}: {} lines",
-                scenario.name,
+                scenario.name(),
                 scenario.hash(),
                 file.as_ref()
                     .map_or("embedded".to_string(), |p| p.display().to_string()),
-                scenario.text.lines().count()
+                scenario.text().lines().count()
             );
         }
         Action::Check { file } => {
@@ -53,7 +53,7 @@ pub fn run(args: &Args) -> Result<()> {
             println!(
                 "{}: scenario `{}` ({}) is valid",
                 file.display(),
-                scenario.name,
+                scenario.name(),
                 scenario.hash()
             );
         }

@@ -39,9 +39,10 @@ struct SchemeJson {
 
 /// Runs the subcommand, printing to stdout.
 pub fn run(args: &Args) -> Result<()> {
-    let geometry = args.scenario.load(Vec::new())?.geometry;
-    let scheme = Scheme::build(args.kind, &geometry);
-    print!("{}", render(&scheme, &geometry, args.format)?);
+    let scenario = args.scenario.load(Vec::new())?;
+    let geometry = scenario.geometry();
+    let scheme = Scheme::build(args.kind, geometry);
+    print!("{}", render(&scheme, geometry, args.format)?);
     Ok(())
 }
 
