@@ -577,8 +577,15 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
     let bytes = std::fs::read(&log).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
     let attachment = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
-    assert_eq!(attachment.name, "nominal.toml");
+    // The edited scenario, not the file: named so, its comments kept.
+    assert_eq!(attachment.name, "nominal.effective.toml");
     let text = String::from_utf8(attachment.data.to_vec()).unwrap();
+    let comments = |t: &str| {
+        t.lines()
+            .filter(|l| l.trim_start().starts_with('#'))
+            .count()
+    };
+    assert_eq!(comments(&text), comments(dfacs_scenario::NOMINAL_TOML));
     let attached = Scenario::from_toml("attached.toml", &text).unwrap();
     assert!((attached.geometry().opening_angle_deg() - 62.0).abs() < 1e-12);
     assert_eq!(attached.experiments().force_injection.duration_s, 1000.0);
@@ -588,7 +595,9 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
     assert_eq!(attached.control(), nominal.control());
 
     let meta = dfacs::output::mcap::read_metadata(&log).unwrap();
-    let hash = dfacs_scenario::text_hash(&text);
+    // The hash is the scenario's, not the text's: the attached text read
+    // back has it.
+    let hash = attached.hash();
     assert_eq!(meta["scenario_hash"], hash);
     assert_ne!(hash, nominal.hash());
     assert_eq!(
@@ -605,6 +614,45 @@ fn overrides_are_recorded_in_the_attached_scenario_the_hash_and_the_summary() {
     );
     assert_eq!(s["duration_s"], 1000.0);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--set KEY=VALUE` is the scenario's edit path on the command line: a
+/// value it takes is the run's (recorded like any edit), a bad one is
+/// refused naming the key, the value and the flag, before anything runs.
+#[test]
+fn set_edits_any_key_and_refuses_bad_ones_naming_the_key() {
+    let out = dfacs(&[
+        "scheme",
+        "optimal",
+        "--format",
+        "json",
+        "--set",
+        "geometry.opening_angle_deg=58",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(json["opening_angle_deg"], 58.0);
+    for (set, says) in [
+        ("spacecraft.mas_kg=600", "spacecraft.mas_kg (set by --set spacecraft.mas_kg=600): unknown key"),
+        ("spacecraft.mass_kg=heavy", "spacecraft.mass_kg = \"heavy\" (set by --set spacecraft.mass_kg=heavy): expected a float in kg"),
+        ("spacecraft.mass_kg=1", "spacecraft.mass_kg = 1 (set by --set spacecraft.mass_kg=1): expected a spacecraft mass between 10"),
+        ("crosstalk.enabled=1", "crosstalk.enabled = 1 (set by --set crosstalk.enabled=1): expected a bool"),
+    ] {
+        expect_failure(&["margins", "--set", set], &[says]);
+    }
+    expect_failure(&["margins", "--set", "no-equals"], &["expected key=value"]);
+    // `scenario show --set` prints the effective scenario a run would use.
+    let shown = stdout(&dfacs(&[
+        "scenario",
+        "show",
+        "--set",
+        "spacecraft.mass_kg=600",
+    ]));
+    let edited = Scenario::from_toml("shown.toml", &shown).unwrap();
+    assert_eq!(edited.spacecraft().mass_kg, 600.0);
+    assert!(
+        shown.contains("mass_kg = 600.0                  # [assumed]"),
+        "the comment stays"
+    );
 }
 
 /// Run options that cannot give a faithful folder are refused before
@@ -728,6 +776,34 @@ fn scenario_show_prints_what_runs_and_check_names_the_bad_key() {
         err.contains("bad-mass.toml") && err.contains("mass_kg"),
         "{err}"
     );
+    // A campaign is checked as `dfacs montecarlo` would: its works and
+    // outputs too, which the scenario's own validation leaves to it.
+    let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");
+    let ok = stdout(&dfacs(&["scenario", "check", campaign]));
+    assert!(
+        ok.contains("its campaign is valid: works budget_rms, isolation_residual"),
+        "{ok}"
+    );
+    for (section, says) in [
+        (
+            "work = [\"bogus\"]",
+            "montecarlo.work[0] = \"bogus\": expected one of budget_rms",
+        ),
+        (
+            "work = [\"budget_rms\"]\noutputs = [\"nope\"]",
+            "montecarlo.outputs[0] = \"nope\": unknown output",
+        ),
+        ("work = [\"budget_rms\"]", "montecarlo.outputs: empty"),
+    ] {
+        let bad = scenario_file(
+            "bad-campaign.toml",
+            &format!("{NOMINAL_TOML}\n[montecarlo]\n{section}\n"),
+        );
+        expect_failure(
+            &["scenario", "check", bad.to_str().unwrap()],
+            &["bad-campaign.toml", says],
+        );
+    }
 }
 
 /// One run of the flag fuzz: its arguments, exit code (`None`: ended by a
@@ -796,7 +872,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
         "K/M",
         "LIST",
     ];
-    const OTHER: [&str; 13] = [
+    const OTHER: [&str; 14] = [
         "FILE",
         "DIR",
         "FORMAT",
@@ -810,6 +886,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
         "OUTPUT",
         "zstd|none",
         "KIND",
+        "KEY=VALUE",
     ];
     let root = std::env::temp_dir().join(format!("dfacs-cli-flag-fuzz-{}", std::process::id()));
     let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");

@@ -268,8 +268,20 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
                     .into(),
             ],
         },
+        ("margins", "--set") => Effect::Output {
+            value: "geometry.opening_angle_deg=59".into(),
+            with: vec![
+                "--scenario".into(),
+                root()
+                    .join("scenarios/montecarlo.toml")
+                    .to_str()
+                    .unwrap()
+                    .into(),
+            ],
+        },
         (_, "--scenario") => output(lpf),
         (_, "--opening-angle-deg") => output("59"),
+        (_, "--set") => output("geometry.opening_angle_deg=59"),
         ("noise", "--duration-s") => output("200"),
         ("guidance", "--duration-s") => output("100000"),
         ("estimator-run", "--duration-s") => output("50000"),

@@ -341,21 +341,49 @@ fn every_reference_key_is_accepted_by_the_parser() {
 }
 
 #[test]
-fn reference_units_are_the_units_dfacs_reports() {
-    // `dfacs_scenario::key_unit` (the unit of a dispersed parameter in a
-    // campaign's summary) reads the unit from the key's suffix; the
-    // reference's unit column must say the same (`-` for dimensionless).
+fn the_reference_is_the_key_registry() {
+    // `dfacs_scenario::keys` declares every key once (type, unit, whether a
+    // file must give it); the reference must list the same keys with the
+    // same columns (`-` for dimensionless).
+    use dfacs_scenario::keys::{key, KEYS};
+    let rows = reference_rows(&guide());
     let mut wrong = Vec::new();
-    for r in reference_rows(&guide()) {
-        if !(r.ty.starts_with("float") || r.ty.starts_with("integer")) {
-            continue;
-        }
-        let documented = if r.unit == "-" { "1" } else { r.unit.as_str() };
-        let derived = dfacs_scenario::key_unit(&r.key);
-        if derived != documented {
+    for r in &rows {
+        let Some(k) = key(&r.key) else {
             wrong.push(format!(
-                "line {}: `{}` is in `{documented}` in GUIDE.md, `{derived}` by its suffix",
+                "line {}: `{}` is not a registered key",
                 r.line, r.key
+            ));
+            continue;
+        };
+        let documented = if r.unit == "-" { "1" } else { r.unit.as_str() };
+        if k.unit != documented {
+            wrong.push(format!(
+                "line {}: `{}` is in `{documented}` in GUIDE.md, `{}` in the registry",
+                r.line, r.key, k.unit
+            ));
+        }
+        if k.ty.name() != r.ty {
+            wrong.push(format!(
+                "line {}: `{}` is `{}` in GUIDE.md, `{}` in the registry",
+                r.line,
+                r.key,
+                r.ty,
+                k.ty.name()
+            ));
+        }
+        if k.required != r.default.starts_with("required") {
+            wrong.push(format!(
+                "line {}: `{}` has default `{}` in GUIDE.md, required {} in the registry",
+                r.line, r.key, r.default, k.required
+            ));
+        }
+    }
+    for k in KEYS {
+        if !rows.iter().any(|r| r.key == k.path) {
+            wrong.push(format!(
+                "`{}` is registered but not in GUIDE.md's reference",
+                k.path
             ));
         }
     }

@@ -23,7 +23,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde_json::json;
 
-/// What to budget and where to write it.
+/// What to budget and, optionally, where to write it.
 #[derive(Clone, Debug)]
 pub struct BudgetConfig {
     /// Closed-loop output (a sensor channel, command, `tm1_y`, `sc_Phi`, `tm1_acc_x`, ...).
@@ -38,12 +38,43 @@ pub struct BudgetConfig {
     pub freq_max_hz: Option<f64>,
     /// Number of log-spaced frequencies.
     pub points: usize,
-    /// Output directory for budget.csv, budget.svg and summary.json.
-    pub out: PathBuf,
+    /// Output directory for budget.csv, budget.svg and summary.json
+    /// (`None`: [`run`] writes nothing, as [`compute`]).
+    pub out: Option<PathBuf>,
     /// Write into a folder that holds another experiment's results.
     pub overwrite: bool,
     /// Worker threads for the frequencies (`None`: one per core).
     pub threads: Option<usize>,
+}
+
+impl Default for BudgetConfig {
+    /// F_y1 under the optimal scheme, nominal thrust noise, 400 frequencies
+    /// over the default band, in memory, all cores.
+    fn default() -> Self {
+        BudgetConfig {
+            output: "F_y1".to_string(),
+            scheme: SchemeKind::Optimal,
+            degraded: false,
+            freq_min_hz: None,
+            freq_max_hz: None,
+            points: 400,
+            out: None,
+            overwrite: false,
+            threads: None,
+        }
+    }
+}
+
+impl BudgetConfig {
+    /// The budget of `output` under `scheme`, every other field at its
+    /// default.
+    pub fn of(output: &str, scheme: SchemeKind) -> BudgetConfig {
+        BudgetConfig {
+            output: output.to_string(),
+            scheme,
+            ..BudgetConfig::default()
+        }
+    }
 }
 
 /// The source that dominates one decade of a budget.
@@ -61,17 +92,68 @@ pub struct DecadeShare {
     pub rms: f64,
 }
 
-/// What `dfacs budget` found (also in its `summary.json`).
+/// An exact noise budget (what `dfacs budget` writes, and its
+/// `summary.json`): every source's PSD contribution at every frequency.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BudgetReport {
     /// The output budgeted.
     pub output: String,
     /// Its SI unit (ASDs are in this unit per sqrt(Hz)).
     pub unit: &'static str,
+    /// The controller's scheme.
+    pub scheme: SchemeKind,
+    /// Whether the thrust noise is "degraded".
+    pub degraded: bool,
+    /// The band asked for, Hz (the grid's ends, to rounding).
+    pub freq_min_hz: f64,
+    /// Its upper end, Hz.
+    pub freq_max_hz: f64,
     /// RMS over the whole band, in `unit`.
     pub rms: f64,
     /// Per decade, the dominant source.
     pub decades: Vec<DecadeShare>,
+    /// The log-spaced frequencies, Hz.
+    pub freq_hz: Vec<f64>,
+    /// The noise sources (channel names: `x1_ifo`, `thrust_F_X`, ...).
+    pub sources: Vec<String>,
+    /// `psd[k][j]`: source j's PSD contribution at `freq_hz[k]`, in
+    /// `unit`^2/Hz.
+    pub psd: Vec<Vec<f64>>,
+}
+
+impl BudgetReport {
+    /// The total ASD at each frequency, `unit`/sqrt(Hz).
+    pub fn total_asd(&self) -> Vec<f64> {
+        self.psd
+            .iter()
+            .map(|row| row.iter().sum::<f64>().sqrt())
+            .collect()
+    }
+
+    /// Source `name`'s ASD contribution at each frequency, if it is one.
+    pub fn source_asd(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.sources.iter().position(|n| n == name)?;
+        Some(self.psd.iter().map(|row| row[j].sqrt()).collect())
+    }
+
+    /// The RMS over `[lo_hz, hi_hz]` (trapezoid of the total PSD over the
+    /// grid intervals inside the band), in `unit`; NaN if no interval of
+    /// the grid lies in the band.
+    pub fn band_rms(&self, lo_hz: f64, hi_hz: f64) -> f64 {
+        let total: Vec<f64> = self.psd.iter().map(|row| row.iter().sum()).collect();
+        let f = &self.freq_hz;
+        let inside: Vec<usize> = (1..f.len())
+            .filter(|&k| f[k - 1] >= lo_hz && f[k] <= hi_hz)
+            .collect();
+        if inside.is_empty() {
+            return f64::NAN;
+        }
+        inside
+            .iter()
+            .map(|&k| 0.5 * (total[k] + total[k - 1]) * (f[k] - f[k - 1]))
+            .sum::<f64>()
+            .sqrt()
+    }
 }
 
 /// The scenario's noise sources as closed-loop inputs with their generators
@@ -192,9 +274,9 @@ pub fn contributions_to(
         .collect()
 }
 
-/// Writes the budget of `config.output` on `scenario` into `config.out`:
-/// `budget.csv`, `budget.svg`, `summary.json`.
-pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
+/// The exact budget of `config.output` on `scenario`, in memory: nothing
+/// is written (`config.out` is ignored).
+pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let args = config;
     let cl = ClosedLoop::new(scenario, args.scheme)?;
     let output = cl.output(&args.output)?;
@@ -213,30 +295,10 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         );
     }
     crate::run::check_points(args.points)?;
-    let _out = dfacs_output::open_run_dir(&args.out, "budget", args.overwrite)?;
-
     let freqs = crate::run::log_grid(f_min, f_max, args.points);
     let (names, psd) = crate::run::pool(args.threads)?
         .install(|| contributions(&cl, scenario, output, &freqs, args.degraded))?;
     let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
-
-    // CSV: ASDs (unit/sqrt(Hz)); total^2 is the sum of the squares.
-    let mut csv = String::from("freq_hz,total");
-    for n in &names {
-        csv.push(',');
-        csv.push_str(n);
-    }
-    csv.push('\n');
-    for (k, f) in freqs.iter().enumerate() {
-        csv.push_str(&format!("{f:e},{:e}", total[k].sqrt()));
-        for p in &psd[k] {
-            csv.push_str(&format!(",{:e}", p.sqrt()));
-        }
-        csv.push('\n');
-    }
-    write_whole(&args.out.join("budget.csv"), csv.as_bytes())?;
-
-    // Power of each source over the whole band and per decade (trapezoid in f).
     let band_power = |j: Option<usize>, lo: f64, hi: f64| -> f64 {
         let value = |k: usize| j.map_or(total[k], |j| psd[k][j]);
         (1..freqs.len())
@@ -244,6 +306,7 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
             .map(|k| 0.5 * (value(k) + value(k - 1)) * (freqs[k] - freqs[k - 1]))
             .sum()
     };
+    // Power of each source over the whole band and per decade (trapezoid in f).
     let mut decades = Vec::new();
     let mut d = f_min.log10().floor();
     while 10f64.powf(d) < f_max {
@@ -266,9 +329,66 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         }
         d += 1.0;
     }
+    let rms = band_power(None, f_min, f_max).sqrt();
+    Ok(BudgetReport {
+        output: args.output.clone(),
+        unit,
+        scheme: args.scheme,
+        degraded: args.degraded,
+        freq_min_hz: f_min,
+        freq_max_hz: f_max,
+        rms,
+        decades,
+        freq_hz: freqs,
+        sources: names,
+        psd,
+    })
+}
+
+/// The budget of `config.output` on `scenario` ([`compute`]), then, when
+/// `config.out` is given, its folder: `budget.csv`, `budget.svg`,
+/// `summary.json` (a budget that cannot be computed touches no folder).
+pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
+    let report = compute(scenario, config)?;
+    if let Some(dir) = &config.out {
+        let _out = dfacs_output::open_run_dir(dir, "budget", config.overwrite)?;
+        write(scenario, &report, dir)?;
+    }
+    Ok(report)
+}
+
+/// Writes `budget.csv`, `budget.svg` and `summary.json` of `report` (the
+/// budget of `scenario`) into `dir`.
+pub fn write(scenario: &Scenario, report: &BudgetReport, dir: &std::path::Path) -> Result<()> {
+    let (freqs, names, psd, unit) = (&report.freq_hz, &report.sources, &report.psd, report.unit);
+    let total: Vec<f64> = psd.iter().map(|row| row.iter().sum()).collect();
+
+    // CSV: ASDs (unit/sqrt(Hz)); total^2 is the sum of the squares.
+    let mut csv = String::from("freq_hz,total");
+    for n in names {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    csv.push('\n');
+    for (k, f) in freqs.iter().enumerate() {
+        csv.push_str(&format!("{f:e},{:e}", total[k].sqrt()));
+        for p in &psd[k] {
+            csv.push_str(&format!(",{:e}", p.sqrt()));
+        }
+        csv.push('\n');
+    }
+    write_whole(&dir.join("budget.csv"), csv.as_bytes())?;
+
+    let band_power = |j: usize, lo: f64, hi: f64| -> f64 {
+        (1..freqs.len())
+            .filter(|&k| freqs[k - 1] >= lo && freqs[k] <= hi)
+            .map(|k| 0.5 * (psd[k][j] + psd[k - 1][j]) * (freqs[k] - freqs[k - 1]))
+            .sum()
+    };
+    let (f_min, f_max) = (report.freq_min_hz, report.freq_max_hz);
     let mut order: Vec<usize> = (0..names.len()).collect();
     let whole: Vec<f64> = (0..names.len())
-        .map(|j| band_power(Some(j), f_min, f_max))
+        .map(|j| band_power(j, f_min, f_max))
         .collect();
     order.sort_by(|&a, &b| whole[b].total_cmp(&whole[a]));
     // Largest first.
@@ -276,30 +396,29 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         .iter()
         .map(|&j| json!({ "source": names[j], "rms": whole[j].sqrt() }))
         .collect();
-    let rms = band_power(None, f_min, f_max).sqrt();
     let summary = json!({
         "experiment": "budget",
-        "output": args.output,
+        "output": report.output,
         "unit": unit,
         "asd_unit": format!("{unit}/sqrt(Hz)"),
-        "scheme": args.scheme.name(),
-        "degraded": args.degraded,
+        "scheme": report.scheme.name(),
+        "degraded": report.degraded,
         "scenario": crate::record::ScenarioRecord::of(scenario),
         "freq_min_hz": f_min,
         "freq_max_hz": f_max,
-        "rms": rms,
-        "decades": decades,
+        "rms": report.rms,
+        "decades": report.decades,
         "sources": sources,
     });
     write_whole(
-        &args.out.join("summary.json"),
+        &dir.join("summary.json"),
         (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
 
     // Plot: the total, every decade's dominant source, then the largest
     // remaining contributors, six sources at most.
     let mut shown: Vec<usize> = Vec::new();
-    for d in &decades {
+    for d in &report.decades {
         let j = names
             .iter()
             .position(|n| d.dominant == *n)
@@ -321,38 +440,64 @@ pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
         .collect();
     let mut traces = vec![Trace {
         label: "total",
-        x: &freqs,
+        x: freqs,
         y: &total_asd,
     }];
     for (c, &j) in columns.iter().zip(&shown) {
         traces.push(Trace {
             label: &names[j],
-            x: &freqs,
+            x: freqs,
             y: c,
         });
     }
     asd_plot(
-        &args.out.join("budget.svg"),
+        &dir.join("budget.svg"),
         &format!(
             "{} budget of {} ({})",
             scenario.name(),
-            args.output,
-            args.scheme
+            report.output,
+            report.scheme
         ),
-        &format!("ASD of {} [{unit}/sqrt(Hz)]", args.output),
+        &format!("ASD of {} [{unit}/sqrt(Hz)]", report.output),
         &traces,
     )?;
-    Ok(BudgetReport {
-        output: args.output.clone(),
-        unit,
-        rms,
-        decades,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
 mod contribution_tests {
     use super::*;
+
+    #[test]
+    fn a_budget_in_memory_is_the_written_one() {
+        let scenario = Scenario::nominal();
+        let config = BudgetConfig {
+            points: 60,
+            degraded: true,
+            ..BudgetConfig::of("F_y1", SchemeKind::Simple)
+        };
+        let memory = compute(&scenario, &config).unwrap();
+        // Nothing written without `out`; the same report with it.
+        let dir = std::env::temp_dir().join(format!("dfacs-budget-mem-{}", std::process::id()));
+        let written = run(&scenario, &BudgetConfig { out: Some(dir.clone()), ..config }).unwrap();
+        assert_eq!(written, memory);
+        let csv = std::fs::read_to_string(dir.join("budget.csv")).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(csv.lines().count(), 61);
+        // The whole band's RMS is the report's; the total is the sum of
+        // the sources' powers; a band the grid does not sample is NaN.
+        let (lo, hi) = (memory.freq_min_hz, memory.freq_max_hz);
+        assert!((memory.band_rms(lo, hi * (1.0 + 1e-12)) / memory.rms - 1.0).abs() < 1e-12);
+        let total = memory.total_asd();
+        let sum: f64 = memory
+            .sources
+            .iter()
+            .map(|n| memory.source_asd(n).unwrap()[7].powi(2))
+            .sum();
+        assert!((sum.sqrt() / total[7] - 1.0).abs() < 1e-12);
+        assert!(memory.band_rms(0.0, lo).is_nan());
+        assert!(memory.source_asd("no_such_source").is_none());
+    }
 
     #[test]
     fn many_outputs_give_the_bits_of_one_output_at_a_time() {

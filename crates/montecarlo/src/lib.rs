@@ -37,40 +37,46 @@
 //! `checkpoint_s` while running. `resume = DIR` runs the indices of DIR's
 //! shard not yet recorded there.
 //!
-//! A 16-realisation campaign from code: the 60-deg optimal scheme's
-//! isolation residual while the opening angle breathes by +/-1 deg.
+//! A 16-realisation campaign from code, in memory: the 60-deg optimal
+//! scheme's isolation residual while the opening angle breathes by +/-1
+//! deg, on a scenario value whose campaign is one more edit.
 //!
 //! ```
 //! use dfacs_experiments::Silent;
 //! use dfacs_montecarlo::{run, CampaignConfig};
+//! use dfacs_scenario::{Override, Scenario};
 //!
 //! # fn main() -> anyhow::Result<()> {
-//! let dir = std::env::temp_dir().join(format!("dfacs-doc-mc-{}", std::process::id()));
-//! std::fs::create_dir_all(&dir)?;
-//! let campaign = r#"
-//! [montecarlo]
-//! seed = 7
-//! work = ["isolation_residual"]
+//! let campaign = toml::toml! {
+//!     seed = 7
+//!     work = ["isolation_residual"]
+//!     [[dispersion]]
+//!     path = "geometry.opening_angle_deg"
+//!     distribution = "uniform"
+//!     low = 59.0
+//!     high = 61.0
+//! };
+//! let scenario =
+//!     Scenario::nominal().with_overrides(&[Override::serialized("montecarlo", &campaign)?])?;
 //!
-//! [[montecarlo.dispersion]]
-//! path = "geometry.opening_angle_deg"
-//! distribution = "uniform"
-//! low = 59.0
-//! high = 61.0
-//! "#;
-//! let file = dir.join("campaign.toml");
-//! std::fs::write(&file, format!("{}{campaign}", dfacs_scenario::NOMINAL_TOML))?;
-//!
-//! let outcome = run(&CampaignConfig::new(&file, 16, dir.join("out")), &Silent)?;
-//! let summary = outcome.summary.expect("files were written");
-//! assert_eq!((summary.recorded, summary.failed), (16, 0));
-//! // Percent level at up to 1 deg of angle error (the paper: about 2 %).
-//! let residual = &summary.metrics["isolation_residual"];
-//! assert!(residual.p50.unwrap() > 1e-3 && residual.p95.unwrap() < 0.05);
-//! # std::fs::remove_dir_all(&dir).ok();
+//! // Nothing is written: the records come back, named.
+//! let outcome = run(&CampaignConfig::of(scenario, 16), &Silent)?;
+//! assert_eq!(outcome.failures().count(), 0);
+//! let residual = outcome.metric("isolation_residual").expect("a metric of the campaign");
+//! let angles = outcome.param("geometry.opening_angle_deg").expect("a dispersed key");
+//! assert_eq!((residual.len(), angles.len()), (16, 16));
+//! // Percent level at up to 1 deg of angle error (the paper: about 2 %),
+//! // growing with the error.
+//! for (r, a) in residual.iter().zip(&angles) {
+//!     assert!(*r < 0.05 && (59.0..61.0).contains(a));
+//! }
+//! let summary = outcome.summary.expect("a summary");
+//! assert!(summary.metrics["isolation_residual"].p50.unwrap() > 1e-3);
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! The same from a file into a folder: `CampaignConfig::new(file, n, out)`.
 
 #![warn(missing_docs)]
 
@@ -100,11 +106,16 @@ use records::{Header, Record};
 use work::{Domain, TimeSettings, Work};
 
 /// A campaign run: which scenario and realisations, where to write, how.
-/// Flags of `dfacs montecarlo` map one to one onto these fields.
+/// Flags of `dfacs montecarlo` map one to one onto these fields; a study
+/// in code gives a [`Scenario`] value instead of a file and no `out`, and
+/// gets the records back without a file written ([`CampaignConfig::of`]).
 #[derive(Clone, Debug)]
 pub struct CampaignConfig {
     /// Scenario file with a `[montecarlo]` section (default: the resumed directory's copy).
     pub scenario: Option<PathBuf>,
+    /// A scenario with a `[montecarlo]` section, in place of `scenario`'s
+    /// file (a study's edited scenario; `scenario.toml` records its text).
+    pub scenario_value: Option<Scenario>,
     /// Number of realisations of the whole campaign.
     pub realizations: Option<u64>,
     /// Run only the indices i with i % M == K: `(K, M)`.
@@ -117,7 +128,8 @@ pub struct CampaignConfig {
     pub resume: Option<PathBuf>,
     /// Campaign seed (default: the scenario's montecarlo.seed).
     pub seed: Option<u64>,
-    /// Output directory.
+    /// Output directory; `None` with `scenario_value`: the campaign runs in
+    /// memory, nothing is written and [`Outcome`] holds every record.
     pub out: Option<PathBuf>,
     /// Realisations to log as `realization-<i>.mcap` (time-domain work).
     pub log_realizations: Vec<u64>,
@@ -136,19 +148,20 @@ pub struct CampaignConfig {
     pub overwrite: bool,
 }
 
-impl CampaignConfig {
-    /// `realizations` of the campaign in `scenario` into `out`; every other
-    /// field at its default (all threads, 1 Hz logs of nothing, 60 s checkpoints).
-    pub fn new(scenario: impl Into<PathBuf>, realizations: u64, out: impl Into<PathBuf>) -> Self {
+impl Default for CampaignConfig {
+    /// No scenario and no realisations yet; all threads, 1 Hz logs of
+    /// nothing, 60 s checkpoints.
+    fn default() -> Self {
         CampaignConfig {
-            scenario: Some(scenario.into()),
-            realizations: Some(realizations),
+            scenario: None,
+            scenario_value: None,
+            realizations: None,
             shard: None,
             threads: None,
             only: None,
             resume: None,
             seed: None,
-            out: Some(out.into()),
+            out: None,
             log_realizations: Vec::new(),
             log_rate_hz: None,
             log_compression: Default::default(),
@@ -156,6 +169,31 @@ impl CampaignConfig {
             stop_after: None,
             cancel: Cancel::new(),
             overwrite: false,
+        }
+    }
+}
+
+impl CampaignConfig {
+    /// `realizations` of the campaign in the file `scenario` into `out`;
+    /// every other field at its default.
+    pub fn new(scenario: impl Into<PathBuf>, realizations: u64, out: impl Into<PathBuf>) -> Self {
+        CampaignConfig {
+            scenario: Some(scenario.into()),
+            realizations: Some(realizations),
+            out: Some(out.into()),
+            ..CampaignConfig::default()
+        }
+    }
+
+    /// `realizations` of the campaign of the scenario value `scenario` (its
+    /// `[montecarlo]` section), in memory: nothing is written, the
+    /// [`Outcome`] holds the records and their names. Set `out` to write
+    /// the campaign's folder as well.
+    pub fn of(scenario: Scenario, realizations: u64) -> Self {
+        CampaignConfig {
+            scenario_value: Some(scenario),
+            realizations: Some(realizations),
+            ..CampaignConfig::default()
         }
     }
 }
@@ -168,14 +206,48 @@ pub const MAX_REALIZATIONS: u64 = 100_000_000;
 const RECORD_BYTES: f64 = 2048.0;
 
 /// What a campaign run produced besides its files.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Outcome {
     /// With [`CampaignConfig::only`]: the realisation's CSV row (with header).
     pub row: Option<String>,
-    /// The summary written last (`summary.json`), if files were written.
+    /// The campaign's summary (what `summary.json` holds, written or not).
     pub summary: Option<records::CampaignSummary>,
-    /// The records, by realisation index.
+    /// The records, by realisation index; [`Outcome::metric`] and
+    /// [`Outcome::param`] read them by name.
     pub records: BTreeMap<u64, Record>,
+    /// What the records' columns are: parameter paths, metric names and
+    /// their units ([`Header::params`], [`Header::metrics`]).
+    pub header: Header,
+}
+
+impl Outcome {
+    /// The metric `name` (`budget_rms:F_y1`, `isolation_residual`) of every
+    /// realisation that recorded it, in index order; `None` if the
+    /// campaign has no such metric.
+    pub fn metric(&self, name: &str) -> Option<Vec<f64>> {
+        let m = self.header.metrics.iter().position(|n| n == name)?;
+        Some(self.records.values().filter_map(|r| r.metrics[m]).collect())
+    }
+
+    /// The applied value of the dispersed key `path` in every realisation
+    /// that has one, in index order; `None` if `path` is not dispersed.
+    pub fn param(&self, path: &str) -> Option<Vec<f64>> {
+        let p = self.header.params.iter().position(|n| n == path)?;
+        Some(self.records.values().filter_map(|r| r.params[p]).collect())
+    }
+
+    /// The unit of the metric `name` (`N`, `m`, `1`).
+    pub fn metric_unit(&self, name: &str) -> Option<&str> {
+        let m = self.header.metrics.iter().position(|n| n == name)?;
+        self.header.metric_units.get(m).map(String::as_str)
+    }
+
+    /// The realisations that failed, with their reasons.
+    pub fn failures(&self) -> impl Iterator<Item = (u64, &str)> {
+        self.records
+            .values()
+            .filter_map(|r| r.failure.as_deref().map(|f| (r.index, f)))
+    }
 }
 
 /// Parses `K/M` (shard `K` of `M`).
@@ -652,6 +724,32 @@ fn load_header(dir: &Path) -> Result<Header> {
         .with_context(|| format!("{}: not a campaign header", path.display()))
 }
 
+/// What [`check`] found a valid campaign to be.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CampaignPlan {
+    /// The works, as parsed.
+    pub works: Vec<String>,
+    /// Every metric a realisation records (`budget_rms:F_y1`, ...).
+    pub metrics: Vec<String>,
+    /// The dispersed keys.
+    pub params: Vec<String>,
+    /// The campaign seed.
+    pub seed: u64,
+}
+
+/// Checks the `[montecarlo]` section of `scenario` as [`run`] would before
+/// any realisation (the works and their outputs, bands and run lengths, the
+/// dispersions against the scenario), running nothing and writing nothing.
+pub fn check(scenario: &Scenario) -> Result<CampaignPlan> {
+    let plan = Plan::new(scenario.clone(), None, 1, None)?;
+    Ok(CampaignPlan {
+        works: plan.campaign.work.clone(),
+        metrics: plan.header.metrics.clone(),
+        params: plan.header.params.clone(),
+        seed: plan.campaign.seed,
+    })
+}
+
 /// Runs a campaign (`dfacs montecarlo`): its files go to `config.out` (or
 /// the resumed directory); `observer` hears the realisations done (task
 /// `montecarlo`). A cancelled or stopped campaign writes its files marked
@@ -670,7 +768,10 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             .scenario
             .clone()
             .unwrap_or_else(|| dir.join("scenario.toml"));
-        let scenario = Scenario::load(&path)?;
+        let scenario = match &args.scenario_value {
+            Some(s) => s.clone(),
+            None => Scenario::load(&path)?,
+        };
         if scenario.hash() != header.scenario_hash {
             bail!(
                 "--resume {}: {} is not the scenario of this campaign",
@@ -721,14 +822,17 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             Some(seed),
         )
     } else {
-        let Some(path) = &args.scenario else {
-            bail!("--scenario FILE: expected a scenario with a [montecarlo] section");
+        let scenario = match (&args.scenario_value, &args.scenario) {
+            (Some(s), _) => s.clone(),
+            (None, Some(path)) => Scenario::load(path)?,
+            (None, None) => {
+                bail!("--scenario FILE: expected a scenario with a [montecarlo] section")
+            }
         };
-        let scenario = Scenario::load(path)?;
         let Some(n) = args.realizations else {
             bail!("--realizations N: expected the number of realisations");
         };
-        if args.out.is_none() && args.only.is_none() {
+        if args.out.is_none() && args.only.is_none() && args.scenario_value.is_none() {
             bail!("--out DIR: expected an output directory");
         }
         (scenario, args.out.clone(), n, args.shard, args.seed)
@@ -791,6 +895,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             row: Some(row),
             summary,
             records: one,
+            header: plan.header.clone(),
         });
     }
 
@@ -808,7 +913,8 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     let flag = &args.cancel;
     let done = AtomicUsize::new(0);
     let pool = dfacs_experiments::run::pool(args.threads)?;
-    let dir = out.expect("an output directory outside --only");
+    // `None`: a campaign in memory (a scenario value without `out`).
+    let dir = out;
     // Records so far; written out every --checkpoint-s so a killed run
     // (SIGKILL, a node lost) resumes from there.
     let state = Mutex::new((existing, Instant::now()));
@@ -829,8 +935,11 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             for r in recs {
                 all.insert(r.index, r);
             }
-            if last.elapsed().as_secs_f64() > args.checkpoint_s {
-                if let Err(e) = write_dir(&dir, &plan, all).map(|_| ()) {
+            if let Some(dir) = dir
+                .as_ref()
+                .filter(|_| last.elapsed().as_secs_f64() > args.checkpoint_s)
+            {
+                if let Err(e) = write_dir(dir, &plan, all).map(|_| ()) {
                     checkpoint_error
                         .lock()
                         .expect("error lock")
@@ -845,26 +954,39 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         return Err(e.context("writing a checkpoint"));
     }
     let all = state.into_inner().expect("records lock").0;
-    let summary = write_dir(&dir, &plan, &all)?;
-    write_logs(&dir, &plan, args, &todo, &all)?;
+    let summary = match &dir {
+        Some(dir) => {
+            let summary = write_dir(dir, &plan, &all)?;
+            write_logs(dir, &plan, args, &todo, &all)?;
+            summary
+        }
+        None => records::summarize(&plan.header, &all),
+    };
     let expected = match shard {
         None => n,
         Some((k, m)) => (0..n).filter(|i| i % m == k).count() as u64,
     };
     if (all.len() as u64) < expected {
         // Files are complete and marked partial; the exit status says so.
-        bail!(
-            "interrupted: {} of {expected} realisations recorded in {} (partial); \
-             continue with --resume {}",
-            all.len(),
-            dir.display(),
-            dir.display()
-        );
+        match &dir {
+            Some(dir) => bail!(
+                "interrupted: {} of {expected} realisations recorded in {} (partial); \
+                 continue with --resume {}",
+                all.len(),
+                dir.display(),
+                dir.display()
+            ),
+            None => bail!(
+                "interrupted: {} of {expected} realisations run (in memory, nothing written)",
+                all.len()
+            ),
+        }
     }
     Ok(Outcome {
         row: None,
         summary: Some(summary),
         records: all,
+        header: plan.header.clone(),
     })
 }
 

@@ -567,36 +567,25 @@ fn asd_records_csv(h: &Header, records: &BTreeMap<u64, Record>) -> String {
     rec
 }
 
-/// Writes every output file of a campaign directory from its header, its
-/// scenario's text and its records; returns the summary.
-pub fn write_outputs(
-    dir: &Path,
-    h: &Header,
-    scenario_text: &[u8],
-    records: &BTreeMap<u64, Record>,
-) -> Result<CampaignSummary> {
-    let header = serde_json::to_string_pretty(h)? + "\n";
-    let rows = realizations_csv(h, records);
-    let asd = (!h.asd_outputs.is_empty()).then(|| asd_records_csv(h, records));
-    let mut files: Vec<(&str, &[u8])> = vec![
-        ("scenario.toml", scenario_text),
-        ("campaign.json", header.as_bytes()),
-        ("realizations.csv", rows.as_bytes()),
-    ];
-    if let Some(asd) = &asd {
-        files.push(("asd_records.csv", asd.as_bytes()));
-    }
-    write_checked(dir, &files)?;
+/// The finite values of metric `m` over `records`, sorted.
+fn sorted_values(records: &BTreeMap<u64, Record>, m: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = records
+        .values()
+        .filter_map(|r| r.metrics[m])
+        .filter(|v| v.is_finite())
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// The summary of a campaign's `records` (what its `summary.json` holds):
+/// counts and, per metric, its unit, band and quantiles. Writes nothing.
+pub fn summarize(h: &Header, records: &BTreeMap<u64, Record>) -> CampaignSummary {
     let failed = records.values().filter(|r| r.failure.is_some()).count();
     let complete = records.len() as u64 == h.n_realizations;
     let mut metrics = BTreeMap::new();
     for (m, name) in h.metrics.iter().enumerate() {
-        let mut v: Vec<f64> = records
-            .values()
-            .filter_map(|r| r.metrics[m])
-            .filter(|v| v.is_finite())
-            .collect();
-        v.sort_by(f64::total_cmp);
+        let v = sorted_values(records, m);
         let q = |p: f64| (!v.is_empty()).then(|| quantile(&v, p / 100.0));
         let [p5, p25, p50, p75, p95] = PERCENTILES.map(q);
         metrics.insert(
@@ -614,17 +603,6 @@ pub fn write_outputs(
                 max: v.last().copied(),
             },
         );
-        let unit = h.metric_units.get(m).map_or("", String::as_str);
-        histogram(
-            &dir.join(format!("hist_{}.svg", file_safe(name))),
-            &format!("{} over {} realisations", name, v.len()),
-            &if unit.is_empty() {
-                name.clone()
-            } else {
-                format!("{name} ({unit})")
-            },
-            &v,
-        )?;
     }
     let summary = CampaignSummary {
         scenario: CampaignScenario {
@@ -653,6 +631,44 @@ pub fn write_outputs(
             .collect(),
         metrics,
     };
+    summary
+}
+
+/// Writes every output file of a campaign directory from its header, its
+/// scenario's text and its records; returns the summary.
+pub fn write_outputs(
+    dir: &Path,
+    h: &Header,
+    scenario_text: &[u8],
+    records: &BTreeMap<u64, Record>,
+) -> Result<CampaignSummary> {
+    let header = serde_json::to_string_pretty(h)? + "\n";
+    let rows = realizations_csv(h, records);
+    let asd = (!h.asd_outputs.is_empty()).then(|| asd_records_csv(h, records));
+    let mut files: Vec<(&str, &[u8])> = vec![
+        ("scenario.toml", scenario_text),
+        ("campaign.json", header.as_bytes()),
+        ("realizations.csv", rows.as_bytes()),
+    ];
+    if let Some(asd) = &asd {
+        files.push(("asd_records.csv", asd.as_bytes()));
+    }
+    write_checked(dir, &files)?;
+    let summary = summarize(h, records);
+    for (m, name) in h.metrics.iter().enumerate() {
+        let unit = h.metric_units.get(m).map_or("", String::as_str);
+        let v = sorted_values(records, m);
+        histogram(
+            &dir.join(format!("hist_{}.svg", file_safe(name))),
+            &format!("{} over {} realisations", name, v.len()),
+            &if unit.is_empty() {
+                name.clone()
+            } else {
+                format!("{name} ({unit})")
+            },
+            &v,
+        )?;
+    }
     write_whole(
         &dir.join("summary.json"),
         &dfacs_experiments::summary_json(&summary)?,

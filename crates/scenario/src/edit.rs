@@ -99,7 +99,7 @@ impl Override {
     /// The value's type against the key registry: a known key takes only
     /// values of its type (a float key also an integer); unknown keys are
     /// left to the validation, which names the keys their table has.
-    fn check_type(&self, file: &str) -> Result<(), ScenarioError> {
+    fn check_type(&self, file: &str) -> Result<toml::Value, ScenarioError> {
         let fail = |kind: ErrorKind, message: String| {
             Err(ScenarioError {
                 value: Some(self.value.to_string()),
@@ -123,7 +123,7 @@ impl Override {
             );
         }
         let Some(key) = keys::key(&self.path) else {
-            return Ok(());
+            return Ok(self.value.clone());
         };
         let depth = last.1.len();
         if depth > key.ty.depth() {
@@ -147,7 +147,55 @@ impl Override {
             };
             return fail(ErrorKind::WrongType, format!("expected {what}{unit}"));
         }
-        Ok(())
+        // A float key keeps floats: `600` is written `600.0`.
+        fn floats(v: &toml::Value) -> toml::Value {
+            match v {
+                toml::Value::Integer(i) => toml::Value::Float(*i as f64),
+                toml::Value::Array(a) => toml::Value::Array(a.iter().map(floats).collect()),
+                other => other.clone(),
+            }
+        }
+        Ok(match key.ty {
+            keys::KeyType::Integer | keys::KeyType::Bool | keys::KeyType::String => {
+                self.value.clone()
+            }
+            _ => floats(&self.value),
+        })
+    }
+}
+
+impl std::str::FromStr for Override {
+    type Err = ScenarioError;
+
+    /// `key=value` (as `--set` takes it): the value is read as a TOML value
+    /// (`600`, `true`, `[0.01, 0.02, 0.03]`, `"text"`), a bare word that is
+    /// none as a string (`force_per_torque`); the origin is `--set key=value`.
+    ///
+    /// ```
+    /// use dfacs_scenario::Override;
+    ///
+    /// let o: Override = "spacecraft.mass_kg=600".parse().unwrap();
+    /// assert_eq!(o.value, toml::Value::Integer(600));
+    /// let o: Override = "crosstalk.angular_convention = force_per_torque".parse().unwrap();
+    /// assert_eq!(o.value.as_str(), Some("force_per_torque"));
+    /// assert!("no equals sign".parse::<Override>().is_err());
+    /// ```
+    fn from_str(assignment: &str) -> Result<Override, ScenarioError> {
+        let Some((path, text)) = assignment.split_once('=') else {
+            return Err(ScenarioError::at(
+                ErrorKind::InvalidPath,
+                "command line",
+                None,
+                format!("`{assignment}`: expected key=value, e.g. spacecraft.mass_kg=600"),
+            ));
+        };
+        let (path, text) = (path.trim(), text.trim());
+        let value = format!("v = {text}")
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(text.to_string()));
+        Ok(Override::new(path, value).by(format!("--set {assignment}")))
     }
 }
 
@@ -158,71 +206,139 @@ impl fmt::Display for Override {
     }
 }
 
-/// Writes `value` at `path` into `table`, creating missing tables and keys
-/// (an indexed element must exist); what is in the way, if anything.
-pub(crate) fn set(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+/// `v` as a TOML float spelt as Rust's shortest round-trip form (`2e-9`,
+/// `600.0`, `0.1`): the file keeps exactly the value set, in a form a
+/// reader recognises.
+fn float(v: f64) -> toml_edit::Value {
+    let text = if v.is_nan() {
+        "nan".to_string()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else {
+        format!("{v:?}")
+    };
+    text.parse().unwrap_or_else(|_| v.into())
+}
+
+/// `value` as a `toml_edit` value (tables inline).
+fn edit_value(value: &toml::Value) -> toml_edit::Value {
+    match value {
+        toml::Value::String(v) => v.as_str().into(),
+        toml::Value::Integer(v) => (*v).into(),
+        toml::Value::Float(v) => float(*v),
+        toml::Value::Boolean(v) => (*v).into(),
+        toml::Value::Datetime(v) => v
+            .to_string()
+            .parse()
+            .unwrap_or_else(|_| v.to_string().into()),
+        toml::Value::Array(a) => toml_edit::Value::Array(a.iter().map(edit_value).collect()),
+        toml::Value::Table(t) => toml_edit::Value::InlineTable(
+            t.iter().map(|(k, v)| (k.as_str(), edit_value(v))).collect(),
+        ),
+    }
+}
+
+/// `value` as a document item: a table as a `[table]` section.
+fn edit_item(value: &toml::Value) -> toml_edit::Item {
+    match value {
+        toml::Value::Table(t) => {
+            let mut table = toml_edit::Table::new();
+            for (k, v) in t {
+                table.insert(k, edit_item(v));
+            }
+            toml_edit::Item::Table(table)
+        }
+        v => toml_edit::Item::Value(edit_value(v)),
+    }
+}
+
+/// `new` in the place of `old`, keeping `old`'s decoration (its trailing
+/// comment, its spacing).
+fn replace_value(old: &mut toml_edit::Value, value: &toml::Value) {
+    let decor = old.decor().clone();
+    *old = edit_value(value);
+    *old.decor_mut() = decor;
+}
+
+/// Writes `value` at `path` into the document `doc`, creating missing
+/// tables and keys (an indexed element must exist) and keeping every
+/// comment; what is in the way, if anything.
+pub(crate) fn set(
+    doc: &mut toml_edit::DocumentMut,
+    path: &str,
+    value: &toml::Value,
+) -> Result<(), String> {
     let path = parse_path(path).ok_or_else(|| format!("`{path}` is not a key path"))?;
-    let mut slot: &mut toml::Table = table;
     let (last, parents) = path.split_last().expect("a parsed path is not empty");
+    let mut table: &mut dyn toml_edit::TableLike = doc.as_table_mut();
     for (name, indices) in parents {
         if !indices.is_empty() {
             return Err("an indexed table is not a key path".into());
         }
-        let entry = slot
-            .entry(name.clone())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        slot = match entry {
-            toml::Value::Table(t) => t,
-            _ => return Err(format!("`{name}` is not a table")),
-        };
+        if !table.contains_key(name) {
+            let mut new = toml_edit::Table::new();
+            new.set_implicit(true);
+            table.insert(name, toml_edit::Item::Table(new));
+        }
+        table = table
+            .get_mut(name)
+            .and_then(toml_edit::Item::as_table_like_mut)
+            .ok_or_else(|| format!("`{name}` is not a table"))?;
     }
     let (name, indices) = last;
     if indices.is_empty() {
-        slot.insert(name.clone(), value);
+        match table.get_mut(name) {
+            Some(toml_edit::Item::Value(old)) if !value.is_table() => replace_value(old, value),
+            Some(item) => *item = edit_item(value),
+            None => {
+                table.insert(name, edit_item(value));
+            }
+        }
         return Ok(());
     }
-    let mut v = slot
+    let mut v = table
         .get_mut(name)
+        .and_then(toml_edit::Item::as_value_mut)
         .ok_or_else(|| format!("no array `{name}` to index"))?;
     for &i in indices {
         v = match v {
-            toml::Value::Array(a) if i < a.len() => &mut a[i],
+            toml_edit::Value::Array(a) if i < a.len() => a.get_mut(i).expect("index checked"),
             _ => return Err(format!("index {i} is outside `{name}`")),
         };
     }
-    *v = value;
+    replace_value(v, value);
     Ok(())
 }
 
-/// `table` as a scenario file's text.
-pub(crate) fn write(table: &toml::Table, file: &str) -> Result<String, ScenarioError> {
-    toml::to_string(table).map_err(|e| {
+/// The document of a scenario text.
+pub(crate) fn document(file: &str, text: &str) -> Result<toml_edit::DocumentMut, ScenarioError> {
+    text.parse().map_err(|e| {
         ScenarioError::at(
             ErrorKind::Syntax,
             file,
             None,
-            format!("cannot write the edited scenario: {e}"),
+            format!("cannot re-read the scenario text: {e}"),
         )
     })
 }
 
-/// The scenario of the file value tree `table` (read from `source`) with
+/// The scenario of the file document `doc` (read from `source`) with
 /// `edits` written into it, validated: the one path of every edit (the
 /// result records no overrides; [`Scenario::with_overrides`] adds them).
 pub(crate) fn edited(
     source: &str,
-    mut table: toml::Table,
+    mut doc: toml_edit::DocumentMut,
     edits: &[Override],
 ) -> Result<Scenario, ScenarioError> {
     for o in edits {
-        o.check_type(source)?;
-        set(&mut table, &o.path, o.value.clone()).map_err(|message| ScenarioError {
+        let value = o.check_type(source)?;
+        set(&mut doc, &o.path, &value).map_err(|message| ScenarioError {
             value: Some(o.value.to_string()),
             origin: o.origin.clone(),
             ..ScenarioError::at(ErrorKind::InvalidPath, source, Some(&o.path), message)
         })?;
     }
-    let text = write(&table, source)?;
+    let text = doc.to_string();
     Scenario::from_toml(source, &text).map_err(|mut e| {
         // Lines of the regenerated text mean nothing in the user's file;
         // name who set a refused key.
@@ -241,11 +357,13 @@ pub(crate) fn edited(
 }
 
 impl Scenario {
-    /// The scenario with `overrides` written into its file's value tree (in
-    /// order; a missing table or key is created), parsed and validated
-    /// again. The result's text is the edited file, its source the
+    /// The scenario with `overrides` written into its file (in order; a
+    /// missing table or key is created), parsed and validated again. The
+    /// result's text is the edited file, its comments and layout kept
+    /// (a replaced value keeps its trailing comment), its source the
     /// original's, and its [`overrides`](Self::overrides) every edit so
-    /// far. No overrides: the scenario unchanged, text and all.
+    /// far. No overrides: the scenario unchanged, text and all; an edit
+    /// that changes no value keeps the [`hash`](Self::hash).
     ///
     /// A value of the wrong type for its key, or one the validation
     /// refuses, is an error naming the key, the value and the override's
@@ -254,15 +372,7 @@ impl Scenario {
         if overrides.is_empty() {
             return Ok(self.clone());
         }
-        let table: toml::Table = self.text.parse().map_err(|e| {
-            ScenarioError::at(
-                ErrorKind::Syntax,
-                &self.source,
-                None,
-                format!("cannot re-read the scenario text: {e}"),
-            )
-        })?;
-        let mut edited = edited(&self.source, table, overrides)?;
+        let mut edited = edited(&self.source, document(&self.source, &self.text)?, overrides)?;
         edited.overrides = self.overrides.iter().chain(overrides).cloned().collect();
         Ok(edited)
     }

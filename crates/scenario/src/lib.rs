@@ -705,22 +705,53 @@ impl Scenario {
     }
 
     /// The scenario's identity in logs and summaries: a 64-bit FNV-1a hash
-    /// of its text, as `fnv1a64:<16 hex digits>` ([`text_hash`]).
+    /// of its canonical form ([`canonical_toml`](Self::canonical_toml)), as
+    /// `fnv1a64:<16 hex digits>`. Two scenarios that run the same have the
+    /// same hash whatever their comments, layout or number spelling, and an
+    /// edit that sets a value to what it was keeps it.
     pub fn hash(&self) -> String {
-        text_hash(&self.text)
+        text_hash(&self.canonical_toml())
+    }
+
+    /// The scenario's canonical form: every key's validated value (the key
+    /// registry's read-back, [`keys::Key::read`]; a stiffness given as its
+    /// diagonal is its matrix), then the campaign's validated settings, as
+    /// one TOML document with sorted keys and no comments.
+    pub fn canonical_toml(&self) -> String {
+        let mut doc = toml_edit::DocumentMut::new();
+        for key in keys::KEYS.iter().filter(|k| k.canonical) {
+            if let Some(value) = key.read(self) {
+                edit::set(&mut doc, key.path, &value).expect("registry paths are key paths");
+            }
+        }
+        let mut table: toml::Table = doc
+            .to_string()
+            .parse()
+            .expect("the canonical document is TOML");
+        if let Some(c) = &self.montecarlo {
+            table.insert("montecarlo".into(), toml::Value::Table(c.canonical()));
+        }
+        toml::to_string(&table).expect("a table of TOML values serialises")
     }
 
     /// The file name the scenario text is attached to a log under: the
-    /// source's file name, `nominal.toml` for the embedded scenario.
+    /// source's file name (`nominal.toml` for the embedded scenario), or
+    /// `<stem>.effective.toml` for an edited scenario, whose text is not
+    /// the file's.
     pub fn attachment_name(&self) -> String {
-        if self.source == NOMINAL_SOURCE {
+        let file = if self.source == NOMINAL_SOURCE {
             "nominal.toml".to_string()
         } else {
             Path::new(&self.source)
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario.toml".into())
+        };
+        if self.overrides.is_empty() {
+            return file;
         }
+        let stem = file.strip_suffix(".toml").unwrap_or(&file);
+        format!("{stem}.effective.toml")
     }
 
     /// The GRS y noise floors of TM1 and TM2 (the estimator's weights).

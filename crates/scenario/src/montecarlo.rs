@@ -200,8 +200,9 @@ pub struct Campaign {
     pub batch: usize,
     /// The dispersed parameters, in file order.
     pub dispersions: Vec<Dispersion>,
-    /// The file's value tree without `[montecarlo]`.
-    base: toml::Table,
+    /// The file's text without `[montecarlo]`, comments kept: what every
+    /// realisation edits.
+    base: String,
     /// The file name errors report.
     source: String,
 }
@@ -600,7 +601,11 @@ impl Campaign {
             segment_len,
             batch,
             dispersions,
-            base: table,
+            base: {
+                let mut doc = crate::edit::document(source, text)?;
+                doc.remove("montecarlo");
+                doc.to_string()
+            },
             source: source.to_string(),
         };
         campaign.check_support(base, &|k| {
@@ -678,6 +683,46 @@ impl Campaign {
         Ok(())
     }
 
+    /// The campaign's validated settings with their defaults, as the
+    /// scenario's canonical form holds them ([`Scenario::canonical_toml`]).
+    pub(crate) fn canonical(&self) -> toml::Table {
+        let mut t = toml::Table::new();
+        let strings = |v: &[String]| toml::Value::from(v.to_vec());
+        t.insert("seed".into(), toml::Value::Integer(self.seed as i64));
+        t.insert("work".into(), strings(&self.work));
+        t.insert("scheme".into(), self.scheme.clone().into());
+        t.insert("outputs".into(), strings(&self.outputs));
+        t.insert("band_hz".into(), self.band_hz.to_vec().into());
+        t.insert("degraded".into(), self.degraded.into());
+        t.insert(
+            "frequency_points".into(),
+            toml::Value::Integer(self.frequency_points as i64),
+        );
+        t.insert("duration_s".into(), self.duration_s.into());
+        if let Some(settle_s) = self.settle_s {
+            t.insert("settle_s".into(), settle_s.into());
+        }
+        t.insert(
+            "segment_len".into(),
+            toml::Value::Integer(self.segment_len as i64),
+        );
+        t.insert("batch".into(), toml::Value::Integer(self.batch as i64));
+        let dispersions = self.dispersions.iter().map(|d| {
+            let mut e = toml::Table::new();
+            e.insert("path".into(), d.path.clone().into());
+            e.insert("distribution".into(), d.distribution.name().into());
+            for (name, value) in d.distribution.parameters() {
+                e.insert(name.into(), value.into());
+            }
+            toml::Value::Table(e)
+        });
+        t.insert(
+            "dispersion".into(),
+            toml::Value::Array(dispersions.collect()),
+        );
+        t
+    }
+
     /// The scenario with `values[k]` written at `dispersions[k].path`,
     /// parsed and validated again (the result carries no campaign). A value
     /// that makes the scenario invalid gives the validation error, naming
@@ -708,6 +753,7 @@ impl Campaign {
             };
             edits.push(Override::new(&d.path, value).by(format!("montecarlo.dispersion[{k}]")));
         }
-        crate::edit::edited(&self.source, self.base.clone(), &edits)
+        let doc = crate::edit::document(&self.source, &self.base)?;
+        crate::edit::edited(&self.source, doc, &edits)
     }
 }

@@ -271,6 +271,116 @@ mod overrides {
     }
 
     #[test]
+    fn the_hash_is_of_what_runs_not_of_the_text() {
+        let s = Scenario::nominal();
+        let same = |t: &Scenario| assert_eq!(t.hash(), s.hash(), "{:?}", t.overrides());
+        // No-op edits, as a float and as an integer.
+        same(
+            &s.with_overrides(&[Override::new("geometry.opening_angle_deg", 60.0)])
+                .unwrap(),
+        );
+        same(
+            &s.with_overrides(&[Override::new("geometry.opening_angle_deg", 60)])
+                .unwrap(),
+        );
+        // A default made explicit, a number spelt as an integer, comments,
+        // a stiffness diagonal given as its full matrix.
+        let d = s.stiffness().per_s2[0];
+        let rows: Vec<Vec<f64>> = (0..6)
+            .map(|i| (0..6).map(|j| d[(i, j)]).collect())
+            .collect();
+        let text = NOMINAL_TOML
+            .replace("mass_kg = 2000.0", "mass_kg = 2000 # an integer")
+            .replace("[control]\n", "[control]\n# a comment\n")
+            + "\n[control.attitude]\nlead_ratio = 12.0\n";
+        assert_ne!(text, NOMINAL_TOML);
+        same(&Scenario::from_toml("other.toml", &text).unwrap());
+        // tm1's diagonal written as its full matrix.
+        let line =
+            "diagonal_per_s2 = [-1.935e-6, -2.8115e-6, -4.6759e-6, -2.0e-6, -2.0e-6, -2.0e-6]";
+        assert!(NOMINAL_TOML.contains(line));
+        let matrix = format!("matrix_per_s2 = {}", toml::Value::try_from(&rows).unwrap());
+        same(
+            &Scenario::from_toml("matrix.toml", &NOMINAL_TOML.replacen(line, &matrix, 1)).unwrap(),
+        );
+        // A value that changes, changes it; back again, the hash is back.
+        let moved = s
+            .with_overrides(&[Override::new("spacecraft.mass_kg", 2000.5)])
+            .unwrap();
+        assert_ne!(moved.hash(), s.hash());
+        same(
+            &moved
+                .with_overrides(&[Override::new("spacecraft.mass_kg", 2000.0)])
+                .unwrap(),
+        );
+        // The campaign is part of the identity.
+        let campaign = format!("{NOMINAL_TOML}\n[montecarlo]\nwork = [\"budget_rms\"]\n");
+        let with = Scenario::from_toml("mc.toml", &campaign).unwrap();
+        assert_ne!(with.hash(), s.hash());
+        let seeded = with
+            .with_overrides(&[Override::new("montecarlo.seed", 7)])
+            .unwrap();
+        assert_ne!(seeded.hash(), with.hash());
+        assert!(s.canonical_toml().contains("mass_kg = 2000.0"));
+    }
+
+    #[test]
+    fn an_edited_text_keeps_the_files_comments_and_is_named_effective() {
+        let s = Scenario::nominal();
+        let comments = |t: &str| t.lines().filter(|l| l.contains('#')).count();
+        let e = s
+            .with_overrides(&[
+                Override::new("spacecraft.mass_kg", 600.0),
+                Override::new("noise.grs.position_floor_m_per_sqrt_hz[1]", 2.0e-9),
+                Override::new("control.drag_free.z_bandwidth_hz", 0.1),
+            ])
+            .unwrap();
+        assert_eq!(comments(e.text()), comments(s.text()));
+        let mass = |t: &str| {
+            t.lines()
+                .find(|l| l.starts_with("mass_kg"))
+                .unwrap()
+                .to_string()
+        };
+        let (before, after) = (mass(s.text()), mass(e.text()));
+        assert!(after.starts_with("mass_kg = 600.0"), "{after}");
+        let comment = |l: &str| l.split_once('#').map(|(_, c)| c.to_string());
+        assert_eq!(
+            comment(&after),
+            comment(&before),
+            "the trailing comment stays"
+        );
+        assert_eq!(s.attachment_name(), "nominal.toml");
+        assert_eq!(e.attachment_name(), "nominal.effective.toml");
+        assert_eq!(e.control().drag_free_z_hz(), 0.1);
+    }
+
+    #[test]
+    fn an_assignment_parses_to_an_edit() {
+        let s = Scenario::nominal();
+        let edits: Vec<Override> = [
+            "spacecraft.mass_kg=600",
+            "crosstalk.enabled=true",
+            "crosstalk.angular_convention=acceleration_per_angular_acceleration",
+            "experiments.force_injection.freq_hz = [0.011, 0.021, 0.031]",
+        ]
+        .iter()
+        .map(|a| a.parse().unwrap())
+        .collect();
+        let e = s.with_overrides(&edits).unwrap();
+        assert_eq!(e.spacecraft().mass_kg, 600.0);
+        assert!(e.crosstalk().enabled);
+        assert_eq!(e.experiments().force_injection.freq_hz[2], 0.031);
+        let bad: Override = "spacecraft.mass_kg=heavy".parse().unwrap();
+        let err = s.with_overrides(&[bad]).unwrap_err();
+        assert_eq!(err.kind, ErrorKind::WrongType);
+        assert_eq!(
+            err.origin.as_deref(),
+            Some("--set spacecraft.mass_kg=heavy")
+        );
+    }
+
+    #[test]
     fn a_value_of_the_wrong_type_is_refused_before_the_validation() {
         let s = Scenario::nominal();
         for (path, value, expected) in [

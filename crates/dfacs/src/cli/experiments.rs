@@ -432,7 +432,7 @@ pub fn run_budget(args: &BudgetArgs) -> Result<()> {
             freq_min_hz: args.freq_min_hz,
             freq_max_hz: args.freq_max_hz,
             points: args.points,
-            out: args.out.clone(),
+            out: Some(args.out.clone()),
             overwrite: args.overwrite,
             threads: args.threads.threads,
         },

@@ -34,18 +34,24 @@ pub struct ScenarioArgs {
     /// Override the scenario's MOSA opening angle (deg, 50..70); housings stay put.
     #[arg(long, value_name = "DEG")]
     pub opening_angle_deg: Option<f64>,
+    /// Set any scenario key for this run, `KEY=VALUE` with a TOML value
+    /// (`spacecraft.mass_kg=600`, `crosstalk.enabled=true`); repeatable,
+    /// applied before the other flags' edits and recorded with them.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
 }
 
 impl ScenarioArgs {
-    /// Loads the scenario and applies `--opening-angle-deg` and `extra` as
-    /// scenario edits, so the run's files record them.
+    /// Loads the scenario and applies `--set`, `--opening-angle-deg` and
+    /// `extra` as scenario edits, so the run's files record them.
     pub fn load(&self, extra: Vec<Override>) -> Result<Scenario> {
         let scenario = Scenario::load_or_nominal(self.scenario.as_deref())?;
-        let mut edits: Vec<Override> = self
-            .opening_angle_deg
-            .map(|deg| Override::new("geometry.opening_angle_deg", deg).by("--opening-angle-deg"))
-            .into_iter()
-            .collect();
+        let mut edits = self.set.clone();
+        edits.extend(
+            self.opening_angle_deg.map(|deg| {
+                Override::new("geometry.opening_angle_deg", deg).by("--opening-angle-deg")
+            }),
+        );
         edits.extend(extra);
         Ok(scenario.with_overrides(&edits)?)
     }

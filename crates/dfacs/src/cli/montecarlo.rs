@@ -100,6 +100,7 @@ pub fn run(args: &Args) -> Result<()> {
         stop_after: args.stop_after,
         cancel: cancel_token(),
         overwrite: args.overwrite,
+        scenario_value: None,
     };
     let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
     if let Some(row) = &outcome.row {
