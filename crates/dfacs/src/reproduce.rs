@@ -258,7 +258,7 @@ fn sine_experiment(name: &str) -> Option<&'static Experiment> {
 /// is a scenario edit (recorded in its files) and its logs are thinned.
 fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Result<StepReport> {
     let config = RunConfig {
-        out: args.out.join(step.name),
+        out: Some(args.out.join(step.name)),
         schemes: None,
         threads: args.threads,
         log_rate_hz: args.quick.then_some(0.01),

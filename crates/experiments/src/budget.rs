@@ -479,7 +479,14 @@ mod contribution_tests {
         let memory = compute(&scenario, &config).unwrap();
         // Nothing written without `out`; the same report with it.
         let dir = std::env::temp_dir().join(format!("dfacs-budget-mem-{}", std::process::id()));
-        let written = run(&scenario, &BudgetConfig { out: Some(dir.clone()), ..config }).unwrap();
+        let written = run(
+            &scenario,
+            &BudgetConfig {
+                out: Some(dir.clone()),
+                ..config
+            },
+        )
+        .unwrap();
         assert_eq!(written, memory);
         let csv = std::fs::read_to_string(dir.join("budget.csv")).unwrap();
         std::fs::remove_dir_all(&dir).ok();

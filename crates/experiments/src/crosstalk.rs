@@ -461,14 +461,16 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
             ));
         }
     }
-    write_whole(
-        &c.out.join("open_loop.csv"),
-        csv(&freqs, &open_cols).as_bytes(),
-    )?;
-    write_whole(
-        &c.out.join("closed_loop.csv"),
-        csv(&freqs, &closed_cols).as_bytes(),
-    )?;
+    if let Some(out) = c.out.as_deref() {
+        write_whole(
+            &out.join("open_loop.csv"),
+            csv(&freqs, &open_cols).as_bytes(),
+        )?;
+        write_whole(
+            &out.join("closed_loop.csv"),
+            csv(&freqs, &closed_cols).as_bytes(),
+        )?;
+    }
 
     // Summary.
     let mut schemes = BTreeMap::new();
@@ -545,7 +547,10 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
                 C_xphi dominating; optimal: numerical noise"
             .to_string(),
     };
-    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    let Some(out) = c.out.as_deref() else {
+        return Ok(report);
+    };
+    write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
 
     // Plots.
     let req_trace = Trace {
@@ -569,7 +574,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         }
         let plotted = traces(&labels, &curves, &freqs);
         asd_plot_with_reference(
-            &c.out.join(format!("tm{}.svg", tm.number())),
+            &out.join(format!("tm{}.svg", tm.number())),
             &format!(
                 "TM{}: jitter-induced cross-talk (S/C jitter at requirement)",
                 tm.number()
@@ -593,7 +598,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         }
         let plotted = traces(&labels, &curves, &freqs);
         asd_plot_with_reference(
-            &c.out.join(format!("tm{}_closed_loop.svg", tm.number())),
+            &out.join(format!("tm{}_closed_loop.svg", tm.number())),
             &format!(
                 "TM{}: cross-talk in the closed loop (degraded thrust noise)",
                 tm.number()

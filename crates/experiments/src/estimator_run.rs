@@ -716,7 +716,9 @@ pub fn run(
         &format!("estimator-run: a {duration} s run"),
     )?;
     let _out = c.open_out("estimator-run")?;
-    crate::log::write_layout(&c.out)?;
+    if let Some(dir) = &c.out {
+        crate::log::write_layout(dir)?;
+    }
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation().dt_s;
     let settle = settle_steps(scenario);
@@ -725,30 +727,37 @@ pub fn run(
     let amplitude = ex.estimator_force_amplitude_n;
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
 
-    let path = c.out.join(format!("{}.mcap", kind.name()));
-    let log = StepLog::for_run(
-        &c.out,
-        "estimator-run",
-        (&cl, scenario),
-        &drive,
-        (decimation, c.log_compression),
-        (settle, steps),
-    )?;
+    let path = c.where_to() + &format!("/{}.mcap", kind.name());
+    let log = match &c.out {
+        Some(dir) => Some(StepLog::for_run(
+            dir,
+            "estimator-run",
+            (&cl, scenario),
+            &drive,
+            (decimation, c.log_compression),
+            (settle, steps),
+        )?),
+        None => None,
+    };
     let mode = RunMode {
-        log: Some(log),
+        log,
         observer,
         cancel: Some(&c.cancel),
         full: true,
     };
     let run = simulate(&[&cl], &[scenario], &mut drive, steps, settle, mode)?;
     if run.interrupted {
-        bail!(
-            "interrupted: {} holds the run so far, marked interrupted; no analysis",
-            path.display()
-        );
+        bail!("interrupted: {path} holds the run so far, marked interrupted; no analysis");
     }
     analyse(
-        scenario, kind, seed, duration, amplitude, freq_hz, &run, &c.out,
+        scenario,
+        kind,
+        seed,
+        duration,
+        amplitude,
+        freq_hz,
+        &run,
+        c.out.as_deref(),
     )
 }
 
@@ -761,7 +770,7 @@ fn analyse(
     amplitude: f64,
     freq_hz: f64,
     run: &Run,
-    out: &Path,
+    out: Option<&Path>,
 ) -> Result<EstimatorReport> {
     let fs = 1.0 / BLOCK_S;
     let m = scenario.test_mass().mass_kg;
@@ -792,7 +801,9 @@ fn analyse(
         }
         csv.push('\n');
     }
-    write_whole(&out.join("series.csv"), csv.as_bytes())?;
+    if let Some(out) = out {
+        write_whole(&out.join("series.csv"), csv.as_bytes())?;
+    }
 
     // Spectra: LPSD of every series (log-spaced, many averages at the top).
     let cfg = spectrum_config();
@@ -837,7 +848,9 @@ fn analyse(
         }
         csv.push('\n');
     }
-    write_whole(&out.join("asd.csv"), csv.as_bytes())?;
+    if let Some(out) = out {
+        write_whole(&out.join("asd.csv"), csv.as_bytes())?;
+    }
 
     // Metrics per TM.
     let get = |spectra: &[(String, Vec<f64>)], name: &str| -> Vec<f64> {
@@ -899,6 +912,9 @@ fn analyse(
             tracking_limit_hz: 6e-4,
             noise_over_requirement: "5-6".to_string(),
         },
+    };
+    let Some(out) = out else {
+        return Ok(report);
     };
     write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
 

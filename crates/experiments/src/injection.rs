@@ -347,7 +347,9 @@ pub fn run_spec(
         &format!("{}: a {duration} s run", spec.name),
     )?;
     let _out = config.open_out(spec.name)?;
-    crate::log::write_layout(&config.out)?;
+    if let Some(dir) = &config.out {
+        crate::log::write_layout(dir)?;
+    }
 
     // Build and check every loop before simulating anything.
     let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
@@ -374,25 +376,23 @@ pub fn run_spec(
             .collect::<Result<Vec<_>>>()
     })?;
     let settle_s = settle_steps as f64 * scenario.simulation().dt_s;
-    let written = write_results(
-        spec,
-        scenario,
-        seed,
-        (duration, settle_s),
-        &runs,
-        &config.out,
-    );
+    let written = analyse(spec, scenario, seed, (duration, settle_s), &runs).and_then(|report| {
+        if let Some(dir) = &config.out {
+            write_results(spec, (&report, fs), &runs, dir)?;
+        }
+        Ok(report)
+    });
     let interrupted = runs.iter().any(|r| r.interrupted);
+    let place = config.where_to();
     match written {
         Err(e) if interrupted => bail!(
-            "interrupted: the logs in {} hold the run so far, marked interrupted; no spectra ({e})",
-            config.out.display()
+            "interrupted: the logs in {place} hold the run so far, marked interrupted; no spectra \
+             ({e})"
         ),
         Ok(report) if interrupted => bail!(
             "interrupted after {:.0} s of the {duration} s analysed: the logs, asd.csv, the \
-             plots and summary.json in {} cover the run so far, marked interrupted",
+             plots and summary.json in {place} cover the run so far, marked interrupted",
             report.duration_s,
-            config.out.display()
         ),
         other => other,
     }
@@ -426,15 +426,18 @@ fn run_scheme(
             }
         }
     }
-    let path = config.out.join(format!("{}.mcap", kind.name()));
-    let log = StepLog::for_run(
-        &config.out,
-        spec.name,
-        (cl, scenario),
-        &drive,
-        (decimation, config.log_compression),
-        (settle_steps, steps),
-    )?;
+    let log = match &config.out {
+        Some(dir) => Some(StepLog::for_run(
+            dir,
+            spec.name,
+            (cl, scenario),
+            &drive,
+            (decimation, config.log_compression),
+            (settle_steps, steps),
+        )?),
+        None => None,
+    };
+    let path = config.where_to() + &format!("/{}.mcap", kind.name());
     let mut sink = RunSink {
         settle_steps,
         analysed,
@@ -442,7 +445,7 @@ fn run_scheme(
         series: (0..spec.outputs.len())
             .map(|_| Vec::with_capacity((steps - settle_steps) as usize))
             .collect(),
-        log: Some(log),
+        log,
     };
     let mut stepper = Stepper::new(cl, &selected, 1)?;
     let was_interrupted = step_in_chunks(
@@ -453,9 +456,10 @@ fn run_scheme(
         (kind.name(), observer),
         Some(&config.cancel),
     )
-    .with_context(|| format!("writing {}", path.display()))?;
-    let log = sink.log.take().expect("the log is open until here");
-    log.finish(was_interrupted)?;
+    .with_context(|| format!("writing {path}"))?;
+    if let Some(log) = sink.log.take() {
+        log.finish(was_interrupted)?;
+    }
     // Analytic line amplitudes from the frequency response.
     let inputs: Vec<usize> = spec
         .injections
@@ -571,13 +575,13 @@ fn scheme_traces<'a>(runs: &[SchemeRun], curves: &'a [(Vec<f64>, Vec<f64>)]) -> 
         .collect()
 }
 
-fn write_results(
+/// The spectra, lines and floors of every scheme's run: the report.
+fn analyse(
     spec: &Spec,
     scenario: &Scenario,
     seed: u64,
     (duration_s, settle_s): (f64, f64),
     runs: &[SchemeRun],
-    out: &Path,
 ) -> Result<SineReport> {
     let fs = scenario.simulation().dfacs_rate_hz;
     let samples = runs.iter().map(|r| r.series[0].len()).min().unwrap_or(0);
@@ -601,7 +605,6 @@ fn write_results(
         .map(|i| (i.freq_hz / df).round() as usize)
         .collect();
 
-    let mut csv = String::from("freq_hz");
     let mut columns: Vec<Vec<f64>> = Vec::new();
     let mut schemes = BTreeMap::new();
     let mut names = Vec::new();
@@ -673,12 +676,67 @@ fn write_results(
                     injections: lines,
                 },
             );
-            let name = dfacs_output::column_name(&[run.kind.name(), label]);
-            csv.push_str(&format!(",{name}"));
-            names.push(name);
+            names.push(dfacs_output::column_name(&[run.kind.name(), label]));
             columns.push(asd);
         }
         schemes.insert(run.kind.name().to_string(), SchemeReport { outputs });
+    }
+    // An output no run's scheme ever commands (simple's F_z1) is identically
+    // zero: nothing sits on log axes, so it gets no plot (listed in the summary).
+    let not_plotted: Vec<&str> = spec
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(o, _)| runs.iter().all(|r| r.series[*o].iter().all(|v| *v == 0.0)))
+        .map(|(_, (label, _, _))| *label)
+        .collect();
+    let interrupted = runs.iter().any(|r| r.interrupted);
+    let report = SineReport {
+        experiment: spec.name.to_string(),
+        status: if interrupted {
+            RunStatus::Interrupted
+        } else {
+            RunStatus::Complete
+        },
+        seed,
+        // What was analysed: the requested length, or less if cut short.
+        duration_s: if interrupted {
+            samples as f64 / fs
+        } else {
+            duration_s
+        },
+        settling_s: settle_s,
+        samples_analysed: samples,
+        not_plotted_identically_zero: not_plotted.iter().map(|l| l.to_string()).collect(),
+        scenario: ScenarioRecord::of(scenario),
+        welch: WelchRecord {
+            window: "hann".to_string(),
+            segment_len: welch.config().segment_len,
+            resolution_hz: df,
+        },
+        schemes,
+        asd: AsdTable {
+            freq_hz: freqs.to_vec(),
+            columns: names.into_iter().zip(columns).collect(),
+        },
+    };
+    Ok(report)
+}
+
+/// Writes a run's files into `out`: `asd.csv`, one ASD figure per output
+/// (and time series where the spec asks), `summary.json` last.
+fn write_results(
+    spec: &Spec,
+    (report, fs): (&SineReport, f64),
+    runs: &[SchemeRun],
+    out: &Path,
+) -> Result<()> {
+    let samples = report.samples_analysed;
+    let freqs = &report.asd.freq_hz;
+    let columns: Vec<&Vec<f64>> = report.asd.columns.iter().map(|(_, c)| c).collect();
+    let mut csv = String::from("freq_hz");
+    for (name, _) in &report.asd.columns {
+        csv.push_str(&format!(",{name}"));
     }
     csv.push('\n');
     for (k, f) in freqs.iter().enumerate() {
@@ -693,12 +751,12 @@ fn write_results(
     // Plots: one ASD per output, traces per scheme; time series if asked.
     // Spectra keep every bin up to 2000 then log-spaced power means.
     let n_out = spec.outputs.len();
-    // An output no run's scheme ever commands (simple's F_z1) is identically
-    // zero: nothing sits on log axes, so it gets no plot (listed in the summary).
-    let mut not_plotted = Vec::new();
     for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
-        if runs.iter().all(|r| r.series[o].iter().all(|v| *v == 0.0)) {
-            not_plotted.push(*label);
+        if report
+            .not_plotted_identically_zero
+            .iter()
+            .any(|l| l == label)
+        {
             continue;
         }
         let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
@@ -741,36 +799,5 @@ fn write_results(
         }
     }
 
-    let interrupted = runs.iter().any(|r| r.interrupted);
-    let report = SineReport {
-        experiment: spec.name.to_string(),
-        status: if interrupted {
-            RunStatus::Interrupted
-        } else {
-            RunStatus::Complete
-        },
-        seed,
-        // What was analysed: the requested length, or less if cut short.
-        duration_s: if interrupted {
-            samples as f64 / fs
-        } else {
-            duration_s
-        },
-        settling_s: settle_s,
-        samples_analysed: samples,
-        not_plotted_identically_zero: not_plotted.iter().map(|l| l.to_string()).collect(),
-        scenario: ScenarioRecord::of(scenario),
-        welch: WelchRecord {
-            window: "hann".to_string(),
-            segment_len: welch.config().segment_len,
-            resolution_hz: df,
-        },
-        schemes,
-        asd: AsdTable {
-            freq_hz: freqs.to_vec(),
-            columns: names.into_iter().zip(columns).collect(),
-        },
-    };
-    write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
-    Ok(report)
+    write_whole(&out.join("summary.json"), &summary_json(report)?)
 }

@@ -271,7 +271,7 @@ fn run_on_pool(
             Some(&c.cancel),
         )?;
         if cancelled {
-            bail!("interrupted: nothing written to {}", c.out.display());
+            bail!("interrupted: nothing written to {}", c.where_to());
         }
         for s in &keep.series {
             measured.push(welch.estimate(s)?);
@@ -291,66 +291,68 @@ fn run_on_pool(
         }
     }
 
-    // CSV of the budgets and requirement; plots.
-    let mut csv = String::from("freq_hz");
-    for (_, output, _) in &outputs {
-        for case in ["nominal", "degraded", "requirement"] {
-            csv.push(',');
-            csv.push_str(&dfacs_output::column_name(&[output, case]));
+    if let Some(out) = c.out.as_deref() {
+        // CSV of the budgets and requirement; plots.
+        let mut csv = String::from("freq_hz");
+        for (_, output, _) in &outputs {
+            for case in ["nominal", "degraded", "requirement"] {
+                csv.push(',');
+                csv.push_str(&dfacs_output::column_name(&[output, case]));
+            }
         }
-    }
-    csv.push('\n');
-    for (k, f) in freqs.iter().enumerate() {
-        csv.push_str(&format!(
-            "{f:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            budgets[0][k],
-            budgets[1][k],
-            requirement("Z", *f),
-            budgets[2][k],
-            budgets[3][k],
-            requirement("Phi", *f)
-        ));
-    }
-    write_whole(&c.out.join("budget.csv"), csv.as_bytes())?;
-    for (i, (axis, output, unit)) in outputs.iter().enumerate() {
-        let td: Vec<Vec<f64>> = [0, 1]
-            .iter()
-            .map(|case| measured[case * 2 + i].asd())
-            .collect();
-        let req: Vec<f64> = freqs.iter().map(|&f| requirement(axis, f)).collect();
-        let traces = [
-            Trace {
-                label: "budget, nominal",
-                x: &freqs,
-                y: &budgets[2 * i],
-            },
-            Trace {
-                label: "budget, degraded",
-                x: &freqs,
-                y: &budgets[2 * i + 1],
-            },
-            Trace {
-                label: "time domain, nominal",
-                x: &wf[1..],
-                y: &td[0][1..],
-            },
-            Trace {
-                label: "time domain, degraded",
-                x: &wf[1..],
-                y: &td[1][1..],
-            },
-        ];
-        asd_plot_with_reference(
-            &c.out.join(format!("jitter_{axis}.svg")),
-            &format!("TM1-to-S/C jitter {output} ({kind}), requirement stand-in dashed"),
-            &format!("ASD of {output} [{unit}/sqrt(Hz)]"),
-            &traces,
-            Some(Trace {
-                label: "requirement (stand-in)",
-                x: &freqs,
-                y: &req,
-            }),
-        )?;
+        csv.push('\n');
+        for (k, f) in freqs.iter().enumerate() {
+            csv.push_str(&format!(
+                "{f:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                budgets[0][k],
+                budgets[1][k],
+                requirement("Z", *f),
+                budgets[2][k],
+                budgets[3][k],
+                requirement("Phi", *f)
+            ));
+        }
+        write_whole(&out.join("budget.csv"), csv.as_bytes())?;
+        for (i, (axis, output, unit)) in outputs.iter().enumerate() {
+            let td: Vec<Vec<f64>> = [0, 1]
+                .iter()
+                .map(|case| measured[case * 2 + i].asd())
+                .collect();
+            let req: Vec<f64> = freqs.iter().map(|&f| requirement(axis, f)).collect();
+            let traces = [
+                Trace {
+                    label: "budget, nominal",
+                    x: &freqs,
+                    y: &budgets[2 * i],
+                },
+                Trace {
+                    label: "budget, degraded",
+                    x: &freqs,
+                    y: &budgets[2 * i + 1],
+                },
+                Trace {
+                    label: "time domain, nominal",
+                    x: &wf[1..],
+                    y: &td[0][1..],
+                },
+                Trace {
+                    label: "time domain, degraded",
+                    x: &wf[1..],
+                    y: &td[1][1..],
+                },
+            ];
+            asd_plot_with_reference(
+                &out.join(format!("jitter_{axis}.svg")),
+                &format!("TM1-to-S/C jitter {output} ({kind}), requirement stand-in dashed"),
+                &format!("ASD of {output} [{unit}/sqrt(Hz)]"),
+                &traces,
+                Some(Trace {
+                    label: "requirement (stand-in)",
+                    x: &freqs,
+                    y: &req,
+                }),
+            )?;
+        }
     }
     let report = JitterReport {
         experiment: "jitter-requirement".to_string(),
@@ -373,6 +375,8 @@ fn run_on_pool(
         at_20_mhz: at_20,
         calibration,
     };
-    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    if let Some(out) = c.out.as_deref() {
+        write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
+    }
     Ok(report)
 }

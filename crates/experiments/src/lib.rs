@@ -18,12 +18,16 @@
 //! (the run length, seed, sines and geometry are the scenario's: change
 //! them with `Scenario::with_overrides`, so the files record the run that
 //! happened), a [`RunConfig`] (output directory, schemes, threads, log
-//! rate, a [`Cancel`] token) and an [`Observer`] that hears its progress.
-//! It writes its files into `config.out` through `dfacs-output`: MCAP logs,
-//! `asd.csv`, `summary.json`, SVG figures; and returns its typed report
-//! (`summary.json` is the report's serialisation). The noise streams
-//! depend only on (seed, channel), so the files are the same bytes for any
-//! thread count.
+//! rate, a [`Cancel`] token) and an [`Observer`] that hears its progress,
+//! and returns its typed report (`summary.json` is the report's
+//! serialisation). With `config.out` it also writes its files there
+//! through `dfacs-output`: MCAP logs, `asd.csv`, `summary.json`, SVG
+//! figures; without (`RunConfig::default()`) it writes nothing, so a study
+//! can loop over many scenarios without touching the disk, and the report
+//! is the same bits either way (`tests/memory.rs`). The noise streams
+//! depend only on (seed, channel), so the results are the same bytes for
+//! any thread count. [`budget::compute`] and [`regime::run`] without `out`
+//! are the frequency-domain analogues.
 //!
 //! E1 on the nominal scenario, then a physical fact read off its report:
 //!

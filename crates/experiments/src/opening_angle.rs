@@ -163,7 +163,9 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
             csv.push_str(&format!("{angle},{label},{r:e},{r_exact:e}\n"));
         }
     }
-    write_whole(&c.out.join("residuals.csv"), csv.as_bytes())?;
+    if let Some(out) = c.out.as_deref() {
+        write_whole(&out.join("residuals.csv"), csv.as_bytes())?;
+    }
     let report = OpeningAngleReport {
         experiment: "opening-angle".to_string(),
         status: RunStatus::Complete,
@@ -179,6 +181,8 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
         rebuilt_for_plant_angle: exact,
         paper: "about 2 % at +/-1 deg".to_string(),
     };
-    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    if let Some(out) = c.out.as_deref() {
+        write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
+    }
     Ok(report)
 }

@@ -49,11 +49,12 @@ pub const DEFAULT_POINTS: usize = 20;
 /// Largest grid per axis.
 pub const MAX_POINTS: usize = 200;
 
-/// What to map and where to write it.
+/// What to map and, optionally, where to write it.
 #[derive(Clone, Debug)]
 pub struct RegimeConfig {
-    /// Output directory: `regime.csv`, `summary.json`, the SVG maps.
-    pub out: PathBuf,
+    /// Output directory: `regime.csv`, `summary.json`, the SVG maps
+    /// (`None`: the map is computed in memory, nothing written).
+    pub out: Option<PathBuf>,
     /// Grid points per axis (log-spaced).
     pub points: usize,
     /// S/C mass range, kg.
@@ -69,17 +70,27 @@ pub struct RegimeConfig {
     pub overwrite: bool,
 }
 
-impl RegimeConfig {
-    /// The default grid (200..5000 kg, 0.02..1 Hz, 20 x 20) into `out`.
-    pub fn new(out: PathBuf) -> RegimeConfig {
+impl Default for RegimeConfig {
+    /// The default grid (200..5000 kg, 0.02..1 Hz, 20 x 20), in memory.
+    fn default() -> Self {
         RegimeConfig {
-            out,
+            out: None,
             points: DEFAULT_POINTS,
             mass_kg: [200.0, 5000.0],
             crossover_hz: [0.02, 1.0],
             marks: Vec::new(),
             threads: None,
             overwrite: false,
+        }
+    }
+}
+
+impl RegimeConfig {
+    /// The default grid into `out`.
+    pub fn new(out: PathBuf) -> RegimeConfig {
+        RegimeConfig {
+            out: Some(out),
+            ..RegimeConfig::default()
         }
     }
 }
@@ -347,7 +358,11 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             Override::new("control.attitude_bandwidth_hz", c.crossover_hz[x]).by(origin),
         ])?;
     }
-    let _out = dfacs_output::open_run_dir(&c.out, "regime", c.overwrite)?;
+    let _out = c
+        .out
+        .as_deref()
+        .map(|dir| dfacs_output::open_run_dir(dir, "regime", c.overwrite))
+        .transpose()?;
     let masses = log_grid(c.mass_kg, n);
     let crossovers = log_grid(c.crossover_hz, n);
     let grid: Vec<(f64, f64)> = masses
@@ -404,7 +419,9 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
         }
         csv.push('\n');
     }
-    write_whole(&c.out.join("regime.csv"), csv.as_bytes())?;
+    if let Some(out) = c.out.as_deref() {
+        write_whole(&out.join("regime.csv"), csv.as_bytes())?;
+    }
 
     let report = RegimeReport {
         experiment: "regime".into(),
@@ -418,7 +435,10 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
         jitter_contour_hz,
         thrust_contour_hz,
     };
-    write_whole(&c.out.join("summary.json"), &summary_json(&report)?)?;
+    let Some(out) = c.out.as_deref() else {
+        return Ok(report);
+    };
+    write_whole(&out.join("summary.json"), &summary_json(&report)?)?;
 
     // Maps: the floor ratio of each output with its share contours.
     let marks: Vec<(&str, f64, f64)> = report
@@ -440,7 +460,7 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
                lines: &[Trace]|
      -> Result<()> {
         heatmap_plot(
-            &c.out.join(file),
+            &out.join(file),
             &Heatmap {
                 title: &format!("{}: {title}", scenario.name()),
                 x_label: "S/C mass (kg)",

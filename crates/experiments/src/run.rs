@@ -66,16 +66,17 @@ pub struct Silent;
 
 impl Observer for Silent {}
 
-/// How an experiment runs: where it writes, which schemes, how many
-/// threads, the log rate. Everything physical (run length, seed, sines,
-/// geometry) is the scenario's: change it with
+/// How an experiment runs: where it writes (if anywhere), which schemes,
+/// how many threads, the log rate. Everything physical (run length, seed,
+/// sines, geometry) is the scenario's: change it with
 /// [`Scenario::with_overrides`](dfacs_scenario::Scenario::with_overrides),
 /// so the files record the run that happened.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct RunConfig {
     /// Output directory (created if missing, checked writable before any
-    /// simulation).
-    pub out: PathBuf,
+    /// simulation); `None` (the default): the experiment runs in memory,
+    /// writes nothing (no log, no CSV, no figure) and returns its report.
+    pub out: Option<PathBuf>,
     /// Schemes to run (default: the experiment's).
     pub schemes: Option<Vec<SchemeKind>>,
     /// Worker threads (default: all cores).
@@ -96,22 +97,29 @@ impl RunConfig {
     /// The scenario's defaults, 1 Hz logs, into `out`.
     pub fn new(out: impl Into<PathBuf>) -> RunConfig {
         RunConfig {
-            out: out.into(),
-            schemes: None,
-            threads: None,
-            log_rate_hz: None,
-            log_compression: LogCompression::Zstd,
-            cancel: Cancel::new(),
-            overwrite: false,
+            out: Some(out.into()),
+            ..RunConfig::default()
         }
     }
 
     /// Locks `out` for the run `experiment` (created if missing, checked
     /// writable; a folder another run holds, or one holding another
     /// experiment's results without `overwrite`, is refused) and removes
-    /// the files earlier runs wrote there.
-    pub fn open_out(&self, experiment: &str) -> Result<dfacs_output::RunDir> {
-        dfacs_output::open_run_dir(&self.out, experiment, self.overwrite)
+    /// the files earlier runs wrote there; nothing without `out`.
+    pub fn open_out(&self, experiment: &str) -> Result<Option<dfacs_output::RunDir>> {
+        self.out
+            .as_deref()
+            .map(|dir| dfacs_output::open_run_dir(dir, experiment, self.overwrite))
+            .transpose()
+    }
+
+    /// Where the run's files go, described for messages (`memory` without `out`).
+    pub fn where_to(&self) -> String {
+        self.out
+            .as_deref()
+            .map_or("memory (nothing written)".to_string(), |d| {
+                d.display().to_string()
+            })
     }
 
     /// The worker pool of `threads` threads (all cores by default).

@@ -109,7 +109,7 @@ fn config(
     logs: Option<&LogArgs>,
 ) -> RunConfig {
     RunConfig {
-        out: out.out.clone(),
+        out: Some(out.out.clone()),
         schemes,
         threads,
         log_rate_hz: logs.and_then(|l| l.log_rate_hz),
