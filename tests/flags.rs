@@ -257,19 +257,12 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
         // With the nominal diagonal plant the rebuilt scheme makes every
         // loop gain independent of the angle; stiffness and cross-talk
         // (the shipped campaign's scenario) couple it in.
-        ("margins", "--opening-angle-deg") => Effect::Output {
-            value: "59".into(),
-            with: vec![
-                "--scenario".into(),
-                root()
-                    .join("scenarios/montecarlo.toml")
-                    .to_str()
-                    .unwrap()
-                    .into(),
-            ],
-        },
-        ("margins", "--set") => Effect::Output {
-            value: "geometry.opening_angle_deg=59".into(),
+        ("margins", "--opening-angle-deg" | "--set") => Effect::Output {
+            value: if flag == "--set" {
+                "geometry.opening_angle_deg=59".into()
+            } else {
+                "59".into()
+            },
             with: vec![
                 "--scenario".into(),
                 root()

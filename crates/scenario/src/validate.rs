@@ -285,14 +285,18 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         corner_hz: grs_corner,
         slope: grs_slope,
     });
-    let th = &n.thrust;
-    let thrust_shape = |floor: f64| NoiseShape {
-        floor,
-        corner_hz: th.corner_hz,
-        slope: th.slope,
+    // A table's corner and slope, checked, as the shape of a floor.
+    let shape_of = |prefix: &str, corner_hz: f64, slope: f64| -> Check<_> {
+        c.check(&format!("{prefix}.corner_hz"), corner_hz)?;
+        c.check(&format!("{prefix}.slope"), slope)?;
+        Ok(move |floor: f64| NoiseShape {
+            floor,
+            corner_hz,
+            slope,
+        })
     };
-    c.check("noise.thrust.corner_hz", th.corner_hz)?;
-    c.check("noise.thrust.slope", th.slope)?;
+    let th = &n.thrust;
+    let thrust_shape = shape_of("noise.thrust", th.corner_hz, th.slope)?;
     interleaved(
         &c,
         (
@@ -307,13 +311,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
     let thrust_force = th.force_floor_n_per_sqrt_hz.map(thrust_shape);
     let thrust_torque = th.torque_floor_n_m_per_sqrt_hz.map(thrust_shape);
     let su = &n.suspension;
-    let suspension_shape = |floor: f64| NoiseShape {
-        floor,
-        corner_hz: su.corner_hz,
-        slope: su.slope,
-    };
-    c.check("noise.suspension.corner_hz", su.corner_hz)?;
-    c.check("noise.suspension.slope", su.slope)?;
+    let suspension_shape = shape_of("noise.suspension", su.corner_hz, su.slope)?;
     let suspension_force = c
         .each(
             "noise.suspension.force_floor_n_per_sqrt_hz",
