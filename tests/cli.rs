@@ -425,27 +425,10 @@ fn budget_sums_its_sources_and_names_the_dominant_one() {
     );
 }
 
+/// A scenario with its own campaign is refused before anything runs (the
+/// verdict logic is unit-tested in `dfacs-claims`).
 #[test]
-fn claim_verdicts_keep_an_unmet_premise_apart_from_a_failure() {
-    use dfacs::reproduce::{Claim, Premise};
-    let claim = |outcomes: &[Option<bool>], premise_met: bool| Claim {
-        label: "E0",
-        experiment: "test",
-        paper: "test",
-        measured: String::new(),
-        checks: outcomes
-            .iter()
-            .enumerate()
-            .map(|(i, ok)| (format!("check {i}"), *ok))
-            .collect(),
-        premises: vec![Premise {
-            text: "regime".into(),
-            met: premise_met,
-            checks: vec![2],
-        }],
-    };
-    let (pass, fail) = (Some(true), Some(false));
-    // A scenario with its own campaign is refused before anything runs.
+fn reproduce_refuses_a_scenario_with_its_own_campaign() {
     let campaign = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/montecarlo.toml");
     let out = std::env::temp_dir().join(format!("dfacs-reproduce-mc-{}", std::process::id()));
     expect_failure(
@@ -459,19 +442,6 @@ fn claim_verdicts_keep_an_unmet_premise_apart_from_a_failure() {
         &["montecarlo.toml:", "a [montecarlo] section"],
     );
     assert!(!out.exists(), "nothing is written");
-    // Only the premise's check fails: its regime, not a disagreement.
-    assert_eq!(
-        claim(&[pass, pass, fail], false).verdict(),
-        "premise not met"
-    );
-    // The same failure with the premise met is a failure.
-    assert_eq!(claim(&[pass, pass, fail], true).verdict(), "partly");
-    // Another check fails too: the premise excuses nothing.
-    assert_eq!(claim(&[fail, pass, fail], false).verdict(), "partly");
-    assert_eq!(claim(&[fail, fail, fail], false).verdict(), "does not hold");
-    // An unmet premise whose checks pass anyway changes nothing.
-    assert_eq!(claim(&[pass, pass, pass], false).verdict(), "holds");
-    assert_eq!(claim(&[None, None, None], false).verdict(), "inconclusive");
 }
 
 #[test]
@@ -520,6 +490,48 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
             "{row}"
         );
         assert!(html.contains(&format!("<td>{label}</td>")));
+    }
+    // summary.json: each claim's verdict as the table gives it, and every
+    // check as the list under it prints it, with its figure, threshold and state.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "complete");
+    let claims = summary["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), 8);
+    for claim in claims {
+        let label = claim["label"].as_str().unwrap();
+        let verdict = claim["verdict"].as_str().unwrap();
+        assert!(
+            md.lines().any(|l| l.starts_with(&format!("| {label} |"))
+                && l.ends_with(&format!("**{verdict}** |"))),
+            "{label}: {verdict}"
+        );
+        let listed = md
+            .lines()
+            .find(|l| l.starts_with(&format!("- {label}:")))
+            .unwrap();
+        let checks = claim["checks"].as_array().unwrap();
+        assert!(!checks.is_empty(), "{label}");
+        for check in checks {
+            let mark = match check["state"].as_str().unwrap() {
+                "pass" => "x",
+                "fail" => " ",
+                "undecided" => "?",
+                other => panic!("{label}: state {other}"),
+            };
+            let text = check["text"].as_str().unwrap();
+            assert!(
+                listed.contains(&format!("[{mark}] {text};")),
+                "{label}: {check}"
+            );
+            assert!(check["threshold"].is_object(), "{label}: {check}");
+            assert!(check["figure"].is_number() || check["figure"].is_null());
+        }
+        for premise in claim["premises"].as_array().unwrap() {
+            let text = premise["text"].as_str().unwrap();
+            assert!(listed.contains(&format!("premise: {text};")), "{label}");
+            assert!(premise["met"].is_boolean() && premise["checks"].is_array());
+        }
     }
     // E4 (both schemes see the same noise) and E8 (frequency domain) do not
     // depend on the run length. E8 is `partly`: the force rows show the

@@ -14,7 +14,7 @@
 //! | [`output`] | `dfacs-output` | MCAP logs, SVG plots, CSV/JSON, whole-or-absent files |
 //! | [`experiments`] | `dfacs-experiments` | the paper's experiments E1-E8 and the noise budget |
 //! | [`montecarlo`] | `dfacs-montecarlo` | campaigns: dispersions, works, shards, merge, resume |
-//! | [`reproduce`] | this crate | every experiment, two campaigns and the claim report |
+//! | [`reproduce`] | `dfacs-claims` | the paper's claims E1-E8: checks, named thresholds, verdicts; `reproduce::run` and its reports |
 //!
 //! ```no_run
 //! use dfacs::experiments::{force_injection, RunConfig, Silent};
@@ -30,6 +30,7 @@
 //! # Ok(()) }
 //! ```
 
+pub use dfacs_claims as reproduce;
 pub use dfacs_dynamics as dynamics;
 pub use dfacs_experiments as experiments;
 pub use dfacs_geometry as geometry;
@@ -37,5 +38,3 @@ pub use dfacs_montecarlo as montecarlo;
 pub use dfacs_noise as noise;
 pub use dfacs_output as output;
 pub use dfacs_scenario as scenario;
-
-pub mod reproduce;

@@ -1,0 +1,764 @@
+//! The paper's claims E1-E8, each from its experiment's typed report: the
+//! figures measured, the checks against the named thresholds and the
+//! premises some checks rest on.
+
+use dfacs_experiments::crosstalk::{CrosstalkReport, TmCrosstalk};
+use dfacs_experiments::estimator_run::EstimatorReport;
+use dfacs_experiments::jitter_requirement::JitterReport;
+use dfacs_experiments::opening_angle::{OpeningAngleReport, ResidualRow};
+use dfacs_experiments::premise::SourceShare;
+use dfacs_experiments::{LineReport, OutputReport, SineReport};
+use dfacs_montecarlo::records::CampaignSummary;
+
+use crate::check::{Check, Threshold};
+use crate::claim::{Claim, Premise};
+use crate::thresholds::*;
+
+/// The largest of `values`; NaN if there is none or any is not finite (so
+/// a check on missing data fails instead of passing on a default).
+fn max_of(values: impl IntoIterator<Item = f64>) -> f64 {
+    let mut any = false;
+    let mut m = f64::NEG_INFINITY;
+    for v in values {
+        if !v.is_finite() {
+            return f64::NAN;
+        }
+        any = true;
+        m = m.max(v);
+    }
+    if any {
+        m
+    } else {
+        f64::NAN
+    }
+}
+
+/// The largest of a check's figures, NaN if any is: below a bound exactly
+/// when every figure is.
+fn largest(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(f64::NEG_INFINITY, |m, v| {
+        if m.is_nan() || v.is_nan() {
+            f64::NAN
+        } else {
+            m.max(v)
+        }
+    })
+}
+
+/// The smallest of a check's figures, NaN if any is: at or above a bound
+/// exactly when every figure is.
+fn smallest(values: impl IntoIterator<Item = f64>) -> f64 {
+    -largest(values.into_iter().map(|v| -v))
+}
+
+/// The injection lines of one output of one scheme in an E1-E4 report.
+fn lines<'a>(s: &'a SineReport, scheme: &str, output: &str) -> Vec<&'a LineReport> {
+    s.output(scheme, output)
+        .map(|o| o.injections.iter().collect())
+        .unwrap_or_default()
+}
+
+/// Largest peak-to-floor over `outputs` and every line of `scheme`
+/// (NaN if an output has no lines).
+fn max_peak(s: &SineReport, scheme: &str, outputs: &[&str]) -> f64 {
+    if outputs.iter().any(|o| lines(s, scheme, o).is_empty()) {
+        return f64::NAN;
+    }
+    max_of(
+        outputs
+            .iter()
+            .flat_map(|o| lines(s, scheme, o))
+            .map(|l| l.peak_to_floor),
+    )
+}
+
+/// Largest analytic line amplitude (`|H| x amplitude`) over `outputs`, per
+/// line axis (X, Y, Z order of the summary).
+fn analytic_per_line(s: &SineReport, scheme: &str, outputs: &[&str], axis: &str) -> f64 {
+    max_of(outputs.iter().map(|o| {
+        lines(s, scheme, o)
+            .into_iter()
+            .find(|l| l.axis == axis)
+            .map(|l| l.analytic_amplitude)
+            .unwrap_or(f64::NAN)
+    }))
+}
+
+/// Largest, over the lines, of the optimal scheme's analytic amplitude in
+/// any of `outputs` over the simple scheme's: the isolation the exact
+/// response shows, free of noise.
+fn analytic_isolation(s: &SineReport, scheme: &str, outputs: &[&str], axes: &[&str]) -> f64 {
+    max_of(axes.iter().map(|a| {
+        analytic_per_line(s, scheme, outputs, a) / analytic_per_line(s, "simple", outputs, a)
+    }))
+}
+
+/// Peak-to-floor of `output` at the line on `axis`.
+fn peak_at(s: &SineReport, scheme: &str, output: &str, axis: &str) -> f64 {
+    lines(s, scheme, output)
+        .into_iter()
+        .find(|l| l.axis == axis)
+        .map(|l| l.peak_to_floor)
+        .unwrap_or(f64::NAN)
+}
+
+/// The suspension commands, whose lines and floors E1 and E2 read.
+const SUSPENSION: [&str; 10] = [
+    "F_y1", "F_z1", "N_x1", "N_y1", "N_z1", "F_y2", "F_z2", "N_x2", "N_y2", "N_z2",
+];
+
+/// The noise floor's RMS of `output` over a band, injection lines left out
+/// (`band`: the report's 1-100 mHz or 15-25 mHz figure).
+fn floor_rms(s: &SineReport, scheme: &str, output: &str, band: fn(&OutputReport) -> f64) -> f64 {
+    s.output(scheme, output).map_or(f64::NAN, band)
+}
+
+/// [`OutputReport::floor_rms_1_100_mhz`].
+fn band_1_100(o: &OutputReport) -> f64 {
+    o.floor_rms_1_100_mhz
+}
+
+/// [`OutputReport::floor_rms_15_25_mhz`].
+fn band_15_25(o: &OutputReport) -> f64 {
+    o.floor_rms_15_25_mhz
+}
+
+/// "at least 10 % below": how far under the simple scheme's a
+/// [`SIGNIFICANT`]ly lower floor is, in percent.
+fn significant_pct() -> String {
+    format!("{:.0}", 100.0 * (1.0 - SIGNIFICANT))
+}
+
+/// The premise of the floor check `check` of one output: S/C jitter sets
+/// the simple scheme's floor (its jitter share at least
+/// [`JITTER_DOMINATES`]; the thrust share, the paper's stated cause, is
+/// printed beside it). It explains the check's failure only when every
+/// measured optimal/simple floor ratio in `ratios` is finite and what the
+/// regime predicts, `sqrt(own-loop share)`, within
+/// [`PREDICTION_TOLERANCE`]: missing data, or a floor the premise does not
+/// account for (one raised by isolation), fails whatever the regime.
+fn floor_premise(share: Option<&SourceShare>, ratios: &[f64], check: usize) -> Premise {
+    let Some(share) = share else {
+        return Premise {
+            text: "no exact-budget share: not evaluated".into(),
+            met: true,
+            checks: Vec::new(),
+        };
+    };
+    let met = share.jitter() >= JITTER_DOMINATES;
+    let predicted = share.own_loop.sqrt();
+    let consistent = !ratios.is_empty()
+        && ratios
+            .iter()
+            .all(|r| r.is_finite() && (r / predicted - 1.0).abs() < PREDICTION_TOLERANCE);
+    let measured: Vec<String> = ratios.iter().map(|r| format!("{r:.3}")).collect();
+    let [lo, hi] = share.band_hz;
+    Premise {
+        text: format!(
+            "S/C jitter sets the simple scheme's {} floor: exact-budget shares at {}-{} mHz, \
+             degraded: {} (jitter needed >= {JITTER_DOMINATES}): {}; isolation leaves \
+             sqrt(own loop) = {predicted:.3} of it, measured {}",
+            share.output,
+            1e3 * lo,
+            1e3 * hi,
+            share.describe(),
+            if met { "met" } else { "not met" },
+            measured.join(", ")
+        ),
+        met,
+        checks: if consistent { vec![check] } else { Vec::new() },
+    }
+}
+
+/// The premise of an E5 factor: the non-thrust jitter along `axis` at
+/// 20 mHz is below the curve (`ratio` < 1), so some factor on the `kind`
+/// thrust noise can bring the jitter to it; rests check `check`.
+fn reach_premise(axis: &str, kind: &str, ratio: f64, check: usize) -> Premise {
+    // A missing figure (NaN) is not an unmet premise: it excuses nothing.
+    let met = ratio < 1.0 || ratio.is_nan();
+    Premise {
+        text: format!(
+            "a {kind} factor can reach the curve: non-thrust {axis} jitter at 20 mHz \
+             {ratio:.2} x the curve (needed < 1): {}",
+            if met { "met" } else { "not met" }
+        ),
+        met,
+        checks: if ratio.is_finite() {
+            vec![check]
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// E1's claim from a force-injection report and the premise shares of
+/// F_y1 and F_z2 (1-100 mHz).
+pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
+    // Simple never commands F_z1 (identically zero, no peak/floor): the
+    // largest over the commands it does use, NaN if it uses none.
+    let simple: Vec<f64> = ["X", "Y", "Z"]
+        .iter()
+        .map(|a| {
+            max_of(
+                SUSPENSION
+                    .iter()
+                    .map(|o| peak_at(s, "simple", o, a))
+                    .filter(|v| v.is_finite()),
+            )
+        })
+        .collect();
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let nl = max_peak(s, "optimal-no-lever", &SUSPENSION);
+    let axes = ["X", "Y", "Z"];
+    let exact = max_of(
+        ["optimal", "optimal-no-lever"].map(|k| analytic_isolation(s, k, &SUSPENSION, &axes)),
+    );
+    let rms = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_1_100);
+    let ratios = |o: &str| ["optimal", "optimal-no-lever"].map(|k| rms(k, o) / rms("simple", o));
+    let lower = |o: &str| {
+        Check::new(
+            format!(
+                "optimal and no-lever: 1-100 mHz floor RMS (lines left out) of {o} at least {} % \
+                 below simple's",
+                significant_pct()
+            ),
+            largest(ratios(o)),
+            Threshold::Below(SIGNIFICANT),
+        )
+    };
+    let share = |o: &str| floor.iter().find(|f| f.output == o);
+    Claim {
+        premises: vec![
+            floor_premise(share("F_y1"), &ratios("F_y1"), 3),
+            floor_premise(share("F_z2"), &ratios("F_z2"), 4),
+        ],
+        label: "E1",
+        experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
+        paper: "simple: lines in the suspension commands (F_y1, F_z2); both optimal: lines gone and, besides the injections, the 1-100 mHz force level significantly lower",
+        measured: format!(
+            "simple peak/floor per axis {:.1}/{:.1}/{:.1}; optimal max {opt:.2}, no-lever max {nl:.2}; \
+             exact line amplitude optimal/simple {exact:.1e}; 1-100 mHz floor RMS (lines left out) \
+             F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal; no-lever {:.2e}, {:.2e} N)",
+            simple[0], simple[1], simple[2],
+            rms("simple", "F_y1"), rms("optimal", "F_y1"),
+            rms("simple", "F_z2"), rms("optimal", "F_z2"),
+            rms("optimal-no-lever", "F_y1"), rms("optimal-no-lever", "F_z2"),
+        ),
+        checks: vec![
+            Check::new(
+                format!("simple: every line >= {VISIBLE} x floor in some suspension command"),
+                smallest(simple.iter().copied()),
+                Threshold::AtLeast(VISIBLE),
+            ),
+            Check::new(
+                format!("optimal and no-lever: every line < {GONE} x floor"),
+                largest([opt, nl]),
+                Threshold::Below(GONE),
+            ),
+            Check::new(
+                format!("optimal and no-lever: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"),
+                exact,
+                Threshold::AtMost(ISOLATED),
+            ),
+            lower("F_y1"),
+            lower("F_z2"),
+        ],
+    }
+}
+
+/// E2's claim from a torque-injection report and the premise shares of
+/// N_y2 and N_z1 (15-25 mHz).
+pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
+    let nl = max_peak(s, "optimal-no-lever", &["F_y1", "F_z2"]);
+    let opt = max_peak(s, "optimal", &SUSPENSION);
+    let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
+    let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
+    let axes = ["X", "Y", "Z"];
+    let exact = analytic_isolation(s, "optimal", &SUSPENSION, &axes);
+    let floor = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_15_25);
+    let ratio = |o: &str| floor("optimal", o) / floor("simple", o);
+    let lower = |o: &str| {
+        Check::new(
+            format!(
+                "{o}: optimal 15-25 mHz floor RMS (lines left out) at least {} % below simple's",
+                significant_pct()
+            ),
+            ratio(o),
+            Threshold::Below(SIGNIFICANT),
+        )
+    };
+    let share = |o: &str| shares.iter().find(|f| f.output == o);
+    Claim {
+        premises: vec![
+            floor_premise(share("N_y2"), &[ratio("N_y2")], 4),
+            floor_premise(share("N_z1"), &[ratio("N_z1")], 5),
+        ],
+        label: "E2",
+        experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
+        paper: "no-lever leaves lever-arm lines in F_y1, F_z2; full optimal removes them; optimal angular rows remove the N_y2, N_z1 lines and significantly lower their floor around 20 mHz",
+        measured: format!(
+            "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; exact line amplitude optimal/simple {exact:.1e}; \
+             N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}; 15-25 mHz floor RMS (lines left out) optimal/simple {:.3} (N_y2), {:.3} (N_z1)",
+            ratio("N_y2"),
+            ratio("N_z1"),
+        ),
+        checks: vec![
+            Check::new(
+                format!("no-lever: a line >= {VISIBLE} x floor in F_y1 or F_z2"),
+                nl,
+                Threshold::AtLeast(VISIBLE),
+            ),
+            Check::new(
+                format!("optimal: every line < {GONE} x floor"),
+                opt,
+                Threshold::Below(GONE),
+            ),
+            Check::new(
+                format!("optimal: exact line amplitudes <= {ISOLATED:.0e} of simple's in every suspension command"),
+                exact,
+                Threshold::AtMost(ISOLATED),
+            ),
+            Check::all(
+                format!("N_y2/N_z1: simple >= {VISIBLE}, optimal < {GONE}"),
+                [
+                    (simple_ang, Threshold::AtLeast(VISIBLE)),
+                    (opt_ang, Threshold::Below(GONE)),
+                ],
+            ),
+            lower("N_y2"),
+            lower("N_z1"),
+        ],
+    }
+}
+
+/// E3's claim from a guidance report: the 0.3 mHz lines of F_y1 and N_z2.
+pub fn e3(s: &SineReport) -> Claim {
+    let duration_s = s.duration_s;
+    let line = |scheme: &str, output: &str| -> (f64, f64, f64) {
+        lines(s, scheme, output)
+            .into_iter()
+            .find(|l| l.axis == "Phi")
+            .map(|l| (l.amplitude, l.analytic_amplitude, l.floor_asd))
+            .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
+    };
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["F_y1", "N_z2"] {
+        let (_, simple_exact, _) = line("simple", output);
+        let (_, optimal_exact, _) = line("optimal", output);
+        checks.push(Check::all(
+            format!(
+                "{output}: the optimal scheme's exact 0.3 mHz response within {} % of the simple scheme's, and nonzero",
+                100.0 * E3_RESPONSE_TOLERANCE
+            ),
+            [
+                (optimal_exact, Threshold::Above(0.0)),
+                (
+                    optimal_exact / simple_exact,
+                    Threshold::Near {
+                        target: 1.0,
+                        tolerance: E3_RESPONSE_TOLERANCE,
+                    },
+                ),
+            ],
+        ));
+        for scheme in ["simple", "optimal"] {
+            let (amp, analytic, floor) = line(scheme, output);
+            // A least-squares sine over T seconds in noise of one-sided
+            // PSD S has an amplitude error of about sqrt(S / T) (S from the
+            // floor bins beside the line, an approximation for red noise).
+            let sigma = floor / duration_s.sqrt();
+            let snr = analytic / sigma;
+            parts.push(format!(
+                "{output} {scheme} fitted {amp:.2e} (exact {analytic:.2e}, SNR {snr:.1})"
+            ));
+            let text = format!(
+                "{output} {scheme}: the fitted 0.3 mHz amplitude within {E3_FIT_SIGMAS} sigma of |H| x 1 nrad"
+            );
+            let within = Threshold::WithinSigmas {
+                target: analytic,
+                sigma,
+                count: E3_FIT_SIGMAS,
+            };
+            checks.push(if snr >= RESOLVED_SNR {
+                Check::new(text, amp, within)
+            } else {
+                Check::undecided(
+                    format!("{text} (undecided: SNR {snr:.1} < {RESOLVED_SNR}, the line is below this run's resolution)"),
+                    amp,
+                    within,
+                )
+            });
+        }
+    }
+    Claim {
+        premises: Vec::new(),
+        label: "E3",
+        experiment: "attitude guidance (1 nrad about X/Y/Z at 0.1/0.2/0.3 mHz)",
+        paper: "the suspension still responds (F_y1, N_z2 oscillate at 0.3 mHz): the TMs follow the S/C",
+        measured: parts.join("; "),
+        checks,
+    }
+}
+
+/// E4's claim from a control-performance report: the jitter spectra of
+/// y1, theta2 and phi1, band by band.
+pub fn e4(s: &SineReport) -> Claim {
+    let freq_hz = &s.asd.freq_hz;
+    let within = Threshold::Near {
+        target: 1.0,
+        tolerance: E4_TOLERANCE,
+    };
+    let edges_mhz: Vec<String> = E4_BANDS_HZ
+        .iter()
+        .map(|b| b.0)
+        .chain(E4_BANDS_HZ.last().map(|b| b.1))
+        .map(|f| format!("{}", 1e3 * f))
+        .collect();
+    let mut checks = Vec::new();
+    let mut parts = Vec::new();
+    for output in ["y1", "theta2", "phi1"] {
+        let (Some(o), Some(si)) = (
+            s.asd.column("optimal", output),
+            s.asd.column("simple", output),
+        ) else {
+            // No ratio to compare: a missing figure, which fails.
+            checks.push(Check::new(
+                format!("{output}: both schemes' spectra present"),
+                f64::NAN,
+                within,
+            ));
+            continue;
+        };
+        // Per log band: a median over linear bins 1 mHz-1 Hz would be
+        // 90 % bins above 0.1 Hz, outside the drag-free band's interest.
+        let band_median = |lo: f64, hi: f64| {
+            let mut ratios: Vec<f64> = freq_hz
+                .iter()
+                .zip(o.iter().zip(si))
+                .filter(|(f, _)| **f >= lo && **f < hi)
+                .map(|(_, (a, b))| a / b)
+                .collect();
+            if ratios.is_empty() || ratios.iter().any(|v| !v.is_finite()) {
+                return f64::NAN;
+            }
+            ratios.sort_by(f64::total_cmp);
+            ratios[ratios.len() / 2]
+        };
+        // The band whose median deviates most from 1 (signed; NaN wins),
+        // with that median.
+        let (deviation, median, worst_band) = E4_BANDS_HZ
+            .iter()
+            .map(|&(lo, hi)| {
+                let m = band_median(lo, hi);
+                (m - 1.0, m, (lo, hi))
+            })
+            .fold((0.0, 1.0, (0.0, 0.0)), |a: (f64, f64, (f64, f64)), b| {
+                if a.0.is_nan() || !(b.0.is_nan() || b.0.abs() > a.0.abs()) {
+                    a
+                } else {
+                    b
+                }
+            });
+        parts.push(format!(
+            "{output} median optimal/simple, worst band {:+.1} % ({:.0}-{:.0} mHz)",
+            100.0 * deviation,
+            1e3 * worst_band.0,
+            1e3 * worst_band.1
+        ));
+        checks.push(Check::new(
+            format!(
+                "{output}: median optimal/simple ASD ratio within {} % of 1 in every band {} mHz",
+                100.0 * E4_TOLERANCE,
+                edges_mhz.join("-")
+            ),
+            median,
+            within,
+        ));
+    }
+    Claim {
+        premises: Vec::new(),
+        label: "E4",
+        experiment: "control performance (TM-to-S/C jitter y1, theta2, phi1)",
+        paper: "the simple and optimal schemes' jitter spectra match",
+        measured: parts.join("; "),
+        checks,
+    }
+}
+
+/// E5's claim from a `dfacs jitter-requirement` report (its verdict and
+/// figures, as `dfacs reproduce` and the subcommand's summary print them).
+pub fn e5(s: &JitterReport) -> Claim {
+    let cal = &s.calibration;
+    let (f, t) = (cal.force_factor, cal.torque_factor);
+    // Non-thrust jitter at 20 mHz over the curve: below 1, some factor on
+    // the thrust noise brings the jitter to the curve.
+    let reach = |axis: &str, thrust_fraction: f64| {
+        s.at_20_mhz
+            .get(&format!("{axis}_nominal"))
+            .map_or(f64::NAN, |a| {
+                a.budget_asd * (1.0 - thrust_fraction).max(0.0).sqrt() / a.requirement
+            })
+    };
+    let near = |kind: &str, factor: f64, paper: f64| {
+        Check::new(
+            format!("{kind} factor within x{E5_FACTOR_TOLERANCE} of {paper}"),
+            factor,
+            Threshold::WithinFactor {
+                target: paper,
+                factor: E5_FACTOR_TOLERANCE,
+            },
+        )
+    };
+    let z = s
+        .at_20_mhz
+        .get("Z_nominal")
+        .map_or(f64::NAN, |a| a.budget_asd);
+    Claim {
+        premises: vec![
+            reach_premise("Z", "force", reach("Z", cal.force_factor_thrust_fraction_at_20_mhz), 0),
+            reach_premise("Phi", "torque", reach("Phi", cal.torque_factor_thrust_fraction_at_20_mhz), 1),
+        ],
+        label: "E5",
+        experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
+        paper: "the degraded case (thrust noise x4.5 forces, x2.5 torques) meets the jitter requirement at ~20 mHz",
+        measured: format!(
+            "factors bringing the jitter to the stand-in curve at 20 mHz: forces {}, torques {t:.1}; nominal Z jitter at 20 mHz {z:.2e} m/sqrt(Hz) (curve 2e-9)",
+            if f.is_finite() { format!("{f:.2}") } else { "none (non-thrust noise alone exceeds the curve)".into() }
+        ),
+        checks: vec![
+            near("force", f, E5_FORCE_FACTOR),
+            near("torque", t, E5_TORQUE_FACTOR),
+        ],
+    }
+}
+
+/// E6's claim from a `dfacs crosstalk` report.
+pub fn e6(s: &CrosstalkReport) -> Claim {
+    const TMS: [&str; 2] = ["tm1", "tm2"];
+    let tm = |scheme: &str, k: &str| s.schemes.get(scheme).and_then(|t| t.get(k));
+    let total = |t: Option<&TmCrosstalk>, pick: fn(&TmCrosstalk) -> Option<f64>| {
+        t.and_then(pick).unwrap_or(f64::NAN)
+    };
+    let at_30_mhz = |scheme: &str| TMS.map(|k| total(tm(scheme, k), |t| t.total_ratio_at_30_mhz));
+    let (simple, optimal) = (at_30_mhz("simple"), at_30_mhz("optimal"));
+    let parts: Vec<String> = TMS
+        .iter()
+        .zip(simple)
+        .map(|(k, at30)| {
+            let simple = tm("simple", k);
+            format!(
+                "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
+                 largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz, peak over 1-100 mHz {:.1} % at {:.1} mHz; \
+                 optimal max {:.1e}",
+                100.0 * total(simple, |t| t.total_max_ratio_10_100_mhz),
+                1e3 * total(simple, |t| t.total_freq_of_max_hz),
+                simple.and_then(|t| t.dominant.as_deref()).unwrap_or("-"),
+                100.0 * simple.map_or(f64::NAN, |t| t.max_ratio_10_100_mhz),
+                100.0 * at30,
+                100.0 * total(simple, |t| t.total_peak_ratio_1_100_mhz),
+                1e3 * total(simple, |t| t.total_peak_freq_hz),
+                total(tm("optimal", k), |t| t.total_max_ratio_10_100_mhz),
+            )
+        })
+        .collect();
+    let suppressed = |i: usize| {
+        let bound = Threshold::AtMostFractionOf {
+            fraction: E6_SUPPRESSION,
+            reference: simple[i],
+        };
+        (optimal[i], bound)
+    };
+    let (low, high) = E6_AT_30_MHZ;
+    let near_paper = |i: usize| (simple[i], Threshold::StrictlyBetween { low, high });
+    Claim {
+        premises: Vec::new(),
+        label: "E6",
+        experiment: "cross-talk budget (paper coefficients, S/C jitter at the requirement curves)",
+        paper: "simple: up to ~10 % of the TM acceleration budget near 30 mHz, C_xz and C_xphi dominating; optimal: numerical noise",
+        measured: parts.join("; "),
+        checks: vec![
+            Check::all(
+                format!("optimal <= {E6_SUPPRESSION:.0e} of simple at 30 mHz"),
+                [suppressed(0), suppressed(1)],
+            ),
+            Check::all(
+                format!(
+                    "simple at 30 mHz between {} % and {} % of the requirement",
+                    100.0 * low,
+                    100.0 * high
+                ),
+                [near_paper(0), near_paper(1)],
+            ),
+            Check::one_of(
+                format!("simple dominated by {}", E6_DOMINANT.join(" or ")),
+                &E6_DOMINANT,
+                TMS.map(|k| tm("simple", k).and_then(|t| t.dominant.as_deref())),
+            ),
+        ],
+    }
+}
+
+/// E7 from the single run (`dfacs estimator-run`, the figures) and the
+/// verdict from the campaign's medians over independent noise.
+pub fn e7(s: &EstimatorReport, campaign: &CampaignSummary) -> Claim {
+    let ratio = s.amplitude_ratio;
+    let limit = s.tracking_limit_hz;
+    let noise = s.noise_over_requirement;
+    let q = |metric: &str, p: &str| {
+        campaign
+            .metrics
+            .get(&format!("estimator:tm1_{metric}"))
+            .and_then(|m| match p {
+                "p5" => m.p5,
+                "p50" => m.p50,
+                "p95" => m.p95,
+                _ => None,
+            })
+            .unwrap_or(f64::NAN)
+    };
+    let n = campaign.recorded;
+    let (m_ratio, m_limit, m_noise) = (
+        q("amplitude_ratio", "p50"),
+        q("tracking_limit_hz", "p50"),
+        q("noise_over_requirement", "p50"),
+    );
+    let (noise_low, noise_high) = E7_NOISE_OVER_REQUIREMENT;
+    Claim {
+        premises: Vec::new(),
+        label: "E7",
+        experiment: "acceleration estimator (0.1 pN sine on TM1 at 0.1 mHz)",
+        paper: "the estimator recovers the sine and matches the true differential acceleration below 0.6 mHz, where its noise is 5-6 x the requirement; GRS then LDWS sensing noise dominate above",
+        measured: format!(
+            "seed {}: amplitude ratio {ratio:.3}, tracking limit {:.2} mHz, noise / requirement {noise:.1}; \
+             median (5-95 %) over {n} noise realisations: {m_ratio:.3} ({:.3}-{:.3}), {:.2} ({:.2}-{:.2}) mHz, \
+             {m_noise:.1} ({:.1}-{:.1})",
+            s.seed,
+            limit * 1e3,
+            q("amplitude_ratio", "p5"),
+            q("amplitude_ratio", "p95"),
+            m_limit * 1e3,
+            q("tracking_limit_hz", "p5") * 1e3,
+            q("tracking_limit_hz", "p95") * 1e3,
+            q("noise_over_requirement", "p5"),
+            q("noise_over_requirement", "p95"),
+        ),
+        checks: vec![
+            Check::new(
+                format!("median amplitude within {} %", 100.0 * E7_AMPLITUDE_TOLERANCE),
+                m_ratio,
+                Threshold::Near {
+                    target: 1.0,
+                    tolerance: E7_AMPLITUDE_TOLERANCE,
+                },
+            ),
+            Check::new(
+                format!(
+                    "median tracking limit within x{E7_TRACKING_FACTOR} of {} mHz",
+                    1e3 * E7_TRACKING_LIMIT_HZ
+                ),
+                m_limit,
+                Threshold::WithinFactor {
+                    target: E7_TRACKING_LIMIT_HZ,
+                    factor: E7_TRACKING_FACTOR,
+                },
+            ),
+            Check::new(
+                format!("median noise / requirement between {noise_low} and {noise_high}"),
+                m_noise,
+                Threshold::Between {
+                    low: noise_low,
+                    high: noise_high,
+                },
+            ),
+        ],
+    }
+}
+
+/// E8's claim from a `dfacs opening-angle` report.
+pub fn e8(s: &OpeningAngleReport) -> Claim {
+    // The largest residual over the rows at `angles` whose output starts
+    // with one of `outputs` (NaN if none).
+    let worst = |rows: &[ResidualRow], angles: &[f64], outputs: &[&str]| {
+        OpeningAngleReport::worst(rows, angles, outputs).map_or(f64::NAN, |r| r.residual)
+    };
+    let all = ["F_", "N_"];
+    let one_deg = worst(&s.residuals, &[59.0, 61.0], &all);
+    let half_deg = worst(&s.residuals, &[59.5, 60.5], &all);
+    let forces = worst(&s.residuals, &[59.0, 61.0], &["F_"]);
+    let rebuilt = worst(&s.rebuilt_for_plant_angle, &[59.0, 59.5, 60.5, 61.0], &all);
+    let worst_output = s
+        .residuals
+        .iter()
+        .find(|r| r.residual == one_deg)
+        .map(|r| format!("{} at {} deg", r.output, r.plant_angle_deg))
+        .unwrap_or_else(|| "-".into());
+    let (force_low, force_high) = E8_FORCE_RESIDUAL;
+    Claim {
+        premises: Vec::new(),
+        label: "E8",
+        experiment: "opening angle (60-deg scheme on 59-61 deg plants)",
+        paper: "about 2 % residual in the suspension isolation at most: 98 % rejection of S/C jitter",
+        measured: format!(
+            "worst residual {:.2} % at +/-1 deg ({worst_output}), forces {:.2} %; {:.2} % at +/-0.5 deg; rebuilt scheme {rebuilt:.1e}",
+            100.0 * one_deg,
+            100.0 * forces,
+            100.0 * half_deg
+        ),
+        checks: vec![
+            Check::new(
+                format!(
+                    "worst residual at +/-1 deg, every suspension output, <= {} % (about 2 % at most)",
+                    100.0 * E8_RESIDUAL
+                ),
+                one_deg,
+                Threshold::AtMost(E8_RESIDUAL),
+            ),
+            Check::new(
+                format!(
+                    "worst force residual at +/-1 deg between {} % and {} %",
+                    100.0 * force_low,
+                    100.0 * force_high
+                ),
+                forces,
+                Threshold::Between {
+                    low: force_low,
+                    high: force_high,
+                },
+            ),
+            Check::new(
+                format!(
+                    "linear: half the angle error, half the residual ({} %)",
+                    100.0 * E8_LINEAR_TOLERANCE / E8_LINEAR_RATIO
+                ),
+                half_deg / one_deg,
+                Threshold::Near {
+                    target: E8_LINEAR_RATIO,
+                    tolerance: E8_LINEAR_TOLERANCE,
+                },
+            ),
+            Check::new(
+                format!("rebuilt for the true angle: <= {E8_REBUILT:.0e}"),
+                rebuilt,
+                Threshold::AtMost(E8_REBUILT),
+            ),
+        ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combined_figures_keep_every_figures_verdict() {
+        let nan = f64::NAN;
+        assert_eq!(largest([1.0, 3.0]), 3.0);
+        assert!(largest([1.0, nan]).is_nan() && largest([nan, 1.0]).is_nan());
+        assert_eq!(smallest([5.5, 14.6, 8.1]), 5.5);
+        assert!(smallest([5.5, nan, 8.1]).is_nan());
+        // An infinite figure is a figure: +inf is above every bound.
+        assert_eq!(largest([0.5, f64::INFINITY]), f64::INFINITY);
+        assert!(max_of([1.0, f64::INFINITY]).is_nan() && max_of([]).is_nan());
+    }
+}
