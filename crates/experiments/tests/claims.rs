@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
+use dfacs_claims::{E6_SUPPRESSION, E7_AMPLITUDE_TOLERANCE, E8_REBUILT, GONE, ISOLATED, VISIBLE};
 use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
     opening_angle, torque_injection, LineReport, RunConfig, Silent, SineReport,
@@ -97,22 +98,23 @@ fn force_injection_lines_vanish_with_either_optimal_scheme() {
         .unwrap();
     // The issue asks for >= 10; our loop shows 5.0, 18.2 and 9.3 at the
     // default length and seed (GRS sensing noise sets the floor; see the issue note).
-    // A clear detection (>= 3) against no detection (<= 2) is what must hold.
+    // A clear detection (>= VISIBLE, 3) against none (< GONE, 2) is what
+    // must hold, as in E1's claim.
     for (output, axis) in [("F_y1", "X"), ("F_y1", "Y"), ("F_z2", "Z")] {
         let p = peak(&s, "simple", output, axis);
         println!("force simple {output} @ {axis}: peak/floor {p:.2}");
-        assert!(p >= 3.0, "simple {output} at the {axis} line: {p}");
+        assert!(p >= VISIBLE, "simple {output} at the {axis} line: {p}");
     }
     let mut worst: f64 = 0.0;
     for scheme in ["optimal", "optimal-no-lever"] {
         for output in SUSPENSION {
             for axis in XYZ {
                 let p = peak(&s, scheme, output, axis);
-                assert!(p <= 2.0, "{scheme} {output} at the {axis} line: {p}");
+                assert!(p < GONE, "{scheme} {output} at the {axis} line: {p}");
                 // Exactly: the frequency response's line is rounding next
                 // to the simple scheme's largest of the same unit.
                 let exact = isolation(&s, scheme, output, axis);
-                assert!(exact <= 1e-9, "{scheme} {output} at {axis}: {exact:e}");
+                assert!(exact <= ISOLATED, "{scheme} {output} at {axis}: {exact:e}");
                 worst = worst.max(exact);
             }
         }
@@ -172,7 +174,7 @@ fn torque_injection_needs_the_lever_arm_terms() {
         );
         println!("torque {output} @ {axis}: simple {simple:.2}, optimal {optimal:.2}");
         assert!(
-            simple >= 5.0 && optimal <= 2.0,
+            simple >= 5.0 && optimal < GONE,
             "{output}: {simple} vs {optimal}"
         );
     }
@@ -180,9 +182,9 @@ fn torque_injection_needs_the_lever_arm_terms() {
     for output in SUSPENSION {
         for axis in XYZ {
             let p = peak(&s, "optimal", output, axis);
-            assert!(p <= 2.0, "optimal {output} at the {axis} line: {p}");
+            assert!(p < GONE, "optimal {output} at the {axis} line: {p}");
             let exact = isolation(&s, "optimal", output, axis);
-            assert!(exact <= 1e-9, "optimal {output} at {axis}: {exact:e}");
+            assert!(exact <= ISOLATED, "optimal {output} at {axis}: {exact:e}");
             worst = worst.max(exact);
         }
     }
@@ -333,7 +335,10 @@ fn opening_angle_residual_is_percent_level_linear_and_vanishes_when_rebuilt() {
         .map(|r| r.residual)
         .fold(0.0, f64::max);
     println!("rebuilt for the true angle: largest residual {rebuilt:.3e}");
-    assert!(rebuilt < 1e-9, "rebuilt for the true angle: {rebuilt}");
+    assert!(
+        rebuilt <= E8_REBUILT,
+        "rebuilt for the true angle: {rebuilt}"
+    );
 }
 
 #[test]
@@ -361,8 +366,8 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
             "optimal: {:?}",
             optimal.dominant
         );
-        // At 30 mHz, per coefficient and in total: <= 1e-6 of simple's.
-        assert!(total(optimal) <= 1e-6 * total(simple));
+        // At 30 mHz, in total (E6's claim) and per coefficient: <= 1e-6 of simple's.
+        assert!(total(optimal) <= E6_SUPPRESSION * total(simple));
         for (name, c) in &simple.coefficients {
             let (o, si) = (
                 optimal.coefficients[name].ratio_at_30_mhz,
@@ -370,7 +375,7 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
             );
             // Where simple's own is zero (simple never commands F_z1) the
             // optimal one must be rounding in absolute terms.
-            let bound = if si > 0.0 { 1e-6 * si } else { 1e-12 };
+            let bound = if si > 0.0 { E6_SUPPRESSION * si } else { 1e-12 };
             assert!(o <= bound, "{tm} {name}: {o} vs {si}");
         }
         // In the closed loop the thrust-noise-driven part follows suit,
@@ -425,7 +430,10 @@ fn estimator_recovers_the_injected_tm1_force() {
         s.tm2.fitted_amplitude_m_per_s2,
         s.tm2.truth_fitted_amplitude_m_per_s2
     );
-    assert!((ratio - 1.0).abs() < 0.1, "amplitude ratio {ratio}");
+    assert!(
+        (ratio - 1.0).abs() < E7_AMPLITUDE_TOLERANCE,
+        "amplitude ratio {ratio}"
+    );
     // Below the tracking limit the estimate is the true differential
     // acceleration: both TMs' fitted lines agree with their truths.
     for tm in [&s.tm1, &s.tm2] {
