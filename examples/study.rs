@@ -5,7 +5,8 @@
 //! 1. the nominal scenario, the S/C mass set through the validated edit;
 //! 2. the exact F_y1 noise budgets of the simple and optimal schemes
 //!    (degraded thrust noise), their 10-100 mHz RMS ratio;
-//! 3. E1 (force injection) on both schemes, read off its report;
+//! 3. E1 (force injection) on both schemes, read off its report by
+//!    scheme, output and axis (typed keys: a misspelt one does not compile);
 //! 4. a 16-realisation campaign on the edited scenario value (the opening
 //!    angle and the thrust floor dispersed), its metrics read by name;
 //! 5. a misspelt key refused with an error a program can match.
@@ -14,7 +15,7 @@
 
 use anyhow::{bail, ensure, Result};
 use dfacs::experiments::budget::{self, BudgetConfig};
-use dfacs::experiments::{force_injection, RunConfig, Silent};
+use dfacs::experiments::{force_injection, Axis, Output, RunConfig, Silent};
 use dfacs::geometry::SchemeKind;
 use dfacs::montecarlo::{self, CampaignConfig};
 use dfacs::scenario::{ErrorKind, Override, Scenario, ScenarioError};
@@ -77,7 +78,10 @@ fn main() -> Result<()> {
     };
     let e1 = force_injection::EXPERIMENT.run(&e1_scenario, &config, &Silent)?;
     for scheme in [SchemeKind::Simple, SchemeKind::Optimal] {
-        let Some(line) = e1.output(scheme.name(), "F_y1").and_then(|o| o.line("Y")) else {
+        let Some(line) = e1
+            .output(scheme, Output::F_y1)
+            .and_then(|o| o.line(Axis::Y))
+        else {
             bail!("E1 analysed no F_y1 line for {scheme}");
         };
         println!(
@@ -88,8 +92,8 @@ fn main() -> Result<()> {
         );
     }
     let exact = |scheme: SchemeKind| {
-        e1.output(scheme.name(), "F_y1")
-            .and_then(|o| o.line("Y"))
+        e1.output(scheme, Output::F_y1)
+            .and_then(|o| o.line(Axis::Y))
             .map_or(f64::NAN, |l| l.analytic_amplitude)
     };
     ensure!(

@@ -7,7 +7,9 @@ use dfacs_experiments::estimator_run::EstimatorReport;
 use dfacs_experiments::jitter_requirement::JitterReport;
 use dfacs_experiments::opening_angle::{OpeningAngleReport, ResidualRow};
 use dfacs_experiments::premise::SourceShare;
-use dfacs_experiments::{LineReport, OutputReport, SineReport};
+use dfacs_experiments::{Axis, LineReport, Output, OutputReport, SineReport, SUSPENSION_OUTPUTS};
+use dfacs_geometry::SchemeKind::{self, Optimal, OptimalNoLever, Simple};
+use dfacs_geometry::{TestMass, TmAxis};
 use dfacs_montecarlo::records::CampaignSummary;
 
 use crate::check::{Check, Threshold};
@@ -52,7 +54,7 @@ fn smallest(values: impl IntoIterator<Item = f64>) -> f64 {
 }
 
 /// The injection lines of one output of one scheme in an E1-E4 report.
-fn lines<'a>(s: &'a SineReport, scheme: &str, output: &str) -> Vec<&'a LineReport> {
+fn lines(s: &SineReport, scheme: SchemeKind, output: Output) -> Vec<&LineReport> {
     s.output(scheme, output)
         .map(|o| o.injections.iter().collect())
         .unwrap_or_default()
@@ -60,22 +62,22 @@ fn lines<'a>(s: &'a SineReport, scheme: &str, output: &str) -> Vec<&'a LineRepor
 
 /// Largest peak-to-floor over `outputs` and every line of `scheme`
 /// (NaN if an output has no lines).
-fn max_peak(s: &SineReport, scheme: &str, outputs: &[&str]) -> f64 {
-    if outputs.iter().any(|o| lines(s, scheme, o).is_empty()) {
+fn max_peak(s: &SineReport, scheme: SchemeKind, outputs: &[Output]) -> f64 {
+    if outputs.iter().any(|&o| lines(s, scheme, o).is_empty()) {
         return f64::NAN;
     }
     max_of(
         outputs
             .iter()
-            .flat_map(|o| lines(s, scheme, o))
+            .flat_map(|&o| lines(s, scheme, o))
             .map(|l| l.peak_to_floor),
     )
 }
 
 /// Largest analytic line amplitude (`|H| x amplitude`) over `outputs`, per
 /// line axis (X, Y, Z order of the summary).
-fn analytic_per_line(s: &SineReport, scheme: &str, outputs: &[&str], axis: &str) -> f64 {
-    max_of(outputs.iter().map(|o| {
+fn analytic_per_line(s: &SineReport, scheme: SchemeKind, outputs: &[Output], axis: Axis) -> f64 {
+    max_of(outputs.iter().map(|&o| {
         lines(s, scheme, o)
             .into_iter()
             .find(|l| l.axis == axis)
@@ -87,14 +89,19 @@ fn analytic_per_line(s: &SineReport, scheme: &str, outputs: &[&str], axis: &str)
 /// Largest, over the lines, of the optimal scheme's analytic amplitude in
 /// any of `outputs` over the simple scheme's: the isolation the exact
 /// response shows, free of noise.
-fn analytic_isolation(s: &SineReport, scheme: &str, outputs: &[&str], axes: &[&str]) -> f64 {
-    max_of(axes.iter().map(|a| {
-        analytic_per_line(s, scheme, outputs, a) / analytic_per_line(s, "simple", outputs, a)
+fn analytic_isolation(
+    s: &SineReport,
+    scheme: SchemeKind,
+    outputs: &[Output],
+    axes: &[Axis],
+) -> f64 {
+    max_of(axes.iter().map(|&a| {
+        analytic_per_line(s, scheme, outputs, a) / analytic_per_line(s, Simple, outputs, a)
     }))
 }
 
 /// Peak-to-floor of `output` at the line on `axis`.
-fn peak_at(s: &SineReport, scheme: &str, output: &str, axis: &str) -> f64 {
+fn peak_at(s: &SineReport, scheme: SchemeKind, output: Output, axis: Axis) -> f64 {
     lines(s, scheme, output)
         .into_iter()
         .find(|l| l.axis == axis)
@@ -103,13 +110,19 @@ fn peak_at(s: &SineReport, scheme: &str, output: &str, axis: &str) -> f64 {
 }
 
 /// The suspension commands, whose lines and floors E1 and E2 read.
-const SUSPENSION: [&str; 10] = [
-    "F_y1", "F_z1", "N_x1", "N_y1", "N_z1", "F_y2", "F_z2", "N_x2", "N_y2", "N_z2",
-];
+const SUSPENSION: [Output; 10] = SUSPENSION_OUTPUTS;
+
+/// The axes of E1's and E2's sines.
+const XYZ: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
 
 /// The noise floor's RMS of `output` over a band, injection lines left out
 /// (`band`: the report's 1-100 mHz or 15-25 mHz figure).
-fn floor_rms(s: &SineReport, scheme: &str, output: &str, band: fn(&OutputReport) -> f64) -> f64 {
+fn floor_rms(
+    s: &SineReport,
+    scheme: SchemeKind,
+    output: Output,
+    band: fn(&OutputReport) -> f64,
+) -> f64 {
     s.output(scheme, output).map_or(f64::NAN, band)
 }
 
@@ -196,26 +209,24 @@ fn reach_premise(axis: &str, kind: &str, ratio: f64, check: usize) -> Premise {
 pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
     // Simple never commands F_z1 (identically zero, no peak/floor): the
     // largest over the commands it does use, NaN if it uses none.
-    let simple: Vec<f64> = ["X", "Y", "Z"]
+    let simple: Vec<f64> = XYZ
         .iter()
-        .map(|a| {
+        .map(|&a| {
             max_of(
                 SUSPENSION
                     .iter()
-                    .map(|o| peak_at(s, "simple", o, a))
+                    .map(|&o| peak_at(s, Simple, o, a))
                     .filter(|v| v.is_finite()),
             )
         })
         .collect();
-    let opt = max_peak(s, "optimal", &SUSPENSION);
-    let nl = max_peak(s, "optimal-no-lever", &SUSPENSION);
-    let axes = ["X", "Y", "Z"];
-    let exact = max_of(
-        ["optimal", "optimal-no-lever"].map(|k| analytic_isolation(s, k, &SUSPENSION, &axes)),
-    );
-    let rms = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_1_100);
-    let ratios = |o: &str| ["optimal", "optimal-no-lever"].map(|k| rms(k, o) / rms("simple", o));
-    let lower = |o: &str| {
+    let opt = max_peak(s, Optimal, &SUSPENSION);
+    let nl = max_peak(s, OptimalNoLever, &SUSPENSION);
+    let exact =
+        max_of([Optimal, OptimalNoLever].map(|k| analytic_isolation(s, k, &SUSPENSION, &XYZ)));
+    let rms = |scheme: SchemeKind, o: Output| floor_rms(s, scheme, o, band_1_100);
+    let ratios = |o: Output| [Optimal, OptimalNoLever].map(|k| rms(k, o) / rms(Simple, o));
+    let lower = |o: Output| {
         Check::new(
             format!(
                 "optimal and no-lever: 1-100 mHz floor RMS (lines left out) of {o} at least {} % \
@@ -226,11 +237,11 @@ pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
             Threshold::Below(SIGNIFICANT),
         )
     };
-    let share = |o: &str| floor.iter().find(|f| f.output == o);
+    let share = |o: Output| floor.iter().find(|f| f.output == o.label());
     Claim {
         premises: vec![
-            floor_premise(share("F_y1"), &ratios("F_y1"), 3),
-            floor_premise(share("F_z2"), &ratios("F_z2"), 4),
+            floor_premise(share(Output::F_y1), &ratios(Output::F_y1), 3),
+            floor_premise(share(Output::F_z2), &ratios(Output::F_z2), 4),
         ],
         label: "E1",
         experiment: "force injection (1 uN at 10/20/30 mHz along X/Y/Z, degraded thrust noise)",
@@ -240,9 +251,9 @@ pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
              exact line amplitude optimal/simple {exact:.1e}; 1-100 mHz floor RMS (lines left out) \
              F_y1 {:.2e} -> {:.2e} N, F_z2 {:.2e} -> {:.2e} N (simple -> optimal; no-lever {:.2e}, {:.2e} N)",
             simple[0], simple[1], simple[2],
-            rms("simple", "F_y1"), rms("optimal", "F_y1"),
-            rms("simple", "F_z2"), rms("optimal", "F_z2"),
-            rms("optimal-no-lever", "F_y1"), rms("optimal-no-lever", "F_z2"),
+            rms(Simple, Output::F_y1), rms(Optimal, Output::F_y1),
+            rms(Simple, Output::F_z2), rms(Optimal, Output::F_z2),
+            rms(OptimalNoLever, Output::F_y1), rms(OptimalNoLever, Output::F_z2),
         ),
         checks: vec![
             Check::new(
@@ -260,8 +271,8 @@ pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
                 exact,
                 Threshold::AtMost(ISOLATED),
             ),
-            lower("F_y1"),
-            lower("F_z2"),
+            lower(Output::F_y1),
+            lower(Output::F_z2),
         ],
     }
 }
@@ -269,15 +280,16 @@ pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
 /// E2's claim from a torque-injection report and the premise shares of
 /// N_y2 and N_z1 (15-25 mHz).
 pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
-    let nl = max_peak(s, "optimal-no-lever", &["F_y1", "F_z2"]);
-    let opt = max_peak(s, "optimal", &SUSPENSION);
-    let simple_ang = max_peak(s, "simple", &["N_y2", "N_z1"]);
-    let opt_ang = max_peak(s, "optimal", &["N_y2", "N_z1"]);
-    let axes = ["X", "Y", "Z"];
-    let exact = analytic_isolation(s, "optimal", &SUSPENSION, &axes);
-    let floor = |scheme: &str, o: &str| floor_rms(s, scheme, o, band_15_25);
-    let ratio = |o: &str| floor("optimal", o) / floor("simple", o);
-    let lower = |o: &str| {
+    let levers = [Output::F_y1, Output::F_z2];
+    let angular = [Output::N_y2, Output::N_z1];
+    let nl = max_peak(s, OptimalNoLever, &levers);
+    let opt = max_peak(s, Optimal, &SUSPENSION);
+    let simple_ang = max_peak(s, Simple, &angular);
+    let opt_ang = max_peak(s, Optimal, &angular);
+    let exact = analytic_isolation(s, Optimal, &SUSPENSION, &XYZ);
+    let floor = |scheme: SchemeKind, o: Output| floor_rms(s, scheme, o, band_15_25);
+    let ratio = |o: Output| floor(Optimal, o) / floor(Simple, o);
+    let lower = |o: Output| {
         Check::new(
             format!(
                 "{o}: optimal 15-25 mHz floor RMS (lines left out) at least {} % below simple's",
@@ -287,11 +299,11 @@ pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
             Threshold::Below(SIGNIFICANT),
         )
     };
-    let share = |o: &str| shares.iter().find(|f| f.output == o);
+    let share = |o: Output| shares.iter().find(|f| f.output == o.label());
     Claim {
         premises: vec![
-            floor_premise(share("N_y2"), &[ratio("N_y2")], 4),
-            floor_premise(share("N_z1"), &[ratio("N_z1")], 5),
+            floor_premise(share(Output::N_y2), &[ratio(Output::N_y2)], 4),
+            floor_premise(share(Output::N_z1), &[ratio(Output::N_z1)], 5),
         ],
         label: "E2",
         experiment: "torque injection (1 uN m about X/Y/Z at 10/20/30 mHz)",
@@ -299,8 +311,8 @@ pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
         measured: format!(
             "no-lever F_y1/F_z2 max peak/floor {nl:.1}; optimal max over all {opt:.2}; exact line amplitude optimal/simple {exact:.1e}; \
              N_y2/N_z1 max simple {simple_ang:.1} -> optimal {opt_ang:.2}; 15-25 mHz floor RMS (lines left out) optimal/simple {:.3} (N_y2), {:.3} (N_z1)",
-            ratio("N_y2"),
-            ratio("N_z1"),
+            ratio(Output::N_y2),
+            ratio(Output::N_z1),
         ),
         checks: vec![
             Check::new(
@@ -325,8 +337,8 @@ pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
                     (opt_ang, Threshold::Below(GONE)),
                 ],
             ),
-            lower("N_y2"),
-            lower("N_z1"),
+            lower(Output::N_y2),
+            lower(Output::N_z1),
         ],
     }
 }
@@ -334,18 +346,18 @@ pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
 /// E3's claim from a guidance report: the 0.3 mHz lines of F_y1 and N_z2.
 pub fn e3(s: &SineReport) -> Claim {
     let duration_s = s.duration_s;
-    let line = |scheme: &str, output: &str| -> (f64, f64, f64) {
+    let line = |scheme: SchemeKind, output: Output| -> (f64, f64, f64) {
         lines(s, scheme, output)
             .into_iter()
-            .find(|l| l.axis == "Phi")
+            .find(|l| l.axis == Axis::Phi)
             .map(|l| (l.amplitude, l.analytic_amplitude, l.floor_asd))
             .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
     };
     let mut checks = Vec::new();
     let mut parts = Vec::new();
-    for output in ["F_y1", "N_z2"] {
-        let (_, simple_exact, _) = line("simple", output);
-        let (_, optimal_exact, _) = line("optimal", output);
+    for output in [Output::F_y1, Output::N_z2] {
+        let (_, simple_exact, _) = line(Simple, output);
+        let (_, optimal_exact, _) = line(Optimal, output);
         checks.push(Check::all(
             format!(
                 "{output}: the optimal scheme's exact 0.3 mHz response within {} % of the simple scheme's, and nonzero",
@@ -362,7 +374,7 @@ pub fn e3(s: &SineReport) -> Claim {
                 ),
             ],
         ));
-        for scheme in ["simple", "optimal"] {
+        for scheme in [Simple, Optimal] {
             let (amp, analytic, floor) = line(scheme, output);
             // A least-squares sine over T seconds in noise of one-sided
             // PSD S has an amplitude error of about sqrt(S / T) (S from the
@@ -417,11 +429,13 @@ pub fn e4(s: &SineReport) -> Claim {
         .collect();
     let mut checks = Vec::new();
     let mut parts = Vec::new();
-    for output in ["y1", "theta2", "phi1"] {
-        let (Some(o), Some(si)) = (
-            s.asd.column("optimal", output),
-            s.asd.column("simple", output),
-        ) else {
+    for output in [
+        Output::tm(TestMass::One, TmAxis::Y),
+        Output::tm(TestMass::Two, TmAxis::Theta),
+        Output::tm(TestMass::One, TmAxis::Phi),
+    ] {
+        let (Some(o), Some(si)) = (s.asd.column(Optimal, output), s.asd.column(Simple, output))
+        else {
             // No ratio to compare: a missing figure, which fails.
             checks.push(Check::new(
                 format!("{output}: both schemes' spectra present"),
@@ -535,18 +549,19 @@ pub fn e5(s: &JitterReport) -> Claim {
 
 /// E6's claim from a `dfacs crosstalk` report.
 pub fn e6(s: &CrosstalkReport) -> Claim {
-    const TMS: [&str; 2] = ["tm1", "tm2"];
-    let tm = |scheme: &str, k: &str| s.schemes.get(scheme).and_then(|t| t.get(k));
+    const TMS: [TestMass; 2] = TestMass::BOTH;
+    let tm = |scheme: SchemeKind, k: TestMass| s.tm(scheme, k);
     let total = |t: Option<&TmCrosstalk>, pick: fn(&TmCrosstalk) -> Option<f64>| {
         t.and_then(pick).unwrap_or(f64::NAN)
     };
-    let at_30_mhz = |scheme: &str| TMS.map(|k| total(tm(scheme, k), |t| t.total_ratio_at_30_mhz));
-    let (simple, optimal) = (at_30_mhz("simple"), at_30_mhz("optimal"));
+    let at_30_mhz =
+        |scheme: SchemeKind| TMS.map(|k| total(tm(scheme, k), |t| t.total_ratio_at_30_mhz));
+    let (simple, optimal) = (at_30_mhz(Simple), at_30_mhz(Optimal));
     let parts: Vec<String> = TMS
         .iter()
         .zip(simple)
-        .map(|(k, at30)| {
-            let simple = tm("simple", k);
+        .map(|(&k, at30)| {
+            let simple = tm(Simple, k);
             format!(
                 "{k}: simple, all coefficients together, max {:.1} % over 10-100 mHz (at {:.0} mHz; \
                  largest single coefficient {}, {:.1} %), {:.1} % at 30 mHz, peak over 1-100 mHz {:.1} % at {:.1} mHz; \
@@ -558,7 +573,7 @@ pub fn e6(s: &CrosstalkReport) -> Claim {
                 100.0 * at30,
                 100.0 * total(simple, |t| t.total_peak_ratio_1_100_mhz),
                 1e3 * total(simple, |t| t.total_peak_freq_hz),
-                total(tm("optimal", k), |t| t.total_max_ratio_10_100_mhz),
+                total(tm(Optimal, k), |t| t.total_max_ratio_10_100_mhz),
             )
         })
         .collect();
@@ -593,7 +608,7 @@ pub fn e6(s: &CrosstalkReport) -> Claim {
             Check::one_of(
                 format!("simple dominated by {}", E6_DOMINANT.join(" or ")),
                 &E6_DOMINANT,
-                TMS.map(|k| tm("simple", k).and_then(|t| t.dominant.as_deref())),
+                TMS.map(|k| tm(Simple, k).and_then(|t| t.dominant.as_deref())),
             ),
         ],
     }

@@ -351,13 +351,20 @@ pub struct CrosstalkReport {
     pub jitter_input: String,
     /// The band of the maxima, Hz.
     pub band_hz: [f64; 2],
-    /// Open loop: scheme -> `tm1`/`tm2` -> cross-talk.
-    pub schemes: BTreeMap<String, BTreeMap<String, TmCrosstalk>>,
+    /// Open loop: scheme -> TM -> cross-talk ([`CrosstalkReport::tm`]).
+    pub schemes: BTreeMap<SchemeKind, BTreeMap<TestMass, TmCrosstalk>>,
     /// Closed loop: scheme -> TM -> noise case (`nominal`, `degraded`,
     /// `jitter_degraded`) -> cross-talk (coefficients one at a time: no totals).
-    pub closed_loop: BTreeMap<String, BTreeMap<String, BTreeMap<String, TmCrosstalk>>>,
+    pub closed_loop: BTreeMap<SchemeKind, BTreeMap<TestMass, BTreeMap<String, TmCrosstalk>>>,
     /// The paper's claim.
     pub paper: String,
+}
+
+impl CrosstalkReport {
+    /// The open-loop cross-talk of `tm` under `scheme`, if that scheme ran.
+    pub fn tm(&self, scheme: SchemeKind, tm: TestMass) -> Option<&TmCrosstalk> {
+        self.schemes.get(&scheme)?.get(&tm)
+    }
 }
 
 /// The per-TM summary of one set of contributions.
@@ -481,7 +488,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         for tm in TestMass::BOTH {
             let k = tm.index();
             tms.insert(
-                format!("tm{}", tm.number()),
+                tm,
                 tm_summary(
                     &freqs,
                     &requirement,
@@ -510,10 +517,10 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
                 };
                 per_noise.insert(label.to_string(), s);
             }
-            closed_tms.insert(format!("tm{}", tm.number()), per_noise);
+            closed_tms.insert(tm, per_noise);
         }
-        schemes.insert(kind.name().to_string(), tms);
-        closed_summary.insert(kind.name().to_string(), closed_tms);
+        schemes.insert(*kind, tms);
+        closed_summary.insert(*kind, closed_tms);
     }
     let ct = scenario.crosstalk();
     let report = CrosstalkReport {

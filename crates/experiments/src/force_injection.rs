@@ -4,6 +4,7 @@
 
 use dfacs_geometry::SchemeKind;
 
+use crate::ids::Axis;
 use crate::injection::Experiment;
 
 /// The experiment.
@@ -11,7 +12,11 @@ pub const EXPERIMENT: Experiment = Experiment {
     name: "force-injection",
     table: "experiments.force_injection",
     amplitude_key: "amplitude_n",
-    inputs: [("inj_F_X", "X"), ("inj_F_Y", "Y"), ("inj_F_Z", "Z")],
+    inputs: [
+        ("inj_F_X", Axis::X),
+        ("inj_F_Y", Axis::Y),
+        ("inj_F_Z", Axis::Z),
+    ],
     sines: |s| &s.experiments().force_injection,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,

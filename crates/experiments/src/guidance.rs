@@ -4,6 +4,7 @@
 
 use dfacs_geometry::SchemeKind;
 
+use crate::ids::{Axis, Output};
 use crate::injection::Experiment;
 
 /// The experiment.
@@ -12,12 +13,12 @@ pub const EXPERIMENT: Experiment = Experiment {
     table: "experiments.guidance",
     amplitude_key: "amplitude_rad",
     inputs: [
-        ("guidance_Theta", "Theta"),
-        ("guidance_H", "H"),
-        ("guidance_Phi", "Phi"),
+        ("guidance_Theta", Axis::Theta),
+        ("guidance_H", Axis::H),
+        ("guidance_Phi", Axis::Phi),
     ],
     sines: |s| &s.experiments().guidance,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,
-    time_series: &["F_y1", "N_z2"],
+    time_series: &[Output::F_y1, Output::N_z2],
 };

@@ -37,6 +37,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::ids::{Axis, Output};
 use crate::log::{logged_outputs, StepLog};
 use crate::record::{summary_json, ScenarioRecord};
 use crate::run::{check_memory, step_in_chunks, Observer, RunConfig};
@@ -46,8 +47,8 @@ use crate::run::{check_memory, step_in_chunks, Observer, RunConfig};
 pub struct Injection {
     /// Closed-loop input (`inj_F_X`, `guidance_Phi`, ...).
     pub input: String,
-    /// Axis label for the summary (`X`, `Theta`, ...).
-    pub axis: &'static str,
+    /// The axis it drives (`X`, `Theta`, ...).
+    pub axis: Axis,
     /// Amplitude in the input's unit.
     pub amplitude: f64,
     /// Frequency.
@@ -61,14 +62,14 @@ pub struct Spec {
     pub name: &'static str,
     /// The injections, all at once.
     pub injections: Vec<Injection>,
-    /// Analysed outputs: (label in CSV/JSON/plots, closed-loop output, unit).
-    pub outputs: Vec<(&'static str, &'static str, &'static str)>,
+    /// Analysed outputs (labelled in CSV/JSON/plots by [`Output::label`]).
+    pub outputs: Vec<Output>,
     /// Schemes run when `--schemes` is not given.
     pub default_schemes: Vec<SchemeKind>,
     /// Default run length.
     pub duration_s: f64,
-    /// Outputs also plotted as time series (labels).
-    pub time_series: Vec<&'static str>,
+    /// Outputs also plotted as time series.
+    pub time_series: Vec<Output>,
 }
 
 /// Records the analysed outputs after settling and logs every step at the
@@ -112,8 +113,8 @@ pub enum RunStatus {
 pub struct LineReport {
     /// Injected frequency, Hz.
     pub freq_hz: f64,
-    /// Axis label (`X`, `Theta`, ...).
-    pub axis: String,
+    /// The axis the sine drove (`X`, `Theta`, ...).
+    pub axis: Axis,
     /// The closed-loop input the sine drives (`inj_F_X`).
     pub input: String,
     /// Injected amplitude, in the input's unit.
@@ -150,16 +151,16 @@ pub struct OutputReport {
 
 impl OutputReport {
     /// The line injected on `axis`, if any.
-    pub fn line(&self, axis: &str) -> Option<&LineReport> {
+    pub fn line(&self, axis: Axis) -> Option<&LineReport> {
         self.injections.iter().find(|l| l.axis == axis)
     }
 }
 
-/// One scheme's analysed outputs, by label.
+/// One scheme's analysed outputs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SchemeReport {
-    /// Label (`F_y1`, `y1`) to its report.
-    pub outputs: BTreeMap<String, OutputReport>,
+    /// Each output's report (keyed by its label in `summary.json`).
+    pub outputs: BTreeMap<Output, OutputReport>,
 }
 
 /// The Welch estimate behind the spectra.
@@ -184,9 +185,9 @@ pub struct AsdTable {
 }
 
 impl AsdTable {
-    /// The ASD of `label` in `scheme`.
-    pub fn column(&self, scheme: &str, label: &str) -> Option<&[f64]> {
-        let name = dfacs_output::column_name(&[scheme, label]);
+    /// The ASD of `output` in `scheme`.
+    pub fn column(&self, scheme: SchemeKind, output: Output) -> Option<&[f64]> {
+        let name = dfacs_output::column_name(&[scheme.name(), output.label()]);
         self.columns
             .iter()
             .find(|(n, _)| *n == name)
@@ -210,23 +211,30 @@ pub struct SineReport {
     pub settling_s: f64,
     /// Samples per analysed series.
     pub samples_analysed: usize,
-    /// Labels no run's scheme ever commands (identically zero, no plot).
-    pub not_plotted_identically_zero: Vec<String>,
+    /// Outputs no run's scheme ever commands (identically zero, no plot).
+    pub not_plotted_identically_zero: Vec<Output>,
     /// The scenario run.
     pub scenario: ScenarioRecord,
     /// The spectral estimate.
     pub welch: WelchRecord,
-    /// Scheme name to its outputs.
-    pub schemes: BTreeMap<String, SchemeReport>,
+    /// Each scheme's outputs (keyed by the scheme's name in `summary.json`).
+    pub schemes: BTreeMap<SchemeKind, SchemeReport>,
     /// The ASD columns of `asd.csv` (not in `summary.json`).
     #[serde(skip)]
     pub asd: AsdTable,
 }
 
 impl SineReport {
-    /// The report of `label` in `scheme`.
-    pub fn output(&self, scheme: &str, label: &str) -> Option<&OutputReport> {
-        self.schemes.get(scheme)?.outputs.get(label)
+    /// The report of `output` in `scheme`, if both ran.
+    ///
+    /// ```no_run
+    /// # use dfacs_experiments::{force_injection, Axis, Output, RunConfig, Silent};
+    /// # use dfacs_geometry::SchemeKind;
+    /// # let report = force_injection::EXPERIMENT.run(&dfacs_scenario::Scenario::nominal(), &RunConfig::default(), &Silent).unwrap();
+    /// let line = report.output(SchemeKind::Simple, Output::F_y1).and_then(|o| o.line(Axis::Y));
+    /// ```
+    pub fn output(&self, scheme: SchemeKind, output: Output) -> Option<&OutputReport> {
+        self.schemes.get(&scheme)?.outputs.get(&output)
     }
 }
 
@@ -258,17 +266,16 @@ pub struct Experiment {
     pub table: &'static str,
     /// The amplitude's key in that table (`amplitude_n`).
     pub amplitude_key: &'static str,
-    /// The three injected inputs with their axis labels.
-    pub inputs: [(&'static str, &'static str); 3],
+    /// The three injected inputs with their axes.
+    pub inputs: [(&'static str, Axis); 3],
     /// The scenario's `[experiments.*]` table of the sines.
     pub sines: fn(&Scenario) -> &dfacs_scenario::SineInjection,
-    /// Outputs analysed before the ten suspension commands: (label,
-    /// closed-loop output, unit).
-    pub extra_outputs: &'static [(&'static str, &'static str, &'static str)],
+    /// Outputs analysed before the ten suspension commands.
+    pub extra_outputs: &'static [Output],
     /// Schemes run when `--schemes` is not given.
     pub default_schemes: &'static [SchemeKind],
     /// Outputs also plotted as time series.
-    pub time_series: &'static [&'static str],
+    pub time_series: &'static [Output],
 }
 
 impl Experiment {
@@ -312,18 +319,18 @@ impl Experiment {
     }
 }
 
-/// The ten suspension commands, with their units.
-pub const SUSPENSION_OUTPUTS: [(&str, &str, &str); 10] = [
-    ("F_y1", "F_y1", "N"),
-    ("F_z1", "F_z1", "N"),
-    ("N_x1", "N_x1", "N m"),
-    ("N_y1", "N_y1", "N m"),
-    ("N_z1", "N_z1", "N m"),
-    ("F_y2", "F_y2", "N"),
-    ("F_z2", "F_z2", "N"),
-    ("N_x2", "N_x2", "N m"),
-    ("N_y2", "N_y2", "N m"),
-    ("N_z2", "N_z2", "N m"),
+/// The ten suspension commands.
+pub const SUSPENSION_OUTPUTS: [Output; 10] = [
+    Output::F_y1,
+    Output::F_z1,
+    Output::N_x1,
+    Output::N_y1,
+    Output::N_z1,
+    Output::F_y2,
+    Output::F_z2,
+    Output::N_x2,
+    Output::N_y2,
+    Output::N_z2,
 ];
 
 /// Runs a sine-injection spec end to end on `scenario`: every scheme's
@@ -414,15 +421,15 @@ fn run_scheme(
     for inj in &spec.injections {
         drive.add_sine(cl, &inj.input, inj.amplitude, inj.freq_hz)?;
     }
-    let names = logged_outputs();
-    let mut selected: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut names = logged_outputs();
     let mut analysed = Vec::new();
-    for (_, output, _) in &spec.outputs {
-        match selected.iter().position(|n| n == output) {
+    for output in &spec.outputs {
+        let output = output.closed_loop_output();
+        match names.iter().position(|n| *n == output) {
             Some(i) => analysed.push(i),
             None => {
-                selected.push(output);
-                analysed.push(selected.len() - 1);
+                names.push(output);
+                analysed.push(names.len() - 1);
             }
         }
     }
@@ -447,6 +454,7 @@ fn run_scheme(
             .collect(),
         log,
     };
+    let selected: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut stepper = Stepper::new(cl, &selected, 1)?;
     let was_interrupted = step_in_chunks(
         &mut stepper,
@@ -469,7 +477,7 @@ fn run_scheme(
     let outputs: Vec<usize> = spec
         .outputs
         .iter()
-        .map(|(_, o, _)| cl.output(o))
+        .map(|o| cl.output(&o.closed_loop_output()))
         .collect::<Result<_, _>>()?;
     let analytic = spec
         .outputs
@@ -610,7 +618,7 @@ fn analyse(
     let mut names = Vec::new();
     for run in runs {
         let mut outputs = BTreeMap::new();
-        for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
+        for (o, &output) in spec.outputs.iter().enumerate() {
             let x = &run.series[o][..samples];
             let spectrum = welch.estimate(x)?;
             let asd = spectrum.asd();
@@ -655,7 +663,7 @@ fn analyse(
                     .fold(f64::NAN, f64::max);
                 lines.push(LineReport {
                     freq_hz: inj.freq_hz,
-                    axis: inj.axis.to_string(),
+                    axis: inj.axis,
                     input: inj.input.clone(),
                     injected_amplitude: inj.amplitude,
                     amplitude: fit.amplitude,
@@ -666,29 +674,32 @@ fn analyse(
                 });
             }
             outputs.insert(
-                label.to_string(),
+                output,
                 OutputReport {
-                    output: spec.outputs[o].1.to_string(),
-                    unit: unit.to_string(),
+                    output: output.closed_loop_output(),
+                    unit: output.unit().to_string(),
                     band_rms_1_100_mhz: band_rms,
                     floor_rms_1_100_mhz: floor_rms(1e-3, 0.1),
                     floor_rms_15_25_mhz: floor_rms(0.015, 0.025),
                     injections: lines,
                 },
             );
-            names.push(dfacs_output::column_name(&[run.kind.name(), label]));
+            names.push(dfacs_output::column_name(&[
+                run.kind.name(),
+                output.label(),
+            ]));
             columns.push(asd);
         }
-        schemes.insert(run.kind.name().to_string(), SchemeReport { outputs });
+        schemes.insert(run.kind, SchemeReport { outputs });
     }
     // An output no run's scheme ever commands (simple's F_z1) is identically
     // zero: nothing sits on log axes, so it gets no plot (listed in the summary).
-    let not_plotted: Vec<&str> = spec
+    let not_plotted: Vec<Output> = spec
         .outputs
         .iter()
         .enumerate()
         .filter(|(o, _)| runs.iter().all(|r| r.series[*o].iter().all(|v| *v == 0.0)))
-        .map(|(_, (label, _, _))| *label)
+        .map(|(_, output)| *output)
         .collect();
     let interrupted = runs.iter().any(|r| r.interrupted);
     let report = SineReport {
@@ -707,7 +718,7 @@ fn analyse(
         },
         settling_s: settle_s,
         samples_analysed: samples,
-        not_plotted_identically_zero: not_plotted.iter().map(|l| l.to_string()).collect(),
+        not_plotted_identically_zero: not_plotted,
         scenario: ScenarioRecord::of(scenario),
         welch: WelchRecord {
             window: "hann".to_string(),
@@ -751,14 +762,11 @@ fn write_results(
     // Plots: one ASD per output, traces per scheme; time series if asked.
     // Spectra keep every bin up to 2000 then log-spaced power means.
     let n_out = spec.outputs.len();
-    for (o, (label, _, unit)) in spec.outputs.iter().enumerate() {
-        if report
-            .not_plotted_identically_zero
-            .iter()
-            .any(|l| l == label)
-        {
+    for (o, output) in spec.outputs.iter().enumerate() {
+        if report.not_plotted_identically_zero.contains(output) {
             continue;
         }
+        let (label, unit) = (output.label(), output.unit());
         let thinned: Vec<(Vec<f64>, Vec<f64>)> = (0..runs.len())
             .map(|r| thin_spectrum(&freqs[1..], &columns[r * n_out + o][1..], 2000, 1000))
             .collect();
@@ -769,7 +777,7 @@ fn write_results(
             &format!("ASD of {label} [{unit}/sqrt(Hz)]"),
             &traces,
         )?;
-        if spec.time_series.contains(label) {
+        if spec.time_series.contains(output) {
             // Block means over a tenth of the fastest line's period (at most
             // 4000 points): the lines pass, the broadband noise is averaged down.
             let highest = spec

@@ -32,7 +32,7 @@
 //! E1 on the nominal scenario, then a physical fact read off its report:
 //!
 //! ```
-//! use dfacs_experiments::{force_injection, RunConfig, Silent};
+//! use dfacs_experiments::{force_injection, Axis, Output, RunConfig, Silent};
 //! use dfacs_geometry::SchemeKind;
 //! use dfacs_scenario::{Override, Scenario};
 //!
@@ -51,13 +51,14 @@
 //! let report = force_injection::EXPERIMENT.run(&scenario, &config, &Silent)?;
 //!
 //! // The simple scheme's F_y1 responds to the S/C force along Y; the
-//! // optimal scheme's exact response is rounding next to it.
-//! let exact = |scheme: &str| {
-//!     let line = report.output(scheme, "F_y1").and_then(|o| o.line("Y"));
+//! // optimal scheme's exact response is rounding next to it. The report is
+//! // keyed by types: a misspelt scheme, output or axis does not compile.
+//! let exact = |scheme: SchemeKind| {
+//!     let line = report.output(scheme, Output::F_y1).and_then(|o| o.line(Axis::Y));
 //!     line.expect("F_y1 is analysed").analytic_amplitude
 //! };
-//! assert!(exact("simple") > 1e-14); // N, from a 1 uN force on 2000 kg
-//! assert!(exact("optimal") < 1e-9 * exact("simple"));
+//! assert!(exact(SchemeKind::Simple) > 1e-14); // N, from a 1 uN force on 2000 kg
+//! assert!(exact(SchemeKind::Optimal) < 1e-9 * exact(SchemeKind::Simple));
 //! assert_eq!(report.scenario.overrides.len(), 1);
 //! assert!(out.join("optimal.mcap").exists() && out.join("summary.json").exists());
 //! # std::fs::remove_dir_all(&out).ok();
@@ -73,6 +74,7 @@ pub mod crosstalk;
 pub mod estimator_run;
 pub mod force_injection;
 pub mod guidance;
+pub mod ids;
 pub mod injection;
 pub mod jitter_requirement;
 pub mod log;
@@ -83,6 +85,7 @@ pub mod regime;
 pub mod run;
 pub mod torque_injection;
 
+pub use ids::{Axis, Output};
 pub use injection::{
     settle_steps, AsdTable, Experiment, Injection, LineReport, OutputReport, RunStatus,
     SchemeReport, SineReport, Spec, WelchRecord, SUSPENSION_OUTPUTS,

@@ -145,9 +145,10 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
         let cl_exact = ClosedLoop::with_scheme(scenario, &rebuilt, &plant)?;
         let cl_sim_exact =
             ClosedLoop::with_scheme(scenario, &Scheme::build(SchemeKind::Simple, &plant), &plant)?;
-        for (label, output, _) in SUSPENSION_OUTPUTS {
-            let r = residual(&cl_opt, &cl_sim, output, &injections)?;
-            let r_exact = residual(&cl_exact, &cl_sim_exact, output, &injections)?;
+        for output in SUSPENSION_OUTPUTS {
+            let label = output.label();
+            let r = residual(&cl_opt, &cl_sim, label, &injections)?;
+            let r_exact = residual(&cl_exact, &cl_sim_exact, label, &injections)?;
             residuals.push(ResidualRow {
                 scheme_angle_deg: Some(ex.scheme_angle_deg),
                 plant_angle_deg: angle,

@@ -5,6 +5,7 @@
 
 use dfacs_geometry::SchemeKind;
 
+use crate::ids::Axis;
 use crate::injection::Experiment;
 
 /// The experiment.
@@ -12,7 +13,11 @@ pub const EXPERIMENT: Experiment = Experiment {
     name: "torque-injection",
     table: "experiments.torque_injection",
     amplitude_key: "amplitude_n_m",
-    inputs: [("inj_N_X", "X"), ("inj_N_Y", "Y"), ("inj_N_Z", "Z")],
+    inputs: [
+        ("inj_N_X", Axis::X),
+        ("inj_N_Y", Axis::Y),
+        ("inj_N_Z", Axis::Z),
+    ],
     sines: |s| &s.experiments().torque_injection,
     extra_outputs: &[],
     default_schemes: &SchemeKind::ALL,

@@ -58,13 +58,23 @@ fn scenario(edits: &[Override]) -> Scenario {
         .expect("valid edits of the nominal scenario")
 }
 
-/// The line injected on `axis` in `output` of `scheme`.
+/// `name` as a report key (a scheme, an output, an axis); a typo panics.
+fn key<T: std::str::FromStr<Err = String>>(name: &str) -> T {
+    name.parse().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The line injected on `axis` in `output` of `scheme` (by their names).
 fn line<'a>(report: &'a SineReport, scheme: &str, output: &str, axis: &str) -> &'a LineReport {
     report
-        .output(scheme, output)
+        .output(key(scheme), key(output))
         .unwrap_or_else(|| panic!("no {scheme}/{output} in the report"))
-        .line(axis)
+        .line(key(axis))
         .unwrap_or_else(|| panic!("no {axis} line in {scheme}/{output}"))
+}
+
+/// The ASD of `output` in `scheme` (by their names).
+fn column<'a>(report: &'a SineReport, scheme: &str, output: &str) -> Option<&'a [f64]> {
+    report.asd.column(key(scheme), key(output))
 }
 
 fn peak(report: &SineReport, scheme: &str, output: &str, axis: &str) -> f64 {
@@ -236,8 +246,8 @@ fn control_performance_jitter_matches_between_schemes() {
     let freqs = &s.asd.freq_hz;
     for jitter in ["y1", "theta2", "phi1"] {
         let (simple, optimal) = (
-            s.asd.column("simple", jitter).unwrap(),
-            s.asd.column("optimal", jitter).unwrap(),
+            column(&s, "simple", jitter).unwrap(),
+            column(&s, "optimal", jitter).unwrap(),
         );
         let mut ratios: Vec<f64> = freqs
             .iter()
@@ -254,7 +264,11 @@ fn control_performance_jitter_matches_between_schemes() {
         );
         assert!((0.5..2.0).contains(&median), "{jitter}: {median}");
         // And so does their RMS over 1-100 mHz, lines included.
-        let rms = |scheme: &str| s.output(scheme, jitter).unwrap().band_rms_1_100_mhz;
+        let rms = |scheme: &str| {
+            s.output(key(scheme), key(jitter))
+                .unwrap()
+                .band_rms_1_100_mhz
+        };
         let rms_ratio = rms("optimal") / rms("simple");
         println!("control performance {jitter}: optimal/simple band RMS {rms_ratio:.4}");
         assert!((rms_ratio - 1.0).abs() < 0.05, "{jitter}: {rms_ratio}");
@@ -346,9 +360,9 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
     let dir = TempDir::new("crosstalk");
     let schemes = [SchemeKind::Simple, SchemeKind::Optimal];
     let s = crosstalk::run(&scenario(&[]), &dir.config(1.0, Some(&schemes)), 120).unwrap();
-    for tm in ["tm1", "tm2"] {
-        let simple = &s.schemes["simple"][tm];
-        let optimal = &s.schemes["optimal"][tm];
+    for tm in dfacs_geometry::TestMass::BOTH {
+        let simple = s.tm(SchemeKind::Simple, tm).unwrap();
+        let optimal = s.tm(SchemeKind::Optimal, tm).unwrap();
         let total = |t: &crosstalk::TmCrosstalk| t.total_ratio_at_30_mhz.unwrap();
         println!(
             "{tm}: simple max ratio 10-100 mHz {:.4} ({:?}), total at 30 mHz {:.4}",
@@ -380,7 +394,9 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
         }
         // In the closed loop the thrust-noise-driven part follows suit,
         // while the sensing-noise part is the same in both schemes.
-        let cl = |scheme: &str, noise: &str| s.closed_loop[scheme][tm][noise].max_ratio_10_100_mhz;
+        let cl = |scheme: &str, noise: &str| {
+            s.closed_loop[&key::<SchemeKind>(scheme)][&tm][noise].max_ratio_10_100_mhz
+        };
         assert!(cl("optimal", "jitter_degraded") <= 1e-9 * cl("simple", "jitter_degraded"));
         assert!(cl("optimal", "degraded") > 0.01);
         // The simple scheme's jitter-induced cross-talk, all coefficients
@@ -491,7 +507,7 @@ fn a_1_hz_log_has_the_full_rate_spectrum_below_0_3_hz() {
     let s = force_injection::EXPERIMENT
         .run(&sc, &dir.config(1.0, Some(&simple)), &Silent)
         .unwrap();
-    let full = s.asd.column("simple", "F_y1").unwrap();
+    let full = column(&s, "simple", "F_y1").unwrap();
     let log = dir.path().join("simple.mcap");
     assert_eq!(read_metadata(&log).unwrap()["log_rate_hz"], "1");
     let (t_ns, x) = read_field(&log, "/dfacs/commands", "F_y1").unwrap();

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use dfacs_experiments::regime::{self, RegimeConfig};
 use dfacs_experiments::{
-    crosstalk, force_injection, jitter_requirement, opening_angle, RunConfig, Silent,
+    crosstalk, force_injection, jitter_requirement, opening_angle, Axis, Output, RunConfig, Silent,
 };
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::{Override, Scenario};
@@ -73,12 +73,17 @@ fn an_injection_run_in_memory_is_the_written_run() {
     );
     // The report holds what the files would: the lines (the optimal
     // scheme isolates F_y1 from the S/C force) and the spectra.
-    let exact = |scheme: &str| {
-        let line = in_memory.output(scheme, "F_y1").and_then(|o| o.line("Y"));
+    let exact = |scheme: SchemeKind| {
+        let line = in_memory
+            .output(scheme, Output::F_y1)
+            .and_then(|o| o.line(Axis::Y));
         line.expect("F_y1 at the Y line").analytic_amplitude
     };
-    assert!(exact("optimal") < 1e-9 * exact("simple"));
-    assert!(in_memory.asd.column("optimal", "F_y1").is_some());
+    assert!(exact(SchemeKind::Optimal) < 1e-9 * exact(SchemeKind::Simple));
+    assert!(in_memory
+        .asd
+        .column(SchemeKind::Optimal, Output::F_y1)
+        .is_some());
 }
 
 #[test]

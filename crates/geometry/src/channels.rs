@@ -15,7 +15,7 @@ pub const N_COMMANDS: usize = 18;
 pub const N_LDWS_ANGLES: usize = 4;
 
 /// One of the two test masses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TestMass {
     /// Test mass 1, in housing H1 (turned by +phi_m/2 about e_Z).
     One,
@@ -55,11 +55,29 @@ impl TestMass {
     pub fn number(self) -> u8 {
         self.index() as u8 + 1
     }
+
+    /// `tm1` or `tm2`, as outputs and reports name it.
+    pub fn label(self) -> &'static str {
+        ["tm1", "tm2"][self.index()]
+    }
+}
+
+impl fmt::Display for TestMass {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.label())
+    }
+}
+
+/// Serialised as its label, `tm1` or `tm2`.
+impl serde::Serialize for TestMass {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.label())
+    }
 }
 
 /// Coordinates of a test mass in its housing, in the order used throughout:
 /// displacement x, y, z then attitude theta, eta, phi.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum TmAxis {
     /// Displacement along the sensitive axis e_xk.
     X,
@@ -146,7 +164,14 @@ macro_rules! channel_enum {
 
         impl fmt::Display for $name {
             fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.label())
+                f.pad(self.label())
+            }
+        }
+
+        /// Serialised as its label.
+        impl serde::Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.label())
             }
         }
 

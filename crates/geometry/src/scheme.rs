@@ -36,8 +36,12 @@ pub type SchemeMatrix = SMatrix<f64, N_COMMANDS, N_SENSORS>;
 /// A row of a scheme matrix as a column vector over the 21 channels.
 pub type SchemeRow = SVector<f64, N_SENSORS>;
 
-/// Which control scheme.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Which control scheme. Serialised as its [`name`](SchemeKind::name)
+/// (`simple`, `optimal`, `optimal-no-lever`), ordered as [`SchemeKind::ALL`].
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
 pub enum SchemeKind {
     /// One sensor channel per control coordinate.
     Simple,
@@ -67,7 +71,7 @@ impl SchemeKind {
 
 impl fmt::Display for SchemeKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
     }
 }
 

@@ -271,11 +271,11 @@ impl Work {
                 let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
                 let injections = dfacs_experiments::opening_angle::residual_injections(scenario);
                 let mut worst: f64 = 0.0;
-                for (_, output, _) in SUSPENSION_OUTPUTS {
+                for output in SUSPENSION_OUTPUTS {
                     worst = worst.max(dfacs_experiments::opening_angle::residual(
                         &cl_opt,
                         &cl_sim,
-                        output,
+                        output.label(),
                         &injections,
                     )?);
                 }

@@ -9,7 +9,7 @@ use dfacs::experiments::run::LogCompression;
 use dfacs::experiments::{
     budget, crosstalk, estimator_run, jitter_requirement, opening_angle, Experiment, RunConfig,
 };
-use dfacs::geometry::SchemeKind;
+use dfacs::geometry::{SchemeKind, TestMass};
 use dfacs::scenario::{Override, Scenario};
 
 use super::{cancel_token, print_done, Bars, ScenarioArgs};
@@ -210,10 +210,15 @@ fn sine_headline(report: &dfacs::experiments::SineReport) -> Vec<String> {
         (report.settling_s * 1e6).round() / 1e6,
         report.seed
     )];
-    for (scheme, s) in &report.schemes {
-        let best = s
-            .outputs
-            .values()
+    // By name, as the summary lists them.
+    let mut schemes: Vec<_> = report.schemes.iter().collect();
+    schemes.sort_by_key(|(k, _)| k.name());
+    for (scheme, s) in schemes {
+        let mut outputs: Vec<_> = s.outputs.iter().collect();
+        outputs.sort_by_key(|(o, _)| o.label());
+        let best = outputs
+            .into_iter()
+            .map(|(_, o)| o)
             .flat_map(|o| {
                 o.injections
                     .iter()
@@ -222,7 +227,8 @@ fn sine_headline(report: &dfacs::experiments::SineReport) -> Vec<String> {
             .max_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((p, output, axis)) = best {
             lines.push(format!(
-                "  {scheme:<17} largest line {p:.2}x its floor ({output} at the {axis} line)"
+                "  {:<17} largest line {p:.2}x its floor ({output} at the {axis} line)",
+                scheme.name()
             ));
         }
     }
@@ -359,24 +365,24 @@ pub fn run_crosstalk(args: &CrosstalkArgs) -> Result<()> {
     );
     let report = crosstalk::run(&scenario, &config, args.points)?;
     let mut lines = vec![format!("{}: {}", report.experiment, status(&report.status))];
-    if ["simple", "optimal"]
+    if [SchemeKind::Simple, SchemeKind::Optimal]
         .iter()
-        .all(|k| report.schemes.contains_key(*k))
+        .all(|k| report.schemes.contains_key(k))
     {
         lines.push(claim_line(&dfacs::reproduce::e6(&report)));
     } else {
         // E6 compares the two schemes; one alone gives its totals.
         for (scheme, tms) in &report.schemes {
-            let pct = |k: &str| {
-                tms.get(k)
+            let pct = |k: TestMass| {
+                tms.get(&k)
                     .and_then(|t| t.total_max_ratio_10_100_mhz)
                     .map_or("-".to_string(), |r| format!("{:.1} %", 100.0 * r))
             };
             lines.push(format!(
                 "  {scheme}: open-loop cross-talk, max over 10-100 mHz, tm1 {}, tm2 {} of the \
                  TM acceleration requirement",
-                pct("tm1"),
-                pct("tm2")
+                pct(TestMass::One),
+                pct(TestMass::Two)
             ));
         }
     }
