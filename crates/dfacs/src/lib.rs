@@ -2,8 +2,8 @@
 //! in the LISA drag-free and attitude control system, as a library.
 //!
 //! This facade re-exports the workspace's crates under one name, so a
-//! Rust user depends on `dfacs` alone and does from code everything the
-//! `dfacs` binary does:
+//! Rust user depends on `dfacs` alone (this package, `crates/dfacs`) and
+//! does from code everything the `dfacs` binary does:
 //!
 //! | module | crate | owns |
 //! | --- | --- | --- |
@@ -15,6 +15,10 @@
 //! | [`experiments`] | `dfacs-experiments` | the paper's experiments E1-E8 and the noise budget |
 //! | [`montecarlo`] | `dfacs-montecarlo` | campaigns: dispersions, works, shards, merge, resume |
 //! | [`reproduce`] | `dfacs-claims` | the paper's claims E1-E8: checks, named thresholds, verdicts; `reproduce::run` and its reports |
+//!
+//! The binary is the repository's root package, `dfacs-cli` (`src/main.rs`,
+//! `src/cli/`: flags onto these calls); this package builds none of its
+//! command-line crates (clap, indicatif, ctrlc).
 //!
 //! ```no_run
 //! use dfacs::experiments::{force_injection, RunConfig, Silent};
