@@ -124,9 +124,10 @@ fn main() -> Result<()> {
     let outcome = montecarlo::run(&CampaignConfig::of(with_campaign, 16), &Silent)?;
     ensure!(outcome.failures().count() == 0, "every realisation runs");
     for name in ["budget_rms:F_y1", "isolation_residual"] {
-        let Some(mut values) = outcome.metric(name) else {
+        let Some(values) = outcome.metric(name) else {
             bail!("the campaign has no metric {name}");
         };
+        let mut values: Vec<f64> = values.into_iter().flatten().collect();
         values.sort_by(f64::total_cmp);
         println!(
             "campaign: {name} over {} realisations, median {:.3e} {} (min {:.3e}, max {:.3e})",
@@ -141,7 +142,10 @@ fn main() -> Result<()> {
         .param("geometry.opening_angle_deg")
         .unwrap_or_default();
     ensure!(
-        angles.len() == 16 && angles.iter().all(|a| (59.0..61.0).contains(a)),
+        angles.len() == 16
+            && angles
+                .iter()
+                .all(|a| a.is_some_and(|a| (59.0..61.0).contains(&a))),
         "the applied angles are the drawn ones: {angles:?}"
     );
 

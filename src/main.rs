@@ -94,9 +94,14 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err}");
-            for cause in err.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+            // Library errors name settings by field; the command line
+            // shows its flags.
+            let mut chain = err.chain();
+            if let Some(first) = chain.next() {
+                eprintln!("error: {}", cli::describe(first));
+            }
+            for cause in chain {
+                eprintln!("  caused by: {}", cli::describe(cause));
             }
             ExitCode::FAILURE
         }

@@ -339,7 +339,7 @@ fn the_other_subcommands_map_their_flags() {
         (
             // --duration-s is E7's experiments.estimator.duration_s.
             vec!["estimator-run", "--duration-s", "100"],
-            "experiments.estimator.duration_s = 100 (--duration-s): expected at least four periods of the 0.0001 Hz injection",
+            "experiments.estimator.duration_s = 100 (set by --duration-s): expected at least four periods of the 0.0001 Hz injection",
         ),
         (
             vec!["crosstalk", "--points", "1"],

@@ -324,13 +324,19 @@ pub struct OpeningAngleArgs {
     /// Scenario file (TOML); the embedded nominal scenario when omitted.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// Set any scenario key for this run, `KEY=VALUE` with a TOML value
+    /// (`spacecraft.mass_kg=600`, `crosstalk.enabled=true`); repeatable,
+    /// applied before the other flags' edits and recorded with them.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
     #[command(flatten)]
     pub out: OutArgs,
 }
 
 /// E8 `dfacs opening-angle`.
 pub fn run_opening_angle(args: &OpeningAngleArgs) -> Result<()> {
-    let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?;
+    let scenario =
+        Scenario::load_or_nominal(args.scenario.as_deref())?.with_overrides(&args.set)?;
     let report = opening_angle::run(&scenario, &config(&args.out, None, None, None))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
     let claim = claim_line(&dfacs::reproduce::e8(&report));

@@ -184,3 +184,105 @@ pub fn print_done(out: &std::path::Path, headline: &[String], quiet: bool) {
         names.join(", ")
     );
 }
+
+/// A library error as the command line reports it: a refused setting
+/// names its flag (`--points 1: ...` for the `points` field), the output
+/// folder is `--out`; every other error reads as the library says it.
+pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
+    use dfacs::experiments::ExperimentError;
+    use dfacs::montecarlo::MonteCarloError;
+    use dfacs::output::OutputError;
+    use dfacs::reproduce::ClaimsError;
+
+    /// `--field-name`, and the other fields a message names as flags.
+    fn flag(field: &str) -> String {
+        format!("--{}", field.replace('_', "-"))
+    }
+    fn flags_in(message: &str) -> String {
+        const FIELDS: [&str; 7] = [
+            "freq_max_hz",
+            "freq_min_hz",
+            "log_realizations",
+            "overwrite",
+            "resume",
+            "shard",
+            "only",
+        ];
+        let mut text = message.to_string();
+        for f in FIELDS {
+            text = text.replace(&format!(" {f} "), &format!(" {} ", flag(f)));
+            text = text.replace(&format!(" {f}:"), &format!(" {}:", flag(f)));
+            text = text.replace(&format!("({f}"), &format!("({}", flag(f)));
+            text = text.replace(&format!("`{f}`"), &format!("`{}`", flag(f)));
+        }
+        text
+    }
+    fn setting(field: &str, value: &Option<String>, message: &str) -> String {
+        let value = value.as_ref().map(|v| format!(" {v}")).unwrap_or_default();
+        format!("{}{value}: {}", flag(field), flags_in(message))
+    }
+    fn output(e: &OutputError) -> Option<String> {
+        Some(match e {
+            OutputError::Folder { dir, what, .. } => format!("--out {}: {what}", dir.display()),
+            OutputError::Locked { dir, owner } => format!(
+                "--out {}: another dfacs run ({owner}) is writing there: wait for it or choose \
+                 another folder",
+                dir.display()
+            ),
+            OutputError::Foreign {
+                dir,
+                holder: Some(o),
+                kind,
+            } => format!(
+                "--out {}: the folder holds the results of `{o}`: expected an empty folder or \
+                 one of `{kind}` (pass --overwrite to replace them: the files dfacs wrote there \
+                 are removed first)",
+                dir.display()
+            ),
+            OutputError::Foreign {
+                dir,
+                holder: None,
+                kind,
+            } => format!(
+                "--out {}: the folder holds a summary.json that is not an experiment's: \
+                 expected an empty folder or one of `{kind}` (pass --overwrite to write over it)",
+                dir.display()
+            ),
+            _ => return None,
+        })
+    }
+    fn experiment(e: &ExperimentError) -> Option<String> {
+        match e {
+            ExperimentError::Setting(s) => Some(setting(s.field, &s.value, &s.message)),
+            ExperimentError::Output(o) => output(o),
+            _ => None,
+        }
+    }
+    fn campaign(e: &MonteCarloError) -> Option<String> {
+        match e {
+            MonteCarloError::Setting(s) => Some(setting(s.field, &s.value, &s.message)),
+            MonteCarloError::Experiment(x) => experiment(x),
+            MonteCarloError::Output(o) => output(o),
+            _ => None,
+        }
+    }
+    let cli = if let Some(s) = err.downcast_ref::<dfacs::output::error::Setting>() {
+        Some(setting(s.field, &s.value, &s.message))
+    } else if let Some(e) = err.downcast_ref::<ExperimentError>() {
+        experiment(e)
+    } else if let Some(e) = err.downcast_ref::<MonteCarloError>() {
+        campaign(e)
+    } else if let Some(e) = err.downcast_ref::<OutputError>() {
+        output(e)
+    } else if let Some(e) = err.downcast_ref::<ClaimsError>() {
+        match e {
+            ClaimsError::Experiment(x) => experiment(x),
+            ClaimsError::MonteCarlo(x) => campaign(x),
+            ClaimsError::Output(o) => output(o),
+            _ => None,
+        }
+    } else {
+        None
+    };
+    cli.unwrap_or_else(|| err.to_string())
+}

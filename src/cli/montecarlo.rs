@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use dfacs::experiments::run::LogCompression;
 use dfacs::montecarlo::{parse_shard, CampaignConfig};
+use dfacs::scenario::{Override, Scenario};
 
 use super::{cancel_token, Bars};
 
@@ -15,6 +16,11 @@ pub struct Args {
     /// Scenario file with a `[montecarlo]` section (default: the resumed directory's copy).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// Set any key of the scenario (its `[montecarlo]` section included:
+    /// `montecarlo.batch=4`), `KEY=VALUE` with a TOML value; repeatable. The
+    /// campaign's `scenario.toml` is the edited file.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
     /// Number of realisations of the whole campaign.
     #[arg(long, value_name = "N")]
     pub realizations: Option<u64>,
@@ -84,7 +90,22 @@ pub fn run(args: &Args) -> Result<()> {
              would do nothing"
         );
     }
+    // `--set` edits the campaign's scenario: the file, or the resumed
+    // folder's copy (a resumed campaign must stay the recorded one).
+    let scenario_value = if args.set.is_empty() {
+        None
+    } else {
+        let path = match (&args.scenario, &args.resume) {
+            (Some(file), _) => file.clone(),
+            (None, Some(dir)) => dir.join("scenario.toml"),
+            (None, None) => {
+                anyhow::bail!("--set: expected --scenario FILE (or --resume DIR) to edit")
+            }
+        };
+        Some(Scenario::load(&path)?.with_overrides(&args.set)?)
+    };
     let config = CampaignConfig {
+        scenario_value,
         scenario: args.scenario.clone(),
         realizations: args.realizations,
         shard: args.shard,
@@ -100,7 +121,6 @@ pub fn run(args: &Args) -> Result<()> {
         stop_after: args.stop_after,
         cancel: cancel_token(),
         overwrite: args.overwrite,
-        scenario_value: None,
     };
     let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
     if let Some(row) = &outcome.row {

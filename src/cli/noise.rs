@@ -20,6 +20,11 @@ pub struct Args {
     /// --opening-angle-deg: no noise channel depends on the geometry.)
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
+    /// Set any scenario key for this run, `KEY=VALUE` with a TOML value
+    /// (`spacecraft.mass_kg=600`, `crosstalk.enabled=true`); repeatable,
+    /// applied before the other flags' edits and recorded with them.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<Override>,
     /// Length of the series (default: the scenario's simulation.duration_s).
     #[arg(long, value_name = "S")]
     pub duration_s: Option<f64>,
@@ -48,7 +53,7 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     // --seed and --duration-s are scenario edits (validated, recorded).
-    let mut edits = Vec::new();
+    let mut edits = args.set.clone();
     if let Some(seed) = args.seed {
         edits.push(Override::integer("simulation.seed", seed)?.by("--seed"));
     }

@@ -29,7 +29,7 @@
 //! ([`ReproduceConfig::quick`]) shortens every run (for tests and a first
 //! look; the figures are then noisier and the verdicts indicative).
 //!
-//! E8's claim from its report, without a file written by the claim:
+//! E8's claim from its report, in memory (nothing written):
 //!
 //! ```
 //! use dfacs_claims::{e8, State, Threshold, Verdict, E8_REBUILT};
@@ -37,15 +37,13 @@
 //! use dfacs_scenario::Scenario;
 //!
 //! # fn main() -> anyhow::Result<()> {
-//! let out = std::env::temp_dir().join(format!("dfacs-doc-e8-{}", std::process::id()));
-//! let claim = e8(&opening_angle::run(&Scenario::nominal(), &RunConfig::new(&out))?);
+//! let claim = e8(&opening_angle::run(&Scenario::nominal(), &RunConfig::default())?);
 //! // The scheme rebuilt for the plant's true angle isolates to rounding.
 //! let rebuilt = &claim.checks[3];
 //! assert_eq!(rebuilt.threshold(), Threshold::AtMost(E8_REBUILT));
 //! assert_eq!(rebuilt.state(), State::Pass);
 //! // N_x1's 3.2 % at +/-1 deg is above the paper's "about 2 % at most".
 //! assert_eq!(claim.verdict(), Verdict::Partly);
-//! # std::fs::remove_dir_all(&out).ok();
 //! # Ok(())
 //! # }
 //! ```
@@ -54,6 +52,7 @@
 
 mod check;
 mod claim;
+pub mod error;
 mod paper;
 mod report;
 mod reproduce;
@@ -61,6 +60,7 @@ mod thresholds;
 
 pub use check::{Check, State, Threshold};
 pub use claim::{Claim, Premise, Verdict};
+pub use error::ClaimsError;
 pub use paper::{e1, e2, e3, e4, e5, e6, e7, e8};
 pub use reproduce::{claims, run, Premises, Reports, ReproduceConfig};
 pub use thresholds::*;

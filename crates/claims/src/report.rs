@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{ClaimsError, InStep, Result};
 use dfacs_montecarlo::records::{CampaignSummary, MetricQuantiles};
 use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
@@ -135,10 +135,10 @@ pub(crate) fn write_summary(
         },
         claims: claims.iter().map(ClaimRecord::of).collect(),
     };
-    write_whole(
+    Ok(write_whole(
         &out.join("summary.json"),
         &dfacs_experiments::summary_json(&summary)?,
-    )
+    )?)
 }
 
 /// One SVG figure of the report.
@@ -177,7 +177,11 @@ struct ReportData<'a> {
 /// The SVG files of one experiment directory, sorted.
 fn svg_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("listing {}", dir.display()))?
+        .map_err(|source| ClaimsError::Io {
+            what: "listing",
+            path: dir.to_path_buf(),
+            source,
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "svg"))
         .collect();
@@ -196,8 +200,11 @@ fn sections(out: &Path, folders: &[(String, &str)]) -> Result<Vec<Section>> {
                 "{sub}/{}",
                 svg.file_name().unwrap_or_default().to_string_lossy()
             );
-            let text = std::fs::read_to_string(&svg)
-                .with_context(|| format!("reading {}", svg.display()))?;
+            let text = std::fs::read_to_string(&svg).map_err(|source| ClaimsError::Io {
+                what: "reading",
+                path: svg.clone(),
+                source,
+            })?;
             let svg = text.find("<svg").map_or(text.as_str(), |i| &text[i..]);
             figures.push(Figure {
                 path,
@@ -290,7 +297,7 @@ pub(crate) fn write_reports(
         let text = env
             .get_template(name)?
             .render(Serde(&data))
-            .with_context(|| format!("rendering {name}"))?;
+            .in_step(|| format!("rendering {name}"))?;
         write_whole(&out.join(name), text.as_bytes())?;
     }
     Ok(())

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{ClaimsError, InStep, Result};
 use dfacs_experiments::crosstalk::CrosstalkReport;
 use dfacs_experiments::estimator_run::EstimatorReport;
 use dfacs_experiments::jitter_requirement::JitterReport;
@@ -182,7 +182,7 @@ fn run_campaign(
     };
     dfacs_montecarlo::run(&config, observer)?
         .summary
-        .ok_or_else(|| anyhow::anyhow!("internal: the campaign {name} wrote no summary"))
+        .ok_or_else(|| ClaimsError::Internal(format!("the campaign {name} wrote no summary")))
 }
 
 /// The sine experiment of a step, if it is one.
@@ -324,7 +324,7 @@ fn collect(
     campaign_e7: CampaignSummary,
     premises: Premises,
 ) -> Result<Reports> {
-    let mismatch = || anyhow::anyhow!("internal: the steps' reports are not E1-E8 in order");
+    let mismatch = || ClaimsError::Internal("the steps' reports are not E1-E8 in order".into());
     let mut it = steps.into_iter();
     let mut sine = || match it.next() {
         Some(StepReport::Sine(r)) => Ok(*r),
@@ -360,11 +360,17 @@ fn collect(
 /// their verdicts.
 pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>> {
     if args.scenario.montecarlo().is_some() {
-        anyhow::bail!(
-            "{}: a [montecarlo] section: expected a scenario without one (reproduce appends \
-             its own campaigns)",
-            args.scenario.source()
-        );
+        return Err(ClaimsError::Scenario(dfacs_scenario::ScenarioError {
+            kind: dfacs_scenario::ErrorKind::Inconsistent,
+            file: args.scenario.source().to_string(),
+            key: None,
+            value: None,
+            line: None,
+            origin: None,
+            message: "a [montecarlo] section: expected a scenario without one (reproduce \
+                      appends its own campaigns)"
+                .into(),
+        }));
     }
     // A folder of another run is refused unless `overwrite`; the files of
     // an earlier run go at the first write (each experiment's and
@@ -378,8 +384,8 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
     for step in &STEPS {
         let t = Instant::now();
         observer.note(&format!("{} {} ...", step.label, step.name));
-        let report = run_step(args, step, observer)
-            .with_context(|| format!("{} {}", step.label, step.name))?;
+        let report =
+            run_step(args, step, observer).in_step(|| format!("{} {}", step.label, step.name))?;
         step_reports.push(report);
         timings.push((
             format!("{} {}", step.label, step.name),
@@ -394,7 +400,7 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         CAMPAIGN_REALIZATIONS
     };
     let campaign = run_campaign(args, "campaign", CAMPAIGN_TOML, n, observer)
-        .context("the report's campaign")?;
+        .in_step(|| "the report's campaign".into())?;
     timings.push(("campaign".into(), t.elapsed().as_secs_f64()));
     let t = Instant::now();
     observer.note("E7 campaign ...");
@@ -419,10 +425,10 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
         n,
         observer,
     )
-    .context("the E7 campaign")?;
+    .in_step(|| "the E7 campaign".into())?;
     timings.push(("E7 campaign".into(), t.elapsed().as_secs_f64()));
     timings.push(("total".into(), start.elapsed().as_secs_f64()));
-    let premises = Premises::of(&args.scenario).context("the claims' premises")?;
+    let premises = Premises::of(&args.scenario).in_step(|| "the claims' premises".into())?;
     let reports = collect(step_reports, campaign, campaign_e7, premises)?;
     let claims = claims(&reports);
     let campaign = campaign_lines(&reports.campaign, &reports.campaign_e7);

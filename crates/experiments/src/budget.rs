@@ -13,7 +13,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::SchemeKind;
 use dfacs_output::plot::{asd_plot, Trace};
@@ -274,27 +274,44 @@ pub fn contributions_to(
         .collect()
 }
 
+/// The output, band and grid of `config` on `scenario`, checked before
+/// anything is computed: the lowest and highest frequency, Hz.
+fn band(scenario: &Scenario, config: &BudgetConfig) -> Result<(f64, f64)> {
+    if dfacs_dynamics::output_unit(&config.output).is_none() {
+        return Err(dfacs_dynamics::DynamicsError::UnknownSignal {
+            kind: "output",
+            name: config.output.clone(),
+        }
+        .into());
+    }
+    let fs = scenario.simulation().dfacs_rate_hz;
+    let f_low = scenario.simulation().noise_low_freq_limit_hz;
+    let f_min = config.freq_min_hz.unwrap_or(10.0 * f_low);
+    let f_max = config.freq_max_hz.unwrap_or(0.45 * fs);
+    let min_hz = crate::run::MIN_GRID_FREQ_HZ;
+    if !(f_min >= min_hz && f_max > f_min && f_max < 0.5 * fs) {
+        return Err(ExperimentError::setting(
+            "freq_min_hz",
+            f_min,
+            format!(
+                "with freq_max_hz {f_max}: expected {min_hz} Hz <= min < max < {} Hz (Nyquist)",
+                0.5 * fs
+            ),
+        ));
+    }
+    crate::run::check_points(config.points)?;
+    Ok((f_min, f_max))
+}
+
 /// The exact budget of `config.output` on `scenario`, in memory: nothing
 /// is written (`config.out` is ignored).
 pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
     let args = config;
+    let (f_min, f_max) = band(scenario, config)?;
     let cl = ClosedLoop::new(scenario, args.scheme)?;
     let output = cl.output(&args.output)?;
     let unit =
         dfacs_dynamics::output_unit(&args.output).expect("every closed-loop output has a unit");
-    let fs = scenario.simulation().dfacs_rate_hz;
-    let f_low = scenario.simulation().noise_low_freq_limit_hz;
-    let f_min = args.freq_min_hz.unwrap_or(10.0 * f_low);
-    let f_max = args.freq_max_hz.unwrap_or(0.45 * fs);
-    let min_hz = crate::run::MIN_GRID_FREQ_HZ;
-    if !(f_min >= min_hz && f_max > f_min && f_max < 0.5 * fs) {
-        bail!(
-            "--freq-min-hz {f_min} --freq-max-hz {f_max}: expected {min_hz} Hz <= min < max < {} \
-             Hz (Nyquist)",
-            0.5 * fs
-        );
-    }
-    crate::run::check_points(args.points)?;
     let freqs = crate::run::log_grid(f_min, f_max, args.points);
     let (names, psd) = crate::run::pool(args.threads)?
         .install(|| contributions(&cl, scenario, output, &freqs, args.degraded))?;
@@ -345,13 +362,20 @@ pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetRepor
     })
 }
 
-/// The budget of `config.output` on `scenario` ([`compute`]), then, when
+/// The budget of `config.output` on `scenario` ([`compute`]), and, when
 /// `config.out` is given, its folder: `budget.csv`, `budget.svg`,
-/// `summary.json` (a budget that cannot be computed touches no folder).
+/// `summary.json` (refused settings touch no folder).
 pub fn run(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetReport> {
+    // The settings first, then the folder (locked: a second run is
+    // refused before any computation; its old files go at the first write).
+    band(scenario, config)?;
+    let out = config
+        .out
+        .as_deref()
+        .map(|dir| dfacs_output::open_run_dir(dir, "budget", config.overwrite))
+        .transpose()?;
     let report = compute(scenario, config)?;
-    if let Some(dir) = &config.out {
-        let _out = dfacs_output::open_run_dir(dir, "budget", config.overwrite)?;
+    if let (Some(dir), Some(_)) = (&config.out, &out) {
         write(scenario, &report, dir)?;
     }
     Ok(report)

@@ -38,7 +38,7 @@
 //! time series, no MCAP log (the budget's time-domain agreement is tested
 //! in `tests/noise_budget.rs`).
 
-use anyhow::Result;
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Command, SchemeKind, Sensitivity, TestMass, TmAxis};
 use dfacs_scenario::{Override, Scenario, ScenarioError};
@@ -440,7 +440,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
                     .collect::<Result<Vec<_>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok::<_, anyhow::Error>((open, closed))
+        Ok::<_, ExperimentError>((open, closed))
     })?;
 
     // CSVs.

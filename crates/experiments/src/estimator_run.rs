@@ -43,7 +43,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, InputSource, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::{
     AccelerationEstimator, Command, SchemeKind, Sensitivity, SensorChannel, TestMass, TmAxis,
@@ -298,7 +298,7 @@ impl OutputSink for EstimatorSink {
     fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         if let Some(log) = self.log.as_mut() {
             log.record(step, y)
-                .map_err(|e| SinkError::new(format!("{e:#}")))?;
+                .map_err(|e| SinkError::new(crate::full_message(&e)))?;
         }
         let columns = self.terms.len();
         let taps = self.kernel.len();
@@ -384,12 +384,12 @@ fn terms(
                     continue;
                 }
                 if !matches!(axis, TmAxis::X | TmAxis::Y) {
-                    bail!(
+                    return Err(ExperimentError::Analysis(format!(
                         "estimator channel {ch} reads TM{} {} : the true differential \
                          acceleration only knows x and y",
                         other.number(),
                         axis.label()
-                    );
+                    )));
                 }
                 truth.push((format!("tm{}_acc_{}", other.number(), axis.label()), w * g));
             }
@@ -630,11 +630,11 @@ pub fn campaign_run(
         full: false,
     };
     if loops.len() != scenarios.len() {
-        bail!(
+        return Err(ExperimentError::Analysis(format!(
             "{} loops for {} realisations: one loop per realisation",
             loops.len(),
             scenarios.len()
-        );
+        )));
     }
     let steps = run_steps(settle, duration_s, loops[0].dt_s);
     let run = simulate(loops, scenarios, drive, steps, settle, mode)?;
@@ -696,17 +696,25 @@ pub fn run(
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
         Some([k]) => *k,
-        Some(_) => bail!("schemes: estimator-run runs one scheme (--scheme)"),
+        Some(_) => {
+            return Err(ExperimentError::Setting(
+                dfacs_output::error::Setting::field("schemes", "estimator-run runs one scheme"),
+            ))
+        }
     };
     let duration = ex.estimator_duration_s;
     let freq_hz = ex.estimator_freq_hz;
     if !(duration.is_finite() && duration * freq_hz >= 4.0) {
-        bail!(
-            "{}: experiments.estimator.duration_s = {duration} (--duration-s): expected at \
-             least four periods of the {freq_hz} Hz injection, {} s",
-            scenario.source(),
-            4.0 / freq_hz
-        );
+        return Err(scenario
+            .refuse(
+                "experiments.estimator.duration_s",
+                duration,
+                format!(
+                    "expected at least four periods of the {freq_hz} Hz injection, {} s",
+                    4.0 / freq_hz
+                ),
+            )
+            .into());
     }
     let decimation = c.decimation(scenario.simulation().dfacs_rate_hz)?;
     let seed = scenario.simulation().seed;
@@ -747,7 +755,9 @@ pub fn run(
     };
     let run = simulate(&[&cl], &[scenario], &mut drive, steps, settle, mode)?;
     if run.interrupted {
-        bail!("interrupted: {path} holds the run so far, marked interrupted; no analysis");
+        return Err(ExperimentError::Interrupted(format!(
+            "interrupted: {path} holds the run so far, marked interrupted; no analysis"
+        )));
     }
     analyse(
         scenario,
@@ -883,9 +893,9 @@ fn analyse(
             noise_over_requirement_bins: m.bins,
         });
     }
-    let [tm1, tm2]: [EstimatorTmReport; 2] = metrics
-        .try_into()
-        .map_err(|_| anyhow::anyhow!("internal: expected both TMs' metrics"))?;
+    let [tm1, tm2]: [EstimatorTmReport; 2] = metrics.try_into().map_err(|_| {
+        ExperimentError::Analysis("internal: expected both TMs' metrics".to_string())
+    })?;
     let report = EstimatorReport {
         experiment: "estimator-run".to_string(),
         status: RunStatus::Complete,

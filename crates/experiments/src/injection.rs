@@ -26,7 +26,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{fit_sinusoid, median, Welch, WelchConfig, Window};
@@ -92,7 +92,7 @@ impl OutputSink for RunSink {
         match self.log.as_mut() {
             Some(log) => log
                 .record(step, y)
-                .map_err(|e| SinkError::new(format!("{e:#}"))),
+                .map_err(|e| SinkError::new(crate::full_message(&e))),
             None => Ok(()),
         }
     }
@@ -392,15 +392,15 @@ pub fn run_spec(
     let interrupted = runs.iter().any(|r| r.interrupted);
     let place = config.where_to();
     match written {
-        Err(e) if interrupted => bail!(
-            "interrupted: the logs in {place} hold the run so far, marked interrupted; no spectra \
-             ({e})"
-        ),
-        Ok(report) if interrupted => bail!(
+        Err(e) if interrupted => Err(ExperimentError::Interrupted(format!(
+            "interrupted: the logs in {place} hold the run so far, marked interrupted; no \
+             spectra ({e})"
+        ))),
+        Ok(report) if interrupted => Err(ExperimentError::Interrupted(format!(
             "interrupted after {:.0} s of the {duration} s analysed: the logs, asd.csv, the \
              plots and summary.json in {place} cover the run so far, marked interrupted",
             report.duration_s,
-        ),
+        ))),
         other => other,
     }
 }
@@ -511,11 +511,11 @@ fn segment_len(samples: usize, lowest_freq_hz: f64, fs_hz: f64) -> Result<usize>
     let len = samples / 4;
     let needed = 2.0 * fs_hz / lowest_freq_hz;
     if (len as f64) < needed {
-        bail!(
+        return Err(ExperimentError::Analysis(format!(
             "the run holds {samples} samples: too short to resolve the {lowest_freq_hz} Hz line \
              (four segments of two periods need {:.0} s)",
             4.0 * needed / fs_hz
-        );
+        )));
     }
     Ok(len.max(16))
 }
@@ -594,7 +594,9 @@ fn analyse(
     let fs = scenario.simulation().dfacs_rate_hz;
     let samples = runs.iter().map(|r| r.series[0].len()).min().unwrap_or(0);
     if samples < 64 {
-        bail!("the run is too short for spectra: {samples} samples");
+        return Err(ExperimentError::Analysis(format!(
+            "the run is too short for spectra: {samples} samples"
+        )));
     }
     let lowest = spec
         .injections
@@ -807,5 +809,8 @@ fn write_results(
         }
     }
 
-    write_whole(&out.join("summary.json"), &summary_json(report)?)
+    Ok(write_whole(
+        &out.join("summary.json"),
+        &summary_json(report)?,
+    )?)
 }

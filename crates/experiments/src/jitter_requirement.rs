@@ -7,7 +7,7 @@
 //! 2.5 on torques): with `S = S_thrust + S_other` at 20 mHz,
 //! `factor = sqrt((req^2 - S_other) / S_thrust)`.
 
-use anyhow::{bail, Result};
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{Welch, WelchConfig, Window};
@@ -150,7 +150,14 @@ fn run_on_pool(
     let kind = match c.schemes.as_deref() {
         None => SchemeKind::Optimal,
         Some([k]) => *k,
-        Some(_) => bail!("schemes: jitter-requirement runs one scheme (--scheme)"),
+        Some(_) => {
+            return Err(ExperimentError::Setting(
+                dfacs_output::error::Setting::field(
+                    "schemes",
+                    "jitter-requirement runs one scheme",
+                ),
+            ))
+        }
     };
     let duration = scenario.simulation().duration_s;
     crate::run::check_memory(
@@ -228,7 +235,7 @@ fn run_on_pool(
     let [(force_factor, force_reason, force_fraction), (torque_factor, torque_reason, torque_fraction)]: [(f64, Option<String>, f64); 2] =
         factors
             .try_into()
-            .map_err(|_| anyhow::anyhow!("internal: expected the force and torque factors"))?;
+            .map_err(|_| ExperimentError::Analysis("internal: expected the force and torque factors".to_string()))?;
     let calibration = Calibration {
         freq_hz: CALIBRATION_HZ,
         force_factor,
@@ -271,7 +278,10 @@ fn run_on_pool(
             Some(&c.cancel),
         )?;
         if cancelled {
-            bail!("interrupted: nothing written to {}", c.where_to());
+            return Err(ExperimentError::Interrupted(format!(
+                "interrupted: nothing written to {}",
+                c.where_to()
+            )));
         }
         for s in &keep.series {
             measured.push(welch.estimate(s)?);

@@ -71,6 +71,7 @@
 pub mod budget;
 pub mod control_performance;
 pub mod crosstalk;
+pub mod error;
 pub mod estimator_run;
 pub mod force_injection;
 pub mod guidance;
@@ -85,6 +86,7 @@ pub mod regime;
 pub mod run;
 pub mod torque_injection;
 
+pub use error::{full_message, ExperimentError, Result};
 pub use ids::{Axis, Output};
 pub use injection::{
     settle_steps, AsdTable, Experiment, Injection, LineReport, OutputReport, RunStatus,

@@ -17,7 +17,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, ScenarioDrive};
 use dfacs_geometry::{Command, SensorChannel, TmAxis};
 use dfacs_noise::decimate::{PASSBAND_FRACTION, STOPBAND_FRACTION};
@@ -107,7 +107,10 @@ fn sampling(dt_s: f64, decimator: &Decimator) -> LogSampling {
 /// logs (schemes run in parallel).
 pub fn write_layout(dir: &Path) -> Result<()> {
     let layout = dir.join(dfacs_output::foxglove::LAYOUT_FILE);
-    dfacs_output::write_whole(&layout, dfacs_output::foxglove::layout_text().as_bytes())
+    Ok(dfacs_output::write_whole(
+        &layout,
+        dfacs_output::foxglove::layout_text().as_bytes(),
+    )?)
 }
 
 /// The simulation time of loop step `step` of a loop of step `dt_s`,
@@ -245,11 +248,11 @@ impl StepLog {
     /// [`logged_outputs`].
     pub fn record(&mut self, step: u64, y: &DMatrix<f64>) -> Result<()> {
         if step != self.next_step {
-            bail!(
+            return Err(ExperimentError::Analysis(format!(
                 "{}: step {step} logged after step {} (steps must come in order)",
                 self.path.display(),
                 self.next_step.wrapping_sub(1)
-            );
+            )));
         }
         self.next_step += 1;
         // The stepper's outputs fill the frame but its last topic, the
@@ -313,11 +316,11 @@ impl StepLog {
             .write_event(t_ns, level, &message)
             .with_context(|| format!("writing {}", self.path.display()))?;
         self.log.set_metadata("loop_steps", steps.to_string());
-        if interrupted {
-            self.log.finish_interrupted()
+        Ok(if interrupted {
+            self.log.finish_interrupted()?
         } else {
-            self.log.finish()
-        }
+            self.log.finish()?
+        })
     }
 }
 
@@ -370,11 +373,11 @@ pub fn field_asd(
         .cloned()
         .unwrap_or_else(|| "unknown".to_string());
     let settling_s = match metadata.get("settling_s") {
-        Some(text) if !include_settling => Some(text.parse::<f64>().with_context(|| {
-            format!(
+        Some(text) if !include_settling => Some(text.parse::<f64>().map_err(|_| {
+            ExperimentError::Analysis(format!(
                 "{}: metadata settling_s = {text:?}: expected a number",
                 path.display()
-            )
+            ))
         })?),
         _ => None,
     };
@@ -382,7 +385,7 @@ pub fn field_asd(
     values.drain(..first);
     let times_ns = &times_ns[first..];
     if values.len() < 64 {
-        bail!(
+        return Err(ExperimentError::Analysis(format!(
             "{}: {field} on {topic} has {} samples{}: too few for a spectrum",
             path.display(),
             values.len(),
@@ -391,13 +394,16 @@ pub fn field_asd(
             } else {
                 ""
             }
-        );
+        )));
     }
     let mut steps: Vec<u64> = times_ns.windows(2).map(|w| w[1] - w[0]).collect();
     steps.sort_unstable();
     let dt_s = steps[steps.len() / 2] as f64 * 1e-9;
     if dt_s <= 0.0 {
-        bail!("{}: the log times do not advance", path.display());
+        return Err(ExperimentError::Analysis(format!(
+            "{}: the log times do not advance",
+            path.display()
+        )));
     }
     let fs = 1.0 / dt_s;
     let (freq_hz, asd) = match method {

@@ -7,7 +7,7 @@
 //! to rounding. The on-board attitude determination assumes the scheme's
 //! angle too. Paper: about 2 % at +/-1 deg.
 
-use anyhow::{bail, Result};
+use crate::error::Result;
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::{Scheme, SchemeKind};
 use serde::Serialize;
@@ -126,10 +126,13 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
         .geometry()
         .with_opening_angle_deg(ex.scheme_angle_deg)?;
     if ex.plant_angles_deg.is_empty() {
-        bail!(
-            "{}: experiments.opening_angle.plant_angles_deg is empty",
-            scenario.source()
-        );
+        return Err(scenario
+            .refuse(
+                "experiments.opening_angle.plant_angles_deg",
+                "[]",
+                "empty: expected at least one plant angle",
+            )
+            .into());
     }
     let injections = residual_injections(scenario);
     let optimal = Scheme::build(SchemeKind::Optimal, &design);

@@ -22,7 +22,7 @@
 //! drag-free jitter, brings 0.54, and the optimal scheme lowers its floor
 //! by 56 %).
 
-use anyhow::{bail, Result};
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, ResponseMap};
 use dfacs_geometry::SchemeKind;
 use dfacs_scenario::Scenario;
@@ -129,7 +129,9 @@ pub fn thrust_share_of(
 ) -> Result<Vec<SourceShare>> {
     let [lo, hi] = band_hz;
     if !(lo > 0.0 && hi >= lo && hi < 0.5 * scenario.simulation().dfacs_rate_hz) {
-        bail!("band {lo}..{hi} Hz: expected 0 < low <= high < Nyquist");
+        return Err(ExperimentError::Analysis(format!(
+            "band {lo}..{hi} Hz: expected 0 < low <= high < Nyquist"
+        )));
     }
     let sources = Sources::new(cl, scenario, degraded)?;
     let indices = outputs

@@ -4,6 +4,8 @@
 use dfacs_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
+use crate::error::Result;
+
 /// The scenario block of a `summary.json`.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ScenarioRecord {
@@ -38,7 +40,7 @@ impl ScenarioRecord {
 /// `report` as a `summary.json` file's bytes: pretty-printed with the keys
 /// of every object in sorted order (the same file for the same report,
 /// whatever the struct's field order), then a newline.
-pub fn summary_json<T: Serialize>(report: &T) -> anyhow::Result<Vec<u8>> {
+pub fn summary_json<T: Serialize>(report: &T) -> Result<Vec<u8>> {
     let value = serde_json::to_value(report)?;
     Ok((serde_json::to_string_pretty(&value)? + "\n").into_bytes())
 }

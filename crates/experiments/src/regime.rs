@@ -25,12 +25,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::ClosedLoop;
 use dfacs_geometry::SchemeKind;
 use dfacs_output::plot::{heatmap_plot, Heatmap, Trace};
 use dfacs_output::write_whole;
-use dfacs_scenario::{Override, Scenario, ScenarioError};
+use dfacs_scenario::{Override, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -164,13 +164,11 @@ fn log_grid([lo, hi]: [f64; 2], n: usize) -> Vec<f64> {
 /// the drag-free (z included) and attitude crossovers at `crossover_hz`,
 /// through the validated edit path. A roll-off keeps its ratio to the
 /// crossover (the loop's shape is kept); a variant that puts it at or
-/// above Nyquist is refused, naming the key. The variant's text, hash and
-/// overrides say which point it is.
-pub fn variant(
-    scenario: &Scenario,
-    mass_kg: f64,
-    crossover_hz: f64,
-) -> Result<Scenario, ScenarioError> {
+/// above Nyquist is refused, naming the key (before the edit: the reason
+/// names no file, so a map's files do not depend on where the scenario
+/// was read from). The variant's text, hash and overrides say which point
+/// it is.
+pub fn variant(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> Result<Scenario> {
     let sc = scenario.spacecraft();
     let scale = mass_kg / sc.mass_kg;
     let inertia = sc.inertia_kg_m2 * scale;
@@ -200,13 +198,22 @@ pub fn variant(
         ),
     ] {
         if let Some(r) = design.roll_off {
+            let corner_hz = r.corner_hz * (crossover_hz / old_hz);
+            let nyquist = 0.5 * scenario.simulation().dfacs_rate_hz;
+            if corner_hz >= nyquist {
+                return Err(ExperimentError::Analysis(format!(
+                    "control.{group}.roll_off_hz: at this crossover the roll-off, kept at its \
+                     ratio to it, is at {corner_hz} Hz, not below the Nyquist frequency \
+                     {nyquist} Hz"
+                )));
+            }
             edits.push(Override::new(
                 format!("control.{group}.roll_off_hz"),
-                r.corner_hz * (crossover_hz / old_hz),
+                corner_hz,
             ));
         }
     }
-    scenario.with_overrides(&edits)
+    Ok(scenario.with_overrides(&edits)?)
 }
 
 /// The figures of the grid point (`mass_kg`, `crossover_hz`) of
@@ -218,7 +225,7 @@ pub fn point_at(scenario: &Scenario, mass_kg: f64, crossover_hz: f64) -> RegimeP
         Err(e) => RegimePoint {
             mass_kg,
             crossover_hz,
-            failure: Some(e.to_string()),
+            failure: Some(crate::full_message(&e)),
             floor_ratio: [f64::NAN; 4],
             jitter_share: [f64::NAN; 4],
             thrust_share: [f64::NAN; 4],
@@ -241,28 +248,12 @@ pub fn point(scenario: &Scenario) -> RegimePoint {
         crosstalk_over_requirement: [f64::NAN; 2],
     };
     if let Err(e) = fill(scenario, &mut p) {
-        p.failure = Some(format!("{e:#}"));
+        p.failure = Some(crate::full_message(&e));
     }
     p
 }
 
 fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
-    // A roll-off that moved with the crossover must stay below Nyquist (the
-    // scenario's own check, which a variant does not rerun).
-    let nyquist = 0.5 * scenario.simulation().dfacs_rate_hz;
-    let c = scenario.control();
-    for (group, design) in [
-        ("drag_free", &c.drag_free_design),
-        ("attitude", &c.attitude_design),
-    ] {
-        if let Some(r) = design.roll_off.filter(|r| r.corner_hz >= nyquist) {
-            bail!(
-                "control.{group}.roll_off_hz: at this crossover the roll-off, kept at its ratio \
-                 to it, is at {} Hz, not below the Nyquist frequency {nyquist} Hz",
-                r.corner_hz
-            );
-        }
-    }
     let simple = ClosedLoop::new(scenario, SchemeKind::Simple)?;
     let optimal = ClosedLoop::new(scenario, SchemeKind::Optimal)?;
     let s = thrust_share_of(&simple, scenario, &OUTPUTS, BAND_HZ, true)?;
@@ -337,15 +328,19 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
     let c = config;
     let n = c.points;
     if !(2..=MAX_POINTS).contains(&n) {
-        bail!("--points {n}: expected 2 to {MAX_POINTS} per axis");
+        return Err(ExperimentError::setting(
+            "points",
+            n,
+            format!("expected 2 to {MAX_POINTS} per axis"),
+        ));
     }
     let ordered = |[lo, hi]: [f64; 2]| lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo;
     if !ordered(c.mass_kg) || !ordered(c.crossover_hz) {
-        bail!(
-            "regime grid: mass {:?} kg, crossover {:?} Hz: expected 0 < low < high",
-            c.mass_kg,
-            c.crossover_hz
-        );
+        return Err(ExperimentError::setting(
+            "mass_kg",
+            format!("{:?} kg, crossover_hz {:?} Hz", c.mass_kg, c.crossover_hz),
+            "expected 0 < low < high for both ranges",
+        ));
     }
     // The corners pass the scenario's own validation (the mass range, the
     // bandwidths below Nyquist), so every point does; stability is checked
@@ -473,7 +468,8 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
                 lines,
                 marks: &marks,
             },
-        )
+        )?;
+        Ok(())
     };
     for (k, output) in OUTPUTS.iter().enumerate() {
         let jitter_label = format!("{output} jitter share 0.5");

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use anyhow::{bail, Result};
+use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{InputSource, OutputSink, Stepper};
 use dfacs_geometry::SchemeKind;
 pub use dfacs_output::mcap::LogCompression;
@@ -107,10 +107,11 @@ impl RunConfig {
     /// experiment's results without `overwrite`, is refused) and removes
     /// the files earlier runs wrote there; nothing without `out`.
     pub fn open_out(&self, experiment: &str) -> Result<Option<dfacs_output::RunDir>> {
-        self.out
+        Ok(self
+            .out
             .as_deref()
             .map(|dir| dfacs_output::open_run_dir(dir, experiment, self.overwrite))
-            .transpose()
+            .transpose()?)
     }
 
     /// Where the run's files go, described for messages (`memory` without `out`).
@@ -139,11 +140,18 @@ impl RunConfig {
         let schemes = self.schemes.clone().unwrap_or_else(|| default.to_vec());
         for (i, k) in schemes.iter().enumerate() {
             if schemes[..i].contains(k) {
-                bail!("--schemes: `{}` is listed twice", k.name());
+                return Err(ExperimentError::Setting(
+                    dfacs_output::error::Setting::field(
+                        "schemes",
+                        format!("`{}` is listed twice", k.name()),
+                    ),
+                ));
             }
         }
         if schemes.is_empty() {
-            bail!("--schemes: expected at least one scheme");
+            return Err(ExperimentError::Setting(
+                dfacs_output::error::Setting::field("schemes", "expected at least one scheme"),
+            ));
         }
         Ok(schemes)
     }
@@ -158,7 +166,11 @@ pub const MAX_THREADS: usize = 1024;
 pub fn check_threads(threads: Option<usize>) -> Result<usize> {
     let n = threads.unwrap_or(0);
     if n > MAX_THREADS {
-        bail!("--threads {n}: expected at most {MAX_THREADS} (0 or no flag: one per core)");
+        return Err(ExperimentError::setting(
+            "threads",
+            n,
+            format!("expected at most {MAX_THREADS} (0 or none: one per core)"),
+        ));
     }
     Ok(n)
 }
@@ -169,7 +181,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(check_threads(threads)?)
         .build()
-        .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
+        .map_err(ExperimentError::from)
 }
 
 pub use dfacs_scenario::MAX_FREQUENCY_POINTS;
@@ -193,7 +205,11 @@ pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 /// `--points`: at least 2, at most [`MAX_FREQUENCY_POINTS`].
 pub fn check_points(points: usize) -> Result<()> {
     if !(2..=MAX_FREQUENCY_POINTS).contains(&points) {
-        bail!("--points {points}: expected between 2 and {MAX_FREQUENCY_POINTS}");
+        return Err(ExperimentError::setting(
+            "points",
+            points,
+            format!("expected between 2 and {MAX_FREQUENCY_POINTS}"),
+        ));
     }
     Ok(())
 }
@@ -210,18 +226,22 @@ pub fn log_decimation(log_rate_hz: Option<f64>, fs_hz: f64) -> Result<u64> {
     let ratio = fs_hz / rate;
     // Below 1e-6 Hz (a message every 11.6 days) a log is empty.
     if !(rate.is_finite() && rate >= 1e-6 && ratio >= 1.0 - 1e-9) {
-        bail!(
-            "--log-rate-hz {rate}: expected a rate of at least 1e-6 Hz and at most the loop \
-             rate, {fs_hz} Hz"
-        );
+        return Err(ExperimentError::setting(
+            "log_rate_hz",
+            rate,
+            format!("expected a rate of at least 1e-6 Hz and at most the loop rate, {fs_hz} Hz"),
+        ));
     }
     if (ratio - ratio.round()).abs() > 1e-9 * ratio {
-        bail!(
-            "--log-rate-hz {rate}: expected a rate that divides the loop rate {fs_hz} Hz \
-             (e.g. {fs_hz}, {}, {} Hz)",
-            fs_hz / 10.0,
-            fs_hz / 100.0
-        );
+        return Err(ExperimentError::setting(
+            "log_rate_hz",
+            rate,
+            format!(
+                "expected a rate that divides the loop rate {fs_hz} Hz (e.g. {fs_hz}, {}, {} Hz)",
+                fs_hz / 10.0,
+                fs_hz / 100.0
+            ),
+        ));
     }
     Ok(ratio.round().max(1.0) as u64)
 }
@@ -240,11 +260,11 @@ pub fn check_memory(bytes: f64, what: &str) -> Result<()> {
         })
         .map_or(16.0 * (1u64 << 30) as f64, |kb| kb * 1024.0);
     if !(bytes.is_finite() && bytes <= available) {
-        bail!(
-            "{what} would need {:.1} GB in memory, {:.1} GB are available: expected a shorter run",
-            bytes / 1e9,
-            available / 1e9
-        );
+        return Err(ExperimentError::Memory {
+            what: what.to_string(),
+            needed_bytes: bytes,
+            available_bytes: available,
+        });
     }
     Ok(())
 }

@@ -637,16 +637,15 @@ fn a_regime_variant_keeps_the_roll_off_ratio_and_fails_past_nyquist() {
     let corner = |v: &Scenario| v.control().drag_free_design.roll_off.unwrap().corner_hz;
     assert!((corner(&variant(&s, 1000.0, 0.1).unwrap()) - 0.5).abs() < 1e-12);
     assert!(point(&variant(&s, 1000.0, 0.5).unwrap()).failure.is_none());
-    // 5 x 1 Hz is the Nyquist frequency of the 10 Hz loop: refused by the
-    // validation, a failed point of the map.
-    let refused = variant(&s, 1000.0, 1.0).unwrap_err();
-    assert_eq!(
-        refused.key.as_deref(),
-        Some("control.drag_free.roll_off_hz")
-    );
+    // 5 x 1 Hz is the Nyquist frequency of the 10 Hz loop: refused before
+    // the edit, a failed point of the map whose reason names the key and
+    // no file (a map's files do not depend on where its scenario is).
+    assert!(variant(&s, 1000.0, 1.0).is_err());
     let failed = point_at(&s, 1000.0, 1.0).failure.unwrap();
     assert!(
-        failed.contains("control.drag_free.roll_off_hz") && failed.contains("Nyquist"),
+        failed.starts_with("control.drag_free.roll_off_hz: ")
+            && failed.contains("Nyquist")
+            && !failed.contains("roll-off.toml"),
         "{failed}"
     );
 }

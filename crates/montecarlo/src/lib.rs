@@ -64,11 +64,12 @@
 //! assert_eq!(outcome.failures().count(), 0);
 //! let residual = outcome.metric("isolation_residual").expect("a metric of the campaign");
 //! let angles = outcome.param("geometry.opening_angle_deg").expect("a dispersed key");
-//! assert_eq!((residual.len(), angles.len()), (16, 16));
-//! // Percent level at up to 1 deg of angle error (the paper: about 2 %),
-//! // growing with the error.
+//! assert_eq!(outcome.indices(), (0..16).collect::<Vec<u64>>());
+//! // Realisation by realisation: percent level at up to 1 deg of angle
+//! // error (the paper: about 2 %).
 //! for (r, a) in residual.iter().zip(&angles) {
-//!     assert!(*r < 0.05 && (59.0..61.0).contains(a));
+//!     let (r, a) = (r.expect("recorded"), a.expect("applied"));
+//!     assert!(r < 0.05 && (59.0..61.0).contains(&a));
 //! }
 //! let summary = outcome.summary.expect("a summary");
 //! assert!(summary.metrics["isolation_residual"].p50.unwrap() > 1e-3);
@@ -80,9 +81,12 @@
 
 #![warn(missing_docs)]
 
+pub mod error;
 pub mod log;
 pub mod records;
 pub mod work;
+
+pub use error::{MonteCarloError, Result};
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -91,11 +95,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use crate::error::Context;
 use dfacs_dynamics::ClosedLoop;
 use dfacs_experiments::{Cancel, Observer};
 use dfacs_geometry::SchemeKind;
 use dfacs_noise::{standard_normal, stream_rng};
+use dfacs_output::error::Setting;
 use dfacs_output::prepare_out_dir;
 use dfacs_scenario::montecarlo::{read_back, Campaign};
 use dfacs_scenario::Scenario;
@@ -221,19 +226,27 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The metric `name` (`budget_rms:F_y1`, `isolation_residual`) of every
-    /// realisation that recorded it, in index order; `None` if the
-    /// campaign has no such metric.
-    pub fn metric(&self, name: &str) -> Option<Vec<f64>> {
+    /// The metric `name` (`budget_rms:F_y1`, `isolation_residual`) of each
+    /// recorded realisation, in index order (`None` where it failed, so
+    /// the entries line up with [`Outcome::param`]'s and
+    /// [`Outcome::indices`]); `None` if the campaign has no such metric.
+    pub fn metric(&self, name: &str) -> Option<Vec<Option<f64>>> {
         let m = self.header.metrics.iter().position(|n| n == name)?;
-        Some(self.records.values().filter_map(|r| r.metrics[m]).collect())
+        Some(self.records.values().map(|r| r.metrics[m]).collect())
     }
 
-    /// The applied value of the dispersed key `path` in every realisation
-    /// that has one, in index order; `None` if `path` is not dispersed.
-    pub fn param(&self, path: &str) -> Option<Vec<f64>> {
+    /// The applied value of the dispersed key `path` in each recorded
+    /// realisation, in index order (`None` where the draw could not be
+    /// applied); `None` if `path` is not dispersed.
+    pub fn param(&self, path: &str) -> Option<Vec<Option<f64>>> {
         let p = self.header.params.iter().position(|n| n == path)?;
-        Some(self.records.values().filter_map(|r| r.params[p]).collect())
+        Some(self.records.values().map(|r| r.params[p]).collect())
+    }
+
+    /// The indices of the recorded realisations, in order: what the
+    /// entries of [`Outcome::metric`] and [`Outcome::param`] belong to.
+    pub fn indices(&self) -> Vec<u64> {
+        self.records.keys().copied().collect()
     }
 
     /// The unit of the metric `name` (`N`, `m`, `1`).
@@ -289,16 +302,26 @@ struct Plan {
 impl Plan {
     fn new(base: Scenario, seed: Option<u64>, n: u64, shard: Option<(u64, u64)>) -> Result<Plan> {
         let Some(mut campaign) = base.montecarlo().cloned() else {
-            bail!(
+            return Err(MonteCarloError::Records(format!(
                 "{}: no [montecarlo] section: expected a campaign (see the Monte Carlo section of GUIDE.md)",
                 base.source()
-            );
+            )));
         };
         if let Some(s) = seed {
             campaign.seed = s;
         }
-        let fail = |key: String, message: String| -> anyhow::Error {
-            anyhow::anyhow!("{}: {key}: {message}", base.source())
+        // A refusal of the `[montecarlo]` section's `key` (= `value`).
+        let fail = |key: String, value: Option<String>, message: String| -> MonteCarloError {
+            dfacs_scenario::ScenarioError {
+                kind: dfacs_scenario::ErrorKind::OutOfRange,
+                file: base.source().to_string(),
+                key: Some(key),
+                value,
+                line: None,
+                origin: None,
+                message,
+            }
+            .into()
         };
         let mut works = Vec::new();
         for (k, name) in campaign.work.iter().enumerate() {
@@ -306,19 +329,21 @@ impl Plan {
                 Some(w) if !works.contains(&w) => works.push(w),
                 Some(_) => {
                     return Err(fail(
-                        format!("montecarlo.work[{k}] = \"{name}\""),
+                        format!("montecarlo.work[{k}]"),
+                        Some(format!("\"{name}\"")),
                         "listed twice".into(),
                     ))
                 }
                 None => {
                     return Err(fail(
-                        format!("montecarlo.work[{k}] = \"{name}\""),
+                        format!("montecarlo.work[{k}]"),
+                        Some(format!("\"{name}\"")),
                         format!("expected one of {}", Work::NAMES.join(", ")),
                     ))
                 }
             }
         }
-        let kind: SchemeKind = campaign.scheme.parse().map_err(anyhow::Error::msg)?;
+        let kind: SchemeKind = campaign.scheme.parse().map_err(MonteCarloError::Records)?;
         let needs_outputs = works.iter().any(|w| {
             !matches!(
                 w,
@@ -328,6 +353,7 @@ impl Plan {
         if needs_outputs && campaign.outputs.is_empty() {
             return Err(fail(
                 "montecarlo.outputs".into(),
+                None,
                 "empty: expected the closed-loop outputs of the band-RMS work".into(),
             ));
         }
@@ -338,7 +364,8 @@ impl Plan {
         for (k, o) in campaign.outputs.iter().enumerate() {
             if cl.output(o).is_err() {
                 return Err(fail(
-                    format!("montecarlo.outputs[{k}] = \"{o}\""),
+                    format!("montecarlo.outputs[{k}]"),
+                    Some(format!("\"{o}\"")),
                     "unknown output: expected a closed-loop output (see `dfacs model`), \
                      e.g. tm1_x, F_y1, sc_Phi"
                         .into(),
@@ -350,10 +377,10 @@ impl Plan {
             if campaign.duration_s * f < 4.0 {
                 return Err(fail(
                     "montecarlo.duration_s".into(),
+                    Some(format!("{} s", campaign.duration_s)),
                     format!(
-                        "{} s: the estimator work needs at least four periods of the \
-                         {f} Hz injection (experiments.estimator.freq_hz): {} s",
-                        campaign.duration_s,
+                        "the estimator work needs at least four periods of the {f} Hz injection \
+                         (experiments.estimator.freq_hz): {} s",
                         4.0 / f
                     ),
                 ));
@@ -367,6 +394,7 @@ impl Plan {
         if time_works.len() > 1 {
             return Err(fail(
                 "montecarlo.work".into(),
+                None,
                 "more than one time-domain work: expected at most one of noise_rms, \
                  force_injection, torque_injection, guidance, estimator"
                     .into(),
@@ -516,7 +544,7 @@ impl Plan {
                         }
                     }
                     Err(e) => {
-                        record.failure = Some(format!("{e:#}"));
+                        record.failure = Some(dfacs_experiments::full_message(&e));
                         record.metrics.iter_mut().for_each(|v| *v = None);
                         return (record, None);
                     }
@@ -603,7 +631,9 @@ impl Plan {
                 .collect();
             #[cfg(test)]
             if let Some(i) = self.error_at.filter(|i| members.iter().any(|m| m.0 == *i)) {
-                bail!("injected error in realisation {i}");
+                return Err(MonteCarloError::Records(format!(
+                    "injected error in realisation {i}"
+                )));
             }
             work::run_time_domain(time, &loops, &members, &self.cache)
         };
@@ -637,12 +667,14 @@ impl Plan {
                         .copied()
                         .zip(results.into_iter().map(Ok))
                         .collect(),
-                    Err(e) if group.len() == 1 => vec![(group[0], Err(format!("{e:#}")))],
+                    Err(e) if group.len() == 1 => {
+                        vec![(group[0], Err(dfacs_experiments::full_message(&e)))]
+                    }
                     Err(_) => group
                         .iter()
                         .map(|&b| {
                             let alone = run(&[b]).map(|mut r| r.remove(0));
-                            (b, alone.map_err(|e| format!("{e:#}")))
+                            (b, alone.map_err(|e| dfacs_experiments::full_message(&e)))
                         })
                         .collect(),
                 };
@@ -688,19 +720,14 @@ fn open_campaign_dir(
         .is_some_and(|r| std::fs::canonicalize(r).ok() == std::fs::canonicalize(dir).ok());
     if !resumed_here && !args.overwrite {
         match load_header(dir) {
-            Ok(h) if !h.same_campaign(&plan.header) => bail!(
-                "--out {}: the folder holds another campaign (campaign.json): expected an empty \
-                 folder or this campaign's (pass --overwrite to replace it, or --resume to \
-                 continue it)",
-                dir.display()
-            ),
+            Ok(h) if !h.same_campaign(&plan.header) => {
+                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with overwrite it is replaced; resume continues it)")))
+            }
             // The same campaign again: `--only` would replace its records
             // with one; a full run recomputes them all (same bytes).
-            Ok(_) if args.only.is_some() && dir.join("realizations.csv").exists() => bail!(
-                "--out {}: the folder holds this campaign's records: `--only` would replace them \
-                 with one realisation (choose another folder, pass --overwrite, or --resume it)",
-                dir.display()
-            ),
+            Ok(_) if args.only.is_some() && dir.join("realizations.csv").exists() => {
+                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds this campaign's records: `only` would replace them with one realisation (choose another folder, set overwrite, or resume it)")))
+            }
             Ok(_) => {}
             Err(_) => dfacs_output::check_owner(dir, "montecarlo", false)?,
         }
@@ -773,42 +800,44 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             None => Scenario::load(&path)?,
         };
         if scenario.hash() != header.scenario_hash {
-            bail!(
-                "--resume {}: {} is not the scenario of this campaign",
-                dir.display(),
-                path.display()
-            );
+            return Err(MonteCarloError::Setting(Setting::new(
+                "resume",
+                dir.display().to_string(),
+                format!("{} is not the scenario of this campaign", path.display()),
+            )));
         }
         if args
             .realizations
             .is_some_and(|n| n != header.n_realizations)
         {
-            bail!(
-                "--resume {}: the campaign has {} realisations",
-                dir.display(),
-                header.n_realizations
-            );
+            return Err(MonteCarloError::Setting(Setting::new(
+                "resume",
+                dir.display().to_string(),
+                format!("the campaign has {} realisations", header.n_realizations),
+            )));
         }
         let shard = header
             .shard
             .as_deref()
             .map(parse_shard)
             .transpose()
-            .map_err(anyhow::Error::msg)?;
+            .map_err(MonteCarloError::Records)?;
         if args.shard.is_some() && args.shard != shard {
-            bail!(
-                "--resume {}: --shard differs from the campaign's",
-                dir.display()
-            );
+            return Err(MonteCarloError::Setting(Setting::new(
+                "resume",
+                dir.display().to_string(),
+                "shard differs from the campaign's",
+            )));
         }
         let out = args.out.clone().unwrap_or_else(|| dir.clone());
         let seed = args.seed.unwrap_or(header.seed);
         let plan_check = Plan::new(scenario.clone(), Some(seed), header.n_realizations, shard)?;
         if !plan_check.header.same_campaign(&header) {
-            bail!(
-                "--resume {}: the campaign differs from the recorded one",
-                dir.display()
-            );
+            return Err(MonteCarloError::Setting(Setting::new(
+                "resume",
+                dir.display().to_string(),
+                "the campaign differs from the recorded one",
+            )));
         }
         if std::fs::canonicalize(&out).ok() != std::fs::canonicalize(dir).ok() {
             _resumed_lock = Some(prepare_out_dir(dir)?);
@@ -826,52 +855,75 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             (Some(s), _) => s.clone(),
             (None, Some(path)) => Scenario::load(path)?,
             (None, None) => {
-                bail!("--scenario FILE: expected a scenario with a [montecarlo] section")
+                return Err(MonteCarloError::Setting(Setting::field(
+                    "scenario",
+                    "expected a scenario with a [montecarlo] section",
+                )))
             }
         };
         let Some(n) = args.realizations else {
-            bail!("--realizations N: expected the number of realisations");
+            return Err(MonteCarloError::Setting(Setting::field(
+                "realizations",
+                "expected the number of realisations",
+            )));
         };
         if args.out.is_none() && args.only.is_none() && args.scenario_value.is_none() {
-            bail!("--out DIR: expected an output directory");
+            return Err(MonteCarloError::Setting(Setting::field(
+                "out",
+                "expected an output directory",
+            )));
         }
         (scenario, args.out.clone(), n, args.shard, args.seed)
     };
     if n == 0 {
-        bail!("--realizations 0: expected at least one realisation");
+        return Err(MonteCarloError::Setting(Setting::new(
+            "realizations",
+            "0",
+            "expected at least one realisation",
+        )));
     }
     if n > MAX_REALIZATIONS {
-        bail!(
-            "--realizations {n}: expected at most {MAX_REALIZATIONS} (a larger study is several \
-             campaigns, each with its own seed)"
-        );
+        return Err(MonteCarloError::Setting(Setting::new("realizations", n, format!("expected at most {MAX_REALIZATIONS} (a larger study is several campaigns, each with its own seed)"))));
     }
     let local = shard.map_or(n, |(_, m)| n / m + 1);
     dfacs_experiments::run::check_memory(
         local as f64 * RECORD_BYTES,
-        &format!("--realizations {n}: the records of {local} realisations"),
+        &format!("realizations {n}: the records of {local} realisations"),
     )?;
     dfacs_experiments::run::check_threads(args.threads)?;
     let plan = Plan::new(scenario, seed, n, shard)?;
     if args.log_realizations.is_empty() && args.log_rate_hz.is_some() {
-        bail!("--log-rate-hz: the campaign logs no realisation (--log-realizations), the flag would do nothing");
+        return Err(MonteCarloError::Setting(Setting::field(
+            "log_rate_hz",
+            "the campaign logs no realisation (log_realizations), the flag would do nothing",
+        )));
     }
     if !args.log_realizations.is_empty() {
         if plan.time.is_none() {
-            bail!("--log-realizations: the campaign has no time-domain work (noise_rms) to log");
+            return Err(MonteCarloError::Setting(Setting::field(
+                "log_realizations",
+                "the campaign has no time-domain work (noise_rms) to log",
+            )));
         }
         dfacs_experiments::run::log_decimation(
             args.log_rate_hz,
             plan.base.simulation().dfacs_rate_hz,
         )?;
         if out.is_none() {
-            bail!("--log-realizations: expected --out DIR for the logs");
+            return Err(MonteCarloError::Setting(Setting::field(
+                "log_realizations",
+                "expected out, the folder of the logs",
+            )));
         }
     }
 
     if let Some(i) = args.only {
         if i >= n {
-            bail!("--only {i}: expected an index below {n}");
+            return Err(MonteCarloError::Setting(Setting::new(
+                "only",
+                i.to_string(),
+                format!("expected an index below {n}"),
+            )));
         }
     }
     // Every option checked: now the folder. Held to the end: a second run
@@ -918,7 +970,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     // Records so far; written out every --checkpoint-s so a killed run
     // (SIGKILL, a node lost) resumes from there.
     let state = Mutex::new((existing, Instant::now()));
-    let checkpoint_error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let checkpoint_error: Mutex<Option<MonteCarloError>> = Mutex::new(None);
     pool.install(|| {
         units.par_iter().for_each(|u| {
             if flag.is_cancelled() {
@@ -951,7 +1003,10 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     });
     observer.finished("montecarlo");
     if let Some(e) = checkpoint_error.into_inner().expect("error lock") {
-        return Err(e.context("writing a checkpoint"));
+        return Err(MonteCarloError::Context {
+            message: "writing a checkpoint".into(),
+            source: Box::new(e),
+        });
     }
     let all = state.into_inner().expect("records lock").0;
     let summary = match &dir {
@@ -969,17 +1024,21 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     if (all.len() as u64) < expected {
         // Files are complete and marked partial; the exit status says so.
         match &dir {
-            Some(dir) => bail!(
-                "interrupted: {} of {expected} realisations recorded in {} (partial); \
+            Some(dir) => {
+                return Err(MonteCarloError::Interrupted(format!(
+                    "interrupted: {} of {expected} realisations recorded in {} (partial); \
                  continue with --resume {}",
-                all.len(),
-                dir.display(),
-                dir.display()
-            ),
-            None => bail!(
-                "interrupted: {} of {expected} realisations run (in memory, nothing written)",
-                all.len()
-            ),
+                    all.len(),
+                    dir.display(),
+                    dir.display()
+                )))
+            }
+            None => {
+                return Err(MonteCarloError::Interrupted(format!(
+                    "interrupted: {} of {expected} realisations run (in memory, nothing written)",
+                    all.len()
+                )))
+            }
         }
     }
     Ok(Outcome {
@@ -1031,19 +1090,23 @@ fn write_dir(
 /// another experiment's results is refused unless `overwrite`.
 pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)> {
     if dirs.is_empty() {
-        bail!("merge: expected at least one shard directory");
+        return Err(MonteCarloError::Records(
+            "merge: expected at least one shard directory".to_string(),
+        ));
     }
     // Merging into a shard would replace its own files (its logs among
     // them) while its records exist only in memory.
     if let Some(dir) = dirs.iter().find(|d| {
         std::fs::canonicalize(d).is_ok_and(|d| std::fs::canonicalize(out).is_ok_and(|o| o == d))
     }) {
-        bail!(
-            "merge --out {}: that is the shard directory {}: expected a new folder for the merged \
-             campaign",
-            out.display(),
-            dir.display()
-        );
+        return Err(MonteCarloError::Setting(Setting::new(
+            "out",
+            out.display().to_string(),
+            format!(
+                "that is the shard directory {}: expected a new folder for the merged campaign",
+                dir.display()
+            ),
+        )));
     }
     let mut header: Option<Header> = None;
     let mut scenario_text: Option<Vec<u8>> = None;
@@ -1053,11 +1116,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
         let h = load_header(dir)?;
         if let Some(first) = &header {
             if !first.same_campaign(&h) {
-                bail!(
+                return Err(MonteCarloError::Records(format!(
                     "{}: not the same campaign as {}",
                     dir.display(),
                     dirs[0].display()
-                );
+                )));
             }
         }
         let text = std::fs::read(dir.join("scenario.toml"))
@@ -1065,10 +1128,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
         for (index, r) in records::read_records(dir, &h)? {
             if let Some(old) = all.get(&index) {
                 if *old != r {
-                    bail!(
+                    return Err(MonteCarloError::Records(format!(
                         "{}: realisation {index} differs from another shard's",
                         dir.display()
-                    );
+                    )));
                 }
             }
             all.insert(index, r);
@@ -1081,11 +1144,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     let held = prepare_out_dir(out)?;
     if !overwrite {
         match load_header(out) {
-            Ok(h) if !h.same_campaign(&header) => bail!(
-                "--out {}: the folder holds another campaign (campaign.json): expected an empty \
-                 folder or this campaign's (pass --overwrite to replace it)",
-                out.display()
-            ),
+            Ok(h) if !h.same_campaign(&header) => {
+                return Err(MonteCarloError::Setting(Setting::new("out", out.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with overwrite it is replaced)")))
+            }
             Ok(_) => {}
             Err(_) => dfacs_output::check_owner(out, "montecarlo", false)?,
         }

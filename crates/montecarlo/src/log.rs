@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::error::Result;
 use dfacs_dynamics::{ClosedLoop, OutputSink, SinkError, Stepper};
 use dfacs_experiments::log::{log_meta, logged_outputs, write_layout, StepLog};
 use dfacs_experiments::run::LogCompression;
@@ -22,7 +22,7 @@ impl OutputSink for LogSink {
     fn accept(&mut self, step: u64, y: &DMatrix<f64>) -> Result<(), SinkError> {
         self.0
             .record(step, y)
-            .map_err(|e| SinkError::new(format!("{e:#}")))
+            .map_err(|e| SinkError::new(dfacs_experiments::full_message(&e)))
     }
 }
 
@@ -79,5 +79,5 @@ pub fn write_log(
     // Stepped as in the campaign, so the states are the campaign's bits.
     let mut stepper = Stepper::new(cl, &selected, 1)?;
     stepper.run(settle + settings.steps, &mut drive, &mut sink)?;
-    sink.0.finish(false)
+    Ok(sink.0.finish(false)?)
 }

@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, MonteCarloError, Result};
 use serde::{Deserialize, Serialize};
 
 use dfacs_output::plot::{asd_plot, histogram, Trace};
@@ -215,10 +215,10 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
         .with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header(h).trim_end()) {
-        bail!(
+        return Err(MonteCarloError::Records(format!(
             "{}: the header does not match the campaign in campaign.json",
             path.display()
-        );
+        )));
     }
     let np = h.params.len();
     let nm = h.metrics.len();
@@ -227,7 +227,10 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
         let what = format!("{} line {}", path.display(), k + 2);
         let fields: Vec<&str> = line.splitn(3 + np + nm, ',').collect();
         if fields.len() != 3 + np + nm {
-            bail!("{what}: expected {} fields", 3 + np + nm);
+            return Err(MonteCarloError::Records(format!(
+                "{what}: expected {} fields",
+                3 + np + nm
+            )));
         }
         let index: u64 = fields[0]
             .parse()
@@ -242,7 +245,11 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
                     .unwrap_or(reason)
                     .replace("\"\"", "\""),
             ),
-            other => bail!("{what}: status `{other}`: expected ok or failed"),
+            other => {
+                return Err(MonteCarloError::Records(format!(
+                    "{what}: status `{other}`: expected ok or failed"
+                )))
+            }
         };
         let params = fields[2..2 + np]
             .iter()
@@ -280,7 +287,9 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
                 .map(|f| parse_num(f, &what).map(|v| v.unwrap_or(f64::NAN)))
                 .collect::<Result<_>>()?;
             let Some(o) = h.asd_outputs.iter().position(|n| n == output) else {
-                bail!("{what}: output `{output}` is not in the campaign");
+                return Err(MonteCarloError::Records(format!(
+                    "{what}: output `{output}` is not in the campaign"
+                )));
             };
             // The two files are renamed one after the other: a run killed
             // in between leaves ASDs of realisations not yet listed.
@@ -288,7 +297,9 @@ pub fn read_records(dir: &Path, h: &Header) -> Result<BTreeMap<u64, Record>> {
                 continue;
             };
             if r.asd.len() != o {
-                bail!("{what}: ASD rows out of order");
+                return Err(MonteCarloError::Records(format!(
+                    "{what}: ASD rows out of order"
+                )));
             }
             r.asd.push(values);
         }
@@ -465,18 +476,18 @@ pub fn verify(dir: &Path) -> Result<()> {
     let path = dir.join(CHECKSUMS);
     for name in ["campaign.json", "scenario.toml", "realizations.csv"] {
         if !sums.files.contains_key(name) {
-            bail!(
+            return Err(MonteCarloError::Records(format!(
                 "{}: does not list {name} (the file is damaged)",
                 path.display()
-            );
+            )));
         }
     }
     if let Some(other) = sums.files.keys().find(|n| !CHECKED.contains(&n.as_str())) {
-        bail!(
+        return Err(MonteCarloError::Records(format!(
             "{}: lists `{other}`: expected only {} (the file is damaged)",
             path.display(),
             CHECKED.join(", ")
-        );
+        )));
     }
     for (name, expected) in &sums.files {
         let path = dir.join(name);
@@ -496,13 +507,13 @@ pub fn verify(dir: &Path) -> Result<()> {
         } else {
             format!("{} bytes", got.bytes)
         };
-        bail!(
+        return Err(MonteCarloError::Records(format!(
             "{}: damaged: {size} with CRC-32 {}, but {CHECKSUMS} records {want}: the file \
              changed after dfacs wrote it (a disk or copy fault, or an edit); restore it, or \
              run the campaign again into a new folder",
             path.display(),
             got.crc32
-        );
+        )));
     }
     Ok(())
 }
@@ -536,7 +547,8 @@ fn write_checked(dir: &Path, files: &[(&str, &[u8])]) -> Result<()> {
         write_whole(
             &dir.join(CHECKSUMS),
             (serde_json::to_string_pretty(&sums)? + "\n").as_bytes(),
-        )
+        )?;
+        Ok(())
     };
     // Written even when nothing is old, so every file written after it is
     // listed: a folder killed before its list is always readable or
@@ -835,14 +847,14 @@ mod tests {
             rows.replace("2.5e-9", "2.6e-9"),
         )
         .unwrap();
-        let e = format!("{:#}", verify(&dir).unwrap_err());
+        let e = dfacs_experiments::full_message(&verify(&dir).unwrap_err());
         assert!(
             e.contains("realizations.csv: damaged: the same size") && e.contains(CHECKSUMS),
             "{e}"
         );
         // The old contents are no longer a valid state...
         std::fs::write(dir.join("realizations.csv"), &old_rows).unwrap();
-        let e = format!("{:#}", verify(&dir).unwrap_err());
+        let e = dfacs_experiments::full_message(&verify(&dir).unwrap_err());
         assert!(
             e.contains("realizations.csv: damaged") && e.contains(" bytes with CRC"),
             "{e}"
@@ -863,7 +875,7 @@ mod tests {
         verify(&dir).unwrap();
         // A folder without the list cannot be verified: refused.
         std::fs::remove_file(dir.join(CHECKSUMS)).unwrap();
-        let e = format!("{:#}", verify(&dir).unwrap_err());
+        let e = dfacs_experiments::full_message(&verify(&dir).unwrap_err());
         assert!(e.contains("cannot read") && e.contains(CHECKSUMS), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

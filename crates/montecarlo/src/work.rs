@@ -8,7 +8,7 @@
 //! ratios) is one more variant: its name in [`Work::parse`], its metric
 //! names and a branch of [`Work::evaluate`].
 
-use anyhow::{anyhow, bail, Result};
+use crate::error::{MonteCarloError, Result};
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -304,7 +304,7 @@ impl Work {
             | Work::ForceInjection
             | Work::TorqueInjection
             | Work::Guidance
-            | Work::Estimator => Err(anyhow!("a time-domain work")),
+            | Work::Estimator => Err(MonteCarloError::Records("a time-domain work".to_string())),
         }
     }
 }
@@ -402,11 +402,11 @@ impl TimeSettings {
     /// `estimator` the LPSD grid of its 1 Hz series (settling as `base`'s).
     pub fn asd_freqs(&self, base: &Scenario) -> Result<Vec<f64>> {
         match self.work {
-            Work::Estimator => dfacs_experiments::estimator_run::campaign_freqs(
+            Work::Estimator => Ok(dfacs_experiments::estimator_run::campaign_freqs(
                 self.settle_steps(base),
                 self.duration_s,
                 base.simulation().dt_s,
-            ),
+            )?),
             _ => Ok(self.coarse_freqs(base.simulation().dfacs_rate_hz)),
         }
     }
@@ -459,7 +459,7 @@ impl GeneratorCache {
         ch: &dfacs_scenario::NoiseChannel,
         fs_hz: f64,
         f_low_hz: f64,
-    ) -> Result<Option<CornerNoise>> {
+    ) -> dfacs_experiments::Result<Option<CornerNoise>> {
         let s = ch.shape;
         let key = [s.floor, s.corner_hz, s.slope, fs_hz, f_low_hz].map(f64::to_bits);
         if let Some(g) = self.map.lock().expect("cache lock").get(&key) {
@@ -487,7 +487,7 @@ pub(crate) fn batch_drive(
         ScenarioDrive::for_members(cl, members, seed, degraded, &mut |ch, fs, f_low| {
             cache
                 .get(ch, fs, f_low)
-                .map_err(|e| DynamicsError::Noise(format!("{e:#}")))
+                .map_err(|e| DynamicsError::Noise(dfacs_experiments::full_message(&e)))
         })?;
     for (column, list) in sines.iter().enumerate() {
         for (input, amplitude, freq_hz) in list {
@@ -536,11 +536,11 @@ pub fn run_time_domain(
     cache: &GeneratorCache,
 ) -> Result<Vec<TimeResult>> {
     if loops.len() != members.len() || members.is_empty() {
-        bail!(
+        return Err(MonteCarloError::Records(format!(
             "{} loops for {} realisations: one loop per realisation",
             loops.len(),
             members.len()
-        );
+        )));
     }
     let cl = loops[0];
     let first = members[0].1;
@@ -550,7 +550,9 @@ pub fn run_time_domain(
         .iter()
         .find(|(_, s)| settings.settle_steps(s) != settle)
     {
-        bail!("realisation {i} settles for another number of steps than its batch's first");
+        return Err(MonteCarloError::Records(format!(
+            "realisation {i} settles for another number of steps than its batch's first"
+        )));
     }
     let sines: Vec<Vec<(String, f64, f64)>> =
         members.iter().map(|(_, s)| settings.sines(s)).collect();

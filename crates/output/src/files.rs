@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use anyhow::{Context, Result};
+use crate::error::{OutputError, Result};
 
 /// `<path>.partial`, where an unfinished file lives.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -26,13 +26,23 @@ pub fn partial_path(path: &Path) -> PathBuf {
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     record_output(path)?;
     let partial = partial_path(path);
-    let mut file = std::fs::File::create(&partial)
-        .with_context(|| format!("cannot create {}", partial.display()))?;
+    let mut file = std::fs::File::create(&partial).map_err(|source| OutputError::Io {
+        action: "create",
+        path: partial.clone(),
+        source,
+    })?;
     file.write_all(bytes)
         .and_then(|_| file.sync_all())
-        .with_context(|| format!("cannot write {}", partial.display()))?;
-    std::fs::rename(&partial, path)
-        .with_context(|| format!("cannot rename {} to {}", partial.display(), path.display()))
+        .map_err(|source| OutputError::Io {
+            action: "write",
+            path: partial.clone(),
+            source,
+        })?;
+    std::fs::rename(&partial, path).map_err(|source| OutputError::Rename {
+        from: partial.clone(),
+        to: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The name of the lock file a run holds in its output folder.
@@ -58,8 +68,10 @@ fn remove_listed(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
         let path = dir.join(name);
         for p in [partial_path(&path), path] {
             if p.is_file() {
-                std::fs::remove_file(&p).with_context(|| {
-                    format!("cannot remove {} (an earlier run's file)", p.display())
+                std::fs::remove_file(&p).map_err(|source| OutputError::Io {
+                    action: "remove an earlier run's file",
+                    path: p.clone(),
+                    source,
                 })?;
             }
         }
@@ -87,7 +99,11 @@ fn write_list(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
     let partial = partial_path(&path);
     std::fs::write(&partial, text)
         .and_then(|()| std::fs::rename(&partial, &path))
-        .with_context(|| format!("cannot write {}", path.display()))
+        .map_err(|source| OutputError::Io {
+            action: "write",
+            path,
+            source,
+        })
 }
 
 /// Notes that `path` is about to be written: if its folder is held by a
@@ -174,8 +190,12 @@ fn host() -> String {
 /// Creates `dir`, checks it is writable and locks it for this run, before
 /// any simulation; a folder another live run holds is refused, naming it.
 pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
+    let folder = |what: &str, source: std::io::Error| OutputError::Folder {
+        dir: dir.to_path_buf(),
+        what: what.to_string(),
+        source: Some(source),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| folder("cannot create the directory", e))?;
     let lock = dir.join(LOCK_FILE);
     let mut file = std::fs::OpenOptions::new()
         .read(true)
@@ -183,33 +203,29 @@ pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
         .create(true)
         .truncate(false)
         .open(&lock)
-        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+        .map_err(|e| folder("the directory is not writable", e))?;
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
             let owner = std::fs::read_to_string(&lock).unwrap_or_default();
             let owner = owner.trim();
-            anyhow::bail!(
-                "--out {}: another dfacs run ({}) is writing there: wait for it or choose \
-                 another folder",
-                dir.display(),
-                if owner.is_empty() { "starting" } else { owner }
-            );
+            return Err(OutputError::Locked {
+                dir: dir.to_path_buf(),
+                owner: if owner.is_empty() { "starting" } else { owner }.to_string(),
+            });
         }
         Err(std::fs::TryLockError::Error(e)) => {
-            return Err(e).with_context(|| {
-                format!("--out {}: cannot lock {}", dir.display(), lock.display())
-            })
+            return Err(folder(&format!("cannot lock {}", lock.display()), e))
         }
     }
     file.set_len(0)
         .and_then(|_| {
             file.write_all(format!("process {} on {}", std::process::id(), host()).as_bytes())
         })
-        .with_context(|| format!("--out {}: the directory is not writable", dir.display()))?;
+        .map_err(|e| folder("the directory is not writable", e))?;
     let canonical = dir
         .canonicalize()
-        .with_context(|| format!("--out {}: cannot resolve the directory", dir.display()))?;
+        .map_err(|e| folder("cannot resolve the directory", e))?;
     let listed: BTreeSet<String> = std::fs::read_to_string(canonical.join(FILES_LIST))
         .unwrap_or_default()
         .lines()
@@ -261,17 +277,11 @@ pub fn check_owner(dir: &Path, kind: &str, overwrite: bool) -> Result<()> {
         });
     match owner {
         Some(o) if o == kind => Ok(()),
-        Some(o) => anyhow::bail!(
-            "--out {}: the folder holds the results of `{o}`: expected an empty folder or one \
-             of `{kind}` (pass --overwrite to replace them: the files dfacs wrote there are \
-             removed first)",
-            dir.display()
-        ),
-        None => anyhow::bail!(
-            "--out {}: the folder holds a summary.json that is not an experiment's: expected \
-             an empty folder or one of `{kind}` (pass --overwrite to write over it)",
-            dir.display()
-        ),
+        holder => Err(OutputError::Foreign {
+            dir: dir.to_path_buf(),
+            holder,
+            kind: kind.to_string(),
+        }),
     }
 }
 
@@ -288,10 +298,8 @@ mod tests {
         write_whole(&path, b"new,1\n").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"new,1\n");
         assert!(!partial_path(&path).exists());
-        let e = format!(
-            "{:#}",
-            write_whole(&dir.join("no/such/b.csv"), b"").unwrap_err()
-        );
+        let e =
+            crate::error::full_message(&write_whole(&dir.join("no/such/b.csv"), b"").unwrap_err());
         assert!(e.contains("b.csv.partial"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -374,11 +382,15 @@ mod tests {
         check_owner(&dir, "guidance", false).unwrap();
         std::fs::write(dir.join("summary.json"), r#"{"experiment": "crosstalk"}"#).unwrap();
         check_owner(&dir, "crosstalk", false).unwrap();
-        let e = check_owner(&dir, "guidance", false)
-            .unwrap_err()
-            .to_string();
+        let err = check_owner(&dir, "guidance", false).unwrap_err();
         assert!(
-            e.contains("results of `crosstalk`") && e.contains("--overwrite"),
+            matches!(&err, crate::OutputError::Foreign { holder: Some(h), kind, .. }
+                if h == "crosstalk" && kind == "guidance"),
+            "{err:?}"
+        );
+        let e = err.to_string();
+        assert!(
+            e.contains("results of `crosstalk`") && e.contains("overwrite"),
             "{e}"
         );
         check_owner(&dir, "guidance", true).unwrap();

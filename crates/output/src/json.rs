@@ -1,14 +1,16 @@
 //! JSON documents laid out for people and diffs: one top-level key per
 //! line, compact values, keys in the serialised struct's order.
 
-use anyhow::{bail, Result};
+use crate::error::{OutputError, Result};
 
 /// A JSON object with one top-level key per line and compact values (each
 /// row of a nested array of arrays on its own line), keys in struct order.
 pub fn json_document<T: serde::Serialize>(doc: &T) -> Result<String> {
     let value = serde_json::to_value(doc)?;
     let serde_json::Value::Object(_) = &value else {
-        bail!("internal: a JSON document must be an object");
+        return Err(OutputError::Invalid(
+            "internal: a JSON document must be an object".into(),
+        ));
     };
     // serde_json::Value sorts keys; re-serialise the struct to keep its field order.
     let ordered: Vec<(String, serde_json::Value)> = {

@@ -14,11 +14,13 @@
 //! - [`csv`]: CSV column names numpy and pandas read as identifiers.
 //!
 //! Every writer either leaves a complete file under its final name or
-//! none: a reader never sees half a file.
+//! none: a reader never sees half a file. Every error is an
+//! [`OutputError`].
 
 #![warn(missing_docs)]
 
 pub mod csv;
+pub mod error;
 pub mod files;
 pub mod foxglove;
 pub mod json;
@@ -26,6 +28,7 @@ pub mod mcap;
 pub mod plot;
 
 pub use csv::column_name;
+pub use error::OutputError;
 pub use files::{
     check_owner, open_run_dir, partial_path, prepare_out_dir, record_output, write_whole, RunDir,
     FILES_LIST,

@@ -75,7 +75,7 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{Context, OutputError, Result};
 use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::sans_io::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader,
@@ -147,13 +147,13 @@ impl LogCompression {
 }
 
 impl std::str::FromStr for LogCompression {
-    type Err = anyhow::Error;
+    type Err = OutputError;
 
     fn from_str(s: &str) -> Result<LogCompression> {
         LogCompression::ALL
             .into_iter()
             .find(|c| c.name() == s)
-            .ok_or_else(|| anyhow::anyhow!("expected one of zstd, none, not `{s}`"))
+            .ok_or_else(|| OutputError::Invalid(format!("expected one of zstd, none, not `{s}`")))
     }
 }
 
@@ -375,11 +375,11 @@ impl<'a> StepRecord<'a> {
         ];
         for ((name, values), (_, _, labels)) in NAMES.iter().zip(self.slices()).zip(TOPICS) {
             if values.len() != labels.len() {
-                bail!(
+                return Err(OutputError::log(format!(
                     "step record `{name}`: expected {} values, got {}",
                     labels.len(),
                     values.len()
-                );
+                )));
             }
         }
         Ok(())
@@ -431,7 +431,7 @@ impl McapLog {
         let partial = partial_path(path);
         let err = || format!("{}: cannot write MCAP log", partial.display());
         crate::files::record_output(path)?;
-        let file = File::create(&partial).with_context(err)?;
+        let file = File::create(&partial).or_log(err)?;
         let compression = match meta.compression {
             LogCompression::Zstd => Some(Compression::Zstd),
             LogCompression::None => None,
@@ -455,7 +455,7 @@ impl McapLog {
             .calculate_data_section_crc(true)
             .calculate_summary_section_crc(true)
             .calculate_attachment_crcs(true);
-        let mut writer = options.create(BufWriter::new(file)).with_context(err)?;
+        let mut writer = options.create(BufWriter::new(file)).or_log(err)?;
 
         // Before any schema or channel, so it lands outside every chunk and
         // the first chunk holds messages.
@@ -467,7 +467,7 @@ impl McapLog {
                 media_type: SCENARIO_MEDIA_TYPE.to_owned(),
                 data: Cow::Borrowed(scenario_text.as_bytes()),
             })
-            .with_context(err)?;
+            .or_log(err)?;
 
         let no_metadata = BTreeMap::new();
         let mut channel_ids = [0u16; 7];
@@ -475,17 +475,17 @@ impl McapLog {
             // add_schema deduplicates identical content: TestMass is stored once.
             let schema_id = writer
                 .add_schema(schema, "protobuf", DESCRIPTOR_SET)
-                .with_context(err)?;
+                .or_log(err)?;
             *slot = writer
                 .add_channel(schema_id, topic, "protobuf", &no_metadata)
-                .with_context(err)?;
+                .or_log(err)?;
         }
         let events_schema = writer
             .add_schema(EVENTS_SCHEMA, "protobuf", DESCRIPTOR_SET)
-            .with_context(err)?;
+            .or_log(err)?;
         let events_channel = writer
             .add_channel(events_schema, EVENTS_TOPIC, "protobuf", &no_metadata)
-            .with_context(err)?;
+            .or_log(err)?;
 
         let mut metadata = BTreeMap::from([
             ("experiment".to_owned(), meta.experiment.clone()),
@@ -544,7 +544,7 @@ impl McapLog {
     pub fn write_step(&mut self, time_ns: u64, rec: &StepRecord) -> Result<()> {
         let sequence = self.steps;
         rec.check()
-            .with_context(|| format!("{}: message {sequence}", self.partial.display()))?;
+            .or_log(|| format!("{}: message {sequence}", self.partial.display()))?;
         let ts = Timestamp {
             seconds: (time_ns / 1_000_000_000) as i64,
             nanos: (time_ns % 1_000_000_000) as i32,
@@ -585,7 +585,7 @@ impl McapLog {
             };
             self.writer
                 .write_to_known_channel(&header, &self.scratch)
-                .with_context(|| {
+                .or_log(|| {
                     format!(
                         "{}: cannot write message {sequence}",
                         self.partial.display()
@@ -626,7 +626,7 @@ impl McapLog {
         };
         self.writer
             .write_to_known_channel(&header, &self.scratch)
-            .with_context(|| format!("{}: cannot write an event", self.partial.display()))?;
+            .or_log(|| format!("{}: cannot write an event", self.partial.display()))?;
         self.events = self.events.wrapping_add(1);
         Ok(())
     }
@@ -673,18 +673,17 @@ impl McapLog {
                 name: METADATA_NAME.to_owned(),
                 metadata,
             })
-            .with_context(err)?;
-        writer.finish().with_context(err)?;
+            .or_log(err)?;
+        writer.finish().or_log(err)?;
         let file = writer
             .into_inner()
             .into_inner()
             .map_err(|e| e.into_error())
-            .with_context(err)?;
-        file.sync_all().with_context(err)?;
+            .or_log(err)?;
+        file.sync_all().or_log(err)?;
         drop(file);
-        std::fs::rename(&partial, &path).with_context(|| {
-            format!("{}: cannot rename to {}", partial.display(), path.display())
-        })?;
+        std::fs::rename(&partial, &path)
+            .or_log(|| format!("{}: cannot rename to {}", partial.display(), path.display()))?;
         Ok(path)
     }
 }
@@ -702,7 +701,7 @@ impl<M: prost::Message> EncodeInto for M {
 }
 
 fn open(path: &Path) -> Result<File> {
-    File::open(path).with_context(|| format!("{}: cannot open MCAP file", path.display()))
+    File::open(path).or_log(|| format!("{}: cannot open MCAP file", path.display()))
 }
 
 /// The summary section, read by seeking to the footer (not the whole file).
@@ -710,21 +709,21 @@ fn read_summary(path: &Path, file: &mut File) -> Result<mcap::Summary> {
     let unreadable = || format!("{}: not a readable, finished MCAP file", path.display());
     let mut reader = SummaryReader::new();
     while let Some(event) = reader.next_event() {
-        match event.with_context(unreadable)? {
+        match event.or_log(unreadable)? {
             SummaryReadEvent::ReadRequest(need) => {
-                let n = file.read(reader.insert(need)).with_context(unreadable)?;
+                let n = file.read(reader.insert(need)).or_log(unreadable)?;
                 reader.notify_read(n);
             }
             SummaryReadEvent::SeekRequest(to) => {
-                reader.notify_seeked(file.seek(to).with_context(unreadable)?);
+                reader.notify_seeked(file.seek(to).or_log(unreadable)?);
             }
         }
     }
     reader.finish().ok_or_else(|| {
-        anyhow!(
+        OutputError::log(format!(
             "{}: MCAP file has no summary section (unfinished log? `mcap recover` can repair it)",
             path.display()
-        )
+        ))
     })
 }
 
@@ -741,23 +740,23 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
         let mut topics: Vec<&str> = channels.iter().map(|c| c.topic.as_str()).collect();
         topics.sort_unstable();
         topics.dedup();
-        anyhow!(
+        OutputError::log(format!(
             "{}: no topic `{topic}`; topics: {}",
             path.display(),
             topics.join(", ")
-        )
+        ))
     })?;
     let schema = channel
         .schema
         .as_ref()
         .filter(|s| s.encoding == "protobuf" && channel.message_encoding == "protobuf")
         .ok_or_else(|| {
-            anyhow!(
+            OutputError::log(format!(
                 "{}: topic `{topic}` is not protobuf-encoded",
                 path.display()
-            )
+            ))
         })?;
-    let pool = DescriptorPool::decode(schema.data.as_ref()).with_context(|| {
+    let pool = DescriptorPool::decode(schema.data.as_ref()).or_log(|| {
         format!(
             "{}: bad protobuf schema `{}` for `{topic}`",
             path.display(),
@@ -765,11 +764,11 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
         )
     })?;
     let descriptor = pool.get_message_by_name(&schema.name).ok_or_else(|| {
-        anyhow!(
+        OutputError::log(format!(
             "{}: schema of `{topic}` does not define `{}`",
             path.display(),
             schema.name
-        )
+        ))
     })?;
     let numeric = |f: &prost_reflect::FieldDescriptor| {
         !f.is_list() && !f.is_map() && matches!(f.kind(), Kind::Double | Kind::Float)
@@ -783,12 +782,12 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
                 .filter(numeric)
                 .map(|f| f.name().to_owned())
                 .collect();
-            anyhow!(
+            OutputError::log(format!(
                 "{}: topic `{topic}` ({}) has no numeric field `{field}`; fields: {}",
                 path.display(),
                 schema.name,
                 fields.join(", ")
-            )
+            ))
         })?;
 
     let corrupt = || format!("{}: corrupt MCAP data on `{topic}`", path.display());
@@ -800,31 +799,30 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
     let mut times = Vec::with_capacity(count);
     let mut values = Vec::with_capacity(count);
     let options = IndexedReaderOptions::new().include_topics([topic]);
-    let mut reader = IndexedReader::new_with_options(&summary, options).with_context(corrupt)?;
+    let mut reader = IndexedReader::new_with_options(&summary, options).or_log(corrupt)?;
     let mut chunk = Vec::new();
     while let Some(event) = reader.next_event() {
-        match event.with_context(corrupt)? {
+        match event.or_log(corrupt)? {
             IndexedReadEvent::ReadChunkRequest { offset, length } => {
-                file.seek(SeekFrom::Start(offset)).with_context(corrupt)?;
+                file.seek(SeekFrom::Start(offset)).or_log(corrupt)?;
                 chunk.resize(length, 0);
-                file.read_exact(&mut chunk).with_context(corrupt)?;
+                file.read_exact(&mut chunk).or_log(corrupt)?;
                 reader
                     .insert_chunk_record_data(offset, &chunk)
-                    .with_context(corrupt)?;
+                    .or_log(corrupt)?;
             }
             IndexedReadEvent::Message { header, data } => {
                 if header.channel_id != channel.id {
                     continue; // another channel with the same topic name
                 }
-                let decoded =
-                    DynamicMessage::decode(descriptor.clone(), data).with_context(|| {
-                        format!(
-                            "{}: `{topic}` message at {} ns does not decode as {}",
-                            path.display(),
-                            header.log_time,
-                            schema.name
-                        )
-                    })?;
+                let decoded = DynamicMessage::decode(descriptor.clone(), data).or_log(|| {
+                    format!(
+                        "{}: `{topic}` message at {} ns does not decode as {}",
+                        path.display(),
+                        header.log_time,
+                        schema.name
+                    )
+                })?;
                 let value = decoded.get_field(&fd);
                 let value = value
                     .as_f64()
@@ -854,16 +852,16 @@ pub fn verify(path: &Path) -> Result<()> {
     let mut offset = 0u64;
     while let Some(event) = reader.next_event() {
         let event = event.map_err(|e| {
-            anyhow!(
+            OutputError::log(format!(
                 "{}: corrupt MCAP file (read up to byte {offset}): {e}",
                 path.display()
-            )
+            ))
         })?;
         if let LinearReadEvent::ReadRequest(need) = event {
             let buf = reader.insert(need);
             let n = file
                 .read(buf)
-                .with_context(|| format!("{}: cannot read", path.display()))?;
+                .or_log(|| format!("{}: cannot read", path.display()))?;
             reader.notify_read(n);
             offset += n as u64;
         }
@@ -880,18 +878,24 @@ pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
         .metadata_indexes
         .iter()
         .find(|m| m.name == METADATA_NAME)
-        .ok_or_else(|| anyhow!("{}: no `{METADATA_NAME}` metadata record", path.display()))?;
+        .ok_or_else(|| {
+            OutputError::log(format!(
+                "{}: no `{METADATA_NAME}` metadata record",
+                path.display()
+            ))
+        })?;
     let corrupt = || format!("{}: corrupt `{METADATA_NAME}` metadata", path.display());
     // The index spans the whole record: opcode (1), length (8), body.
-    let mut record = vec![0; usize::try_from(index.length).with_context(corrupt)?];
-    file.seek(SeekFrom::Start(index.offset))
-        .with_context(corrupt)?;
-    file.read_exact(&mut record).with_context(corrupt)?;
-    let (&opcode, rest) = record.split_first().ok_or_else(|| anyhow!(corrupt()))?;
-    let body = rest.get(8..).ok_or_else(|| anyhow!(corrupt()))?;
-    match mcap::parse_record(opcode, body).with_context(corrupt)? {
+    let mut record = vec![0; usize::try_from(index.length).or_log(corrupt)?];
+    file.seek(SeekFrom::Start(index.offset)).or_log(corrupt)?;
+    file.read_exact(&mut record).or_log(corrupt)?;
+    let (&opcode, rest) = record
+        .split_first()
+        .ok_or_else(|| OutputError::log(corrupt()))?;
+    let body = rest.get(8..).ok_or_else(|| OutputError::log(corrupt()))?;
+    match mcap::parse_record(opcode, body).or_log(corrupt)? {
         Record::Metadata(metadata) => Ok(metadata.metadata),
-        _ => Err(anyhow!(corrupt())),
+        _ => Err(OutputError::log(corrupt())),
     }
 }
 
@@ -1261,7 +1265,14 @@ mod tests {
             control_errors: &v[5],
             injections: &v[6],
         };
-        let e = format!("{:#}", log.write_step(0, &rec).unwrap_err());
+        let err = log.write_step(0, &rec).unwrap_err();
+        // The error and its sources, as the command line prints them.
+        let mut e = err.to_string();
+        let mut source = std::error::Error::source(&err);
+        while let Some(s) = source {
+            e.push_str(&format!(": {s}"));
+            source = s.source();
+        }
         assert!(
             e.contains("commands") && e.contains("expected 18 values, got 17"),
             "{e}"

@@ -28,7 +28,7 @@ use std::fs;
 use std::ops::Range;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Context, OutputError, Result};
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
@@ -166,13 +166,13 @@ fn plottable<'a>(
 ) -> Result<Series<'a>> {
     let points = |t: &Trace<'a>| -> Result<(&'a str, Vec<(f64, f64)>)> {
         if t.x.len() != t.y.len() {
-            bail!(
+            return Err(OutputError::plot(format!(
                 "plot {}: trace {:?} has {} x values but {} y values",
                 path.display(),
                 t.label,
                 t.x.len(),
                 t.y.len()
-            );
+            )));
         }
         let p = t.x.iter().zip(t.y).map(|(&x, &y)| (x, y));
         Ok((t.label, p.filter(|&(x, y)| keep(x, y)).collect()))
@@ -185,11 +185,11 @@ fn plottable<'a>(
         }
     }
     if lines.is_empty() {
-        bail!(
+        return Err(OutputError::plot(format!(
             "plot {}: no plottable point in {} trace(s)",
             path.display(),
             traces.len()
-        );
+        )));
     }
     let reference = match reference {
         Some(t) => Some(points(&t)?).filter(|r| !r.1.is_empty()),
@@ -331,12 +331,12 @@ fn write_svg(
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, SIZE_PX).into_drawing_area();
-        render(&root).with_context(|| format!("plot {}: drawing failed", path.display()))?;
+        render(&root).or_plot(|| format!("plot {}: drawing failed", path.display()))?;
     }
     crate::files::record_output(path)?;
     let partial = crate::files::partial_path(path);
     let written = fs::write(&partial, svg.as_bytes())
-        .with_context(|| {
+        .or_plot(|| {
             format!(
                 "plot {}: cannot write {}",
                 path.display(),
@@ -344,7 +344,7 @@ fn write_svg(
             )
         })
         .and_then(|()| {
-            fs::rename(&partial, path).with_context(|| {
+            fs::rename(&partial, path).or_plot(|| {
                 format!(
                     "plot {}: cannot rename {} to it",
                     path.display(),
@@ -516,14 +516,15 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Res
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+        root.fill(&WHITE)
+            .map_err(|e| OutputError::plot(format!("{e}")))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
             .build_cartesian_2d(lo..hi, 0u32..top)
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(|e| OutputError::plot(format!("{e}")))?;
         chart
             .configure_mesh()
             .x_desc(x_label)
@@ -533,15 +534,16 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Res
             .x_label_formatter(&|v| format!("{v:.3e}"))
             .y_label_formatter(&|c| format!("{c}"))
             .draw()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(|e| OutputError::plot(format!("{e}")))?;
         let colour = RGBColor(0x00, 0x72, 0xB2);
         chart
             .draw_series(counts.iter().enumerate().map(|(k, &c)| {
                 let x0 = lo + k as f64 * width;
                 Rectangle::new([(x0, 0), (x0 + width, c)], colour.filled())
             }))
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(|e| OutputError::plot(format!("{e}")))?;
+        root.present()
+            .map_err(|e| OutputError::plot(format!("{e}")))?;
     }
     crate::files::write_whole(path, svg.as_bytes())
 }
@@ -720,7 +722,11 @@ mod tests {
         assert_eq!(polylines_with(&svg, PALETTE[0]), 1);
 
         let err = asd_plot(&path, "t", "y", &traces[1..]).unwrap_err();
-        assert!(format!("{err:#}").contains("skip.svg"), "{err:#}");
+        assert!(
+            crate::error::full_message(&err).contains("skip.svg"),
+            "{}",
+            crate::error::full_message(&err)
+        );
         fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -760,9 +766,17 @@ mod tests {
             }][..],
         ] {
             let err = asd_plot(&path, "t", "y", traces).unwrap_err();
-            assert!(format!("{err:#}").contains("empty.svg"), "{err:#}");
+            assert!(
+                crate::error::full_message(&err).contains("empty.svg"),
+                "{}",
+                crate::error::full_message(&err)
+            );
             let err = time_plot(&path, "t", "y", traces).unwrap_err();
-            assert!(format!("{err:#}").contains("empty.svg"), "{err:#}");
+            assert!(
+                crate::error::full_message(&err).contains("empty.svg"),
+                "{}",
+                crate::error::full_message(&err)
+            );
         }
         let unwritable = dir.join("no_such_dir").join("x.svg");
         let traces = [Trace {
@@ -771,7 +785,11 @@ mod tests {
             y: &[1.0, 2.0],
         }];
         let err = asd_plot(&unwritable, "t", "y", &traces).unwrap_err();
-        assert!(format!("{err:#}").contains("no_such_dir/x.svg"), "{err:#}");
+        assert!(
+            crate::error::full_message(&err).contains("no_such_dir/x.svg"),
+            "{}",
+            crate::error::full_message(&err)
+        );
         let mismatched = [Trace {
             label: "a",
             x: &[1.0, 2.0],
@@ -869,22 +887,25 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
             && v.windows(2).all(|w| w[0] < w[1])
     };
     if !increasing(map.x) || !increasing(map.y) {
-        bail!(
+        return Err(OutputError::plot(format!(
             "plot {}: grid axes must be positive and increasing",
             path.display()
-        );
+        )));
     }
     if map.values.len() != map.x.len() || map.values.iter().any(|c| c.len() != map.y.len()) {
-        bail!(
+        return Err(OutputError::plot(format!(
             "plot {}: values are not {} x {}",
             path.display(),
             map.x.len(),
             map.y.len()
-        );
+        )));
     }
     let (lo, hi) = map.range;
     if !(lo.is_finite() && hi.is_finite() && hi > lo) {
-        bail!("plot {}: colour range {lo}..{hi} is empty", path.display());
+        return Err(OutputError::plot(format!(
+            "plot {}: colour range {lo}..{hi} is empty",
+            path.display()
+        )));
     }
     let (xe, ye) = (log_edges(map.x), log_edges(map.y));
     write_svg(path, |root| {

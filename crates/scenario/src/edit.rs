@@ -155,10 +155,9 @@ impl Override {
                 other => other.clone(),
             }
         }
-        Ok(match key.ty {
-            keys::KeyType::Integer | keys::KeyType::Bool | keys::KeyType::String => {
-                self.value.clone()
-            }
+        Ok(match (key.ty, &self.value) {
+            (keys::KeyType::Integer, toml::Value::Float(f)) => toml::Value::Integer(*f as i64),
+            (keys::KeyType::Integer | keys::KeyType::Bool | keys::KeyType::String, v) => v.clone(),
             _ => floats(&self.value),
         })
     }
@@ -344,7 +343,10 @@ pub(crate) fn edited(
         // name who set a refused key.
         e.line = None;
         let key = e.key.as_deref().map(base_key);
-        let under = |k: &str, p: &str| k == p || k.starts_with(&format!("{p}."));
+        // The key refused is the edit's, inside it, or a table holding it.
+        let under = |k: &str, p: &str| {
+            k == p || k.starts_with(&format!("{p}.")) || p.starts_with(&format!("{k}."))
+        };
         if let Some(o) = edits
             .iter()
             .rev()

@@ -68,7 +68,12 @@ impl KeyType {
         };
         match (self, depth) {
             (KeyType::Float, 0) => number(value),
-            (KeyType::Integer, 0) => matches!(value, Value::Integer(_)),
+            // An integral float (`2.0`) is an integer's value too.
+            (KeyType::Integer, 0) => match value {
+                Value::Integer(_) => true,
+                Value::Float(f) => f.is_finite() && f.fract() == 0.0 && f.abs() < 9.0e18,
+                _ => false,
+            },
             (KeyType::Bool, 0) => matches!(value, Value::Boolean(_)),
             (KeyType::String, 0) => matches!(value, Value::String(_)),
             (KeyType::FloatArray(n), 0) => numbers(value, Some(n)),

@@ -47,12 +47,12 @@
 //!
 //! Fields cannot be assigned: this does not compile.
 //!
-//! ```compile_fail
+//! ```compile_fail,E0616
 //! let mut s = dfacs_scenario::Scenario::nominal();
 //! s.spacecraft.mass_kg = 600.0; // private field: use with_overrides
 //! ```
 //!
-//! ```compile_fail
+//! ```compile_fail,E0594
 //! let s = dfacs_scenario::Scenario::nominal();
 //! s.spacecraft().mass_kg = 600.0; // a shared reference: read-only
 //! ```
@@ -77,6 +77,11 @@ use dfacs_geometry::Geometry;
 use nalgebra::{Matrix3, Matrix6};
 
 pub use file::{AngularCrosstalk, ScenarioFile};
+
+/// The TOML crate of [`Override`]'s values and [`keys::Key::read`]'s, so a
+/// program builds them without a `toml` dependency of its own
+/// (`dfacs_scenario::toml::Value`).
+pub use toml;
 
 /// Most frequencies of a frequency-domain grid (`montecarlo.frequency_points`,
 /// the subcommands' `--points`): more is no finer a picture, and a grid is
@@ -713,25 +718,26 @@ impl Scenario {
         text_hash(&self.canonical_toml())
     }
 
-    /// The scenario's canonical form: every key's validated value (the key
+    /// The scenario's canonical form: one `key = value` line per key of
+    /// the registry, in its order, with the validated value (the key
     /// registry's read-back, [`keys::Key::read`]; a stiffness given as its
-    /// diagonal is its matrix), then the campaign's validated settings, as
-    /// one TOML document with sorted keys and no comments.
+    /// diagonal is its matrix), then the campaign's validated settings in a
+    /// fixed order. Written by this crate alone (floats as their shortest
+    /// round-trip form), so it depends on no map type's order or
+    /// serialiser: the same scenario gives the same text in every build.
     pub fn canonical_toml(&self) -> String {
-        let mut doc = toml_edit::DocumentMut::new();
+        let mut out = String::new();
         for key in keys::KEYS.iter().filter(|k| k.canonical) {
             if let Some(value) = key.read(self) {
-                edit::set(&mut doc, key.path, &value).expect("registry paths are key paths");
+                out.push_str(&format!("{} = {}\n", key.path, canonical_value(&value)));
             }
         }
-        let mut table: toml::Table = doc
-            .to_string()
-            .parse()
-            .expect("the canonical document is TOML");
         if let Some(c) = &self.montecarlo {
-            table.insert("montecarlo".into(), toml::Value::Table(c.canonical()));
+            for (key, value) in c.canonical() {
+                out.push_str(&format!("montecarlo.{key} = {}\n", canonical_value(&value)));
+            }
         }
-        toml::to_string(&table).expect("a table of TOML values serialises")
+        out
     }
 
     /// The file name the scenario text is attached to a log under: the
@@ -754,10 +760,63 @@ impl Scenario {
         format!("{stem}.effective.toml")
     }
 
+    /// A refusal of this scenario's `key` = `value` by a program that
+    /// cannot run with it (an experiment whose run is too short for its
+    /// line): an [`ErrorKind::OutOfRange`] error naming the file, the key,
+    /// and the origin of the edit that set it, if an edit did.
+    pub fn refuse(
+        &self,
+        key: &str,
+        value: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError {
+            value: Some(value.to_string()),
+            origin: self
+                .overrides
+                .iter()
+                .rev()
+                .find(|o| o.path == key)
+                .and_then(|o| o.origin.clone()),
+            ..ScenarioError::at(
+                ErrorKind::OutOfRange,
+                &self.source,
+                Some(key),
+                expected.into(),
+            )
+        }
+    }
+
     /// The GRS y noise floors of TM1 and TM2 (the estimator's weights).
     pub fn grs_y_noise_floors(&self) -> [f64; 2] {
         let y = self.noise.grs[1].floor;
         [y, y]
+    }
+}
+
+/// `v` in the canonical form: floats as Rust's shortest round-trip text
+/// (`2000.0`, `2e-9`), strings quoted and escaped, arrays in order,
+/// tables with their keys sorted.
+fn canonical_value(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => format!("{f:?}"),
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Boolean(b) => b.to_string(),
+        toml::Value::String(s) => format!("{s:?}"),
+        toml::Value::Datetime(d) => d.to_string(),
+        toml::Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(canonical_value).collect::<Vec<_>>().join(", ")
+        ),
+        toml::Value::Table(t) => {
+            let mut entries: Vec<(&String, &toml::Value)> = t.iter().collect();
+            entries.sort_by(|a, b| a.0.cmp(b.0));
+            let fields: Vec<String> = entries
+                .into_iter()
+                .map(|(k, v)| format!("{k:?} = {}", canonical_value(v)))
+                .collect();
+            format!("{{{}}}", fields.join(", "))
+        }
     }
 }
 

@@ -169,7 +169,8 @@ pub struct Dispersion {
     pub path: String,
     /// Its distribution.
     pub distribution: Distribution,
-    /// Whether the key holds an integer in the file (draws are rounded).
+    /// Whether the key is an integer ([`KeyType::Integer`](crate::keys::KeyType::Integer)
+    /// in the registry): its draws are rounded to the nearest integer.
     pub integer: bool,
 }
 
@@ -438,12 +439,15 @@ impl Campaign {
             if parsed[0].0 == "montecarlo" {
                 return Err(bad_path("the campaign itself cannot be dispersed"));
             }
-            let integer = match lookup(&mut table, &parsed) {
+            match lookup(&mut table, &parsed) {
                 None => return Err(bad_path("no such key in the file")),
-                Some(toml::Value::Float(_)) => false,
-                Some(toml::Value::Integer(_)) => true,
+                Some(toml::Value::Float(_) | toml::Value::Integer(_)) => {}
                 Some(_) => return Err(bad_path("not a number")),
-            };
+            }
+            // Rounded where the key is an integer, whatever the file's
+            // spelling of its value (`2000` is a float key's 2000.0).
+            let integer =
+                crate::keys::key(&d.path).is_some_and(|k| k.ty == crate::keys::KeyType::Integer);
             if read_back(base, &d.path).is_none() {
                 return Err(bad_path("not a value the validated scenario carries"));
             }
@@ -683,44 +687,41 @@ impl Campaign {
         Ok(())
     }
 
-    /// The campaign's validated settings with their defaults, as the
-    /// scenario's canonical form holds them ([`Scenario::canonical_toml`]).
-    pub(crate) fn canonical(&self) -> toml::Table {
-        let mut t = toml::Table::new();
-        let strings = |v: &[String]| toml::Value::from(v.to_vec());
-        t.insert("seed".into(), toml::Value::Integer(self.seed as i64));
-        t.insert("work".into(), strings(&self.work));
-        t.insert("scheme".into(), self.scheme.clone().into());
-        t.insert("outputs".into(), strings(&self.outputs));
-        t.insert("band_hz".into(), self.band_hz.to_vec().into());
-        t.insert("degraded".into(), self.degraded.into());
-        t.insert(
-            "frequency_points".into(),
-            toml::Value::Integer(self.frequency_points as i64),
-        );
-        t.insert("duration_s".into(), self.duration_s.into());
-        if let Some(settle_s) = self.settle_s {
-            t.insert("settle_s".into(), settle_s.into());
-        }
-        t.insert(
-            "segment_len".into(),
-            toml::Value::Integer(self.segment_len as i64),
-        );
-        t.insert("batch".into(), toml::Value::Integer(self.batch as i64));
-        let dispersions = self.dispersions.iter().map(|d| {
-            let mut e = toml::Table::new();
-            e.insert("path".into(), d.path.clone().into());
-            e.insert("distribution".into(), d.distribution.name().into());
+    /// The campaign's validated settings with their defaults, in a fixed
+    /// order, as the scenario's canonical form holds them
+    /// ([`Scenario::canonical_toml`]).
+    pub(crate) fn canonical(&self) -> Vec<(String, toml::Value)> {
+        let count = |n: usize| toml::Value::Integer(n as i64);
+        let mut out: Vec<(String, toml::Value)> = vec![
+            ("seed".into(), toml::Value::Integer(self.seed as i64)),
+            ("work".into(), self.work.clone().into()),
+            ("scheme".into(), self.scheme.clone().into()),
+            ("outputs".into(), self.outputs.clone().into()),
+            ("band_hz".into(), self.band_hz.to_vec().into()),
+            ("degraded".into(), self.degraded.into()),
+            ("frequency_points".into(), count(self.frequency_points)),
+            ("duration_s".into(), self.duration_s.into()),
+            (
+                "settle_s".into(),
+                self.settle_s.map_or("default".into(), toml::Value::Float),
+            ),
+            ("segment_len".into(), count(self.segment_len)),
+            ("batch".into(), count(self.batch)),
+        ];
+        for (k, d) in self.dispersions.iter().enumerate() {
+            let mut entry = vec![
+                ("path".to_string(), toml::Value::from(d.path.clone())),
+                ("distribution".into(), d.distribution.name().into()),
+                ("integer".into(), d.integer.into()),
+            ];
             for (name, value) in d.distribution.parameters() {
-                e.insert(name.into(), value.into());
+                entry.push((name.into(), value.into()));
             }
-            toml::Value::Table(e)
-        });
-        t.insert(
-            "dispersion".into(),
-            toml::Value::Array(dispersions.collect()),
-        );
-        t
+            for (name, value) in entry {
+                out.push((format!("dispersion[{k}].{name}"), value));
+            }
+        }
+        out
     }
 
     /// The scenario with `values[k]` written at `dispersions[k].path`,

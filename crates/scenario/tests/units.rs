@@ -152,6 +152,8 @@ mod montecarlo {
 }
 
 mod overrides {
+    #[allow(unused_imports)]
+    use dfacs_scenario::keys;
     use dfacs_scenario::*;
 
     #[test]
@@ -324,6 +326,94 @@ mod overrides {
         assert!(s.canonical_toml().contains("mass_kg = 2000.0"));
     }
 
+    /// A value of `key` other than `v` that the key allows, if one is easy
+    /// to make (a slightly larger number, the other bool).
+    fn other(v: &toml::Value) -> Option<toml::Value> {
+        Some(match v {
+            toml::Value::Float(f) if *f == 0.0 => toml::Value::Float(1e-9),
+            toml::Value::Float(f) => toml::Value::Float(f * 1.0001),
+            toml::Value::Integer(i) => toml::Value::Integer(1 - i.min(&1)),
+            toml::Value::Boolean(b) => toml::Value::Boolean(!b),
+            toml::Value::Array(a) => {
+                let mut a = a.clone();
+                a[0] = other(&a[0])?;
+                toml::Value::Array(a)
+            }
+            _ => return None,
+        })
+    }
+
+    #[test]
+    fn every_value_is_part_of_the_identity() {
+        // Each key of the registry and each campaign setting in turn set to
+        // another allowed value: a scenario that runs differently never
+        // hashes like the one it came from.
+        let campaign = format!(
+            "{NOMINAL_TOML}\n[montecarlo]\nwork = [\"budget_rms\"]\noutputs = [\"F_y1\"]\n\
+             [[montecarlo.dispersion]]\npath = \"geometry.opening_angle_deg\"\n\
+             distribution = \"uniform\"\nlow = 59.0\nhigh = 61.0\n"
+        );
+        let s = Scenario::from_toml("mc.toml", &campaign).unwrap();
+        let mut changed = 0;
+        for key in keys::KEYS.iter().filter(|k| k.canonical) {
+            let Some(v) = key.read(&s) else { continue };
+            let Some(v2) = other(&v) else { continue };
+            let Ok(e) = s.with_overrides(&[Override::new(key.path, v2)]) else {
+                continue; // a value that key does not allow here
+            };
+            if key.read(&e) != Some(v.clone()) {
+                assert_ne!(e.hash(), s.hash(), "{} changed, the hash did not", key.path);
+                changed += 1;
+            }
+        }
+        // (Slopes, 0/1 integers and a few dependent values refuse the nudge.)
+        assert!(changed >= 60, "{changed} keys changed");
+        for (path, value) in [
+            ("montecarlo.seed", toml::Value::Integer(3)),
+            ("montecarlo.batch", toml::Value::Integer(4)),
+            ("montecarlo.settle_s", toml::Value::Float(100.0)),
+            ("montecarlo.frequency_points", toml::Value::Integer(50)),
+            ("montecarlo.degraded", toml::Value::Boolean(true)),
+            ("montecarlo.band_hz", toml::Value::from(vec![0.002, 0.1])),
+            ("montecarlo.dispersion[0].high", toml::Value::Float(60.5)),
+        ] {
+            let mut doc: toml::Table = campaign.parse().unwrap();
+            // An indexed table is no key path for an edit: edit the text.
+            let e = if let Some(leaf) = path.strip_prefix("montecarlo.dispersion[0].") {
+                let mc = doc.get_mut("montecarlo").unwrap().as_table_mut().unwrap();
+                let d = mc.get_mut("dispersion").unwrap().as_array_mut().unwrap();
+                d[0].as_table_mut().unwrap().insert(leaf.into(), value);
+                Scenario::from_toml("mc.toml", &toml::to_string(&doc).unwrap()).unwrap()
+            } else {
+                s.with_overrides(&[Override::new(path, value)]).unwrap()
+            };
+            assert_ne!(e.hash(), s.hash(), "{path} changed, the hash did not");
+        }
+        // The one spelling that mattered: an integer-valued float key's
+        // draws are not rounded, however the file writes its value.
+        let spelt = campaign.replace("mass_kg = 2000.0", "mass_kg = 2000");
+        let t = Scenario::from_toml("mc.toml", &spelt).unwrap();
+        assert_eq!(t.hash(), s.hash());
+        let with_mass = |text: &str| {
+            Scenario::from_toml(
+                "mc.toml",
+                &format!(
+                    "{text}[[montecarlo.dispersion]]\npath = \"spacecraft.mass_kg\"\n\
+                     distribution = \"uniform\"\nlow = 1999.0\nhigh = 2001.0\n"
+                ),
+            )
+            .unwrap()
+        };
+        for text in [&campaign, &spelt] {
+            let c = with_mass(text);
+            assert!(
+                !c.montecarlo().unwrap().dispersions[1].integer,
+                "mass_kg is a float"
+            );
+        }
+        assert_eq!(with_mass(&campaign).hash(), with_mass(&spelt).hash());
+    }
+
     #[test]
     fn an_edited_text_keeps_the_files_comments_and_is_named_effective() {
         let s = Scenario::nominal();
@@ -414,6 +504,34 @@ mod overrides {
             .with_overrides(&[Override::new("spacecraft.mass_kg", 600)])
             .unwrap();
         assert_eq!(e.spacecraft().mass_kg, 600.0);
+    }
+
+    #[test]
+    fn an_integer_key_takes_an_integral_float_and_a_table_refusal_names_the_edit() {
+        let s = Scenario::nominal();
+        let e = s
+            .with_overrides(&[
+                Override::new("control.attitude.roll_off_hz", 1.0),
+                Override::new("control.attitude.roll_off_order", 1.0),
+            ])
+            .unwrap();
+        assert_eq!(e.control().attitude_design.roll_off.unwrap().order, 1);
+        assert!(
+            e.text().contains("roll_off_order = 1\n"),
+            "written as an integer"
+        );
+        let half = s.with_overrides(&[Override::new("simulation.seed", 1.5)]);
+        assert_eq!(half.unwrap_err().kind, ErrorKind::WrongType);
+        // The refusal names the table (both stiffness spellings given):
+        // still the edit's, named by its origin.
+        let rows = vec![vec![0.0; 6]; 6];
+        let e = s
+            .with_overrides(&[Override::serialized("stiffness.tm1.matrix_per_s2", &rows)
+                .unwrap()
+                .by("a study")])
+            .unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("stiffness.tm1"));
+        assert_eq!(e.origin.as_deref(), Some("a study"));
     }
 
     #[test]
@@ -588,20 +706,37 @@ mod keys {
                 KeyType::Integer => toml::Value::Integer(v as i64),
                 _ => toml::Value::Float(v),
             };
-            let outside = if k.ty == KeyType::Integer {
-                hi + 1.0
+            let step = if k.ty == KeyType::Integer {
+                1.0
             } else {
-                hi * 1.5 + 1.0
+                1e-6 * (hi - lo)
             };
-            let e = s
-                .with_overrides(&[Override::new(&path, value(outside))])
-                .unwrap_err();
-            assert_eq!(e.kind, ErrorKind::OutOfRange, "{path}: {e}");
-            assert_eq!(
-                e.key.as_deref().map(|k| k.split('[').next().unwrap()),
-                Some(k.path)
-            );
-            let _ = lo;
+            // Just outside either end: refused, naming the key.
+            for outside in [lo - step, hi + step] {
+                let e = s
+                    .with_overrides(&[Override::new(&path, value(outside))])
+                    .unwrap_err();
+                // (An unsigned key's -1 is refused as its type.)
+                assert!(
+                    matches!(e.kind, ErrorKind::OutOfRange | ErrorKind::WrongType),
+                    "{path} = {outside}: {e}"
+                );
+                assert_eq!(
+                    e.key.as_deref().map(|k| k.split('[').next().unwrap()),
+                    Some(k.path)
+                );
+            }
+            // Just inside either end: this key does not refuse it (another
+            // key that depends on it may, e.g. two housings at one place).
+            for inside in [lo, hi] {
+                if let Err(e) = s.with_overrides(&[Override::new(&path, value(inside))]) {
+                    assert!(
+                        e.key.as_deref().map(|k| k.split('[').next().unwrap()) != Some(k.path)
+                            || e.kind != ErrorKind::OutOfRange,
+                        "{path} = {inside} is inside its range: {e}"
+                    );
+                }
+            }
         }
     }
 }
