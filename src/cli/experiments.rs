@@ -335,8 +335,8 @@ pub struct OpeningAngleArgs {
 
 /// E8 `dfacs opening-angle`.
 pub fn run_opening_angle(args: &OpeningAngleArgs) -> Result<()> {
-    let scenario =
-        Scenario::load_or_nominal(args.scenario.as_deref())?.with_overrides(&args.set)?;
+    let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?
+        .with_overrides(&super::set_flags(&args.set))?;
     let report = opening_angle::run(&scenario, &config(&args.out, None, None, None))?;
     let head = format!("{}: {}", report.experiment, status(&report.status));
     let claim = claim_line(&dfacs::reproduce::e8(&report));

@@ -46,7 +46,7 @@ impl ScenarioArgs {
     /// `extra` as scenario edits, so the run's files record them.
     pub fn load(&self, extra: Vec<Override>) -> Result<Scenario> {
         let scenario = Scenario::load_or_nominal(self.scenario.as_deref())?;
-        let mut edits = self.set.clone();
+        let mut edits = set_flags(&self.set);
         edits.extend(
             self.opening_angle_deg.map(|deg| {
                 Override::new("geometry.opening_angle_deg", deg).by("--opening-angle-deg")
@@ -55,6 +55,16 @@ impl ScenarioArgs {
         edits.extend(extra);
         Ok(scenario.with_overrides(&edits)?)
     }
+}
+
+/// `--set` edits, named by their flag in errors (`set by --set KEY=VALUE`).
+pub fn set_flags(set: &[Override]) -> Vec<Override> {
+    set.iter()
+        .map(|o| {
+            let assignment = o.origin.clone().unwrap_or_else(|| o.to_string());
+            o.clone().by(format!("--set {assignment}"))
+        })
+        .collect()
 }
 
 /// The process's cancellation token, set by Ctrl-C and SIGTERM: runs stop
@@ -198,24 +208,40 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
     fn flag(field: &str) -> String {
         format!("--{}", field.replace('_', "-"))
     }
+    /// The settings a message names (in backticks: `` `overwrite` ``) as
+    /// flags.
     fn flags_in(message: &str) -> String {
-        const FIELDS: [&str; 7] = [
-            "freq_max_hz",
-            "freq_min_hz",
-            "log_realizations",
-            "overwrite",
-            "resume",
-            "shard",
-            "only",
-        ];
-        let mut text = message.to_string();
-        for f in FIELDS {
-            text = text.replace(&format!(" {f} "), &format!(" {} ", flag(f)));
-            text = text.replace(&format!(" {f}:"), &format!(" {}:", flag(f)));
-            text = text.replace(&format!("({f}"), &format!("({}", flag(f)));
-            text = text.replace(&format!("`{f}`"), &format!("`{}`", flag(f)));
+        let mut out = String::new();
+        let mut parts = message.split('`');
+        if let Some(first) = parts.next() {
+            out.push_str(first);
         }
-        text
+        for (k, part) in parts.enumerate() {
+            out.push('`');
+            // The settings the library's messages name (a scheme's name,
+            // `simple`, stays as it is).
+            const FIELDS: [&str; 12] = [
+                "freq_max_hz",
+                "freq_min_hz",
+                "include_settling",
+                "log_realizations",
+                "log_rate_hz",
+                "only",
+                "out",
+                "overwrite",
+                "points",
+                "realizations",
+                "resume",
+                "shard",
+            ];
+            let is_field = k % 2 == 0 && FIELDS.contains(&part);
+            out.push_str(&if is_field {
+                flag(part)
+            } else {
+                part.to_string()
+            });
+        }
+        out
     }
     fn setting(field: &str, value: &Option<String>, message: &str) -> String {
         let value = value.as_ref().map(|v| format!(" {v}")).unwrap_or_default();

@@ -102,7 +102,7 @@ pub fn run(args: &Args) -> Result<()> {
                 anyhow::bail!("--set: expected --scenario FILE (or --resume DIR) to edit")
             }
         };
-        Some(Scenario::load(&path)?.with_overrides(&args.set)?)
+        Some(Scenario::load(&path)?.with_overrides(&super::set_flags(&args.set))?)
     };
     let config = CampaignConfig {
         scenario_value,

@@ -53,7 +53,7 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     // --seed and --duration-s are scenario edits (validated, recorded).
-    let mut edits = args.set.clone();
+    let mut edits = super::set_flags(&args.set);
     if let Some(seed) = args.seed {
         edits.push(Override::integer("simulation.seed", seed)?.by("--seed"));
     }

@@ -47,7 +47,7 @@ pub fn run(args: &Args) -> Result<()> {
                 Some(path) => Scenario::load(path)?,
                 None => Scenario::nominal(),
             }
-            .with_overrides(set)?;
+            .with_overrides(&super::set_flags(set))?;
             print!("{}", scenario.text());
             let edits = if set.is_empty() {
                 String::new()
@@ -64,7 +64,7 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
         Action::Check { file, set } => {
-            let scenario = Scenario::load(file)?.with_overrides(set)?;
+            let scenario = Scenario::load(file)?.with_overrides(&super::set_flags(set))?;
             let plan = match scenario.montecarlo() {
                 Some(_) => Some(dfacs::montecarlo::check(&scenario)?),
                 None => None,

@@ -217,7 +217,7 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         _ => None,
     };
     let edits: Vec<Override> = match (args.quick, step.quick_duration_s, duration_key) {
-        (true, Some(d), Some(key)) => vec![Override::new(&key, d).by("--quick")],
+        (true, Some(d), Some(key)) => vec![Override::new(&key, d).by("quick")],
         _ => Vec::new(),
     };
     let scenario = args.scenario.with_overrides(&edits)?;

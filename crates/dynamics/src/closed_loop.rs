@@ -374,6 +374,20 @@ impl ClosedLoop {
         ClosedLoop::with_scheme(scenario, &scheme, scenario.geometry())
     }
 
+    /// The closed loop of the true plant `plant` (its geometry, mass
+    /// properties, couplings and noise: everything physical) controlled as
+    /// the `model` scenario believes it is: `kind` built for the model's
+    /// geometry (E8 runs a 60-deg model on 59-61 deg plants). The loops'
+    /// settings are the plant scenario's.
+    pub fn with_model(
+        plant: &Scenario,
+        model: &Scenario,
+        kind: SchemeKind,
+    ) -> Result<ClosedLoop, DynamicsError> {
+        let scheme = Scheme::build(kind, model.geometry());
+        ClosedLoop::with_scheme(plant, &scheme, plant.geometry())
+    }
+
     /// The closed loop of a plant built as `plant_geometry`, controlled by
     /// `scheme` (whose design geometry the on-board attitude determination
     /// also assumes). Checks stability before returning.

@@ -461,6 +461,27 @@ fn a_loop_keeps_its_plant_and_design_geometry() {
     let cl = ClosedLoop::with_scheme(&s, &scheme, &plant).unwrap();
     assert!((cl.plant_geometry.opening_angle_deg() - 61.0).abs() < 1e-12);
     assert!((cl.design_geometry.opening_angle_deg() - 60.0).abs() < 1e-12);
+    // The same loop from a true plant scenario and a model scenario (the
+    // edit path E8 takes), bit for bit.
+    let at = |deg: f64| {
+        s.with_overrides(&[dfacs_scenario::Override::new(
+            "geometry.opening_angle_deg",
+            deg,
+        )])
+        .unwrap()
+    };
+    let (true_plant, model) = (at(61.0), at(60.0));
+    let from_model = ClosedLoop::with_model(&true_plant, &model, SchemeKind::Optimal).unwrap();
+    assert_eq!((&from_model.a, &from_model.b), (&cl.a, &cl.b));
+    assert_eq!((&from_model.c, &from_model.d), (&cl.c, &cl.d));
+    assert_eq!(from_model.design_geometry, *model.geometry());
+    // A plant that is its own model is the loop built for its geometry.
+    let own = ClosedLoop::with_model(&true_plant, &true_plant, SchemeKind::Optimal).unwrap();
+    assert_eq!(
+        own.a,
+        ClosedLoop::new(&true_plant, SchemeKind::Optimal).unwrap().a
+    );
+    assert_ne!(own.a, cl.a, "the rebuilt scheme differs");
 }
 
 /// A sink that fails stops the run at that step, with the step named and

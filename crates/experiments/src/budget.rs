@@ -294,7 +294,7 @@ fn band(scenario: &Scenario, config: &BudgetConfig) -> Result<(f64, f64)> {
             "freq_min_hz",
             f_min,
             format!(
-                "with freq_max_hz {f_max}: expected {min_hz} Hz <= min < max < {} Hz (Nyquist)",
+                "with `freq_max_hz` {f_max}: expected {min_hz} Hz <= min < max < {} Hz (Nyquist)",
                 0.5 * fs
             ),
         ));

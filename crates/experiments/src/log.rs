@@ -390,7 +390,7 @@ pub fn field_asd(
             path.display(),
             values.len(),
             if settling_s.is_some() {
-                " after settling (--include-settling keeps the transient)"
+                " after settling (`include_settling` keeps the transient)"
             } else {
                 ""
             }

@@ -9,11 +9,11 @@
 
 use crate::error::Result;
 use dfacs_dynamics::ClosedLoop;
-use dfacs_geometry::{Scheme, SchemeKind};
+use dfacs_geometry::SchemeKind;
 use serde::Serialize;
 
 use dfacs_output::write_whole;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 
 use crate::injection::{RunStatus, SUSPENSION_OUTPUTS};
 use crate::record::{summary_json, ScenarioRecord};
@@ -122,9 +122,6 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
     let c = config;
     let _out = c.open_out("opening-angle")?;
     let ex = scenario.experiments();
-    let design = scenario
-        .geometry()
-        .with_opening_angle_deg(ex.scheme_angle_deg)?;
     if ex.plant_angles_deg.is_empty() {
         return Err(scenario
             .refuse(
@@ -135,19 +132,26 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
             .into());
     }
     let injections = residual_injections(scenario);
-    let optimal = Scheme::build(SchemeKind::Optimal, &design);
-    let simple = Scheme::build(SchemeKind::Simple, &design);
+    // The model the schemes are built from, and each true plant: the
+    // scenario at the scheme's and at the plant's opening angle (edits of
+    // one key, housings kept).
+    let at_angle = |angle: f64, origin: &str| {
+        scenario.with_overrides(&[Override::new("geometry.opening_angle_deg", angle).by(origin)])
+    };
+    let model = at_angle(
+        ex.scheme_angle_deg,
+        "experiments.opening_angle.scheme_angle_deg",
+    )?;
     let mut residuals = Vec::new();
     let mut exact = Vec::new();
     let mut csv = String::from("plant_angle_deg,output,residual,residual_rebuilt\n");
     for &angle in &ex.plant_angles_deg {
-        let plant = design.with_opening_angle_deg(angle)?;
-        let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, &plant)?;
-        let cl_sim = ClosedLoop::with_scheme(scenario, &simple, &plant)?;
-        let rebuilt = Scheme::build(SchemeKind::Optimal, &plant);
-        let cl_exact = ClosedLoop::with_scheme(scenario, &rebuilt, &plant)?;
-        let cl_sim_exact =
-            ClosedLoop::with_scheme(scenario, &Scheme::build(SchemeKind::Simple, &plant), &plant)?;
+        let plant = at_angle(angle, "experiments.opening_angle.plant_angles_deg")?;
+        let cl_opt = ClosedLoop::with_model(&plant, &model, SchemeKind::Optimal)?;
+        let cl_sim = ClosedLoop::with_model(&plant, &model, SchemeKind::Simple)?;
+        // Rebuilt for the true angle: the plant is its own model.
+        let cl_exact = ClosedLoop::new(&plant, SchemeKind::Optimal)?;
+        let cl_sim_exact = ClosedLoop::new(&plant, SchemeKind::Simple)?;
         for output in SUSPENSION_OUTPUTS {
             let label = output.label();
             let r = residual(&cl_opt, &cl_sim, label, &injections)?;

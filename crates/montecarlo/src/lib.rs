@@ -721,12 +721,12 @@ fn open_campaign_dir(
     if !resumed_here && !args.overwrite {
         match load_header(dir) {
             Ok(h) if !h.same_campaign(&plan.header) => {
-                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with overwrite it is replaced; resume continues it)")))
+                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with `overwrite` it is replaced, with `resume` continued)")))
             }
             // The same campaign again: `--only` would replace its records
             // with one; a full run recomputes them all (same bytes).
             Ok(_) if args.only.is_some() && dir.join("realizations.csv").exists() => {
-                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds this campaign's records: `only` would replace them with one realisation (choose another folder, set overwrite, or resume it)")))
+                return Err(MonteCarloError::Setting(Setting::new("out", dir.display(), "the folder holds this campaign's records: `only` would replace them with one realisation (choose another folder, `overwrite` or `resume` it)")))
             }
             Ok(_) => {}
             Err(_) => dfacs_output::check_owner(dir, "montecarlo", false)?,
@@ -826,7 +826,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             return Err(MonteCarloError::Setting(Setting::new(
                 "resume",
                 dir.display().to_string(),
-                "shard differs from the campaign's",
+                "`shard` differs from the campaign's",
             )));
         }
         let out = args.out.clone().unwrap_or_else(|| dir.clone());
@@ -895,7 +895,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     if args.log_realizations.is_empty() && args.log_rate_hz.is_some() {
         return Err(MonteCarloError::Setting(Setting::field(
             "log_rate_hz",
-            "the campaign logs no realisation (log_realizations), the flag would do nothing",
+            "the campaign logs no realisation (`log_realizations`): the setting would do nothing",
         )));
     }
     if !args.log_realizations.is_empty() {
@@ -912,7 +912,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         if out.is_none() {
             return Err(MonteCarloError::Setting(Setting::field(
                 "log_realizations",
-                "expected out, the folder of the logs",
+                "expected `out`, the folder of the logs",
             )));
         }
     }
@@ -1145,7 +1145,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     if !overwrite {
         match load_header(out) {
             Ok(h) if !h.same_campaign(&header) => {
-                return Err(MonteCarloError::Setting(Setting::new("out", out.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with overwrite it is replaced)")))
+                return Err(MonteCarloError::Setting(Setting::new("out", out.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with `overwrite` it is replaced)")))
             }
             Ok(_) => {}
             Err(_) => dfacs_output::check_owner(out, "montecarlo", false)?,

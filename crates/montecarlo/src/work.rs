@@ -13,10 +13,10 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 
 use dfacs_dynamics::{ClosedLoop, DynamicsError, OutputSink, ScenarioDrive, SinkError, Stepper};
-use dfacs_geometry::{Scheme, SchemeKind};
+use dfacs_geometry::SchemeKind;
 use dfacs_noise::{CornerNoise, LockIn, StreamingWelch, WelchConfig, Window};
 use dfacs_scenario::montecarlo::Campaign;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Override, Scenario};
 use nalgebra::DMatrix;
 
 use dfacs_experiments::SUSPENSION_OUTPUTS;
@@ -260,15 +260,15 @@ impl Work {
                     .collect())
             }
             Work::IsolationResidual => {
-                let ex = scenario.experiments();
-                let design = scenario
-                    .geometry()
-                    .with_opening_angle_deg(ex.scheme_angle_deg)?;
-                let plant = scenario.geometry();
-                let optimal = Scheme::build(SchemeKind::Optimal, &design);
-                let simple = Scheme::build(SchemeKind::Simple, &design);
-                let cl_opt = ClosedLoop::with_scheme(scenario, &optimal, plant)?;
-                let cl_sim = ClosedLoop::with_scheme(scenario, &simple, plant)?;
+                // The realisation is the true plant; the schemes are built
+                // from the model at the scheme's design angle.
+                let model = scenario.with_overrides(&[Override::new(
+                    "geometry.opening_angle_deg",
+                    scenario.experiments().scheme_angle_deg,
+                )
+                .by("experiments.opening_angle.scheme_angle_deg")])?;
+                let cl_opt = ClosedLoop::with_model(scenario, &model, SchemeKind::Optimal)?;
+                let cl_sim = ClosedLoop::with_model(scenario, &model, SchemeKind::Simple)?;
                 let injections = dfacs_experiments::opening_angle::residual_injections(scenario);
                 let mut worst: f64 = 0.0;
                 for output in SUSPENSION_OUTPUTS {

@@ -139,11 +139,11 @@ fn foreign(holder: Option<&str>, kind: &str) -> String {
     match holder {
         Some(o) => format!(
             "the folder holds the results of `{o}`: expected an empty folder or one of `{kind}` \
-             (with overwrite, the files dfacs wrote there are removed first)"
+             (with `overwrite`, the files dfacs wrote there are removed first)"
         ),
         None => format!(
             "the folder holds a summary.json that is not an experiment's: expected an empty \
-             folder or one of `{kind}` (or overwrite)"
+             folder or one of `{kind}` (or `overwrite`)"
         ),
     }
 }

@@ -168,7 +168,7 @@ impl std::str::FromStr for Override {
 
     /// `key=value` (as `--set` takes it): the value is read as a TOML value
     /// (`600`, `true`, `[0.01, 0.02, 0.03]`, `"text"`), a bare word that is
-    /// none as a string (`force_per_torque`); the origin is `--set key=value`.
+    /// none as a string (`force_per_torque`); its origin is the assignment.
     ///
     /// ```
     /// use dfacs_scenario::Override;
@@ -194,7 +194,7 @@ impl std::str::FromStr for Override {
             .ok()
             .and_then(|mut t| t.remove("v"))
             .unwrap_or_else(|| toml::Value::String(text.to_string()));
-        Ok(Override::new(path, value).by(format!("--set {assignment}")))
+        Ok(Override::new(path, value).by(assignment.trim()))
     }
 }
 

@@ -464,10 +464,7 @@ mod overrides {
         let bad: Override = "spacecraft.mass_kg=heavy".parse().unwrap();
         let err = s.with_overrides(&[bad]).unwrap_err();
         assert_eq!(err.kind, ErrorKind::WrongType);
-        assert_eq!(
-            err.origin.as_deref(),
-            Some("--set spacecraft.mass_kg=heavy")
-        );
+        assert_eq!(err.origin.as_deref(), Some("spacecraft.mass_kg=heavy"));
     }
 
     #[test]
