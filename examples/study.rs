@@ -17,7 +17,7 @@ use anyhow::{bail, ensure, Result};
 use dfacs::experiments::budget::{self, BudgetConfig};
 use dfacs::experiments::{force_injection, Axis, Output, RunConfig, Silent};
 use dfacs::geometry::SchemeKind;
-use dfacs::montecarlo::{self, CampaignConfig};
+use dfacs::montecarlo::{self, CampaignConfig, Metric};
 use dfacs::scenario::{ErrorKind, Override, Scenario, ScenarioError};
 
 /// The files of the working directory (where a run's default `out` would
@@ -49,7 +49,7 @@ fn main() -> Result<()> {
     let band_rms = |scheme: SchemeKind| -> Result<f64> {
         let config = BudgetConfig {
             degraded: true,
-            ..BudgetConfig::of("F_y1", scheme)
+            ..BudgetConfig::of(Output::F_y1, scheme)
         };
         Ok(budget::compute(&light, &config)?.band_rms(0.01, 0.1))
     };
@@ -123,7 +123,10 @@ fn main() -> Result<()> {
     let with_campaign = light.with_overrides(&[Override::serialized("montecarlo", &campaign)?])?;
     let outcome = montecarlo::run(&CampaignConfig::of(with_campaign, 16), &Silent)?;
     ensure!(outcome.failures().count() == 0, "every realisation runs");
-    for name in ["budget_rms:F_y1", "isolation_residual"] {
+    for name in [
+        Metric::BudgetRms(Output::F_y1.into()),
+        Metric::IsolationResidual,
+    ] {
         let Some(values) = outcome.metric(name) else {
             bail!("the campaign has no metric {name}");
         };

@@ -4,7 +4,8 @@
 Usage: guide_snippets.py DFACS_BINARY [WORK_DIR]
 
 Makes the files with the guide's own commands (each must appear in GUIDE.md
-as written), then runs every ```python block of GUIDE.md in order, in one
+as written), then runs every ```python block of GUIDE.md in order (but
+those of "Using dfacs from Python", which need the package), in one
 namespace (a later block may use an earlier one's imports), with WORK_DIR as
 the current directory, and checks what each one computed. Needs numpy, mcap
 and mcap-protobuf-support (tests/guide.rs installs them into a virtual
@@ -97,6 +98,9 @@ def main():
         run = subprocess.run([dfacs, *args], cwd=work, capture_output=True, text=True)
         if run.returncode != 0:
             fail(f"`{command}` failed: {run.stderr.strip()}")
+    # The blocks of "Using dfacs from Python" need the package itself:
+    # crates/python/tests runs them (test_guide.py).
+    guide = re.sub(r"^## Using dfacs from Python\n.*?(?=^## )", "", guide, flags=re.S | re.M)
     blocks = re.findall(r"^```python\n(.*?)^```", guide, flags=re.S | re.M)
     checks = [
         lambda ns, out: check_first(ns),

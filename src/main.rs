@@ -1,6 +1,11 @@
 //! `dfacs`: Monte Carlo studies of the LISA drag-free and attitude control
 //! system. Each subcommand is one tool or experiment; the clap enum below is
 //! the registry, and every subcommand is a call into the `dfacs` library.
+//!
+//! Exit status: 0 done, 1 an error, 2 a command line refused, 3 a merge
+//! that lacks realisations ([`cli::EXIT_INCOMPLETE`]), 75 stopped by
+//! SIGINT or SIGTERM with its files complete ([`cli::EXIT_INTERRUPTED`]),
+//! 130 a second signal (ended at once).
 
 use std::process::ExitCode;
 
@@ -103,7 +108,7 @@ fn main() -> ExitCode {
             for cause in chain {
                 eprintln!("  caused by: {}", cli::describe(cause));
             }
-            ExitCode::FAILURE
+            ExitCode::from(cli::exit_status(&err))
         }
     }
 }

@@ -472,11 +472,23 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    // The claims' table: `| [E1](#e1) | experiment | **verdict** | tally |`.
+    let row = |label: &str| -> &str {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| [{label}](#{}) |", label.to_lowercase())))
+            .unwrap_or_else(|| panic!("no {label} row in report.md"))
+    };
+    // A claim's own section, from its heading to the next one.
+    let section = |label: &str| -> &str {
+        let start = md
+            .find(&format!("\n## {label}\n"))
+            .unwrap_or_else(|| panic!("no {label} section in report.md"));
+        let rest = &md[start + 1..];
+        let end = rest[3..].find("\n## ").map_or(rest.len(), |e| e + 3);
+        &rest[..end]
+    };
     for label in ["E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8"] {
-        let row = md
-            .lines()
-            .find(|l| l.starts_with(&format!("| {label} |")))
-            .unwrap_or_else(|| panic!("no {label} row in report.md"));
+        let row = row(label);
         assert!(
             [
                 "**holds**",
@@ -486,13 +498,16 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
                 "**premise not met**"
             ]
             .iter()
-            .any(|v| row.ends_with(&format!("{v} |"))),
+            .any(|v| row.contains(&format!("| {v} |"))),
             "{row}"
         );
-        assert!(html.contains(&format!("<td>{label}</td>")));
+        let lower = label.to_lowercase();
+        assert!(html.contains(&format!("<td><a href=\"#{lower}\">{label}</a></td>")));
+        assert!(html.contains(&format!("<h2 id=\"{lower}\">{label}: ")));
     }
     // summary.json: each claim's verdict as the table gives it, and every
-    // check as the list under it prints it, with its figure, threshold and state.
+    // check as the claim's section prints it, with its figure, threshold,
+    // state and the check's own verdict.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "complete");
@@ -502,34 +517,48 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
         let label = claim["label"].as_str().unwrap();
         let verdict = claim["verdict"].as_str().unwrap();
         assert!(
-            md.lines().any(|l| l.starts_with(&format!("| {label} |"))
-                && l.ends_with(&format!("**{verdict}** |"))),
+            row(label).contains(&format!("| **{verdict}** |")),
             "{label}: {verdict}"
         );
-        let listed = md
-            .lines()
-            .find(|l| l.starts_with(&format!("- {label}:")))
-            .unwrap();
+        let section = section(label);
+        assert!(
+            section.contains(&format!("**{verdict}**")),
+            "{label}: {section}"
+        );
         let checks = claim["checks"].as_array().unwrap();
         assert!(!checks.is_empty(), "{label}");
-        for check in checks {
-            let mark = match check["state"].as_str().unwrap() {
-                "pass" => "x",
-                "fail" => " ",
-                "undecided" => "?",
+        let premises = claim["premises"].as_array().unwrap();
+        for (i, check) in checks.iter().enumerate() {
+            let text = check["text"].as_str().unwrap();
+            let line = section
+                .lines()
+                .find(|l| l.starts_with(&format!("| {} | {} |", i + 1, text.replace('|', "/"))))
+                .unwrap_or_else(|| panic!("{label}: no row for check {}: {text}", i + 1));
+            let excused = premises.iter().any(|p| {
+                p["met"] == false && p["checks"].as_array().unwrap().iter().any(|c| c == i)
+            });
+            let own = match check["state"].as_str().unwrap() {
+                "pass" => "holds",
+                "undecided" => "inconclusive",
+                "fail" if excused => "premise not met",
+                "fail" => "does not hold",
                 other => panic!("{label}: state {other}"),
             };
-            let text = check["text"].as_str().unwrap();
-            assert!(
-                listed.contains(&format!("[{mark}] {text};")),
-                "{label}: {check}"
-            );
+            assert!(line.ends_with(&format!("| {own} |")), "{label}: {line}");
             assert!(check["threshold"].is_object(), "{label}: {check}");
             assert!(check["figure"].is_number() || check["figure"].is_null());
         }
-        for premise in claim["premises"].as_array().unwrap() {
+        for premise in premises {
             let text = premise["text"].as_str().unwrap();
-            assert!(listed.contains(&format!("premise: {text};")), "{label}");
+            let met = if premise["met"] == true {
+                "met"
+            } else {
+                "**not met**"
+            };
+            assert!(
+                section.contains(&format!("- {met} (check ")) && section.contains(text),
+                "{label}: {text}"
+            );
             assert!(premise["met"].is_boolean() && premise["checks"].is_array());
         }
     }
@@ -537,11 +566,11 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
     // depend on the run length. E8 is `partly`: the force rows show the
     // paper's 2 %, N_x1 3.2 % (above its "about 2 % at most").
     for (label, verdict) in [("E4", "holds"), ("E8", "partly")] {
-        let row = md
-            .lines()
-            .find(|l| l.starts_with(&format!("| {label} |")))
-            .unwrap();
-        assert!(row.ends_with(&format!("**{verdict}** |")), "{row}");
+        assert!(
+            row(label).contains(&format!("| **{verdict}** |")),
+            "{}",
+            row(label)
+        );
     }
     // Figures inline, one per SVG written.
     let svgs: usize = std::fs::read_dir(&dir)
@@ -869,7 +898,8 @@ fn fuzz_run(dir: &std::path::Path, args: Vec<String>) -> FuzzRun {
 /// step, so the suite costs validation, not simulation.
 #[test]
 fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
-    const NUMERIC: [&str; 13] = [
+    const NUMERIC: [&str; 14] = [
+        "K[/M]",
         "S",
         "SEED",
         "THREADS",
@@ -952,7 +982,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
                     .map(|v| format!("0.01,{v},0.03"))
                     .chain(["0.01,0.02".into(), "0.01,0.02,0.03,0.04".into()])
                     .collect(),
-                "K/M" => ["nan/2", "inf/2", "-1/2", "0/0", "2/2", "1e300/2", "0/1e300"]
+                "K/M" | "K[/M]" => ["nan/2", "inf/2", "-1/2", "0/0", "2/2", "1e300/2", "0/1e300"]
                     .map(str::to_owned)
                     .to_vec(),
                 // 1e12 and u64::MAX as integers: counts (threads, points,
@@ -1046,4 +1076,74 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
     );
     eprintln!("accepted: {}", accepted.join("; "));
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// The figures `dfacs reproduce` does not write (the budget's, the regime
+/// maps with their contours, a campaign's histograms): no two legend
+/// entries of one figure drawn alike (the reproduce figures are checked
+/// in tests/guide.rs).
+#[test]
+fn budget_regime_and_campaign_figures_draw_no_two_entries_alike() {
+    let base = std::env::temp_dir().join(format!("dfacs-legends-{}", std::process::id()));
+    let _cleanup = common::Cleanup(base.clone());
+    let campaign = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/montecarlo.toml");
+    for args in [
+        vec!["budget", "--output", "F_y1", "--degraded", "--points", "80"],
+        vec![
+            "budget",
+            "--output",
+            "tm1_acc_x",
+            "--scheme",
+            "simple",
+            "--points",
+            "80",
+        ],
+        vec!["regime", "--points", "3"],
+        vec![
+            "montecarlo",
+            "--realizations",
+            "3",
+            "--scenario",
+            campaign.to_str().unwrap(),
+        ],
+    ] {
+        let out = base.join(format!("{}-{}", args[0], args.len()));
+        let mut all = args.clone();
+        all.extend(["--out", out.to_str().unwrap(), "--quiet"]);
+        stdout(&dfacs(&all));
+        assert!(
+            common::assert_distinct_legends(&out) >= 1,
+            "{args:?}: no figure"
+        );
+    }
+}
+
+/// `dfacs reproduce` into a folder holding another scenario's report is
+/// refused before anything runs, naming the scenario; the report stays.
+#[test]
+fn reproduce_keeps_another_scenarios_report() {
+    let dir = std::env::temp_dir().join(format!("dfacs-reproduce-other-{}", std::process::id()));
+    let _cleanup = common::Cleanup(dir.clone());
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary = r#"{"experiment": "reproduce", "status": "complete", "scenario": {"name": "lpf", "hash": "fnv1a64:0123456789abcdef", "source": "scenarios/lpf.toml"}}"#;
+    std::fs::write(dir.join("summary.json"), summary).unwrap();
+    let run = dfacs(&[
+        "reproduce",
+        "--quick",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("--out") && err.contains("scenario `lpf`") && err.contains("--overwrite"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(left.len(), 1, "nothing written beside the other report");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("summary.json")).unwrap(),
+        summary
+    );
 }

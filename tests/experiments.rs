@@ -287,8 +287,17 @@ fn ctrl_c_finishes_the_logs_marked_interrupted() {
         .status()
         .unwrap();
     assert!(status.success());
+    let sent = std::time::Instant::now();
     let exit = child.wait().unwrap();
-    assert!(!exit.success(), "an interrupted run exits non-zero");
+    eprintln!(
+        "SIGINT to exit of guidance: {:.3} s",
+        sent.elapsed().as_secs_f64()
+    );
+    assert_eq!(
+        exit.code(),
+        Some(75),
+        "an interrupted run exits with the status of an interruption"
+    );
     let path = dir.join("optimal.mcap");
     let bytes = std::fs::read(&path).expect("the interrupted log is finished under its name");
     let summary = mcap::Summary::read(&bytes)

@@ -319,6 +319,11 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
         ("regime", "--mark") => output(lpf),
         ("montecarlo", "--realizations") => output("3"),
         ("montecarlo", "--shard") => output("0/2"),
+        // The array's folder holds its plan and shard 0 of 2.
+        ("montecarlo", "--array") => output("0/2"),
+        ("merge", "--allow-partial") => Effect::Elsewhere(
+            "an_array_keeps_its_split_and_merge_names_what_is_missing (tests/montecarlo.rs)",
+        ),
         ("montecarlo", "--only") => output("1"),
         ("montecarlo", "--resume") => Effect::Resume,
         ("montecarlo", "--log-realizations") => output("1"),

@@ -750,6 +750,14 @@ fn reproduce_both() -> ([Reproduced; 2], Cleanup) {
 #[test]
 fn quoted_reproduce_figures_are_the_measured_ones() {
     let ([nominal, lpf], _cleanup) = reproduce_both();
+    // Every figure of both runs: no two legend entries drawn alike.
+    for run in [&nominal, &lpf] {
+        assert!(
+            common::assert_distinct_legends(&run.dir) >= 20,
+            "{}",
+            run.dir.display()
+        );
+    }
     let (n, l) = (&nominal.lines, &lpf.lines);
     // --scenario reaches every step (the flag walk counts on it): each
     // claim line differs, except E7's, whose TM1 estimate barely depends on
@@ -1117,47 +1125,19 @@ fn quoted_reproduce_figures_are_the_measured_ones() {
 
 /// The guide's Python snippets (numpy, csv, the MCAP reader) run on the
 /// files the guide's commands make, by `scripts/guide_snippets.py`, in a
-/// virtual environment under the target directory with the pinned packages
-/// of `scripts/guide_snippets_requirements.txt` (installed from PyPI on
-/// first use, a few seconds).
+/// virtual environment under the target directory with the packages of
+/// `scripts/guide_snippets_requirements.txt` (installed from the Python
+/// package index on first use, a few seconds). Skipped, saying so, where
+/// python3 >= 3.9 or the index is missing; never under CI=true.
 #[test]
 fn python_snippets_of_the_guide_run() {
     let requirements = root().join("scripts/guide_snippets_requirements.txt");
     let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guide-venv");
-    let python = venv.join("bin/python");
-    let installed = venv.join("installed.txt");
-    let wanted = std::fs::read_to_string(&requirements).unwrap();
-    if std::fs::read_to_string(&installed).ok().as_deref() != Some(wanted.as_str()) {
-        let made = Command::new("python3")
-            .args(["-m", "venv", "--clear"])
-            .arg(&venv)
-            .output()
-            .expect("python3 (on every machine dfacs is built on) makes a venv");
-        assert!(
-            made.status.success(),
-            "{}",
-            String::from_utf8_lossy(&made.stderr)
-        );
-        let pip = Command::new(&python)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--disable-pip-version-check",
-                "-r",
-            ])
-            .arg(&requirements)
-            .output()
-            .unwrap();
-        assert!(
-            pip.status.success(),
-            "pip install -r {}: {}",
-            requirements.display(),
-            String::from_utf8_lossy(&pip.stderr)
-        );
-        std::fs::write(&installed, &wanted).unwrap();
-    }
+    let Some(python) =
+        common::python_venv("python_snippets_of_the_guide_run", &venv, &requirements)
+    else {
+        return;
+    };
     let work = std::env::temp_dir().join(format!("dfacs-guide-snippets-{}", std::process::id()));
     std::fs::remove_dir_all(&work).ok();
     let run = Command::new(&python)

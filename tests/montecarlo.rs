@@ -138,9 +138,10 @@ fn threads_shards_only_and_resume_give_the_same_files() {
     ok(dfacs(&args));
     let resumed = dir.join("resumed");
     let stopped = run_campaign(&s, n, &resumed, &["--threads", "1", "--stop-after", "2"]);
-    assert!(
-        !stopped.status.success(),
-        "an interrupted campaign exits non-zero"
+    assert_eq!(
+        stopped.status.code(),
+        Some(75),
+        "an interrupted campaign exits with the status of an interruption"
     );
     assert!(String::from_utf8_lossy(&stopped.stderr).contains("--resume"));
     assert!(read(&resumed, "summary.json").contains("\"partial\": true"));
@@ -242,12 +243,14 @@ fn damaged_records_are_refused_and_a_replaced_folder_keeps_nothing_old() {
     ));
     assert!(shard.join("checksums.json").exists());
     let merged = dir.join("merged");
+    // One shard of two: a partial merge, asked for.
     let merge = || {
         dfacs(&[
             "merge",
             shard.to_str().unwrap(),
             "--out",
             merged.to_str().unwrap(),
+            "--allow-partial",
         ])
     };
     let resume = || dfacs(&["montecarlo", "--resume", shard.to_str().unwrap(), "--quiet"]);
@@ -601,4 +604,417 @@ fn bad_dispersions_name_the_file_and_key() {
         err.contains("badwork.toml") && err.contains("montecarlo.work[0]"),
         "{err}"
     );
+}
+
+/// A cheap frequency-domain campaign: the isolation residual while the
+/// opening angle is dispersed.
+const RESIDUAL: &str = r#"
+[montecarlo]
+seed = 21
+work = ["isolation_residual"]
+
+[[montecarlo.dispersion]]
+path = "geometry.opening_angle_deg"
+distribution = "uniform"
+low = 59.0
+high = 61.0
+"#;
+
+/// Runs the shipped job-array script for one task with the `SLURM_*`
+/// variables `env` (as Slurm or GNU parallel set them).
+fn array_task(scenario: &Path, n: u64, out: &Path, env: &[(&str, &str)]) -> Output {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm_montecarlo.sh");
+    let mut cmd = Command::new("bash");
+    cmd.arg(script)
+        .arg(scenario)
+        .arg(n.to_string())
+        .arg(out)
+        .env("DFACS", env!("CARGO_BIN_EXE_dfacs"));
+    for var in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_MAX",
+        "SLURM_CPUS_PER_TASK",
+    ] {
+        cmd.env_remove(var);
+    }
+    cmd.envs(env.iter().copied());
+    cmd.output().expect("bash runs the script")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn an_array_keeps_its_split_and_merge_names_what_is_missing() {
+    let dir = temp_dir("array");
+    let s = campaign_file(&dir, "residual.toml", RESIDUAL);
+    let n = 10;
+    let out = dir.join("array");
+    let task = |k: &str, count: &str, range: Option<(&str, &str)>| {
+        let mut env = vec![
+            ("SLURM_ARRAY_TASK_ID", k),
+            ("SLURM_ARRAY_TASK_COUNT", count),
+        ];
+        if let Some((lo, hi)) = range {
+            env.extend([("SLURM_ARRAY_TASK_MIN", lo), ("SLURM_ARRAY_TASK_MAX", hi)]);
+        }
+        array_task(&s, n, &out, &env)
+    };
+    // `sbatch --array=0-3`, task 2 lost.
+    for k in ["0", "1", "3"] {
+        ok(task(k, "4", Some(("0", "3"))));
+    }
+    let plan = read(&out, "plan.json");
+    assert!(plan.contains("\"shards\": 4") && plan.contains("\"n_realizations\": 10"));
+
+    // The merge says what is missing, with its exit status, and writes nothing.
+    let merged = dir.join("merged");
+    let m = dfacs(&[
+        "merge",
+        out.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(m.status.code(), Some(3), "{}", stderr(&m));
+    let says = stderr(&m);
+    for part in [
+        "2 of 10 realisations missing, nothing written",
+        "shard-2-of-4: not started): 2 of 2 missing: 2, 6",
+        "--array=2",
+        "--allow-partial",
+    ] {
+        assert!(says.contains(part), "{part:?} in {says}");
+    }
+    assert!(!merged.join("realizations.csv").exists());
+    // A glob of the shard directories says the same.
+    let shards: Vec<String> = ["0", "1", "3"]
+        .iter()
+        .map(|k| out.join(format!("shard-{k}-of-4")).display().to_string())
+        .collect();
+    let mut args: Vec<&str> = vec!["merge"];
+    args.extend(shards.iter().map(String::as_str));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let glob = dfacs(&args);
+    assert_eq!(glob.status.code(), Some(3));
+    assert!(stderr(&glob).contains("shard 2/4 (no directory given)"));
+    // --allow-partial writes it, marked partial, and says what lacks.
+    args.push("--allow-partial");
+    let partial = ok(dfacs(&args));
+    assert!(stderr(&partial).contains("merged 8 of 10 realisations (partial): missing shard 2/4"));
+    assert!(read(&merged, "summary.json").contains("\"partial\": true"));
+
+    // Index 2 resubmitted alone (`sbatch --array=2`): an array of one task.
+    let rerun = ok(task("2", "1", Some(("2", "2"))));
+    assert!(stderr(&rerun).is_empty(), "{}", stderr(&rerun));
+    // Index 0 resubmitted alone looks like a first array of one task: it
+    // resumes the planned shard (nothing left to run) and says so.
+    let again = ok(task("0", "1", Some(("0", "0"))));
+    assert!(
+        stderr(&again).contains("splits the campaign into 4 shards: running shard 0/4"),
+        "{}",
+        stderr(&again)
+    );
+    let mut made: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    made.sort();
+    assert_eq!(
+        made,
+        [
+            "plan.json",
+            "shard-0-of-4",
+            "shard-1-of-4",
+            "shard-2-of-4",
+            "shard-3-of-4"
+        ]
+    );
+    // A task the plan has no shard for is refused, naming the plan.
+    let beyond = task("5", "8", Some(("0", "7")));
+    assert_eq!(beyond.status.code(), Some(1));
+    assert!(
+        stderr(&beyond).contains("--array 5/8")
+            && stderr(&beyond).contains("plan.json splits the campaign into 4 shards"),
+        "{}",
+        stderr(&beyond)
+    );
+    // Another campaign into the folder is refused.
+    let other = array_task(
+        &s,
+        n + 1,
+        &out,
+        &[
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ],
+    );
+    assert!(
+        stderr(&other).contains("the plan of another campaign"),
+        "{}",
+        stderr(&other)
+    );
+
+    // Complete now: the merge is one process's run, byte for byte.
+    let whole = dir.join("whole");
+    ok(run_campaign(&s, n as usize, &whole, &[]));
+    let full = ok(dfacs(&[
+        "merge",
+        out.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]));
+    assert!(
+        stderr(&full).contains("merged 10 of 10 realisations\n"),
+        "{}",
+        stderr(&full)
+    );
+    for file in ["realizations.csv", "summary.json"] {
+        assert_eq!(read(&whole, file), read(&merged, file), "{file}");
+    }
+    // Inputs that overlap are merged once, and named.
+    let twice = dir.join("twice");
+    let o = ok(dfacs(&[
+        "merge",
+        out.to_str().unwrap(),
+        shards[0].as_str(),
+        "--out",
+        twice.to_str().unwrap(),
+    ]));
+    assert!(
+        stderr(&o).contains("both hold realisations 0, 4, 8 (identical: merged once)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        read(&whole, "realizations.csv"),
+        read(&twice, "realizations.csv")
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// One batch of two time-domain realisations of 1e6 steps (about 3 s).
+const LONG_BATCH: &str = r#"
+[montecarlo]
+seed = 4
+work = ["noise_rms"]
+outputs = ["tm1_x"]
+band_hz = [0.05, 1.0]
+duration_s = 100000.0
+settle_s = 100.0
+segment_len = 256
+batch = 2
+
+[[montecarlo.dispersion]]
+path = "noise.thrust.force_floor_n_per_sqrt_hz[0]"
+distribution = "log_uniform"
+low = 1.0e-7
+high = 4.0e-7
+"#;
+
+#[test]
+fn sigterm_stops_a_long_batch_at_once_and_resume_redoes_it() {
+    let dir = temp_dir("sigterm");
+    let s = campaign_file(&dir, "long.toml", LONG_BATCH);
+    let out = dir.join("stopped");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dfacs"))
+        .args(["montecarlo", "--scenario", s.to_str().unwrap()])
+        .args(["--realizations", "2", "--threads", "1", "--quiet", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The header is written before the first realisation: then it steps.
+    let start = std::time::Instant::now();
+    while !out.join("checksums.json").exists() {
+        assert!(start.elapsed().as_secs() < 30, "the campaign never started");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let sent = std::time::Instant::now();
+    let status = child.wait().unwrap();
+    let latency = sent.elapsed().as_secs_f64();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    eprintln!("SIGTERM to exit: {latency:.3} s (a batch of 2 x 1e6 steps)");
+    assert_eq!(status.code(), Some(75), "{err}");
+    // Generous: the stepper checks every few thousand steps (milliseconds).
+    assert!(latency < 2.0, "{latency} s after SIGTERM");
+    assert!(
+        err.contains("interrupted: 0 of 2 realisations recorded"),
+        "{err}"
+    );
+    assert!(read(&out, "summary.json").contains("\"partial\": true"));
+    assert_eq!(rows(&out).1.len(), 0, "the cut batch is not recorded");
+    // --resume reruns the batch: the rows of an uninterrupted run (the two
+    // run side by side).
+    let whole = dir.join("whole");
+    std::thread::scope(|scope| {
+        let reference = scope.spawn(|| ok(run_campaign(&s, 2, &whole, &["--threads", "1"])));
+        ok(dfacs(&[
+            "montecarlo",
+            "--resume",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+        ]));
+        reference.join().unwrap();
+    });
+    for file in ["realizations.csv", "summary.json", "asd_records.csv"] {
+        assert_eq!(read(&whole, file), read(&out, file), "{file}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_resume_of_a_folder_another_process_holds_is_refused_before_its_checksums() {
+    let dir = temp_dir("held");
+    let s = campaign_file(&dir, "residual.toml", RESIDUAL);
+    let d = dir.join("campaign");
+    ok(run_campaign(&s, 3, &d, &[]));
+    // As a live writer between two renames would leave it: a record
+    // changed under the checksums, the folder locked by its writer.
+    let csv = read(&d, "realizations.csv");
+    std::fs::write(d.join("realizations.csv"), with_one_digit_changed(&csv)).unwrap();
+    let ready = dir.join("ready");
+    let mut holder = Command::new("flock")
+        .arg(d.join(".dfacs.lock"))
+        .args(["-c", &format!("touch '{}'; sleep 30", ready.display())])
+        .spawn()
+        .expect("flock (util-linux) runs");
+    let start = std::time::Instant::now();
+    while !ready.exists() {
+        assert!(start.elapsed().as_secs() < 10, "flock never took the lock");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let resumed = dfacs(&["montecarlo", "--resume", d.to_str().unwrap(), "--quiet"]);
+    holder.kill().ok();
+    holder.wait().ok();
+    let says = String::from_utf8_lossy(&resumed.stderr);
+    assert_eq!(resumed.status.code(), Some(1), "{says}");
+    assert!(says.contains("another dfacs run"), "{says}");
+    assert!(!says.contains("changed"), "{says}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Whether `strace` runs here, installing it when it is missing and this
+/// is root with apt-get (as CI runs); the reason it cannot, otherwise.
+fn strace_available() -> Result<(), String> {
+    let runs = || {
+        Command::new("strace")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if runs() {
+        return Ok(());
+    }
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+    if !root {
+        return Err("no strace, and not root to install it".into());
+    }
+    let installed = Command::new("apt-get")
+        .args(["install", "-y", "-q", "--no-install-recommends", "strace"])
+        .env("DEBIAN_FRONTEND", "noninteractive")
+        .status()
+        .is_ok_and(|s| s.success());
+    if installed && runs() {
+        Ok(())
+    } else {
+        Err("no strace, and apt-get could not install it".into())
+    }
+}
+
+#[test]
+fn every_file_of_a_campaign_is_synced_then_renamed_then_its_folder_synced() {
+    if let Err(why) = strace_available() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "under CI this test must run: {why}"
+        );
+        eprintln!("skipped: {why}");
+        return;
+    }
+    let dir = temp_dir("fsync");
+    let s = campaign_file(&dir, "residual.toml", RESIDUAL);
+    let d = dir.join("campaign");
+    let trace = dir.join("trace");
+    // -ff: one file per thread, so no call is split by another's; -y: the
+    // path of each file descriptor.
+    let traced = Command::new("strace")
+        .args([
+            "-ff",
+            "-y",
+            "-qq",
+            "-e",
+            "trace=fsync,fdatasync,rename,renameat,renameat2",
+        ])
+        .arg("-o")
+        .arg(&trace)
+        .arg(env!("CARGO_BIN_EXE_dfacs"))
+        .args(["montecarlo", "--scenario", s.to_str().unwrap()])
+        .args(["--realizations", "3", "--threads", "1", "--quiet", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    ok(traced);
+    let folder = d.display().to_string();
+    let mut renames = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if !path
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with("trace.")
+        {
+            continue;
+        }
+        let calls: Vec<String> = std::fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect();
+        let synced = |k: usize, target: &str| calls[k].contains(&format!("<{target}>"));
+        for (k, call) in calls.iter().enumerate() {
+            let Some(args) = call.strip_prefix("rename(") else {
+                continue;
+            };
+            let mut quoted = args.split('"').skip(1).step_by(2);
+            let (from, to) = (quoted.next().unwrap(), quoted.next().unwrap());
+            if !to.starts_with(&folder) {
+                continue;
+            }
+            renames += 1;
+            assert!(call.ends_with("= 0"), "{call}");
+            // The file's bytes before its name ...
+            assert!(
+                (0..k).any(|j| calls[j].starts_with("fsync(") && synced(j, from)),
+                "{to}: renamed from {from}, never synced"
+            );
+            // ... and its name before the next file's.
+            let next = (k + 1..calls.len())
+                .find(|&j| calls[j].starts_with("rename("))
+                .unwrap_or(calls.len());
+            assert!(
+                (k + 1..next).any(|j| calls[j].starts_with("fsync(") && synced(j, &folder)),
+                "{to}: the folder is not synced after the rename"
+            );
+        }
+    }
+    // campaign.json, scenario.toml, realizations.csv, summary.json,
+    // checksums.json, the list, ... at the header and at the end.
+    assert!(renames >= 10, "{renames} renames traced into {folder}");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -66,7 +66,7 @@ fn noise_driven_spectra_match_the_exact_budget() {
         .into_iter()
         .filter_map(|ch| {
             let gen = dfacs_dynamics::generator(&ch, fs, f_low).unwrap()?;
-            Some((cl.input(&format!("noise_{}", ch.name)).unwrap(), gen))
+            Some((cl.input(&ch.source.input_name()).unwrap(), gen))
         })
         .collect();
     let noise_inputs: Vec<usize> = generators.iter().map(|(i, _)| *i).collect();

@@ -12,7 +12,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").ok_or("OUT_DIR not set")?);
 
     let mut compiler = protox::Compiler::new(["proto"])?;
-    compiler.include_imports(true).include_source_info(false);
+    // Source info keeps the .proto comments (which name each message's
+    // units) in the descriptor a log embeds.
+    compiler.include_imports(true).include_source_info(true);
     compiler.open_file("dfacs.proto")?;
     compiler.open_file("foxglove/Log.proto")?;
     std::fs::write(

@@ -435,10 +435,11 @@ pub struct BudgetArgs {
 /// `dfacs budget`.
 pub fn run_budget(args: &BudgetArgs) -> Result<()> {
     let scenario = args.scenario.load(Vec::new())?;
+    let output: dfacs::dynamics::LoopOutput = args.output.parse()?;
     let report = budget::run(
         &scenario,
         &budget::BudgetConfig {
-            output: args.output.clone(),
+            output,
             scheme: args.scheme,
             degraded: args.degraded,
             freq_min_hz: args.freq_min_hz,

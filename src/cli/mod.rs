@@ -220,7 +220,9 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
             out.push('`');
             // The settings the library's messages name (a scheme's name,
             // `simple`, stays as it is).
-            const FIELDS: [&str; 12] = [
+            const FIELDS: [&str; 14] = [
+                "allow_partial",
+                "array",
                 "freq_max_hz",
                 "freq_min_hz",
                 "include_settling",
@@ -289,6 +291,7 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
             MonteCarloError::Setting(s) => Some(setting(s.field, &s.value, &s.message)),
             MonteCarloError::Experiment(x) => experiment(x),
             MonteCarloError::Output(o) => output(o),
+            MonteCarloError::Incomplete(m) => Some(flags_in(m)),
             _ => None,
         }
     }
@@ -305,6 +308,7 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
             ClaimsError::Experiment(x) => experiment(x),
             ClaimsError::MonteCarlo(x) => campaign(x),
             ClaimsError::Output(o) => output(o),
+            ClaimsError::Setting(s) => Some(setting(s.field, &s.value, &s.message)),
             _ => None,
         }
     } else {
@@ -312,3 +316,46 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
     };
     cli.unwrap_or_else(|| err.to_string())
 }
+
+/// Exit status of a command that failed with `err`: [`EXIT_INCOMPLETE`]
+/// for a merge that lacks realisations, [`EXIT_INTERRUPTED`] for a run
+/// stopped by SIGINT or SIGTERM (its files complete and marked so), 1 for
+/// every other error.
+pub fn exit_status(err: &anyhow::Error) -> u8 {
+    use dfacs::experiments::ExperimentError;
+    use dfacs::montecarlo::MonteCarloError;
+    use dfacs::reproduce::ClaimsError;
+
+    fn campaign(e: &MonteCarloError) -> Option<u8> {
+        match e {
+            MonteCarloError::Interrupted(_) => Some(EXIT_INTERRUPTED),
+            MonteCarloError::Incomplete(_) => Some(EXIT_INCOMPLETE),
+            MonteCarloError::Experiment(x) if x.is_interrupted() => Some(EXIT_INTERRUPTED),
+            _ => None,
+        }
+    }
+    // Wrapped errors are transparent: each layer is looked into by type.
+    let of = |e: &(dyn std::error::Error + 'static)| -> Option<u8> {
+        if let Some(x) = e.downcast_ref::<ExperimentError>() {
+            return x.is_interrupted().then_some(EXIT_INTERRUPTED);
+        }
+        if let Some(m) = e.downcast_ref::<MonteCarloError>() {
+            return campaign(m);
+        }
+        match e.downcast_ref::<ClaimsError>()? {
+            ClaimsError::Experiment(x) => x.is_interrupted().then_some(EXIT_INTERRUPTED),
+            ClaimsError::MonteCarlo(m) => campaign(m),
+            _ => None,
+        }
+    };
+    err.chain().find_map(of).unwrap_or(1)
+}
+
+/// Exit status of `dfacs merge` when realisations are missing (nothing
+/// written without `--allow-partial`).
+pub const EXIT_INCOMPLETE: u8 = 3;
+
+/// Exit status of a run stopped by SIGINT or SIGTERM: what it wrote is
+/// complete and marked partial or interrupted (`--resume` continues a
+/// campaign). 75 is `EX_TEMPFAIL` of sysexits.h: try again later.
+pub const EXIT_INTERRUPTED: u8 = 75;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use dfacs::experiments::run::LogCompression;
-use dfacs::montecarlo::{parse_shard, CampaignConfig};
+use dfacs::montecarlo::{parse_shard, CampaignConfig, CampaignScenario, MergeOptions};
 use dfacs::scenario::{Override, Scenario};
 
 use super::{cancel_token, Bars};
@@ -27,6 +27,12 @@ pub struct Args {
     /// Run only the indices i with i % M == K.
     #[arg(long, value_name = "K/M", value_parser = parse_shard)]
     pub shard: Option<(u64, u64)>,
+    /// Task K of a job array of M tasks, into the array's folder --out: the
+    /// first task fixes the shard count in `plan.json`, every task runs (or
+    /// resumes) shard K of it in `shard-K-of-M` (K alone: the plan's count).
+    #[arg(long, value_name = "K[/M]", value_parser = parse_array_task,
+          conflicts_with_all = ["shard", "resume", "only"])]
+    pub array: Option<(u64, Option<u64>)>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -70,7 +76,8 @@ pub struct Args {
 /// Arguments of `dfacs merge`.
 #[derive(clap::Args, Debug)]
 pub struct MergeArgs {
-    /// Shard directories written by `dfacs montecarlo --shard`.
+    /// Shard directories written by `dfacs montecarlo --shard`, or a job
+    /// array's folder (`--array`: its planned shards).
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
     /// Output directory.
@@ -80,6 +87,22 @@ pub struct MergeArgs {
     /// experiment's results.
     #[arg(long)]
     pub overwrite: bool,
+    /// Write the merged campaign marked partial when realisations are
+    /// missing (without it: refused, exit status 3).
+    #[arg(long)]
+    pub allow_partial: bool,
+}
+
+/// Parses `K` or `K/M` (task `K` of an array of `M`).
+fn parse_array_task(s: &str) -> Result<(u64, Option<u64>), String> {
+    match s.split_once('/') {
+        Some(_) => parse_shard(s).map(|(k, m)| (k, Some(m))),
+        None => s
+            .trim()
+            .parse()
+            .map(|k| (k, None))
+            .map_err(|_| format!("`{s}`: expected K or K/M")),
+    }
 }
 
 /// `dfacs montecarlo`.
@@ -104,16 +127,38 @@ pub fn run(args: &Args) -> Result<()> {
         };
         Some(Scenario::load(&path)?.with_overrides(&super::set_flags(&args.set))?)
     };
+    // A job array's task: its shard of the folder's plan, resumed if begun.
+    let (mut shard, mut resume, mut out) = (args.shard, args.resume.clone(), args.out.clone());
+    if let Some((k, m)) = args.array {
+        let (Some(file), Some(n), Some(folder)) = (&args.scenario, args.realizations, &args.out)
+        else {
+            anyhow::bail!("--array: expected --scenario FILE, --realizations N and --out DIR");
+        };
+        let scenario = match &scenario_value {
+            Some(s) => s.clone(),
+            None => Scenario::load(file)?,
+        };
+        let task = dfacs::montecarlo::array::resolve(folder, &scenario, n, args.seed, k, m)?;
+        if let Some(note) = &task.note {
+            eprintln!("{note}");
+        }
+        shard = Some(task.shard);
+        resume = task.resume.then(|| task.dir.clone());
+        out = Some(task.dir);
+    }
+    let scenario = match scenario_value {
+        Some(edited) => Some(CampaignScenario::Value(Box::new(edited))),
+        None => args.scenario.clone().map(CampaignScenario::File),
+    };
     let config = CampaignConfig {
-        scenario_value,
-        scenario: args.scenario.clone(),
+        scenario,
         realizations: args.realizations,
-        shard: args.shard,
+        shard,
         threads: args.threads,
         only: args.only,
-        resume: args.resume.clone(),
+        resume,
         seed: args.seed,
-        out: args.out.clone(),
+        out,
         log_realizations: args.log_realizations.clone(),
         log_rate_hz: args.log_rate_hz,
         log_compression: args.log_compression.unwrap_or_default(),
@@ -126,13 +171,16 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(row) = &outcome.row {
         print!("{row}");
     }
-    if let (Some(dir), Some(s)) = (args.resume.as_ref().or(args.out.as_ref()), &outcome.summary) {
+    if let (Some(dir), Some(s)) = (
+        config.out.as_ref().or(config.resume.as_ref()),
+        &outcome.summary,
+    ) {
         let mut lines = vec![format!(
             "montecarlo: {} of {} realisations recorded, {} failed",
             s.recorded, s.n_realizations, s.failed
         )];
         lines.extend(metric_lines(s));
-        super::print_done(args.out.as_ref().unwrap_or(dir), &lines, args.quiet);
+        super::print_done(dir, &lines, args.quiet);
     }
     Ok(())
 }
@@ -160,9 +208,24 @@ fn metric_lines(s: &dfacs::montecarlo::records::CampaignSummary) -> Vec<String> 
 
 /// `dfacs merge`.
 pub fn merge(args: &MergeArgs) -> Result<()> {
-    let (recorded, n) = dfacs::montecarlo::merge(&args.dirs, &args.out, args.overwrite)?;
-    let partial = if recorded < n { " (partial)" } else { "" };
-    let head = format!("merged {recorded} of {n} realisations{partial}");
+    let options = MergeOptions {
+        overwrite: args.overwrite,
+        allow_partial: args.allow_partial,
+    };
+    let merged = dfacs::montecarlo::merge(&args.dirs, &args.out, &options)?;
+    for overlap in &merged.overlaps {
+        eprintln!("merge: {overlap}");
+    }
+    let head = match &merged.missing {
+        Some(missing) => format!(
+            "merged {} of {} realisations (partial): missing {missing}",
+            merged.recorded, merged.n_realizations
+        ),
+        None => format!(
+            "merged {} of {} realisations",
+            merged.recorded, merged.n_realizations
+        ),
+    };
     super::print_done(&args.out, &[head], false);
     Ok(())
 }

@@ -62,18 +62,18 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let scenario = Scenario::load_or_nominal(args.scenario.as_deref())?.with_overrides(&edits)?;
     let channels = scenario.noise().channels(args.degraded);
-    let Some(channel) = channels.iter().find(|c| c.name == args.channel) else {
-        let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+    let Some(channel) = channels.iter().find(|c| c.name() == args.channel) else {
+        let names: Vec<&str> = channels.iter().map(|c| c.name()).collect();
         bail!(
             "unknown noise channel `{}`; expected one of: {}",
             args.channel,
             names.join(", ")
         );
     };
-    if args.degraded && !channel.name.starts_with("thrust_") {
+    if args.degraded && !channel.source.is_thrust() {
         bail!(
             "--degraded: changes the thrust channels only (thrust_F_X ... thrust_N_Z), not `{}`",
-            channel.name
+            channel.name()
         );
     }
     let fs = scenario.simulation().dfacs_rate_hz;
@@ -91,7 +91,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
         format!(
             "noise {}: target and exact ASD ({unit}/sqrt(Hz)) on {n} frequencies, {lo:e} to {hi:e} Hz",
-            channel.name
+            channel.name()
         )
     } else {
         let duration = scenario.simulation().duration_s;
@@ -105,7 +105,7 @@ pub fn run(args: &Args) -> Result<()> {
         if let Some(mut s) = source {
             let seed = scenario.simulation().seed;
             s.fill(
-                &mut stream_rng(seed, args.realization, &channel.name),
+                &mut stream_rng(seed, args.realization, channel.name()),
                 &mut values,
             );
         }
@@ -118,7 +118,7 @@ pub fn run(args: &Args) -> Result<()> {
         format!(
             "noise {}: {steps} samples at {fs} Hz ({duration} s, seed {}, realisation {}), \
              RMS {rms:.3e} {unit}",
-            channel.name,
+            channel.name(),
             scenario.simulation().seed,
             args.realization
         )

@@ -37,3 +37,129 @@ impl Drop for Cleanup {
         std::fs::remove_dir_all(&self.0).ok();
     }
 }
+
+/// Every SVG under `dir` (recursively): its legend entries, as its closing
+/// `<!-- dfacs legend: -->` comment lists them, must differ pairwise in
+/// style (colour, dash pattern, width), so no trace can pass for another.
+/// Returns how many figures it checked.
+pub fn assert_distinct_legends(dir: &std::path::Path) -> usize {
+    let mut checked = 0;
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            if path.extension().and_then(|e| e.to_str()) != Some("svg") {
+                continue;
+            }
+            let svg = std::fs::read_to_string(&path).unwrap();
+            let marker = "<!-- dfacs legend:\n";
+            let start = svg
+                .find(marker)
+                .unwrap_or_else(|| panic!("{}: no legend comment", path.display()));
+            let body = &svg[start + marker.len()..];
+            let body = &body[..body.find("-->").unwrap()];
+            let mut seen: Vec<(&str, &str)> = Vec::new();
+            for line in body.lines() {
+                let (label, style) = line
+                    .split_once('\t')
+                    .unwrap_or_else(|| panic!("{}: legend line {line:?}", path.display()));
+                if let Some((other, _)) = seen.iter().find(|(_, s)| *s == style) {
+                    panic!(
+                        "{}: `{label}` and `{other}` are both drawn {style}",
+                        path.display()
+                    );
+                }
+                seen.push((label, style));
+            }
+            checked += 1;
+        }
+    }
+    checked
+}
+
+/// Notes that a test cannot run on this machine (`reason`) and lets it
+/// pass as skipped, on the terminal past the test harness's capture; under
+/// CI (`CI=true`) nothing may be skipped, so it fails instead.
+pub fn skip(test: &str, reason: &str) {
+    use std::io::Write;
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{test}: {reason}; CI=true, so this fails instead of skipping");
+    }
+    // Straight to the file descriptor: libtest captures only print!/eprint!.
+    let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {reason}");
+}
+
+/// A virtual environment at `dir` with `requirements` installed from the
+/// Python package index (made on first use and when the file changes), or
+/// `None` after [`skip`] when this machine has no python3 >= 3.9 with venv
+/// or cannot reach the index. A pip failure with the index reachable fails.
+pub fn python_venv(
+    test: &str,
+    dir: &std::path::Path,
+    requirements: &std::path::Path,
+) -> Option<PathBuf> {
+    let python = dir.join("bin/python");
+    let usable = Command::new("python3")
+        .args([
+            "-c",
+            "import sys, venv, ensurepip; sys.exit(sys.version_info < (3, 9))",
+        ])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !usable {
+        skip(test, "no python3 >= 3.9 with venv on this machine");
+        return None;
+    }
+    let stamp = dir.join("requirements.txt");
+    let wanted = std::fs::read_to_string(requirements)
+        .unwrap_or_else(|e| panic!("{}: {e}", requirements.display()));
+    if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) {
+        return Some(python);
+    }
+    let made = Command::new("python3")
+        .args(["-m", "venv", "--clear"])
+        .arg(dir)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        made.status.success(),
+        "python3 -m venv {}: {}",
+        dir.display(),
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let pip = |args: &[&str]| {
+        Command::new(&python)
+            .args(["-m", "pip", "--disable-pip-version-check", "--quiet"])
+            .args(args)
+            .output()
+            .expect("the venv's python runs")
+    };
+    let installed = pip(&["install", "-r", requirements.to_str().unwrap()]);
+    if !installed.status.success() {
+        let probe = dir.join("probe");
+        if !pip(&[
+            "download",
+            "--no-deps",
+            "--dest",
+            probe.to_str().unwrap(),
+            "pip",
+        ])
+        .status
+        .success()
+        {
+            skip(test, "the Python package index is unreachable");
+            return None;
+        }
+        panic!(
+            "pip install -r {}: {}",
+            requirements.display(),
+            String::from_utf8_lossy(&installed.stderr)
+        );
+    }
+    std::fs::write(&stamp, &wanted).unwrap();
+    Some(python)
+}

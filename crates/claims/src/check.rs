@@ -65,6 +65,42 @@ pub enum Threshold {
 }
 
 impl Threshold {
+    /// What a figure must be, as the report's check tables print it:
+    /// `>= 3`, `< 2`, `<= 1e-9 x 4.2e-12`, `0.015 .. 0.025`, `4.5 / 1.5 .. x 1.5`.
+    pub fn describe(&self) -> String {
+        let n = |v: f64| format!("{v}");
+        match *self {
+            Threshold::AtLeast(v) => format!(">= {}", n(v)),
+            Threshold::Above(v) => format!("> {}", n(v)),
+            Threshold::Below(v) => format!("< {}", n(v)),
+            Threshold::AtMost(v) => format!("<= {}", n(v)),
+            Threshold::AtMostFractionOf {
+                fraction,
+                reference,
+            } => format!("<= {} x {reference:.3e}", n(fraction)),
+            Threshold::Between { low, high } => format!("{} ..= {}", n(low), n(high)),
+            Threshold::StrictlyBetween { low, high } => {
+                format!("{} .. {} (excluded)", n(low), n(high))
+            }
+            Threshold::Near { target, tolerance } => format!("{} +/- {}", n(target), n(tolerance)),
+            Threshold::WithinSigmas {
+                target,
+                sigma,
+                count,
+            } => format!("{target:.3e} +/- {} x {sigma:.2e}", n(count)),
+            Threshold::WithinFactor { target, factor } => {
+                format!(
+                    "{} / {} .. {} x {}",
+                    n(target),
+                    n(factor),
+                    n(target),
+                    n(factor)
+                )
+            }
+            Threshold::OneOf(names) => format!("one of {}", names.join(", ")),
+        }
+    }
+
     /// Whether `x` satisfies the threshold: false for a NaN `x`, and for
     /// every `x` under [`Threshold::OneOf`].
     pub fn admits(&self, x: f64) -> bool {

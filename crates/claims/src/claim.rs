@@ -56,7 +56,8 @@ pub struct Claim {
     pub experiment: &'static str,
     /// The paper's statement.
     pub paper: &'static str,
-    /// The figures measured here.
+    /// The figures measured here, `; `-separated (its premises not
+    /// included: [`Claim::measured_and_premises`]).
     pub measured: String,
     /// The checks; an undecided one (e.g. a line below the noise's
     /// resolution) is left out of the verdict.
@@ -77,9 +78,74 @@ pub struct Premise {
 }
 
 impl Claim {
-    /// The claim as `dfacs reproduce` prints it: label, verdict, figures.
+    /// The claim as an experiment's subcommand prints it: label, verdict,
+    /// figures.
     pub fn line(&self) -> String {
         format!("{} {:<16} {}", self.label, self.verdict(), self.measured)
+    }
+
+    /// [`Claim::line`] with the premises: what `dfacs reproduce` prints.
+    pub fn line_with_premises(&self) -> String {
+        format!(
+            "{} {:<16} {}",
+            self.label,
+            self.verdict(),
+            self.measured_and_premises()
+        )
+    }
+
+    /// The figures, then each premise as `; premise: <text>`: what
+    /// `dfacs reproduce` prints and `summary.json`'s `measured`.
+    pub fn measured_and_premises(&self) -> String {
+        let mut text = self.measured.clone();
+        for p in &self.premises {
+            text.push_str(&format!("; premise: {}", p.text));
+        }
+        text
+    }
+
+    /// The verdict of check `i` alone: [`Verdict::Holds`] when it passes,
+    /// [`Verdict::PremiseNotMet`] when it fails resting on a premise the
+    /// scenario does not meet, [`Verdict::DoesNotHold`] when it fails
+    /// otherwise, [`Verdict::Inconclusive`] when it is undecided.
+    pub fn check_verdict(&self, i: usize) -> Verdict {
+        match self.checks[i].outcome() {
+            None => Verdict::Inconclusive,
+            Some(true) => Verdict::Holds,
+            Some(false)
+                if self
+                    .premises
+                    .iter()
+                    .any(|p| !p.met && p.checks.contains(&i)) =>
+            {
+                Verdict::PremiseNotMet
+            }
+            Some(false) => Verdict::DoesNotHold,
+        }
+    }
+
+    /// How many checks have each verdict, in words: `4 hold, 1 premise not
+    /// met` (the verdicts in the order of [`Verdict`]'s variants).
+    pub fn tally(&self) -> String {
+        let all = [
+            (Verdict::Holds, "hold", "holds"),
+            (Verdict::DoesNotHold, "do not hold", "does not hold"),
+            (Verdict::PremiseNotMet, "premise not met", "premise not met"),
+            (Verdict::Inconclusive, "undecided", "undecided"),
+        ];
+        let verdicts: Vec<Verdict> = (0..self.checks.len())
+            .map(|i| self.check_verdict(i))
+            .collect();
+        if verdicts.is_empty() {
+            return "no checks".to_string();
+        }
+        all.iter()
+            .filter_map(|&(v, many, one)| {
+                let n = verdicts.iter().filter(|&&x| x == v).count();
+                (n > 0).then(|| format!("{n} {}", if n == 1 { one } else { many }))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// [`Verdict::PremiseNotMet`] when every failed check rests on a
@@ -162,6 +228,25 @@ mod tests {
         // Undecided checks are left out: the decided ones set the verdict.
         assert_eq!(claim(&[None, pass, None], true).verdict(), Verdict::Holds);
         assert_eq!(claim(&[None, fail, pass], true).verdict(), Verdict::Partly);
+    }
+
+    #[test]
+    fn each_check_has_its_own_verdict() {
+        let (pass, fail) = (Some(true), Some(false));
+        // E1's shape: the headline checks pass, the premise's check fails.
+        let c = claim(&[pass, fail, fail, None], false);
+        assert_eq!(c.check_verdict(0), Verdict::Holds);
+        assert_eq!(c.check_verdict(1), Verdict::DoesNotHold);
+        assert_eq!(c.check_verdict(2), Verdict::PremiseNotMet);
+        assert_eq!(c.check_verdict(3), Verdict::Inconclusive);
+        assert_eq!(
+            c.tally(),
+            "1 holds, 1 does not hold, 1 premise not met, 1 undecided"
+        );
+        let met = claim(&[pass, pass, fail], true);
+        assert_eq!(met.check_verdict(2), Verdict::DoesNotHold);
+        assert_eq!(claim(&[pass, pass], true).tally(), "2 hold");
+        assert_eq!(claim(&[], true).tally(), "no checks");
     }
 
     #[test]

@@ -23,6 +23,10 @@ pub enum ClaimsError {
     /// A file or the output folder.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// A refused setting of the run (`out`: a folder holding another
+    /// scenario's report).
+    #[error(transparent)]
+    Setting(#[from] dfacs_output::error::Setting),
     /// The report's template.
     #[error(transparent)]
     Template(#[from] minijinja::Error),

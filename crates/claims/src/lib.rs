@@ -62,5 +62,5 @@ pub use check::{Check, State, Threshold};
 pub use claim::{Claim, Premise, Verdict};
 pub use error::ClaimsError;
 pub use paper::{e1, e2, e3, e4, e5, e6, e7, e8};
-pub use reproduce::{claims, run, Premises, Reports, ReproduceConfig};
+pub use reproduce::{claims, default_out, run, Premises, Reports, ReproduceConfig};
 pub use thresholds::*;

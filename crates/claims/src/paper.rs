@@ -2,9 +2,9 @@
 //! figures measured, the checks against the named thresholds and the
 //! premises some checks rest on.
 
-use dfacs_experiments::crosstalk::{CrosstalkReport, TmCrosstalk};
+use dfacs_experiments::crosstalk::{Coefficient, CrosstalkReport, TmCrosstalk};
 use dfacs_experiments::estimator_run::EstimatorReport;
-use dfacs_experiments::jitter_requirement::JitterReport;
+use dfacs_experiments::jitter_requirement::{JitterAxis, JitterReport};
 use dfacs_experiments::opening_angle::{OpeningAngleReport, ResidualRow};
 use dfacs_experiments::premise::SourceShare;
 use dfacs_experiments::{Axis, LineReport, Output, OutputReport, SineReport, SUSPENSION_OUTPUTS};
@@ -237,7 +237,11 @@ pub fn e1(s: &SineReport, floor: &[SourceShare]) -> Claim {
             Threshold::Below(SIGNIFICANT),
         )
     };
-    let share = |o: Output| floor.iter().find(|f| f.output == o.label());
+    let share = |o: Output| {
+        floor
+            .iter()
+            .find(|f| f.output == dfacs_dynamics::LoopOutput::from(o))
+    };
     Claim {
         premises: vec![
             floor_premise(share(Output::F_y1), &ratios(Output::F_y1), 3),
@@ -299,7 +303,11 @@ pub fn e2(s: &SineReport, shares: &[SourceShare]) -> Claim {
             Threshold::Below(SIGNIFICANT),
         )
     };
-    let share = |o: Output| shares.iter().find(|f| f.output == o.label());
+    let share = |o: Output| {
+        shares
+            .iter()
+            .find(|f| f.output == dfacs_dynamics::LoopOutput::from(o))
+    };
     Claim {
         premises: vec![
             floor_premise(share(Output::N_y2), &[ratio(Output::N_y2)], 4),
@@ -507,12 +515,10 @@ pub fn e5(s: &JitterReport) -> Claim {
     let (f, t) = (cal.force_factor, cal.torque_factor);
     // Non-thrust jitter at 20 mHz over the curve: below 1, some factor on
     // the thrust noise brings the jitter to the curve.
-    let reach = |axis: &str, thrust_fraction: f64| {
-        s.at_20_mhz
-            .get(&format!("{axis}_nominal"))
-            .map_or(f64::NAN, |a| {
-                a.budget_asd * (1.0 - thrust_fraction).max(0.0).sqrt() / a.requirement
-            })
+    let reach = |axis: JitterAxis, thrust_fraction: f64| {
+        s.jitter_at(axis, false).map_or(f64::NAN, |a| {
+            a.budget_asd * (1.0 - thrust_fraction).max(0.0).sqrt() / a.requirement
+        })
     };
     let near = |kind: &str, factor: f64, paper: f64| {
         Check::new(
@@ -525,13 +531,12 @@ pub fn e5(s: &JitterReport) -> Claim {
         )
     };
     let z = s
-        .at_20_mhz
-        .get("Z_nominal")
+        .jitter_at(JitterAxis::Z, false)
         .map_or(f64::NAN, |a| a.budget_asd);
     Claim {
         premises: vec![
-            reach_premise("Z", "force", reach("Z", cal.force_factor_thrust_fraction_at_20_mhz), 0),
-            reach_premise("Phi", "torque", reach("Phi", cal.torque_factor_thrust_fraction_at_20_mhz), 1),
+            reach_premise("Z", "force", reach(JitterAxis::Z, cal.force_factor_thrust_fraction_at_20_mhz), 0),
+            reach_premise("Phi", "torque", reach(JitterAxis::Phi, cal.torque_factor_thrust_fraction_at_20_mhz), 1),
         ],
         label: "E5",
         experiment: "S/C jitter vs requirement (nominal and degraded thrust noise)",
@@ -568,7 +573,7 @@ pub fn e6(s: &CrosstalkReport) -> Claim {
                  optimal max {:.1e}",
                 100.0 * total(simple, |t| t.total_max_ratio_10_100_mhz),
                 1e3 * total(simple, |t| t.total_freq_of_max_hz),
-                simple.and_then(|t| t.dominant.as_deref()).unwrap_or("-"),
+                simple.and_then(|t| t.dominant.map(Coefficient::label)).unwrap_or("-"),
                 100.0 * simple.map_or(f64::NAN, |t| t.max_ratio_10_100_mhz),
                 100.0 * at30,
                 100.0 * total(simple, |t| t.total_peak_ratio_1_100_mhz),
@@ -608,7 +613,7 @@ pub fn e6(s: &CrosstalkReport) -> Claim {
             Check::one_of(
                 format!("simple dominated by {}", E6_DOMINANT.join(" or ")),
                 &E6_DOMINANT,
-                TMS.map(|k| tm(Simple, k).and_then(|t| t.dominant.as_deref())),
+                TMS.map(|k| tm(Simple, k).and_then(|t| t.dominant.map(Coefficient::label))),
             ),
         ],
     }
@@ -692,15 +697,16 @@ pub fn e7(s: &EstimatorReport, campaign: &CampaignSummary) -> Claim {
 
 /// E8's claim from a `dfacs opening-angle` report.
 pub fn e8(s: &OpeningAngleReport) -> Claim {
-    // The largest residual over the rows at `angles` whose output starts
-    // with one of `outputs` (NaN if none).
-    let worst = |rows: &[ResidualRow], angles: &[f64], outputs: &[&str]| {
+    // The largest residual over the rows at `angles` whose output is one
+    // of `outputs` (NaN if none).
+    let worst = |rows: &[ResidualRow], angles: &[f64], outputs: &[Output]| {
         OpeningAngleReport::worst(rows, angles, outputs).map_or(f64::NAN, |r| r.residual)
     };
-    let all = ["F_", "N_"];
+    let all = SUSPENSION_OUTPUTS;
+    let force_outputs: Vec<Output> = all.into_iter().filter(|o| o.unit() == "N").collect();
     let one_deg = worst(&s.residuals, &[59.0, 61.0], &all);
     let half_deg = worst(&s.residuals, &[59.5, 60.5], &all);
-    let forces = worst(&s.residuals, &[59.0, 61.0], &["F_"]);
+    let forces = worst(&s.residuals, &[59.0, 61.0], &force_outputs);
     let rebuilt = worst(&s.rebuilt_for_plant_angle, &[59.0, 59.5, 60.5, 61.0], &all);
     let worst_output = s
         .residuals

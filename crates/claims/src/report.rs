@@ -68,7 +68,7 @@ pub(crate) fn campaign_lines(s: &CampaignSummary, e7: &CampaignSummary) -> Vec<S
 struct ClaimRecord<'a> {
     label: &'a str,
     verdict: Verdict,
-    measured: &'a str,
+    measured: String,
     checks: &'a [Check],
     premises: &'a [Premise],
 }
@@ -78,20 +78,104 @@ impl<'a> ClaimRecord<'a> {
         ClaimRecord {
             label: c.label,
             verdict: c.verdict(),
-            measured: &c.measured,
+            measured: c.measured_and_premises(),
             checks: &c.checks,
             premises: &c.premises,
         }
     }
 }
 
-/// A claim as the report templates read it: its record and the paper's side.
+/// A claim as the report templates read it: its record, the paper's side,
+/// each check with its own verdict, the figures one per item.
 #[derive(Serialize)]
 struct ClaimRow<'a> {
     #[serde(flatten)]
     record: ClaimRecord<'a>,
     experiment: &'a str,
     paper: &'a str,
+    /// `4 hold, 1 premise not met`.
+    tally: String,
+    rows: Vec<CheckRow<'a>>,
+    /// The measured figures, split at `; `.
+    figures: Vec<&'a str>,
+    /// The premises with the (1-based) numbers of the checks resting on them.
+    premise_rows: Vec<PremiseRow<'a>>,
+}
+
+/// One premise as the report prints it.
+#[derive(Serialize)]
+struct PremiseRow<'a> {
+    met: bool,
+    /// `4, 5`.
+    checks: String,
+    text: &'a str,
+}
+
+/// One check as the report's tables print it.
+#[derive(Serialize)]
+struct CheckRow<'a> {
+    /// 1-based, as the premises cite them.
+    number: usize,
+    text: &'a str,
+    /// The figure with four significant digits (`-` for a categorical check).
+    figure: String,
+    needed: String,
+    verdict: Verdict,
+}
+
+impl<'a> ClaimRow<'a> {
+    fn of(c: &'a Claim) -> ClaimRow<'a> {
+        let rows = c
+            .checks
+            .iter()
+            .enumerate()
+            .map(|(i, k)| CheckRow {
+                number: i + 1,
+                text: k.text(),
+                figure: k.figure().map_or("-".to_string(), |f| {
+                    if f.is_finite() && f != 0.0 && (f.abs() < 1e-3 || f.abs() >= 1e4) {
+                        format!("{f:.3e}")
+                    } else {
+                        format!("{f:.4}")
+                    }
+                }),
+                needed: k.threshold().describe(),
+                verdict: c.check_verdict(i),
+            })
+            .collect();
+        ClaimRow {
+            record: ClaimRecord::of(c),
+            experiment: c.experiment,
+            paper: c.paper,
+            tally: c.tally(),
+            rows,
+            figures: split_figures(c),
+            premise_rows: c
+                .premises
+                .iter()
+                .map(|p| PremiseRow {
+                    met: p.met,
+                    checks: p
+                        .checks
+                        .iter()
+                        .map(|i| (i + 1).to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    text: &p.text,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The measured figures of a claim, one item per `; `-separated part
+/// (its premises are listed on their own).
+fn split_figures(c: &Claim) -> Vec<&str> {
+    c.measured
+        .split("; ")
+        .map(str::trim)
+        .filter(|f| !f.is_empty())
+        .collect()
 }
 
 /// The scenario a reproduce folder ran.
@@ -280,14 +364,7 @@ pub(crate) fn write_reports(
         on,
         identity,
         quick,
-        claims: claims
-            .iter()
-            .map(|c| ClaimRow {
-                record: ClaimRecord::of(c),
-                experiment: c.experiment,
-                paper: c.paper,
-            })
-            .collect(),
+        claims: claims.iter().map(ClaimRow::of).collect(),
         campaign,
         timings,
         sections: sections(out, folders)?,
@@ -366,12 +443,23 @@ mod tests {
             "# dfacs reproduce: the paper's claims on the embedded scenario\n\n\
              Scenario: `nominal` from <embedded scenarios/nominal.toml> ({hash}).\n\n\
              **Quick mode**: short runs; figures are noisier and verdicts indicative.\n\n\
-             | | experiment | paper | measured here | verdict |\n| --- | --- | --- | --- | --- |\n\
-             | E1 | x & y | p | a / b | **partly** |\n\
-             | E2 | x & y | p | a / b | **inconclusive** |\n\
-             | E3 | x & y | p | a / b | **inconclusive** |\n\n\
-             ## Checks behind the verdicts\n\n\
-             - E1: [x] c0; [ ] c1; premise: r;\n- E2: [?] u <1>;\n- E3: premise: r;\n\n\
+             | | experiment | verdict | its checks |\n| --- | --- | --- | --- |\n\
+             | [E1](#e1) | x & y | **partly** | 1 holds, 1 does not hold |\n\
+             | [E2](#e2) | x & y | **inconclusive** | 1 undecided |\n\
+             | [E3](#e3) | x & y | **inconclusive** | no checks |\n\n\
+             A claim's verdict is `premise not met` when every check that fails rests on\n\
+             a premise of the paper this scenario does not meet (a regime the paper\n\
+             assumed, not a disagreement); each check has its own verdict below.\n\n\
+             ## E1\n\nx & y: **partly** (1 holds, 1 does not hold).\n\nPaper: p\n\n\
+             | # | check | measured | needed | verdict |\n| --- | --- | --- | --- | --- |\n\
+             | 1 | c0 | 1.0000 | > 0 | holds |\n| 2 | c1 | 0.0000 | > 0 | does not hold |\n\n\
+             Premises:\n\n- met (check 2): r\n\nMeasured here:\n\n- a | b\n\n\
+             ## E2\n\nx & y: **inconclusive** (1 undecided).\n\nPaper: p\n\n\
+             | # | check | measured | needed | verdict |\n| --- | --- | --- | --- | --- |\n\
+             | 1 | u <1> | 1.0000 | > 0 | inconclusive |\n\nMeasured here:\n\n- a | b\n\n\
+             ## E3\n\nx & y: **inconclusive** (no checks).\n\nPaper: p\n\n\
+             | # | check | measured | needed | verdict |\n| --- | --- | --- | --- | --- |\n\n\
+             Premises:\n\n- **not met** (check 2): r\n\nMeasured here:\n\n- a | b\n\n\
              ## Campaigns (`campaign/`, `campaign-e7/`, scenarios `campaign.toml`, `campaign-e7.toml`)\n\n\
              - `m`: 1\n\n\
              ## Run times\n\n- E1 x: 1.3 s\n- total: 2.0 s\n\n\
@@ -380,25 +468,36 @@ mod tests {
         assert_eq!(read("report.md"), md);
         let html = read("report.html");
         let body = html.split_once("</head><body>\n").unwrap().1;
-        let row = |label: &str, verdict: &str| {
+        let row = |label: &str, lower: &str, verdict: &str, tally: &str| {
             format!(
-                "<tr><td>{label}</td><td>x &amp; y</td><td>p</td><td>a | b</td><td><b>{verdict}</b></td></tr>\n"
+                "<tr><td><a href=\"#{lower}\">{label}</a></td><td>x &amp; y</td><td><b>{verdict}</b></td><td>{tally}</td></tr>\n"
             )
         };
+        let table = "<table><tr><th>#</th><th>check</th><th>measured</th><th>needed</th><th>verdict</th></tr>\n";
         let expected = format!(
             "<h1>dfacs reproduce: the paper's claims on the embedded scenario</h1>\n\
              <p>Scenario: nominal from &lt;embedded scenarios/nominal.toml&gt; ({hash}).</p>\n\
              <p><b>Quick mode</b>: short runs; figures are noisier and verdicts indicative.</p>\n\
-             <table><tr><th></th><th>experiment</th><th>paper</th><th>measured here</th><th>verdict</th></tr>\n\
-             {}{}{}</table>\n<h2>Checks behind the verdicts</h2>\n<ul>\n\
-             <li>E1: &#10003; c0; &#10007; c1; premise: r</li>\n<li>E2: ? u &lt;1&gt;</li>\n\
-             <li>E3: premise: r</li>\n</ul>\n\
+             <table><tr><th></th><th>experiment</th><th>verdict</th><th>its checks</th></tr>\n\
+             {}{}{}</table>\n\
+             <p>A claim's verdict is <i>premise not met</i> when every check that fails rests on a premise of the paper this scenario does not meet (a regime the paper assumed, not a disagreement); each check has its own verdict below.</p>\n\
+             <h2 id=\"e1\">E1: partly</h2>\n<p>x &amp; y (1 holds, 1 does not hold).</p>\n<p>Paper: p</p>\n{table}\
+             <tr><td>1</td><td>&#10003; c0</td><td>1.0000</td><td>&gt; 0</td><td>holds</td></tr>\n\
+             <tr><td>2</td><td>&#10007; c1</td><td>0.0000</td><td>&gt; 0</td><td>does not hold</td></tr>\n\
+             </table>\n<p>Premises:</p>\n<ul>\n<li>met (check 2): r</li>\n</ul>\n\
+             <p>Measured here:</p>\n<ul>\n<li>a | b</li>\n</ul>\n\
+             <h2 id=\"e2\">E2: inconclusive</h2>\n<p>x &amp; y (1 undecided).</p>\n<p>Paper: p</p>\n{table}\
+             <tr><td>1</td><td>? u &lt;1&gt;</td><td>1.0000</td><td>&gt; 0</td><td>inconclusive</td></tr>\n\
+             </table>\n<p>Measured here:</p>\n<ul>\n<li>a | b</li>\n</ul>\n\
+             <h2 id=\"e3\">E3: inconclusive</h2>\n<p>x &amp; y (no checks).</p>\n<p>Paper: p</p>\n{table}\
+             </table>\n<p>Premises:</p>\n<ul>\n<li><b>not met</b> (check 2): r</li>\n</ul>\n\
+             <p>Measured here:</p>\n<ul>\n<li>a | b</li>\n</ul>\n\
              <h2>Campaigns</h2>\n<ul>\n<li>m: 1</li>\n</ul>\n\
              <h2>Figures</h2>\n<h3>E1 x</h3>\n\
              <figure><svg>a</svg>\n<figcaption>x/a.svg</figcaption></figure>\n</body></html>\n",
-            row("E1", "partly"),
-            row("E2", "inconclusive"),
-            row("E3", "inconclusive"),
+            row("E1", "e1", "partly", "1 holds, 1 does not hold"),
+            row("E2", "e2", "inconclusive", "1 undecided"),
+            row("E3", "e3", "inconclusive", "no checks"),
         );
         assert_eq!(body, expected);
         std::fs::remove_dir_all(&out).ok();

@@ -16,7 +16,7 @@ use dfacs_experiments::opening_angle::OpeningAngleReport;
 use dfacs_experiments::premise::{self, SourceShare};
 use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
-    opening_angle, torque_injection, Cancel, Experiment, Observer, RunConfig, SineReport,
+    opening_angle, torque_injection, Cancel, Experiment, Observer, Output, RunConfig, SineReport,
 };
 use dfacs_geometry::SchemeKind;
 use dfacs_montecarlo::records::CampaignSummary;
@@ -277,12 +277,13 @@ pub struct Premises {
 impl Premises {
     /// The premises' figures on `scenario`.
     pub fn of(scenario: &Scenario) -> Result<Premises> {
-        let share = |outputs: &[&str], band_hz| {
-            premise::thrust_share(scenario, SchemeKind::Simple, outputs, band_hz, true)
+        let share = |outputs: [Output; 2], band_hz| {
+            let outputs = outputs.map(dfacs_dynamics::LoopOutput::from);
+            premise::thrust_share(scenario, SchemeKind::Simple, &outputs, band_hz, true)
         };
         Ok(Premises {
-            e1_floor: share(&["F_y1", "F_z2"], [1e-3, 0.1])?,
-            e2_floor: share(&["N_y2", "N_z1"], [0.015, 0.025])?,
+            e1_floor: share([Output::F_y1, Output::F_z2], [1e-3, 0.1])?,
+            e2_floor: share([Output::N_y2, Output::N_z1], [0.015, 0.025])?,
         })
     }
 }
@@ -299,7 +300,7 @@ enum StepReport {
 /// The claims of the paper, each with its checks and verdict, from the
 /// experiments' reports.
 pub fn claims(r: &Reports) -> Vec<Claim> {
-    let mut claims = vec![
+    vec![
         e1(&r.force_injection, &r.premises.e1_floor),
         e2(&r.torque_injection, &r.premises.e2_floor),
         e3(&r.guidance),
@@ -308,13 +309,7 @@ pub fn claims(r: &Reports) -> Vec<Claim> {
         e6(&r.crosstalk),
         e7(&r.estimator_run, &r.campaign_e7),
         e8(&r.opening_angle),
-    ];
-    for c in &mut claims {
-        for p in &c.premises {
-            c.measured.push_str(&format!("; premise: {}", p.text));
-        }
-    }
-    claims
+    ]
 }
 
 /// The reports of the steps, in [`STEPS`] order, and the campaigns'.
@@ -355,6 +350,43 @@ fn collect(
     }
 }
 
+/// The scenario (name, hash) of the reproduce report in `dir`, if it
+/// holds one.
+fn report_scenario(dir: &std::path::Path) -> Option<(String, String)> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    if summary.get("experiment")?.as_str()? != "reproduce" {
+        return None;
+    }
+    let scenario = summary.get("scenario")?;
+    Some((
+        scenario.get("name")?.as_str()?.to_string(),
+        scenario.get("hash")?.as_str()?.to_string(),
+    ))
+}
+
+/// The folder `dfacs reproduce` writes to by default: `out/reproduce` for
+/// the embedded nominal scenario, `out/reproduce-<name>` for any other, so
+/// reports of two scenarios do not replace each other.
+pub fn default_out(scenario: &Scenario) -> PathBuf {
+    if scenario.hash() == Scenario::nominal().hash() {
+        PathBuf::from("out/reproduce")
+    } else {
+        let name: String = scenario
+            .name()
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        PathBuf::from(format!("out/reproduce-{name}"))
+    }
+}
+
 /// Runs every experiment and both campaigns into `args.out`, then writes
 /// `report.md`, `report.html` and `summary.json`; returns the claims with
 /// their verdicts.
@@ -372,10 +404,27 @@ pub fn run(args: &ReproduceConfig, observer: &dyn Observer) -> Result<Vec<Claim>
                 .into(),
         }));
     }
-    // A folder of another run is refused unless `overwrite`; the files of
-    // an earlier run go at the first write (each experiment's and
-    // campaign's folder clears its own). `summary.json` says whose the
-    // folder is and whether the run finished.
+    // A folder of another run is refused unless `overwrite`, and so is the
+    // report of another scenario (`--scenario lpf.toml` into the nominal
+    // report's folder would replace it); the files of an earlier run go at
+    // the first write (each experiment's and campaign's folder clears its
+    // own). `summary.json` says whose the folder is and whether the run
+    // finished.
+    if !args.overwrite {
+        if let Some((name, hash)) = report_scenario(&args.out) {
+            if hash != args.scenario.hash() {
+                return Err(ClaimsError::Setting(dfacs_output::error::Setting::new(
+                    "out",
+                    args.out.display(),
+                    format!(
+                        "holds the report of scenario `{name}` ({hash}), not of `{}`: \
+                         choose another folder, or pass `overwrite` to replace it",
+                        args.scenario.name()
+                    ),
+                )));
+            }
+        }
+    }
     let _out = dfacs_output::open_run_dir(&args.out, "reproduce", args.overwrite)?;
     write_summary(&args.out, &args.scenario, args.quick, "incomplete", &[])?;
     let mut timings = Vec::new();

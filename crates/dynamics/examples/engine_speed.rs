@@ -89,7 +89,7 @@ fn orders() {
     for ch in s.noise().channels(true) {
         if let Some(g) = dfacs_dynamics::generator(&ch, fs, f_low).unwrap() {
             total += g.state().len();
-            print!("{}:{} ", ch.name, g.state().len());
+            print!("{}:{} ", ch.name(), g.state().len());
         }
     }
     println!("\ntotal order {total}");

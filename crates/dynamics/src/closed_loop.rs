@@ -886,6 +886,12 @@ impl ClosedLoop {
             })
     }
 
+    /// Index of an output ([`LoopOutput::all`] is the loop's output order).
+    pub fn output_of(&self, output: crate::LoopOutput) -> usize {
+        self.output(&output.label())
+            .expect("every LoopOutput is an output of the loop")
+    }
+
     /// Index of a named output.
     pub fn output(&self, name: &str) -> Result<usize, DynamicsError> {
         self.outputs
@@ -940,6 +946,7 @@ impl ClosedLoop {
             freq_hz: worst.arg().abs() / (2.0 * std::f64::consts::PI * self.dt_s),
             group: self.group_of(worst),
             scheme: self.scheme.name(),
+            eigenvalue: worst,
         })
     }
 

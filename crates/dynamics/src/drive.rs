@@ -36,7 +36,7 @@ pub fn generator(
     };
     source
         .map(Some)
-        .map_err(|e| DynamicsError::Noise(format!("channel `{}`: {e}", channel.name)))
+        .map_err(|e| DynamicsError::Noise(format!("channel `{}`: {e}", channel.name())))
 }
 
 /// A sine `amplitude * sin(2 pi f t + phase)` on one input.
@@ -186,7 +186,7 @@ impl ScenarioDrive {
         generator: &mut GeneratorFn<'_>,
     ) -> Result<Self, DynamicsError> {
         // (channel name, generator shape) -> channel index.
-        let mut groups: Vec<((String, [u64; 5]), usize)> = Vec::new();
+        let mut groups: Vec<((dfacs_scenario::NoiseSource, [u64; 5]), usize)> = Vec::new();
         let mut channels: Vec<Channel> = Vec::new();
         for (column, &(index, scenario)) in members.iter().enumerate() {
             let fs = scenario.simulation().dfacs_rate_hz;
@@ -197,10 +197,10 @@ impl ScenarioDrive {
                 };
                 let sh = ch.shape;
                 let key = (
-                    ch.name.clone(),
+                    ch.source,
                     [sh.floor, sh.corner_hz, sh.slope, fs, f_low].map(f64::to_bits),
                 );
-                let rng = stream_rng(seed, index, &ch.name);
+                let rng = stream_rng(seed, index, ch.name());
                 match groups.iter().find(|(k, _)| *k == key) {
                     Some(&(_, c)) => {
                         let c = &mut channels[c];
@@ -210,7 +210,7 @@ impl ScenarioDrive {
                     None => {
                         groups.push((key, channels.len()));
                         channels.push(Channel {
-                            input: cl.input(&format!("noise_{}", ch.name))?,
+                            input: cl.input(&ch.source.input_name())?,
                             columns: Some(vec![column]),
                             template,
                             rngs: vec![rng],

@@ -7,7 +7,8 @@
 //! loop's factor chain compiled to a straight-line program ([`program`])
 //! for many realisations at once in SIMD lanes, on one loop or on one loop
 //! per realisation (dispersed campaigns); the noise and sines that drive it
-//! come from [`drive`].
+//! come from [`drive`]; a run stops promptly when the [`Cancel`] token its
+//! caller watches is set ([`cancel`]).
 //!
 //! ```
 //! use dfacs_dynamics::ClosedLoop;
@@ -23,6 +24,7 @@
 //! # Ok::<(), dfacs_dynamics::DynamicsError>(())
 //! ```
 
+pub mod cancel;
 pub mod closed_loop;
 pub mod control;
 pub mod discrete;
@@ -31,8 +33,10 @@ pub mod margins;
 pub mod plant;
 pub mod program;
 pub mod response;
+pub mod signal;
 pub mod stepping;
 
+pub use cancel::{Cancel, CANCEL_CHECK_STEPS};
 pub use closed_loop::{
     eigenvalues, loop_design, output_unit, slowest_design_corner_hz, ClosedLoop, Controller,
     LoopGroup, LoopStructure, LOOPS,
@@ -41,6 +45,7 @@ pub use drive::{generator, GeneratorFn, ScenarioDrive, Sine};
 pub use margins::{loop_margins, LoopMargins};
 pub use program::Program;
 pub use response::ResponseMap;
+pub use signal::{Attitude, LoopOutput};
 pub use stepping::{DenseStepper, InputSource, OutputSink, Recorder, SinkError, Stepper};
 
 /// Errors of model assembly and analysis.
@@ -60,6 +65,8 @@ pub enum DynamicsError {
         group: String,
         /// The scheme.
         scheme: &'static str,
+        /// The worst eigenvalue itself (`magnitude` is its modulus).
+        eigenvalue: nalgebra::Complex<f64>,
     },
     /// A numerical method failed (an eigenvalue iteration that does not
     /// converge, a state matrix that is not finite).
@@ -86,6 +93,13 @@ pub enum DynamicsError {
         step: u64,
         /// The sink's message.
         message: String,
+    },
+    /// A run stopped because the token its thread watches was set
+    /// ([`Cancel::watch`]); the stepper holds the state of `step`.
+    #[error("cancelled at step {step}")]
+    Cancelled {
+        /// The first step not run.
+        step: u64,
     },
     /// Loops asked to step together ([`Stepper::for_loops`]) whose
     /// structures differ.

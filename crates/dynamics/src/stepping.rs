@@ -484,7 +484,10 @@ impl<'a> Stepper<'a> {
     }
 
     /// Runs `steps` steps, feeding `sink` the outputs of each. Stops at the
-    /// first non-finite output, naming the step and the output.
+    /// first non-finite output, naming the step and the output, and, inside
+    /// a [`Cancel::watch`](crate::Cancel::watch) of a token that is set,
+    /// at the next of every [`CANCEL_CHECK_STEPS`](crate::CANCEL_CHECK_STEPS)
+    /// steps ([`DynamicsError::Cancelled`]).
     pub fn run(
         &mut self,
         steps: u64,
@@ -500,7 +503,11 @@ impl<'a> Stepper<'a> {
         self.prepare(active);
         let r = self.realizations;
         let mut result = Ok(());
-        for _ in 0..steps {
+        for k in 0..steps {
+            if k % crate::cancel::CANCEL_CHECK_STEPS == 0 && crate::cancel::stop_requested() {
+                result = Err(DynamicsError::Cancelled { step: self.step });
+                break;
+            }
             let active = self.groups[0].program.active_inputs();
             if !source.fill_rows(self.step, active, &mut self.w_rows) {
                 self.w.fill(0.0);

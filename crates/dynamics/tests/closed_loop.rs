@@ -402,11 +402,11 @@ fn noise_inputs_are_the_scenario_noise_channels_in_order() {
         .iter()
         .filter_map(|n| n.strip_prefix("noise_"))
         .collect();
-    let channels: Vec<String> = s
+    let channels: Vec<&str> = s
         .noise()
         .channels(false)
         .into_iter()
-        .map(|c| c.name)
+        .map(|c| c.name())
         .collect();
     assert_eq!(inputs, channels);
 }
@@ -676,5 +676,23 @@ fn every_output_has_its_si_unit() {
     }
     for name in ["F_q1", "x3_ifo", "tm1_acc_z", "ctrl_", "noise_x1_ifo", ""] {
         assert_eq!(dfacs_dynamics::output_unit(name), None, "{name}");
+    }
+}
+
+#[test]
+fn every_loop_output_is_typed_in_the_loop_order() {
+    let s = Scenario::nominal();
+    for kind in [SchemeKind::Simple, SchemeKind::Optimal] {
+        let cl = ClosedLoop::new(&s, kind).unwrap();
+        let typed: Vec<String> = dfacs_dynamics::LoopOutput::all()
+            .into_iter()
+            .map(|o| o.label())
+            .collect();
+        assert_eq!(typed, cl.outputs, "{kind:?}");
+        for (i, o) in dfacs_dynamics::LoopOutput::all().into_iter().enumerate() {
+            assert_eq!(cl.output_of(o), i);
+            assert_eq!(o.label().parse::<dfacs_dynamics::LoopOutput>().unwrap(), o);
+            assert!(["m", "rad", "N", "N m", "m/s^2"].contains(&o.unit()), "{o}");
+        }
     }
 }

@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
                 let sources = Sources::new(&cl, &coupled, true).unwrap();
                 for &f in &freqs {
                     let gains = sources.gains(&cl, &[o], f);
-                    let psd: Vec<f64> = (0..sources.names.len())
+                    let psd: Vec<f64> = (0..sources.sources.len())
                         .map(|j| gains[(0, j)] * sources.psd(j, f))
                         .collect();
                     black_box(psd);

@@ -14,11 +14,11 @@
 use std::path::PathBuf;
 
 use crate::error::{ExperimentError, Result};
-use dfacs_dynamics::ClosedLoop;
-use dfacs_geometry::SchemeKind;
+use dfacs_dynamics::{ClosedLoop, LoopOutput};
+use dfacs_geometry::{Command, SchemeKind};
 use dfacs_output::plot::{asd_plot, Trace};
 use dfacs_output::write_whole;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{NoiseSource, Scenario};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde_json::json;
@@ -27,7 +27,7 @@ use serde_json::json;
 #[derive(Clone, Debug)]
 pub struct BudgetConfig {
     /// Closed-loop output (a sensor channel, command, `tm1_y`, `sc_Phi`, `tm1_acc_x`, ...).
-    pub output: String,
+    pub output: LoopOutput,
     /// Scheme of the controller.
     pub scheme: SchemeKind,
     /// "Degraded stability" thrust noise.
@@ -52,7 +52,7 @@ impl Default for BudgetConfig {
     /// over the default band, in memory, all cores.
     fn default() -> Self {
         BudgetConfig {
-            output: "F_y1".to_string(),
+            output: LoopOutput::Command(Command::Fy1),
             scheme: SchemeKind::Optimal,
             degraded: false,
             freq_min_hz: None,
@@ -68,9 +68,9 @@ impl Default for BudgetConfig {
 impl BudgetConfig {
     /// The budget of `output` under `scheme`, every other field at its
     /// default.
-    pub fn of(output: &str, scheme: SchemeKind) -> BudgetConfig {
+    pub fn of(output: impl Into<LoopOutput>, scheme: SchemeKind) -> BudgetConfig {
         BudgetConfig {
-            output: output.to_string(),
+            output: output.into(),
             scheme,
             ..BudgetConfig::default()
         }
@@ -85,7 +85,7 @@ pub struct DecadeShare {
     /// Upper edge, Hz.
     pub freq_max_hz: f64,
     /// The source with the largest power in the decade.
-    pub dominant: String,
+    pub dominant: NoiseSource,
     /// Its fraction of the decade's power (0..1).
     pub fraction_of_power: f64,
     /// RMS of the output over the decade, in [`BudgetReport::unit`].
@@ -97,7 +97,7 @@ pub struct DecadeShare {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BudgetReport {
     /// The output budgeted.
-    pub output: String,
+    pub output: LoopOutput,
     /// Its SI unit (ASDs are in this unit per sqrt(Hz)).
     pub unit: &'static str,
     /// The controller's scheme.
@@ -114,8 +114,9 @@ pub struct BudgetReport {
     pub decades: Vec<DecadeShare>,
     /// The log-spaced frequencies, Hz.
     pub freq_hz: Vec<f64>,
-    /// The noise sources (channel names: `x1_ifo`, `thrust_F_X`, ...).
-    pub sources: Vec<String>,
+    /// The noise sources (`x1_ifo`, `thrust_F_X`, ...), switched-off
+    /// channels left out.
+    pub sources: Vec<NoiseSource>,
     /// `psd[k][j]`: source j's PSD contribution at `freq_hz[k]`, in
     /// `unit`^2/Hz.
     pub psd: Vec<Vec<f64>>,
@@ -130,9 +131,10 @@ impl BudgetReport {
             .collect()
     }
 
-    /// Source `name`'s ASD contribution at each frequency, if it is one.
-    pub fn source_asd(&self, name: &str) -> Option<Vec<f64>> {
-        let j = self.sources.iter().position(|n| n == name)?;
+    /// `source`'s ASD contribution at each frequency, if it is one of the
+    /// budget's (a switched-off channel is not).
+    pub fn source_asd(&self, source: NoiseSource) -> Option<Vec<f64>> {
+        let j = self.sources.iter().position(|&n| n == source)?;
         Some(self.psd.iter().map(|row| row[j].sqrt()).collect())
     }
 
@@ -159,8 +161,8 @@ impl BudgetReport {
 /// The scenario's noise sources as closed-loop inputs with their generators
 /// (channels switched off left out).
 pub struct Sources {
-    /// Channel names (`x1_ifo`, `thrust_F_X`, ...).
-    pub names: Vec<String>,
+    /// The sources (`x1_ifo`, `thrust_F_X`, ...).
+    pub sources: Vec<NoiseSource>,
     /// Their closed-loop input indices (`noise_<name>`).
     pub inputs: Vec<usize>,
     generators: Vec<dfacs_noise::CornerNoise>,
@@ -193,16 +195,14 @@ impl Sources {
         let fs = scenario.simulation().dfacs_rate_hz;
         let f_low = scenario.simulation().noise_low_freq_limit_hz;
         let mut sources = Sources {
-            names: Vec::new(),
+            sources: Vec::new(),
             inputs: Vec::new(),
             generators: Vec::new(),
         };
         for ch in scenario.noise().channels(degraded) {
             if let Some(gen) = generator(&ch, fs, f_low)? {
-                sources
-                    .inputs
-                    .push(cl.input(&format!("noise_{}", ch.name))?);
-                sources.names.push(ch.name);
+                sources.inputs.push(cl.input(&ch.source.input_name())?);
+                sources.sources.push(ch.source);
                 sources.generators.push(gen);
             }
         }
@@ -222,20 +222,20 @@ impl Sources {
 }
 
 /// Every noise source's PSD contribution to `output` at each of `freqs`:
-/// the source names and `psd[k][j]` for frequency k and source j.
+/// the sources and `psd[k][j]` for frequency k and source j.
 pub fn contributions(
     cl: &ClosedLoop,
     scenario: &dfacs_scenario::Scenario,
     output: usize,
     freqs: &[f64],
     degraded: bool,
-) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+) -> Result<(Vec<NoiseSource>, Vec<Vec<f64>>)> {
     let sources = Sources::new(cl, scenario, degraded)?;
     let psd = contributions_to(cl, &sources, &[output], freqs)
         .into_iter()
         .map(|mut per_output| per_output.remove(0))
         .collect();
-    Ok((sources.names, psd))
+    Ok((sources.sources, psd))
 }
 
 /// Every source's PSD contribution to each of `outputs` at each of `freqs`:
@@ -257,7 +257,7 @@ pub fn contributions_to(
     freqs
         .par_iter()
         .map(|&f| {
-            let source_psd: Vec<f64> = (0..sources.names.len())
+            let source_psd: Vec<f64> = (0..sources.sources.len())
                 .map(|j| sources.psd(j, f))
                 .collect();
             maps.iter()
@@ -274,16 +274,9 @@ pub fn contributions_to(
         .collect()
 }
 
-/// The output, band and grid of `config` on `scenario`, checked before
+/// The band and grid of `config` on `scenario`, checked before
 /// anything is computed: the lowest and highest frequency, Hz.
 fn band(scenario: &Scenario, config: &BudgetConfig) -> Result<(f64, f64)> {
-    if dfacs_dynamics::output_unit(&config.output).is_none() {
-        return Err(dfacs_dynamics::DynamicsError::UnknownSignal {
-            kind: "output",
-            name: config.output.clone(),
-        }
-        .into());
-    }
     let fs = scenario.simulation().dfacs_rate_hz;
     let f_low = scenario.simulation().noise_low_freq_limit_hz;
     let f_min = config.freq_min_hz.unwrap_or(10.0 * f_low);
@@ -309,9 +302,8 @@ pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetRepor
     let args = config;
     let (f_min, f_max) = band(scenario, config)?;
     let cl = ClosedLoop::new(scenario, args.scheme)?;
-    let output = cl.output(&args.output)?;
-    let unit =
-        dfacs_dynamics::output_unit(&args.output).expect("every closed-loop output has a unit");
+    let output = cl.output_of(args.output);
+    let unit = args.output.unit();
     let freqs = crate::run::log_grid(f_min, f_max, args.points);
     let (names, psd) = crate::run::pool(args.threads)?
         .install(|| contributions(&cl, scenario, output, &freqs, args.degraded))?;
@@ -339,7 +331,7 @@ pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetRepor
             decades.push(DecadeShare {
                 freq_min_hz: lo,
                 freq_max_hz: hi,
-                dominant: names[best].clone(),
+                dominant: names[best],
                 fraction_of_power: powers[best] / all,
                 rms: all.sqrt(),
             });
@@ -348,7 +340,7 @@ pub fn compute(scenario: &Scenario, config: &BudgetConfig) -> Result<BudgetRepor
     }
     let rms = band_power(None, f_min, f_max).sqrt();
     Ok(BudgetReport {
-        output: args.output.clone(),
+        output: args.output,
         unit,
         scheme: args.scheme,
         degraded: args.degraded,
@@ -391,7 +383,7 @@ pub fn write(scenario: &Scenario, report: &BudgetReport, dir: &std::path::Path) 
     let mut csv = String::from("freq_hz,total");
     for n in names {
         csv.push(',');
-        csv.push_str(n);
+        csv.push_str(n.label());
     }
     csv.push('\n');
     for (k, f) in freqs.iter().enumerate() {
@@ -445,7 +437,7 @@ pub fn write(scenario: &Scenario, report: &BudgetReport, dir: &std::path::Path) 
     for d in &report.decades {
         let j = names
             .iter()
-            .position(|n| d.dominant == *n)
+            .position(|&n| d.dominant == n)
             .expect("a named source");
         if !shown.contains(&j) {
             shown.push(j);
@@ -469,7 +461,7 @@ pub fn write(scenario: &Scenario, report: &BudgetReport, dir: &std::path::Path) 
     }];
     for (c, &j) in columns.iter().zip(&shown) {
         traces.push(Trace {
-            label: &names[j],
+            label: names[j].label(),
             x: freqs,
             y: c,
         });
@@ -498,7 +490,7 @@ mod contribution_tests {
         let config = BudgetConfig {
             points: 60,
             degraded: true,
-            ..BudgetConfig::of("F_y1", SchemeKind::Simple)
+            ..BudgetConfig::of(Command::Fy1, SchemeKind::Simple)
         };
         let memory = compute(&scenario, &config).unwrap();
         // Nothing written without `out`; the same report with it.
@@ -523,11 +515,11 @@ mod contribution_tests {
         let sum: f64 = memory
             .sources
             .iter()
-            .map(|n| memory.source_asd(n).unwrap()[7].powi(2))
+            .map(|&n| memory.source_asd(n).unwrap()[7].powi(2))
             .sum();
         assert!((sum.sqrt() / total[7] - 1.0).abs() < 1e-12);
         assert!(memory.band_rms(0.0, lo).is_nan());
-        assert!(memory.source_asd("no_such_source").is_none());
+        assert_eq!(memory.sources.len(), memory.psd[0].len());
     }
 
     #[test]
@@ -542,7 +534,7 @@ mod contribution_tests {
             for (k, &f) in freqs.iter().enumerate() {
                 // A fresh response of this output alone at this frequency.
                 let gains = sources.gains(&cl, &[output], f);
-                let alone: Vec<f64> = (0..sources.names.len())
+                let alone: Vec<f64> = (0..sources.sources.len())
                     .map(|j| gains[(0, j)] * sources.psd(j, f))
                     .collect();
                 assert_eq!(together[k][o], alone, "output {o} at {f} Hz");

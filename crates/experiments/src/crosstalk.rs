@@ -66,14 +66,90 @@ pub const PEAK_HZ: f64 = 0.03;
 /// A ratio to the requirement below this is rounding (the optimal scheme's).
 pub const NUMERICAL_NOISE_RATIO: f64 = 1e-9;
 
-/// The five cross-talk coefficients: (name, TM axis whose command leaks).
-pub const COEFFICIENTS: [(&str, TmAxis); 5] = [
-    ("C_xy", TmAxis::Y),
-    ("C_xz", TmAxis::Z),
-    ("C_xtheta", TmAxis::Theta),
-    ("C_xeta", TmAxis::Eta),
-    ("C_xphi", TmAxis::Phi),
+/// A cross-talk coefficient: the leak of TM axis j's command into the
+/// force along x (`C_xj`). Labelled `C_xy`, ...; serialised and ordered as
+/// its label (the order of the summary's keys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[allow(non_camel_case_types)]
+pub enum Coefficient {
+    /// `F_x = C_xy F_y`.
+    C_xy,
+    /// `F_x = C_xz F_z`.
+    C_xz,
+    /// From the torque about x (m/rad).
+    C_xtheta,
+    /// From the torque about y (m/rad).
+    C_xeta,
+    /// From the torque about z (m/rad).
+    C_xphi,
+}
+
+/// The five cross-talk coefficients, in the order of the CSV columns.
+pub const COEFFICIENTS: [Coefficient; 5] = [
+    Coefficient::C_xy,
+    Coefficient::C_xz,
+    Coefficient::C_xtheta,
+    Coefficient::C_xeta,
+    Coefficient::C_xphi,
 ];
+
+impl Coefficient {
+    /// `C_xy`, `C_xz`, `C_xtheta`, `C_xeta` or `C_xphi`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Coefficient::C_xy => "C_xy",
+            Coefficient::C_xz => "C_xz",
+            Coefficient::C_xtheta => "C_xtheta",
+            Coefficient::C_xeta => "C_xeta",
+            Coefficient::C_xphi => "C_xphi",
+        }
+    }
+
+    /// The TM axis whose command leaks.
+    pub fn axis(self) -> TmAxis {
+        match self {
+            Coefficient::C_xy => TmAxis::Y,
+            Coefficient::C_xz => TmAxis::Z,
+            Coefficient::C_xtheta => TmAxis::Theta,
+            Coefficient::C_xeta => TmAxis::Eta,
+            Coefficient::C_xphi => TmAxis::Phi,
+        }
+    }
+}
+
+/// Which noise drives E6's closed-loop cross-talk: every source with
+/// nominal or degraded thrust noise, or the degraded thrust noise alone
+/// (the S/C-jitter-induced part). Labelled `nominal`, `degraded`,
+/// `jitter_degraded`; serialised and ordered as its label.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum NoiseCase {
+    /// Every source, nominal thrust noise.
+    Nominal,
+    /// Every source, "degraded stability" thrust noise.
+    Degraded,
+    /// The degraded thrust noise alone.
+    JitterDegraded,
+}
+
+impl NoiseCase {
+    /// Nominal, degraded, jitter only.
+    pub const ALL: [NoiseCase; 3] = [
+        NoiseCase::Nominal,
+        NoiseCase::Degraded,
+        NoiseCase::JitterDegraded,
+    ];
+
+    /// `nominal`, `degraded` or `jitter_degraded`.
+    pub fn label(self) -> &'static str {
+        match self {
+            NoiseCase::Nominal => "nominal",
+            NoiseCase::Degraded => "degraded",
+            NoiseCase::JitterDegraded => "jitter_degraded",
+        }
+    }
+}
+
+crate::ids::ordered_by_label!(Coefficient, NoiseCase);
 
 /// The scenario value of a coefficient.
 fn coefficient(scenario: &Scenario, axis: TmAxis) -> f64 {
@@ -104,7 +180,7 @@ fn coefficient_key(axis: TmAxis) -> Option<&'static str> {
 fn only(scenario: &Scenario, axis: TmAxis) -> Result<Scenario, ScenarioError> {
     let value = coefficient(scenario, axis);
     let mut edits = vec![Override::new("crosstalk.enabled", true)];
-    for (_, other) in COEFFICIENTS {
+    for other in COEFFICIENTS.map(Coefficient::axis) {
         if let Some(key) = coefficient_key(other) {
             edits.push(Override::new(key, if other == axis { value } else { 0.0 }));
         }
@@ -153,8 +229,8 @@ pub fn open_loop_of(cl: &ClosedLoop, scenario: &Scenario, freqs: &[f64]) -> Resu
         for tm in TestMass::BOTH {
             let k = tm.index();
             let mut coherent = [Complex::new(0.0, 0.0); 6];
-            for (c, (_, axis)) in COEFFICIENTS.iter().enumerate() {
-                let row = Command::suspension(tm, *axis).index();
+            for (c, axis) in COEFFICIENTS.map(Coefficient::axis).into_iter().enumerate() {
+                let row = Command::suspension(tm, axis).index();
                 let gain = scenario
                     .crosstalk()
                     .x_force_per_command(axis.index(), scenario.test_mass())
@@ -201,7 +277,7 @@ fn closed_loop_part(
     let nominal = Sources::new(&cl, &s, false)?;
     let degraded = Sources::new(&cl, &s, true)?;
     // The degraded case scales thrust floors only: the same channels.
-    debug_assert_eq!(nominal.names, degraded.names);
+    debug_assert_eq!(nominal.sources, degraded.sources);
     let mut part = ClosedLoopPart {
         nominal: Default::default(),
         degraded: Default::default(),
@@ -211,12 +287,12 @@ fn closed_loop_part(
         let gains = nominal.gains(&cl, &outputs, f);
         for k in 0..2 {
             let (mut nom, mut deg, mut jit) = (0.0, 0.0, 0.0);
-            for (j, name) in nominal.names.iter().enumerate() {
+            for (j, source) in nominal.sources.iter().enumerate() {
                 let gain = gains[(k, j)] / (m * m);
                 let p_deg = gain * degraded.psd(j, f);
                 nom += gain * nominal.psd(j, f);
                 deg += p_deg;
-                if name.starts_with("thrust_") {
+                if source.is_thrust() {
                     jit += p_deg;
                 }
             }
@@ -292,7 +368,7 @@ pub struct TmCrosstalk {
     /// The largest single coefficient's maximum over 10-100 mHz.
     pub max_ratio_10_100_mhz: f64,
     /// That coefficient (`None`: every contribution is rounding).
-    pub dominant: Option<String>,
+    pub dominant: Option<Coefficient>,
     /// All coefficients together: maximum over 10-100 mHz.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub total_max_ratio_10_100_mhz: Option<f64>,
@@ -308,8 +384,8 @@ pub struct TmCrosstalk {
     /// All together at 30 mHz.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub total_ratio_at_30_mhz: Option<f64>,
-    /// Per coefficient (`C_xy`, ...).
-    pub coefficients: BTreeMap<String, CoefficientRatio>,
+    /// Per coefficient.
+    pub coefficients: BTreeMap<Coefficient, CoefficientRatio>,
 }
 
 /// The coefficients used and their conventions.
@@ -355,7 +431,7 @@ pub struct CrosstalkReport {
     pub schemes: BTreeMap<SchemeKind, BTreeMap<TestMass, TmCrosstalk>>,
     /// Closed loop: scheme -> TM -> noise case (`nominal`, `degraded`,
     /// `jitter_degraded`) -> cross-talk (coefficients one at a time: no totals).
-    pub closed_loop: BTreeMap<SchemeKind, BTreeMap<TestMass, BTreeMap<String, TmCrosstalk>>>,
+    pub closed_loop: BTreeMap<SchemeKind, BTreeMap<TestMass, BTreeMap<NoiseCase, TmCrosstalk>>>,
     /// The paper's claim.
     pub paper: String,
 }
@@ -364,6 +440,17 @@ impl CrosstalkReport {
     /// The open-loop cross-talk of `tm` under `scheme`, if that scheme ran.
     pub fn tm(&self, scheme: SchemeKind, tm: TestMass) -> Option<&TmCrosstalk> {
         self.schemes.get(&scheme)?.get(&tm)
+    }
+
+    /// The closed-loop cross-talk of `tm` under `scheme` with `noise`, if
+    /// that scheme ran.
+    pub fn closed(
+        &self,
+        scheme: SchemeKind,
+        tm: TestMass,
+        noise: NoiseCase,
+    ) -> Option<&TmCrosstalk> {
+        self.closed_loop.get(&scheme)?.get(&tm)?.get(&noise)
     }
 }
 
@@ -375,14 +462,14 @@ fn tm_summary(
     total: &[f64],
 ) -> TmCrosstalk {
     let mut coefficients = BTreeMap::new();
-    let mut dominant = ("", 0.0);
-    for ((name, _), asd) in COEFFICIENTS.iter().zip(per_coefficient) {
+    let mut dominant = (COEFFICIENTS[0], 0.0);
+    for (&name, asd) in COEFFICIENTS.iter().zip(per_coefficient) {
         let (max, f_max) = band_max(freqs, asd, requirement);
         if max > dominant.1 {
             dominant = (name, max);
         }
         coefficients.insert(
-            name.to_string(),
+            name,
             CoefficientRatio {
                 max_ratio_10_100_mhz: max,
                 freq_of_max_hz: f_max,
@@ -398,7 +485,7 @@ fn tm_summary(
     TmCrosstalk {
         max_ratio_10_100_mhz: dominant.1,
         // Below this the contributions are rounding: no coefficient dominates.
-        dominant: (dominant.1 > NUMERICAL_NOISE_RATIO).then(|| dominant.0.to_string()),
+        dominant: (dominant.1 > NUMERICAL_NOISE_RATIO).then_some(dominant.0),
         total_max_ratio_10_100_mhz: Some(max),
         total_freq_of_max_hz: Some(f_max),
         total_peak_ratio_1_100_mhz: Some(peak),
@@ -436,7 +523,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
             .map(|&k| {
                 COEFFICIENTS
                     .par_iter()
-                    .map(|(_, axis)| closed_loop_part(scenario, k, *axis, &freqs))
+                    .map(|c| closed_loop_part(scenario, k, c.axis(), &freqs))
                     .collect::<Result<Vec<_>>>()
             })
             .collect::<Result<Vec<_>>>()?;
@@ -449,10 +536,10 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
     for (i, kind) in kinds.iter().enumerate() {
         for tm in TestMass::BOTH {
             let k = tm.index();
-            for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
+            for (ci, name) in COEFFICIENTS.iter().enumerate() {
                 let tm_name = format!("tm{}", tm.number());
                 let column = |case: &[&str]| {
-                    let mut parts = vec![kind.name(), tm_name.as_str(), name];
+                    let mut parts = vec![kind.name(), tm_name.as_str(), name.label()];
                     parts.extend_from_slice(case);
                     dfacs_output::column_name(&parts)
                 };
@@ -498,10 +585,10 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
             );
             let mut per_noise = BTreeMap::new();
             type Pick = fn(&ClosedLoopPart, usize) -> &Vec<f64>;
-            let picks: [(&str, Pick); 3] = [
-                ("nominal", |p, k| &p.nominal[k]),
-                ("degraded", |p, k| &p.degraded[k]),
-                ("jitter_degraded", |p, k| &p.jitter_degraded[k]),
+            let picks: [(NoiseCase, Pick); 3] = [
+                (NoiseCase::Nominal, |p, k| &p.nominal[k]),
+                (NoiseCase::Degraded, |p, k| &p.degraded[k]),
+                (NoiseCase::JitterDegraded, |p, k| &p.jitter_degraded[k]),
             ];
             for (label, pick) in picks {
                 let per: Vec<Vec<f64>> = closed[i].iter().map(|p| pick(p, k).clone()).collect();
@@ -515,7 +602,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
                     total_ratio_at_30_mhz: None,
                     ..s
                 };
-                per_noise.insert(label.to_string(), s);
+                per_noise.insert(label, s);
             }
             closed_tms.insert(tm, per_noise);
         }
@@ -571,7 +658,7 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         let mut curves: Vec<&[f64]> = Vec::new();
         for (i, kind) in kinds.iter().enumerate() {
             if *kind == SchemeKind::Simple {
-                for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
+                for (ci, name) in COEFFICIENTS.iter().enumerate() {
                     labels.push(format!("{} {name}", kind.name()));
                     curves.push(&open[i].contribution[k][ci]);
                 }
@@ -594,8 +681,8 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         let mut labels = Vec::new();
         let mut curves: Vec<&[f64]> = Vec::new();
         for (i, kind) in kinds.iter().enumerate() {
-            for (ci, (name, _)) in COEFFICIENTS.iter().enumerate() {
-                if matches!(*name, "C_xz" | "C_xphi") {
+            for (ci, name) in COEFFICIENTS.iter().enumerate() {
+                if matches!(name, Coefficient::C_xz | Coefficient::C_xphi) {
                     labels.push(format!("{} {name} (all noise, degraded)", kind.name()));
                     curves.push(&closed[i][ci].degraded[k]);
                     labels.push(format!("{} {name} (thrust noise only)", kind.name()));

@@ -18,6 +18,38 @@
 use std::fmt;
 use std::str::FromStr;
 
+/// `Ord`, `Serialize` and `Display` of a report key by its `label()`, so
+/// that a map keyed by it keeps the order and the keys its string-keyed
+/// summary had.
+macro_rules! ordered_by_label {
+    ($($t:ty),*) => {$(
+        impl Ord for $t {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                self.label().cmp(&other.label())
+            }
+        }
+        impl PartialOrd for $t {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl serde::Serialize for $t {
+            fn serialize<S: serde::Serializer>(
+                &self,
+                s: S,
+            ) -> std::result::Result<S::Ok, S::Error> {
+                s.serialize_str(&self.label())
+            }
+        }
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.pad(&self.label())
+            }
+        }
+    )*};
+}
+pub(crate) use ordered_by_label;
+
 use dfacs_geometry::{Command, TestMass, TmAxis};
 
 /// An axis of the spacecraft body frame B that an injection drives: a
@@ -160,6 +192,17 @@ impl Output {
                 .find(|a| COORDINATE_LABELS[tm.index()][a.index()] == label)
                 .map(|a| Output::Coordinate(tm, a))
         })
+    }
+}
+
+impl From<Output> for dfacs_dynamics::LoopOutput {
+    /// The closed-loop output it is: the command, or the TM coordinate
+    /// (`y1` is `tm1_y`).
+    fn from(o: Output) -> dfacs_dynamics::LoopOutput {
+        match o {
+            Output::Command(c) => dfacs_dynamics::LoopOutput::Command(c),
+            Output::Coordinate(tm, axis) => dfacs_dynamics::LoopOutput::Coordinate(tm, axis),
+        }
     }
 }
 

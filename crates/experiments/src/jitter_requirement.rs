@@ -8,8 +8,8 @@
 //! `factor = sqrt((req^2 - S_other) / S_thrust)`.
 
 use crate::error::{ExperimentError, Result};
-use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
-use dfacs_geometry::SchemeKind;
+use dfacs_dynamics::{ClosedLoop, LoopOutput, OutputSink, ScenarioDrive, SinkError, Stepper};
+use dfacs_geometry::{SchemeKind, TestMass, TmAxis};
 use dfacs_noise::{Welch, WelchConfig, Window};
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 
 use dfacs_output::plot::{asd_plot_with_reference, Trace};
 use dfacs_output::write_whole;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{Scenario, SourceKind};
 
 use crate::budget::contributions;
 use crate::injection::{settle_steps, RunStatus};
@@ -26,6 +26,60 @@ use crate::run::{step_in_chunks, Observer, RunConfig};
 
 /// The calibration frequency.
 const CALIBRATION_HZ: f64 = 0.02;
+
+/// Which TM1-to-S/C jitter E5 reads: along Z (`tm1_z`) or about Z
+/// (`tm1_phi`). Serialised as its label; ordered as its label (`Phi`
+/// before `Z`, the order of the summary's keys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JitterAxis {
+    /// Along Z: `tm1_z`, m.
+    Z,
+    /// About Z: `tm1_phi`, rad.
+    Phi,
+}
+
+impl JitterAxis {
+    /// Z then Phi.
+    pub const BOTH: [JitterAxis; 2] = [JitterAxis::Z, JitterAxis::Phi];
+
+    /// `Z` or `Phi`.
+    pub fn label(self) -> &'static str {
+        match self {
+            JitterAxis::Z => "Z",
+            JitterAxis::Phi => "Phi",
+        }
+    }
+
+    /// The closed-loop output: TM1's z or phi in its housing.
+    pub fn output(self) -> LoopOutput {
+        let axis = match self {
+            JitterAxis::Z => TmAxis::Z,
+            JitterAxis::Phi => TmAxis::Phi,
+        };
+        LoopOutput::Coordinate(TestMass::One, axis)
+    }
+}
+
+/// One of E5's four jitter cases: an axis under nominal or "degraded
+/// stability" thrust noise. Labelled `<axis>_<nominal|degraded>`
+/// (`Z_nominal`), serialised and ordered as its label.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct JitterCase {
+    /// The jitter.
+    pub axis: JitterAxis,
+    /// Degraded thrust noise.
+    pub degraded: bool,
+}
+
+impl JitterCase {
+    /// `Z_nominal`, `Phi_degraded`, ...
+    pub fn label(self) -> String {
+        let noise = if self.degraded { "degraded" } else { "nominal" };
+        format!("{}_{noise}", self.axis.label())
+    }
+}
+
+crate::ids::ordered_by_label!(JitterAxis, JitterCase);
 
 /// The jitter of one output in one noise case at the calibration frequency.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -94,7 +148,7 @@ pub struct JitterReport {
     /// Complete (an interrupted run is an error).
     pub status: RunStatus,
     /// The scheme.
-    pub scheme: String,
+    pub scheme: SchemeKind,
     /// Master seed.
     pub seed: u64,
     /// Analysed length, s.
@@ -103,14 +157,22 @@ pub struct JitterReport {
     pub settling_s: f64,
     /// The scenario run.
     pub scenario: ScenarioRecord,
-    /// Axis label to closed-loop output (`Z` -> `tm1_z`).
-    pub outputs: BTreeMap<String, String>,
+    /// Each jitter's closed-loop output (`Z` -> `tm1_z`).
+    pub outputs: BTreeMap<JitterAxis, LoopOutput>,
     /// The requirement curves.
     pub requirement: RequirementRecord,
-    /// `<axis>_<nominal|degraded>` at 20 mHz.
-    pub at_20_mhz: BTreeMap<String, JitterAt>,
+    /// Each case at 20 mHz ([`JitterReport::jitter_at`]).
+    pub at_20_mhz: BTreeMap<JitterCase, JitterAt>,
     /// The factors at 20 mHz.
     pub calibration: Calibration,
+}
+
+impl JitterReport {
+    /// The jitter along or about `axis` at 20 mHz, with degraded or
+    /// nominal thrust noise.
+    pub fn jitter_at(&self, axis: JitterAxis, degraded: bool) -> Option<&JitterAt> {
+        self.at_20_mhz.get(&JitterCase { axis, degraded })
+    }
 }
 
 struct Keep {
@@ -168,10 +230,12 @@ fn run_on_pool(
     let _out = c.open_out("jitter-requirement")?;
     let cl = ClosedLoop::new(scenario, kind)?;
     let rq = scenario.requirements();
-    let outputs: [(&str, &str, &str); 2] = [("Z", "tm1_z", "m"), ("Phi", "tm1_phi", "rad")];
-    let requirement = |axis: &str, f: f64| match axis {
-        "Z" => rq.jitter_longitudinal_m_per_sqrt_hz,
-        _ => rq.jitter_angular_asd(f),
+    // Each jitter's closed-loop output (`tm1_z`) and unit, from its axis.
+    let outputs: [(JitterAxis, String, &str); 2] =
+        JitterAxis::BOTH.map(|a| (a, a.output().label(), a.output().unit()));
+    let requirement = |axis: JitterAxis, f: f64| match axis {
+        JitterAxis::Z => rq.jitter_longitudinal_m_per_sqrt_hz,
+        JitterAxis::Phi => rq.jitter_angular_asd(f),
     };
     let fs = scenario.simulation().dfacs_rate_hz;
     let (f_lo, f_hi) = (1e-4, 0.45 * fs);
@@ -182,8 +246,8 @@ fn run_on_pool(
     let mut budgets = Vec::new();
     // (factor, reason, thrust fraction) of the forces (Z) and torques (Phi).
     let mut factors: Vec<(f64, Option<String>, f64)> = Vec::new();
-    let mut at_20: BTreeMap<String, JitterAt> = BTreeMap::new();
-    for (axis, output, _) in outputs {
+    let mut at_20: BTreeMap<JitterCase, JitterAt> = BTreeMap::new();
+    for &(axis, ref output, unit) in &outputs {
         let o = cl.output(output)?;
         for degraded in [false, true] {
             let (_, psd) = contributions(&cl, scenario, o, &freqs, degraded)?;
@@ -195,27 +259,23 @@ fn run_on_pool(
             let (names, p20) = contributions(&cl, scenario, o, &[CALIBRATION_HZ], degraded)?;
             let total: f64 = p20[0].iter().sum();
             at_20.insert(
-                format!("{axis}_{}", if degraded { "degraded" } else { "nominal" }),
+                JitterCase { axis, degraded },
                 JitterAt {
-                    unit: format!(
-                        "{}/sqrt(Hz)",
-                        dfacs_dynamics::output_unit(output).expect("a closed-loop output")
-                    ),
+                    unit: format!("{unit}/sqrt(Hz)"),
                     budget_asd: total.sqrt(),
                     requirement: requirement(axis, CALIBRATION_HZ),
                     time_domain_asd: f64::NAN,
                 },
             );
             if !degraded {
-                let prefix = if axis == "Z" {
-                    "thrust_F_"
-                } else {
-                    "thrust_N_"
+                let kind = match axis {
+                    JitterAxis::Z => SourceKind::ThrustForce,
+                    JitterAxis::Phi => SourceKind::ThrustTorque,
                 };
                 let thrust: f64 = names
                     .iter()
                     .zip(&p20[0])
-                    .filter(|(n, _)| n.starts_with(prefix))
+                    .filter(|(n, _)| n.kind() == kind)
                     .map(|(_, p)| p)
                     .sum();
                 let other = total - thrust;
@@ -253,7 +313,7 @@ fn run_on_pool(
     // Time domain, nominal and degraded, same noise streams.
     let settle = settle_steps(scenario);
     let steps = (duration / scenario.simulation().dt_s).round() as u64;
-    let names: Vec<&str> = outputs.iter().map(|o| o.1).collect();
+    let names: Vec<&str> = outputs.iter().map(|o| o.1.as_str()).collect();
     let welch = Welch::new(
         WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
         fs,
@@ -291,11 +351,12 @@ fn run_on_pool(
     let wf = welch.freq_hz();
     let k20 = (CALIBRATION_HZ / (wf[1] - wf[0])).round() as usize;
     for (i, (axis, _, _)) in outputs.iter().enumerate() {
-        for (case, label) in ["nominal", "degraded"].iter().enumerate() {
+        for (case, degraded) in [false, true].into_iter().enumerate() {
             // Mean PSD over the 11 bins around 20 mHz (a smoother estimate).
             let psd = &measured[case * 2 + i].psd;
             let mean = psd[k20 - 5..=k20 + 5].iter().sum::<f64>() / 11.0;
-            if let Some(entry) = at_20.get_mut(&format!("{axis}_{label}")) {
+            let axis = *axis;
+            if let Some(entry) = at_20.get_mut(&JitterCase { axis, degraded }) {
                 entry.time_domain_asd = mean.sqrt();
             }
         }
@@ -307,7 +368,7 @@ fn run_on_pool(
         for (_, output, _) in &outputs {
             for case in ["nominal", "degraded", "requirement"] {
                 csv.push(',');
-                csv.push_str(&dfacs_output::column_name(&[output, case]));
+                csv.push_str(&dfacs_output::column_name(&[output.as_str(), case]));
             }
         }
         csv.push('\n');
@@ -316,10 +377,10 @@ fn run_on_pool(
                 "{f:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
                 budgets[0][k],
                 budgets[1][k],
-                requirement("Z", *f),
+                requirement(JitterAxis::Z, *f),
                 budgets[2][k],
                 budgets[3][k],
-                requirement("Phi", *f)
+                requirement(JitterAxis::Phi, *f)
             ));
         }
         write_whole(&out.join("budget.csv"), csv.as_bytes())?;
@@ -328,7 +389,7 @@ fn run_on_pool(
                 .iter()
                 .map(|case| measured[case * 2 + i].asd())
                 .collect();
-            let req: Vec<f64> = freqs.iter().map(|&f| requirement(axis, f)).collect();
+            let req: Vec<f64> = freqs.iter().map(|&f| requirement(*axis, f)).collect();
             let traces = [
                 Trace {
                     label: "budget, nominal",
@@ -367,14 +428,14 @@ fn run_on_pool(
     let report = JitterReport {
         experiment: "jitter-requirement".to_string(),
         status: RunStatus::Complete,
-        scheme: kind.name().to_string(),
+        scheme: kind,
         seed,
         duration_s: duration,
         settling_s: settle as f64 * scenario.simulation().dt_s,
         scenario: ScenarioRecord::of(scenario),
         outputs: outputs
             .iter()
-            .map(|(axis, output, _)| (axis.to_string(), output.to_string()))
+            .map(|&(axis, _, _)| (axis, axis.output()))
             .collect(),
         requirement: RequirementRecord {
             source: "stand-in: lisainstrument jitter defaults".to_string(),

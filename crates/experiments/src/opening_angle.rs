@@ -18,6 +18,7 @@ use dfacs_scenario::{Override, Scenario};
 use crate::injection::{RunStatus, SUSPENSION_OUTPUTS};
 use crate::record::{summary_json, ScenarioRecord};
 use crate::run::RunConfig;
+use crate::Output;
 
 /// One suspension output's isolation residual on one plant.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -28,7 +29,7 @@ pub struct ResidualRow {
     /// The plant's opening angle, deg.
     pub plant_angle_deg: f64,
     /// The suspension output (`F_y1`).
-    pub output: String,
+    pub output: Output,
     /// Worst `|H(scheme)| / |H(simple)|` over the injections.
     pub residual: f64,
 }
@@ -63,17 +64,17 @@ pub struct OpeningAngleReport {
 
 impl OpeningAngleReport {
     /// The row of largest residual among `rows` at `angles` (deg) whose
-    /// output starts with one of `prefixes` (`F_`, `N_`); `None` if no row
-    /// matches. A NaN residual counts as the largest (it sorts last).
+    /// output is one of `outputs`; `None` if no row matches. A NaN residual
+    /// counts as the largest (it sorts last).
     pub fn worst<'a>(
         rows: &'a [ResidualRow],
         angles: &[f64],
-        prefixes: &[&str],
+        outputs: &[Output],
     ) -> Option<&'a ResidualRow> {
         rows.iter()
             .filter(|r| {
                 angles.iter().any(|a| (r.plant_angle_deg - a).abs() < 1e-9)
-                    && prefixes.iter().any(|p| r.output.starts_with(p))
+                    && outputs.contains(&r.output)
             })
             .max_by(|a, b| a.residual.total_cmp(&b.residual))
     }
@@ -159,13 +160,13 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
             residuals.push(ResidualRow {
                 scheme_angle_deg: Some(ex.scheme_angle_deg),
                 plant_angle_deg: angle,
-                output: label.to_string(),
+                output,
                 residual: r,
             });
             exact.push(ResidualRow {
                 scheme_angle_deg: None,
                 plant_angle_deg: angle,
-                output: label.to_string(),
+                output,
                 residual: r_exact,
             });
             csv.push_str(&format!("{angle},{label},{r:e},{r_exact:e}\n"));

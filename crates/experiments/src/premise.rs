@@ -23,9 +23,9 @@
 //! by 56 %).
 
 use crate::error::{ExperimentError, Result};
-use dfacs_dynamics::{ClosedLoop, ResponseMap};
+use dfacs_dynamics::{ClosedLoop, LoopOutput, ResponseMap};
 use dfacs_geometry::SchemeKind;
-use dfacs_scenario::Scenario;
+use dfacs_scenario::{NoiseSource, Scenario};
 use rayon::prelude::*;
 
 use crate::budget::Sources;
@@ -37,7 +37,7 @@ pub const BAND_POINTS: usize = 200;
 #[derive(Clone, Debug, PartialEq)]
 pub struct SourceShare {
     /// The closed-loop output.
-    pub output: String,
+    pub output: LoopOutput,
     /// The band, Hz (equal edges: one frequency).
     pub band_hz: [f64; 2],
     /// The output's power over the band, unit^2 (at one frequency: its
@@ -50,8 +50,9 @@ pub struct SourceShare {
     /// [`own_loop_sources`]); NaN for an output that is no suspension
     /// command. `1 - own_loop` is the S/C-jitter share.
     pub own_loop: f64,
-    /// The single source with the most power in the band.
-    pub dominant: String,
+    /// The single source with the most power in the band (`None`: the
+    /// scenario has no noise source switched on).
+    pub dominant: Option<NoiseSource>,
     /// Its fraction of the band power.
     pub dominant_share: f64,
 }
@@ -69,7 +70,7 @@ impl SourceShare {
             self.output,
             self.jitter(),
             self.thrust,
-            self.dominant,
+            self.dominant.map_or("-", NoiseSource::label),
             self.dominant_share
         )
     }
@@ -80,7 +81,11 @@ impl SourceShare {
 /// its actuation noise `sus_<output>` and, for a force, the TM's stray
 /// acceleration on that axis. `None` for an output that is no suspension
 /// command.
-pub fn own_loop_sources(output: &str) -> Option<Vec<String>> {
+pub fn own_loop_sources(output: LoopOutput) -> Option<Vec<NoiseSource>> {
+    let LoopOutput::Command(command) = output else {
+        return None;
+    };
+    let output = command.label();
     let (kind, axis) = output.split_once('_')?;
     let (letter, tm) = (axis.get(..1)?, axis.get(1..)?);
     if !matches!(tm, "1" | "2") {
@@ -101,7 +106,12 @@ pub fn own_loop_sources(output: &str) -> Option<Vec<String>> {
     if kind == "F" {
         names.push(format!("acc_{letter}{tm}"));
     }
-    Some(names)
+    Some(
+        names
+            .iter()
+            .filter_map(|n| NoiseSource::from_label(n))
+            .collect(),
+    )
 }
 
 /// The thrust share of each of `outputs` of the `scheme` loop over
@@ -111,7 +121,7 @@ pub fn own_loop_sources(output: &str) -> Option<Vec<String>> {
 pub fn thrust_share(
     scenario: &Scenario,
     scheme: SchemeKind,
-    outputs: &[&str],
+    outputs: &[LoopOutput],
     band_hz: [f64; 2],
     degraded: bool,
 ) -> Result<Vec<SourceShare>> {
@@ -123,7 +133,7 @@ pub fn thrust_share(
 pub fn thrust_share_of(
     cl: &ClosedLoop,
     scenario: &Scenario,
-    outputs: &[&str],
+    outputs: &[LoopOutput],
     band_hz: [f64; 2],
     degraded: bool,
 ) -> Result<Vec<SourceShare>> {
@@ -134,10 +144,7 @@ pub fn thrust_share_of(
         )));
     }
     let sources = Sources::new(cl, scenario, degraded)?;
-    let indices = outputs
-        .iter()
-        .map(|o| cl.output(o))
-        .collect::<Result<Vec<_>, _>>()?;
+    let indices: Vec<usize> = outputs.iter().map(|&o| cl.output_of(o)).collect();
     let map = ResponseMap::new(cl, &sources.inputs, &indices);
     let freqs: Vec<f64> = if hi > lo {
         crate::run::log_grid(lo, hi, BAND_POINTS)
@@ -145,7 +152,7 @@ pub fn thrust_share_of(
         vec![lo]
     };
     // Power per output and source, integrated over the band.
-    let n_src = sources.names.len();
+    let n_src = sources.sources.len();
     let mut power = vec![vec![0.0; n_src]; outputs.len()];
     let mut previous: Option<(f64, Vec<Vec<f64>>)> = None;
     // Each frequency's contributions (in parallel: each is independent),
@@ -185,18 +192,18 @@ pub fn thrust_share_of(
         .map(|(output, p)| {
             let total: f64 = p.iter().sum();
             let thrust: f64 = sources
-                .names
+                .sources
                 .iter()
                 .zip(p)
-                .filter(|(n, _)| n.starts_with("thrust_"))
+                .filter(|(n, _)| n.is_thrust())
                 .map(|(_, v)| v)
                 .sum();
             let best = (0..n_src)
                 .max_by(|&a, &b| p[a].total_cmp(&p[b]))
                 .unwrap_or(0);
-            let own_loop = own_loop_sources(output).map_or(f64::NAN, |own| {
+            let own_loop = own_loop_sources(*output).map_or(f64::NAN, |own| {
                 sources
-                    .names
+                    .sources
                     .iter()
                     .zip(p)
                     .filter(|(n, _)| own.contains(n))
@@ -205,12 +212,12 @@ pub fn thrust_share_of(
                     / total
             });
             SourceShare {
-                output: output.to_string(),
+                output: *output,
                 band_hz,
                 power: total,
                 thrust: thrust / total,
                 own_loop,
-                dominant: sources.names.get(best).cloned().unwrap_or_default(),
+                dominant: sources.sources.get(best).copied(),
                 dominant_share: p.get(best).map_or(f64::NAN, |v| v / total),
             }
         })

@@ -37,9 +37,10 @@ use serde::Serialize;
 use crate::budget::{contributions_to, Sources};
 use crate::premise::thrust_share_of;
 use crate::record::{summary_json, ScenarioRecord};
+use crate::Output;
 
 /// The suspension commands of the paper's floor claims.
-pub const OUTPUTS: [&str; 4] = ["F_y1", "F_z2", "N_y2", "N_z1"];
+pub const OUTPUTS: [Output; 4] = [Output::F_y1, Output::F_z2, Output::N_y2, Output::N_z1];
 /// The band of the floors, Hz.
 pub const BAND_HZ: [f64; 2] = [0.01, 0.1];
 /// The paper's jitter calibration frequency, Hz.
@@ -143,7 +144,7 @@ pub struct RegimeReport {
     /// The floors' band, Hz.
     pub band_hz: [f64; 2],
     /// The outputs of `floor_ratio`, `jitter_share`, `thrust_share`.
-    pub outputs: [&'static str; 4],
+    pub outputs: [Output; 4],
     /// Every point.
     pub points: Vec<RegimePoint>,
     /// The marked scenarios.
@@ -256,8 +257,9 @@ pub fn point(scenario: &Scenario) -> RegimePoint {
 fn fill(scenario: &Scenario, p: &mut RegimePoint) -> Result<()> {
     let simple = ClosedLoop::new(scenario, SchemeKind::Simple)?;
     let optimal = ClosedLoop::new(scenario, SchemeKind::Optimal)?;
-    let s = thrust_share_of(&simple, scenario, &OUTPUTS, BAND_HZ, true)?;
-    let o = thrust_share_of(&optimal, scenario, &OUTPUTS, BAND_HZ, true)?;
+    let outputs = OUTPUTS.map(dfacs_dynamics::LoopOutput::from);
+    let s = thrust_share_of(&simple, scenario, &outputs, BAND_HZ, true)?;
+    let o = thrust_share_of(&optimal, scenario, &outputs, BAND_HZ, true)?;
     for k in 0..OUTPUTS.len() {
         p.floor_ratio[k] = (o[k].power / s[k].power).sqrt();
         p.jitter_share[k] = s[k].jitter();

@@ -4,8 +4,6 @@
 //! checks.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{InputSource, OutputSink, Stepper};
@@ -15,28 +13,9 @@ pub use dfacs_output::mcap::LogCompression;
 /// Steps between two progress reports and cancellation checks.
 pub const CHUNK_STEPS: u64 = 10_000;
 
-/// A cancellation token: cheap to clone, shared by every run it is given
-/// to. A run checks it between chunks of steps and finishes its files
-/// marked interrupted.
-#[derive(Clone, Debug, Default)]
-pub struct Cancel(Arc<AtomicBool>);
-
-impl Cancel {
-    /// A token nobody has cancelled.
-    pub fn new() -> Cancel {
-        Cancel::default()
-    }
-
-    /// Asks every run holding this token to stop at its next check.
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::SeqCst);
-    }
-
-    /// Whether [`cancel`](Self::cancel) was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::SeqCst)
-    }
-}
+/// The cancellation token of a run (checked between chunks of steps, and
+/// inside every stepper run of a [`Cancel::watch`]).
+pub use dfacs_dynamics::Cancel;
 
 /// Hears a run's progress: one task per scheme run (named by the scheme)
 /// or per campaign. Called from worker threads, hence `Sync`; every method

@@ -7,13 +7,16 @@
 
 use std::path::{Path, PathBuf};
 
+use crosstalk::NoiseCase;
 use dfacs_claims::{E6_SUPPRESSION, E7_AMPLITUDE_TOLERANCE, E8_REBUILT, GONE, ISOLATED, VISIBLE};
+use dfacs_dynamics::LoopOutput;
 use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
-    opening_angle, torque_injection, LineReport, RunConfig, Silent, SineReport,
+    opening_angle, torque_injection, LineReport, Output, RunConfig, Silent, SineReport,
 };
 use dfacs_geometry::SchemeKind;
-use dfacs_scenario::{Override, Scenario};
+use dfacs_scenario::{NoiseSource, Override, Scenario};
+use jitter_requirement::{JitterAxis, JitterCase};
 
 /// An output directory under the system's temp dir, named by the process
 /// and the test, removed on drop (kept when the test panics, to look at).
@@ -279,8 +282,11 @@ fn control_performance_jitter_matches_between_schemes() {
 fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
     let dir = TempDir::new("jitter");
     let s = jitter_requirement::run(&scenario(&[]), &dir.config(1.0, None), &Silent).unwrap();
-    for case in ["Z_nominal", "Z_degraded", "Phi_nominal", "Phi_degraded"] {
-        let entry = &s.at_20_mhz[case];
+    let cases = JitterAxis::BOTH
+        .into_iter()
+        .flat_map(|axis| [false, true].map(|degraded| JitterCase { axis, degraded }));
+    for case in cases {
+        let entry = &s.at_20_mhz[&case];
         let (budget, measured) = (entry.budget_asd, entry.time_domain_asd);
         println!(
             "jitter {case} at 20 mHz: budget {budget:.3e}, time domain {measured:.3e}, requirement {:.3e}",
@@ -293,9 +299,10 @@ fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
         );
     }
     // Degraded thrust noise raises both jitters.
-    let budget = |case: &str| s.at_20_mhz[case].budget_asd;
-    assert!(budget("Z_degraded") > budget("Z_nominal"));
-    assert!(budget("Phi_degraded") > budget("Phi_nominal"));
+    let budget = |axis, degraded| s.jitter_at(axis, degraded).unwrap().budget_asd;
+    for axis in JitterAxis::BOTH {
+        assert!(budget(axis, true) > budget(axis, false), "{axis}");
+    }
     let cal = &s.calibration;
     println!("calibration: {cal:?}");
     // A factor, or the reason there is none.
@@ -305,7 +312,7 @@ fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
     // The torque factor on the thrust share brings the nominal Phi budget
     // to its requirement at 20 mHz.
     let (phi, f) = (
-        &s.at_20_mhz["Phi_nominal"],
+        s.jitter_at(JitterAxis::Phi, false).unwrap(),
         cal.torque_factor_thrust_fraction_at_20_mhz,
     );
     let calibrated = phi.budget_asd * (f * cal.torque_factor.powi(2) + 1.0 - f).sqrt();
@@ -321,14 +328,20 @@ fn jitter_requirement_budget_matches_time_domain_and_reports_calibration() {
 fn opening_angle_residual_is_percent_level_linear_and_vanishes_when_rebuilt() {
     let dir = TempDir::new("angle");
     let s = opening_angle::run(&scenario(&[]), &dir.config(1.0, None)).unwrap();
-    let residual = |angle: f64, output: &str| {
+    let residual = |angle: f64, output: Output| {
         s.residuals
             .iter()
             .find(|r| r.plant_angle_deg == angle && r.output == output)
             .unwrap_or_else(|| panic!("no residual of {output} at {angle} deg"))
             .residual
     };
-    for output in ["F_y1", "F_y2", "N_x1", "N_x2", "F_z2"] {
+    for output in [
+        Output::F_y1,
+        Output::F_y2,
+        Output::N_x1,
+        Output::N_x2,
+        Output::F_z2,
+    ] {
         let (half, one) = (residual(60.5, output), residual(61.0, output));
         println!(
             "opening angle {output}: 0.5 deg {half:.4}, 1 deg {one:.4}, at 59 deg {:.4}",
@@ -394,11 +407,12 @@ fn crosstalk_is_rounding_with_the_optimal_scheme() {
         }
         // In the closed loop the thrust-noise-driven part follows suit,
         // while the sensing-noise part is the same in both schemes.
-        let cl = |scheme: &str, noise: &str| {
-            s.closed_loop[&key::<SchemeKind>(scheme)][&tm][noise].max_ratio_10_100_mhz
+        let cl = |scheme: SchemeKind, noise: NoiseCase| {
+            s.closed(scheme, tm, noise).unwrap().max_ratio_10_100_mhz
         };
-        assert!(cl("optimal", "jitter_degraded") <= 1e-9 * cl("simple", "jitter_degraded"));
-        assert!(cl("optimal", "degraded") > 0.01);
+        let jitter = NoiseCase::JitterDegraded;
+        assert!(cl(SchemeKind::Optimal, jitter) <= 1e-9 * cl(SchemeKind::Simple, jitter));
+        assert!(cl(SchemeKind::Optimal, NoiseCase::Degraded) > 0.01);
         // The simple scheme's jitter-induced cross-talk, all coefficients
         // together, peaks at a fraction of the requirement.
         let total_peak = simple.total_peak_ratio_1_100_mhz.unwrap();
@@ -558,20 +572,15 @@ fn a_1_hz_log_has_the_full_rate_spectrum_below_0_3_hz() {
 }
 
 /// Exact band power of `output` under `kind` (degraded thrust noise).
-fn band_power(scenario: &Scenario, kind: SchemeKind, output: &str, band_hz: [f64; 2]) -> f64 {
+fn band_power(scenario: &Scenario, kind: SchemeKind, output: LoopOutput, band_hz: [f64; 2]) -> f64 {
     let cl = dfacs_dynamics::ClosedLoop::new(scenario, kind).unwrap();
     let n = 200;
     let freqs: Vec<f64> = (0..n)
         .map(|k| band_hz[0] * (band_hz[1] / band_hz[0]).powf(k as f64 / (n - 1) as f64))
         .collect();
-    let (_, psd) = dfacs_experiments::budget::contributions(
-        &cl,
-        scenario,
-        cl.output(output).unwrap(),
-        &freqs,
-        true,
-    )
-    .unwrap();
+    let (_, psd) =
+        dfacs_experiments::budget::contributions(&cl, scenario, cl.output_of(output), &freqs, true)
+            .unwrap();
     let total: Vec<f64> = psd.iter().map(|r| r.iter().sum()).collect();
     (1..n)
         .map(|k| 0.5 * (total[k] + total[k - 1]) * (freqs[k] - freqs[k - 1]))
@@ -594,30 +603,33 @@ fn premise_shares_predict_what_the_isolating_scheme_leaves() {
             .unwrap();
     for (name, scenario) in [("nominal", Scenario::nominal()), ("lpf", lpf)] {
         for (outputs, band_hz) in [
-            (["F_y1", "F_z2"], [1e-3, 0.1]),
-            (["N_y2", "N_z1"], [0.015, 0.025]),
+            ([Output::F_y1, Output::F_z2], [1e-3, 0.1]),
+            ([Output::N_y2, Output::N_z1], [0.015, 0.025]),
         ] {
+            let outputs = outputs.map(LoopOutput::from);
             let shares =
                 thrust_share(&scenario, SchemeKind::Simple, &outputs, band_hz, true).unwrap();
             for s in &shares {
-                let ratio = band_power(&scenario, SchemeKind::Optimal, &s.output, band_hz)
-                    / band_power(&scenario, SchemeKind::Simple, &s.output, band_hz);
+                let ratio = band_power(&scenario, SchemeKind::Optimal, s.output, band_hz)
+                    / band_power(&scenario, SchemeKind::Simple, s.output, band_hz);
                 let what = format!(
                     "{name} {}: own loop {:.3}, thrust {:.3} ({} {:.3}); optimal/simple power {ratio:.3}",
-                    s.output, s.own_loop, s.thrust, s.dominant, s.dominant_share
+                    s.output, s.own_loop, s.thrust, s.dominant.unwrap(), s.dominant_share
                 );
                 println!("{what}");
                 assert!(s.thrust <= s.jitter() + 1e-12, "{what}");
-                if s.output == "F_z2" {
+                if s.output == Output::F_z2.into() {
                     assert!(ratio <= s.own_loop, "{what}");
                 } else {
                     assert!((ratio / s.own_loop - 1.0).abs() < 0.03, "{what}");
                 }
             }
             let f_y1 = &shares[0];
-            if outputs[0] == "F_y1" {
+            if outputs[0] == Output::F_y1.into() {
                 match name {
-                    "nominal" => assert!(f_y1.own_loop > 0.5 && f_y1.dominant == "y1_grs"),
+                    "nominal" => {
+                        assert!(f_y1.own_loop > 0.5 && f_y1.dominant == Some(NoiseSource::y1_grs))
+                    }
                     _ => assert!(f_y1.thrust > 0.5, "lpf F_y1 thrust share {}", f_y1.thrust),
                 }
             }
@@ -732,7 +744,8 @@ fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
     for mass_kg in [300.0, 1000.0, 3000.0] {
         let share = |crossover_hz: f64| {
             let s = variant(&nominal, mass_kg, crossover_hz).unwrap();
-            thrust_share(&s, SchemeKind::Simple, &["F_y1"], [f, f], true).unwrap()[0].thrust
+            thrust_share(&s, SchemeKind::Simple, &[Output::F_y1.into()], [f, f], true).unwrap()[0]
+                .thrust
         };
         let (mut lo, mut hi) = (0.02f64.ln(), 1.0f64.ln());
         assert!(
@@ -757,14 +770,15 @@ fn thrust_share_crosses_one_half_where_the_loop_gain_meets_the_criterion() {
         )[(0, 0)];
         let one_plus_l = (1.0 / (1.0 + t)).norm();
         let sources = dfacs_experiments::budget::Sources::new(&cl, &s, true).unwrap();
-        let psd = |name: &str| {
-            let j = sources.names.iter().position(|n| n == name).unwrap();
+        let psd = |source: NoiseSource| {
+            let j = sources.sources.iter().position(|&n| n == source).unwrap();
             sources.psd(j, f)
         };
         let half: f64 = 0.5 * s.geometry().opening_angle_rad();
-        let f_n = (half.sin().powi(2) * psd("thrust_F_X") + half.cos().powi(2) * psd("thrust_F_Y"))
-            .sqrt();
-        let n = psd("y1_grs").sqrt();
+        let f_n = (half.sin().powi(2) * psd(NoiseSource::thrust_F_X)
+            + half.cos().powi(2) * psd(NoiseSource::thrust_F_Y))
+        .sqrt();
+        let n = psd(NoiseSource::y1_grs).sqrt();
         let f_c = (f_n / (mass_kg * n)).sqrt() / std::f64::consts::TAU;
         let criterion = (f_c / f).powi(2);
         println!(

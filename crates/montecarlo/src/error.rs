@@ -3,7 +3,7 @@
 //! [`CampaignConfig`](crate::CampaignConfig) and what was expected), the
 //! scenario or its `[montecarlo]` section refused (naming the key), a
 //! campaign folder that is damaged or another campaign's, an interrupted
-//! campaign, or an experiment's, the loop's or the files' error.
+//! campaign, a merge that lacks realisations, or an experiment's, the loop's or the files' error.
 //!
 //! Messages name settings by their field (`realizations`, `resume`); the
 //! command line shows its own flags (`--realizations`, `--resume`).
@@ -34,6 +34,10 @@ pub enum MonteCarloError {
     /// The campaign was stopped: what its files hold and how to go on.
     #[error("{0}")]
     Interrupted(String),
+    /// A merge that lacks realisations: which shards and indices, and how
+    /// to go on (nothing was written).
+    #[error("{0}")]
+    Incomplete(String),
     /// An experiment's error (the works run its code).
     #[error(transparent)]
     Experiment(#[from] ExperimentError),

@@ -32,10 +32,12 @@
 //!
 //! Shards: `shard = (K, M)` runs the indices `i` with `i % M == K`. The
 //! config's [`Cancel`] token (Ctrl-C or SIGTERM in the binary, or
-//! `stop_after`) lets the realisations in flight finish, then writes the
-//! files marked partial; the files are also rewritten every
+//! `stop_after`) stops the batches in flight within a few thousand steps
+//! (their stepping watches it, [`Cancel::watch`]; what they ran is not
+//! recorded), then writes the files marked partial; the files are also rewritten every
 //! `checkpoint_s` while running. `resume = DIR` runs the indices of DIR's
-//! shard not yet recorded there.
+//! shard not yet recorded there. A job array's tasks take their shard
+//! from the plan the array's first task fixed ([`array`]).
 //!
 //! A 16-realisation campaign from code, in memory: the 60-deg optimal
 //! scheme's isolation residual while the opening angle breathes by +/-1
@@ -43,7 +45,7 @@
 //!
 //! ```
 //! use dfacs_experiments::Silent;
-//! use dfacs_montecarlo::{run, CampaignConfig};
+//! use dfacs_montecarlo::{run, CampaignConfig, Metric};
 //! use dfacs_scenario::{Override, Scenario};
 //!
 //! # fn main() -> anyhow::Result<()> {
@@ -62,7 +64,7 @@
 //! // Nothing is written: the records come back, named.
 //! let outcome = run(&CampaignConfig::of(scenario, 16), &Silent)?;
 //! assert_eq!(outcome.failures().count(), 0);
-//! let residual = outcome.metric("isolation_residual").expect("a metric of the campaign");
+//! let residual = outcome.metric(Metric::IsolationResidual).expect("a metric of the campaign");
 //! let angles = outcome.param("geometry.opening_angle_deg").expect("a dispersed key");
 //! assert_eq!(outcome.indices(), (0..16).collect::<Vec<u64>>());
 //! // Realisation by realisation: percent level at up to 1 deg of angle
@@ -72,7 +74,7 @@
 //!     assert!(r < 0.05 && (59.0..61.0).contains(&a));
 //! }
 //! let summary = outcome.summary.expect("a summary");
-//! assert!(summary.metrics["isolation_residual"].p50.unwrap() > 1e-3);
+//! assert!(summary.metric(Metric::IsolationResidual).unwrap().p50.unwrap() > 1e-3);
 //! # Ok(())
 //! # }
 //! ```
@@ -81,12 +83,15 @@
 
 #![warn(missing_docs)]
 
+pub mod array;
 pub mod error;
 pub mod log;
+pub mod metric;
 pub mod records;
 pub mod work;
 
 pub use error::{MonteCarloError, Result};
+pub use metric::Metric;
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -110,17 +115,43 @@ use rayon::prelude::*;
 use records::{Header, Record};
 use work::{Domain, TimeSettings, Work};
 
+/// The scenario of a campaign: a file, or a value a study made.
+#[derive(Clone, Debug)]
+pub enum CampaignScenario {
+    /// A scenario file with a `[montecarlo]` section.
+    File(PathBuf),
+    /// A scenario with a `[montecarlo]` section (a study's edited
+    /// scenario; the folder's `scenario.toml` records its text).
+    Value(Box<Scenario>),
+}
+
+impl CampaignScenario {
+    /// The scenario: the value, or the file loaded and validated.
+    fn load(&self) -> std::result::Result<Scenario, dfacs_scenario::ScenarioError> {
+        match self {
+            CampaignScenario::File(path) => Scenario::load(path),
+            CampaignScenario::Value(s) => Ok(Scenario::clone(s)),
+        }
+    }
+
+    /// Where it came from, for messages: the file, or the value's source.
+    fn origin(&self) -> PathBuf {
+        match self {
+            CampaignScenario::File(path) => path.clone(),
+            CampaignScenario::Value(s) => PathBuf::from(s.source()),
+        }
+    }
+}
+
 /// A campaign run: which scenario and realisations, where to write, how.
 /// Flags of `dfacs montecarlo` map one to one onto these fields; a study
 /// in code gives a [`Scenario`] value instead of a file and no `out`, and
 /// gets the records back without a file written ([`CampaignConfig::of`]).
 #[derive(Clone, Debug)]
 pub struct CampaignConfig {
-    /// Scenario file with a `[montecarlo]` section (default: the resumed directory's copy).
-    pub scenario: Option<PathBuf>,
-    /// A scenario with a `[montecarlo]` section, in place of `scenario`'s
-    /// file (a study's edited scenario; `scenario.toml` records its text).
-    pub scenario_value: Option<Scenario>,
+    /// The scenario with a `[montecarlo]` section, a file or a value
+    /// (`None`: the resumed directory's copy).
+    pub scenario: Option<CampaignScenario>,
     /// Number of realisations of the whole campaign.
     pub realizations: Option<u64>,
     /// Run only the indices i with i % M == K: `(K, M)`.
@@ -133,7 +164,7 @@ pub struct CampaignConfig {
     pub resume: Option<PathBuf>,
     /// Campaign seed (default: the scenario's montecarlo.seed).
     pub seed: Option<u64>,
-    /// Output directory; `None` with `scenario_value`: the campaign runs in
+    /// Output directory; `None` with a scenario value: the campaign runs in
     /// memory, nothing is written and [`Outcome`] holds every record.
     pub out: Option<PathBuf>,
     /// Realisations to log as `realization-<i>.mcap` (time-domain work).
@@ -147,7 +178,7 @@ pub struct CampaignConfig {
     pub checkpoint_s: f64,
     /// Testing: behave as if cancelled once this many realisations are done.
     pub stop_after: Option<usize>,
-    /// Stops the campaign: realisations in flight finish, files are written marked partial.
+    /// Stops the campaign: batches in flight stop within a few thousand steps (not recorded), files are written marked partial.
     pub cancel: Cancel,
     /// Write into a folder that holds another campaign's or experiment's results.
     pub overwrite: bool,
@@ -159,7 +190,6 @@ impl Default for CampaignConfig {
     fn default() -> Self {
         CampaignConfig {
             scenario: None,
-            scenario_value: None,
             realizations: None,
             shard: None,
             threads: None,
@@ -183,7 +213,7 @@ impl CampaignConfig {
     /// every other field at its default.
     pub fn new(scenario: impl Into<PathBuf>, realizations: u64, out: impl Into<PathBuf>) -> Self {
         CampaignConfig {
-            scenario: Some(scenario.into()),
+            scenario: Some(CampaignScenario::File(scenario.into())),
             realizations: Some(realizations),
             out: Some(out.into()),
             ..CampaignConfig::default()
@@ -196,7 +226,7 @@ impl CampaignConfig {
     /// the campaign's folder as well.
     pub fn of(scenario: Scenario, realizations: u64) -> Self {
         CampaignConfig {
-            scenario_value: Some(scenario),
+            scenario: Some(CampaignScenario::Value(Box::new(scenario))),
             realizations: Some(realizations),
             ..CampaignConfig::default()
         }
@@ -226,11 +256,17 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The metric `name` (`budget_rms:F_y1`, `isolation_residual`) of each
-    /// recorded realisation, in index order (`None` where it failed, so
-    /// the entries line up with [`Outcome::param`]'s and
+    /// `metric` (`Metric::BudgetRms(output)`, `Metric::IsolationResidual`)
+    /// of each recorded realisation, in index order (`None` where it
+    /// failed, so the entries line up with [`Outcome::param`]'s and
     /// [`Outcome::indices`]); `None` if the campaign has no such metric.
-    pub fn metric(&self, name: &str) -> Option<Vec<Option<f64>>> {
+    pub fn metric(&self, metric: Metric) -> Option<Vec<Option<f64>>> {
+        self.metric_named(&metric.label())
+    }
+
+    /// As [`Outcome::metric`], by the metric's name (`budget_rms:F_y1`), as
+    /// a record file or summary.json spells it.
+    pub fn metric_named(&self, name: &str) -> Option<Vec<Option<f64>>> {
         let m = self.header.metrics.iter().position(|n| n == name)?;
         Some(self.records.values().map(|r| r.metrics[m]).collect())
     }
@@ -249,9 +285,10 @@ impl Outcome {
         self.records.keys().copied().collect()
     }
 
-    /// The unit of the metric `name` (`N`, `m`, `1`).
-    pub fn metric_unit(&self, name: &str) -> Option<&str> {
-        let m = self.header.metrics.iter().position(|n| n == name)?;
+    /// The unit of `metric` (`N`, `m`, `1`).
+    pub fn metric_unit(&self, metric: Metric) -> Option<&str> {
+        let name = metric.label();
+        let m = self.header.metrics.iter().position(|n| *n == name)?;
         self.header.metric_units.get(m).map(String::as_str)
     }
 
@@ -711,8 +748,12 @@ fn open_campaign_dir(
     dir: &Path,
     plan: &Plan,
     args: &CampaignConfig,
+    locked: Option<dfacs_output::RunDir>,
 ) -> Result<dfacs_output::RunDir> {
-    let held = prepare_out_dir(dir)?;
+    let held = match locked {
+        Some(held) => held,
+        None => prepare_out_dir(dir)?,
+    };
     // `--resume DIR --out OTHER` writes OTHER as a new folder would be.
     let resumed_here = args
         .resume
@@ -788,17 +829,24 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     // locked too while its records are read and the run goes on, so no
     // other run writes it meanwhile.
     let mut _resumed_lock = None;
+    // The resumed folder's lock when the run writes there too.
+    let mut resumed_here = None;
     let (scenario, out, n, shard, seed) = if let Some(dir) = &args.resume {
+        // Locked before its files are checked: a live writer is refused as
+        // one, not taken for damage between two of its renames.
+        let lock = if dir.is_dir() {
+            Some(prepare_out_dir(dir)?)
+        } else {
+            None
+        };
         records::verify(dir)?;
         let header = load_header(dir)?;
-        let path = args
+        let given = args
             .scenario
             .clone()
-            .unwrap_or_else(|| dir.join("scenario.toml"));
-        let scenario = match &args.scenario_value {
-            Some(s) => s.clone(),
-            None => Scenario::load(&path)?,
-        };
+            .unwrap_or_else(|| CampaignScenario::File(dir.join("scenario.toml")));
+        let path = given.origin();
+        let scenario = given.load()?;
         if scenario.hash() != header.scenario_hash {
             return Err(MonteCarloError::Setting(Setting::new(
                 "resume",
@@ -840,7 +888,9 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             )));
         }
         if std::fs::canonicalize(&out).ok() != std::fs::canonicalize(dir).ok() {
-            _resumed_lock = Some(prepare_out_dir(dir)?);
+            _resumed_lock = lock;
+        } else {
+            resumed_here = lock;
         }
         existing = records::read_records(dir, &header)?;
         (
@@ -851,10 +901,9 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             Some(seed),
         )
     } else {
-        let scenario = match (&args.scenario_value, &args.scenario) {
-            (Some(s), _) => s.clone(),
-            (None, Some(path)) => Scenario::load(path)?,
-            (None, None) => {
+        let scenario = match &args.scenario {
+            Some(given) => given.load()?,
+            None => {
                 return Err(MonteCarloError::Setting(Setting::field(
                     "scenario",
                     "expected a scenario with a [montecarlo] section",
@@ -867,7 +916,8 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
                 "expected the number of realisations",
             )));
         };
-        if args.out.is_none() && args.only.is_none() && args.scenario_value.is_none() {
+        let in_memory = matches!(args.scenario, Some(CampaignScenario::Value(_)));
+        if args.out.is_none() && args.only.is_none() && !in_memory {
             return Err(MonteCarloError::Setting(Setting::field(
                 "out",
                 "expected an output directory",
@@ -929,7 +979,7 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     // Every option checked: now the folder. Held to the end: a second run
     // into the same folder is refused.
     let _held = match &out {
-        Some(dir) => Some(open_campaign_dir(dir, &plan, args)?),
+        Some(dir) => Some(open_campaign_dir(dir, &plan, args, resumed_here)?),
         None => None,
     };
 
@@ -976,7 +1026,12 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             if flag.is_cancelled() {
                 return;
             }
-            let recs = plan.run_unit_guarded(u);
+            // Stepping watches the token: a batch cut short by it (Ctrl-C,
+            // SIGTERM) records nothing, and `--resume` runs it again, to
+            // the same rows.
+            let Some(recs) = flag.watch(|| plan.run_unit_guarded(u)) else {
+                return;
+            };
             let total = done.fetch_add(recs.len(), Ordering::SeqCst) + recs.len();
             observer.advanced("montecarlo", total as u64);
             if args.stop_after.is_some_and(|k| total >= k) {
@@ -1083,17 +1138,149 @@ fn write_dir(
     records::write_outputs(dir, &plan.header, plan.base.text().as_bytes(), records)
 }
 
-/// Merges shard directories written by `dfacs montecarlo --shard` into
-/// `out` (`dfacs merge`); returns the numbers of realisations recorded and
-/// of the campaign (fewer recorded: the merged files are marked partial).
-/// `out` is locked as a run's folder is; one that holds another campaign or
-/// another experiment's results is refused unless `overwrite`.
-pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)> {
+/// How [`merge`] treats its inputs and its `out`.
+#[derive(Clone, Debug, Default)]
+pub struct MergeOptions {
+    /// Write into a folder that holds another campaign or another
+    /// experiment's results.
+    pub overwrite: bool,
+    /// Write the merged files (marked partial) even when realisations are
+    /// missing; without it a merge that lacks any is refused
+    /// ([`MonteCarloError::Incomplete`]) and writes nothing.
+    pub allow_partial: bool,
+}
+
+/// What [`merge`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Merged {
+    /// Realisations recorded in the merged files.
+    pub recorded: u64,
+    /// Realisations of the whole campaign.
+    pub n_realizations: u64,
+    /// With `allow_partial`, the missing realisations by shard and index
+    /// (as [`MonteCarloError::Incomplete`] names them); `None` when none is.
+    pub missing: Option<String>,
+    /// Inputs that held the same realisations (identical, merged once):
+    /// one line per pair of directories.
+    pub overlaps: Vec<String>,
+}
+
+/// Up to a few runs of `indices` (sorted, each `step` apart within a run):
+/// `3`, `2, 6, 10`, `0-99`, `1, 5, ..., 397`, then how many runs more.
+fn index_runs(indices: &[u64], step: u64) -> String {
+    let mut runs: Vec<(u64, u64, u64)> = Vec::new();
+    for &i in indices {
+        match runs.last_mut() {
+            Some((_, last, count)) if *last + step == i => {
+                *last = i;
+                *count += 1;
+            }
+            _ => runs.push((i, i, 1)),
+        }
+    }
+    const SHOWN: usize = 4;
+    let mut parts: Vec<String> = runs
+        .iter()
+        .take(SHOWN)
+        .map(|&(first, last, count)| match count {
+            1 => first.to_string(),
+            2 => format!("{first}, {last}"),
+            3 => format!("{first}, {}, {last}", first + step),
+            _ if step == 1 => format!("{first}-{last}"),
+            _ => format!("{first}, {}, ..., {last}", first + step),
+        })
+        .collect();
+    if runs.len() > SHOWN {
+        parts.push(format!("and {} runs more", runs.len() - SHOWN));
+    }
+    parts.join(", ")
+}
+
+/// The realisations of `n` not in `recorded`, by shard of `shards` (with
+/// the directory given for each, if any, and the array's folder), or
+/// `None` when none is missing.
+fn missing_report(
+    n: u64,
+    recorded: &BTreeMap<u64, Record>,
+    shards: u64,
+    dirs: &BTreeMap<u64, PathBuf>,
+    array: Option<(&Path, &array::ArrayPlan)>,
+) -> Option<(u64, String, Vec<u64>)> {
+    let mut total = 0;
+    let mut parts = Vec::new();
+    let mut tasks = Vec::new();
+    for k in 0..shards {
+        let expected: Vec<u64> = (k..n).step_by(shards as usize).collect();
+        let missing: Vec<u64> = expected
+            .iter()
+            .copied()
+            .filter(|i| !recorded.contains_key(i))
+            .collect();
+        if missing.is_empty() {
+            continue;
+        }
+        total += missing.len() as u64;
+        tasks.push(k);
+        let runs = index_runs(&missing, shards);
+        parts.push(if shards == 1 {
+            format!("realisations {runs}")
+        } else {
+            let dir = match (dirs.get(&k), array) {
+                (Some(d), _) => d.display().to_string(),
+                (None, Some((folder, plan))) => {
+                    format!("{}: not started", plan.shard_dir(folder, k).display())
+                }
+                (None, None) => "no directory given".to_string(),
+            };
+            format!(
+                "shard {k}/{shards} ({dir}): {} of {} missing: {runs}",
+                missing.len(),
+                expected.len()
+            )
+        });
+    }
+    (total > 0).then(|| (total, parts.join("; "), tasks))
+}
+
+/// Merges shard directories written by `dfacs montecarlo --shard` (or
+/// `--array`) into `out` (`dfacs merge`). A job array's folder (one with
+/// the `plan.json` its first task wrote, [`array`]) stands for its
+/// planned shards' directories. Missing realisations are refused
+/// ([`MonteCarloError::Incomplete`], naming the shards and indices) and
+/// nothing is written, unless `allow_partial`: then the merged files are
+/// marked partial and [`Merged::missing`] says what lacks. Inputs that
+/// overlap must hold the same records ([`Merged::overlaps`] names them).
+/// `out` is locked as a run's folder is; one that holds another campaign
+/// or another experiment's results is refused unless `overwrite`.
+pub fn merge(dirs: &[PathBuf], out: &Path, options: &MergeOptions) -> Result<Merged> {
     if dirs.is_empty() {
         return Err(MonteCarloError::Records(
             "merge: expected at least one shard directory".to_string(),
         ));
     }
+    // An array's folder is its planned shards (those that exist).
+    let mut plan: Option<(PathBuf, array::ArrayPlan)> = None;
+    let mut inputs: Vec<PathBuf> = Vec::new();
+    for dir in dirs {
+        match array::read_plan(dir)? {
+            Some(p) if !dir.join("campaign.json").exists() => {
+                inputs.extend(
+                    (0..p.shards)
+                        .map(|k| p.shard_dir(dir, k))
+                        .filter(|d| d.join("campaign.json").exists()),
+                );
+                plan.get_or_insert((dir.clone(), p));
+            }
+            _ => inputs.push(dir.clone()),
+        }
+    }
+    if inputs.is_empty() {
+        return Err(MonteCarloError::Incomplete(format!(
+            "merge: {}: no shard of the array has started yet: every realisation is missing",
+            dirs[0].display()
+        )));
+    }
+    let dirs = &inputs;
     // Merging into a shard would replace its own files (its logs among
     // them) while its records exist only in memory.
     if let Some(dir) = dirs.iter().find(|d| {
@@ -1111,7 +1298,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     let mut header: Option<Header> = None;
     let mut scenario_text: Option<Vec<u8>> = None;
     let mut all: BTreeMap<u64, Record> = BTreeMap::new();
-    for dir in dirs {
+    // Which input each record came from first, and the overlaps by pair.
+    let mut source: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut overlaps: BTreeMap<(usize, usize), Vec<u64>> = BTreeMap::new();
+    let mut shard_of: Vec<Option<(u64, u64)>> = Vec::new();
+    for (d, dir) in dirs.iter().enumerate() {
         records::verify(dir)?;
         let h = load_header(dir)?;
         if let Some(first) = &header {
@@ -1123,6 +1314,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
                 )));
             }
         }
+        shard_of.push(h.shard.as_deref().and_then(|s| parse_shard(s).ok()));
         let text = std::fs::read(dir.join("scenario.toml"))
             .with_context(|| format!("cannot read {}", dir.join("scenario.toml").display()))?;
         for (index, r) in records::read_records(dir, &h)? {
@@ -1133,6 +1325,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
                         dir.display()
                     )));
                 }
+                overlaps.entry((source[&index], d)).or_default().push(index);
+            } else {
+                source.insert(index, d);
             }
             all.insert(index, r);
         }
@@ -1141,8 +1336,72 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
     }
     let mut header = header.expect("at least one directory");
     header.shard = None;
+    if let Some((_, p)) = &plan {
+        if p.n_realizations != header.n_realizations || p.seed != header.seed {
+            return Err(MonteCarloError::Records(format!(
+                "{}: the plan's campaign ({} realisations, seed {}) is not its shards' ({}                  realisations, seed {})",
+                dirs[0].display(),
+                p.n_realizations,
+                p.seed,
+                header.n_realizations,
+                header.seed
+            )));
+        }
+    }
+    // Missing realisations by the array's shards (the plan's, or the
+    // inputs' own when they all split the campaign alike), else by index.
+    let shards = match &plan {
+        Some((_, p)) => p.shards,
+        None => match shard_of.first().copied().flatten() {
+            Some((_, m)) if shard_of.iter().all(|s| s.is_some_and(|s| s.1 == m)) => m,
+            _ => 1,
+        },
+    };
+    let shard_dirs: BTreeMap<u64, PathBuf> = dirs
+        .iter()
+        .zip(&shard_of)
+        .filter_map(|(d, s)| s.filter(|s| s.1 == shards).map(|s| (s.0, d.clone())))
+        .collect();
+    let missing = missing_report(
+        header.n_realizations,
+        &all,
+        shards,
+        &shard_dirs,
+        plan.as_ref().map(|(d, p)| (d.as_path(), p)),
+    );
+    if let Some((count, what, tasks)) = &missing {
+        if !options.allow_partial {
+            let rerun = if shards > 1 {
+                let list: Vec<String> = tasks.iter().map(u64::to_string).collect();
+                format!(
+                    "rerun those shards (a job array's tasks: sbatch --array={} with the job's \
+                     arguments) and merge again, ",
+                    list.join(",")
+                )
+            } else {
+                String::new()
+            };
+            return Err(MonteCarloError::Incomplete(format!(
+                "merge: {count} of {} realisations missing, nothing written: {what}; {rerun}or \
+                 pass `allow_partial` to write the partial campaign",
+                header.n_realizations
+            )));
+        }
+    }
+    let overlaps: Vec<String> = overlaps
+        .into_iter()
+        .map(|((a, b), indices)| {
+            format!(
+                "{} and {} both hold realisation{} {} (identical: merged once)",
+                dirs[a].display(),
+                dirs[b].display(),
+                if indices.len() == 1 { "" } else { "s" },
+                index_runs(&indices, 1)
+            )
+        })
+        .collect();
     let held = prepare_out_dir(out)?;
-    if !overwrite {
+    if !options.overwrite {
         match load_header(out) {
             Ok(h) if !h.same_campaign(&header) => {
                 return Err(MonteCarloError::Setting(Setting::new("out", out.display(), "the folder holds another campaign (campaign.json): expected an empty folder or this campaign's (with `overwrite` it is replaced)")))
@@ -1158,7 +1417,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path, overwrite: bool) -> Result<(u64, u64)
         &scenario_text.expect("at least one directory"),
         &all,
     )?;
-    Ok((all.len() as u64, header.n_realizations))
+    Ok(Merged {
+        recorded: all.len() as u64,
+        n_realizations: header.n_realizations,
+        missing: missing.map(|m| m.1),
+        overlaps,
+    })
 }
 
 #[cfg(test)]

@@ -402,8 +402,15 @@ pub struct CampaignSummary {
     pub degraded: bool,
     /// The dispersed parameters.
     pub dispersions: Vec<DispersionRecord>,
-    /// Metric name to its quantiles.
+    /// Metric name to its quantiles ([`CampaignSummary::metric`]).
     pub metrics: BTreeMap<String, MetricQuantiles>,
+}
+
+impl CampaignSummary {
+    /// The quantiles of `metric`, if the campaign has it.
+    pub fn metric(&self, metric: crate::Metric) -> Option<&MetricQuantiles> {
+        self.metrics.get(&metric.label())
+    }
 }
 
 /// The file of the checksums of the files read back.
@@ -670,15 +677,17 @@ pub fn write_outputs(
     for (m, name) in h.metrics.iter().enumerate() {
         let unit = h.metric_units.get(m).map_or("", String::as_str);
         let v = sorted_values(records, m);
+        let what = crate::Metric::from_label(name).map_or(name.clone(), |m| m.describe());
         histogram(
             &dir.join(format!("hist_{}.svg", file_safe(name))),
-            &format!("{} over {} realisations", name, v.len()),
-            &if unit.is_empty() {
+            &format!("{what}, {} realisations", v.len()),
+            &if unit.is_empty() || unit == "1" {
                 name.clone()
             } else {
                 format!("{name} ({unit})")
             },
             &v,
+            &[],
         )?;
     }
     write_whole(

@@ -19,7 +19,11 @@ use dfacs_scenario::montecarlo::Campaign;
 use dfacs_scenario::{Override, Scenario};
 use nalgebra::DMatrix;
 
+use dfacs_dynamics::LoopOutput;
 use dfacs_experiments::SUSPENSION_OUTPUTS;
+use dfacs_geometry::TestMass;
+
+use crate::metric::{CrosstalkFigure, EstimatorFigure, Metric, SineAxis};
 
 /// Where a metric set is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,39 +148,47 @@ impl Work {
         }
     }
 
-    /// Its metric names (the `metric__<name>` columns).
-    pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
+    /// Its metrics, in the order of the records. The campaign's outputs
+    /// are closed-loop outputs ([`check`](crate::check) refuses any other
+    /// before a campaign starts).
+    pub fn metrics(self, campaign: &Campaign) -> Vec<Metric> {
+        let outputs: Vec<LoopOutput> = campaign
+            .outputs
+            .iter()
+            .map(|o| LoopOutput::from_label(o).expect("checked: a closed-loop output"))
+            .collect();
         match self {
-            Work::BudgetRms => campaign
-                .outputs
-                .iter()
-                .map(|o| format!("budget_rms:{o}"))
+            Work::BudgetRms => outputs.into_iter().map(Metric::BudgetRms).collect(),
+            Work::IsolationResidual => vec![Metric::IsolationResidual],
+            Work::Crosstalk => TestMass::BOTH
+                .into_iter()
+                .flat_map(|tm| CrosstalkFigure::ALL.map(|f| Metric::Crosstalk(tm, f)))
                 .collect(),
-            Work::IsolationResidual => vec!["isolation_residual".into()],
-            Work::Crosstalk => ["tm1", "tm2"]
-                .iter()
-                .flat_map(|tm| {
-                    [
-                        format!("crosstalk:{tm}_max_10_100_mhz"),
-                        format!("crosstalk:{tm}_at_30_mhz"),
-                    ]
+            Work::NoiseRms => outputs.into_iter().map(Metric::NoiseRms).collect(),
+            Work::Estimator => TestMass::BOTH
+                .into_iter()
+                .flat_map(|tm| EstimatorFigure::ALL.map(|f| Metric::Estimator(tm, f)))
+                .collect(),
+            Work::ForceInjection | Work::TorqueInjection | Work::Guidance => outputs
+                .into_iter()
+                .flat_map(|output| {
+                    SineAxis::ALL.map(|axis| match self {
+                        Work::ForceInjection => Metric::ForceLine { output, axis },
+                        Work::TorqueInjection => Metric::TorqueLine { output, axis },
+                        _ => Metric::GuidanceLine { output, axis },
+                    })
                 })
                 .collect(),
-            Work::NoiseRms => campaign
-                .outputs
-                .iter()
-                .map(|o| format!("noise_rms:{o}"))
-                .collect(),
-            Work::Estimator => dfacs_experiments::estimator_run::campaign_metric_names(),
-            Work::ForceInjection | Work::TorqueInjection | Work::Guidance => {
-                let (name, lines) = self.lines().expect("a sine work");
-                campaign
-                    .outputs
-                    .iter()
-                    .flat_map(|o| lines.iter().map(move |(_, l)| format!("{name}:{o}@{l}")))
-                    .collect()
-            }
         }
+    }
+
+    /// Its metric names (the `metric__<name>` columns): the labels of
+    /// [`Work::metrics`].
+    pub fn metric_names(self, campaign: &Campaign) -> Vec<String> {
+        self.metrics(campaign)
+            .into_iter()
+            .map(Metric::label)
+            .collect()
     }
 
     /// The SI unit and, for a band figure, the band (Hz) of each metric, in
@@ -241,7 +253,7 @@ impl Work {
                         let g = sources.gains(cl, &outputs, f);
                         (0..outputs.len())
                             .map(|o| {
-                                (0..sources.names.len())
+                                (0..sources.sources.len())
                                     .map(|j| g[(o, j)] * sources.psd(j, f))
                                     .sum()
                             })

@@ -9,10 +9,21 @@
 use std::path::{Path, PathBuf};
 
 use dfacs_dynamics::ClosedLoop;
+use dfacs_dynamics::LoopOutput;
 use dfacs_experiments::{crosstalk, estimator_run, RunConfig, Silent};
 use dfacs_geometry::SchemeKind;
+use dfacs_geometry::{Command, TestMass, TmAxis};
+use dfacs_montecarlo::metric::{CrosstalkFigure, EstimatorFigure, SineAxis};
 use dfacs_montecarlo::work::Work;
-use dfacs_montecarlo::{CampaignConfig, Outcome};
+use dfacs_montecarlo::{CampaignConfig, Metric, Outcome};
+
+/// TM1's x in its housing.
+const TM1_X: LoopOutput = LoopOutput::Coordinate(TestMass::One, TmAxis::X);
+/// The F_y1 line of the S/C force sine along Y.
+const F_Y1_AT_F_Y: Metric = Metric::ForceLine {
+    output: LoopOutput::Command(Command::Fy1),
+    axis: SineAxis::Y,
+};
 use dfacs_scenario::{Override, Scenario, NOMINAL_TOML};
 
 /// A directory under the system's temp dir, named by the process and the
@@ -82,11 +93,12 @@ impl Campaign {
     }
 
     /// `name`'s value in every realisation, in index order (each must have succeeded).
-    fn metric(&self, name: &str) -> Vec<f64> {
+    fn metric(&self, metric: Metric) -> Vec<f64> {
+        let name = metric.label();
         let k = self
             .metrics
             .iter()
-            .position(|m| m == name)
+            .position(|m| *m == name)
             .unwrap_or_else(|| panic!("no metric {name} in {:?}", self.metrics));
         self.outcome
             .records
@@ -157,8 +169,8 @@ fn opening_angle_dispersion_widens_the_isolation_residual() {
     assert!(angles
         .iter()
         .all(|a| (59.0..=61.0).contains(a) && (a - 60.0).abs() > 1e-6));
-    let at_60 = fixed.metric("isolation_residual");
-    let residual = spread.metric("isolation_residual");
+    let at_60 = fixed.metric(Metric::IsolationResidual);
+    let residual = spread.metric(Metric::IsolationResidual);
     assert!(at_60.iter().all(|r| *r < 1e-9), "{at_60:?}");
     // About 2 % per degree (paper): every dispersed plant shows it.
     assert!(residual.iter().all(|r| *r > 1e-4), "{residual:?}");
@@ -196,8 +208,8 @@ batch = 4
 "#,
         4,
     );
-    let exact = c.metric("budget_rms:tm1_x");
-    let measured = c.metric("noise_rms:tm1_x");
+    let exact = c.metric(Metric::BudgetRms(TM1_X));
+    let measured = c.metric(Metric::NoiseRms(TM1_X));
     let mean = measured.iter().sum::<f64>() / 4.0;
     // ~60 segments x ~100 bins per realisation: the band power's sampling
     // error is about 1 %, the mean of four about 0.5 %; allow 4 % in RMS.
@@ -231,7 +243,7 @@ segment_len = 512
     let nominal = Scenario::nominal();
     let fi = &nominal.experiments().force_injection;
     let expected = simple_response("inj_F_Y", "F_y1", fi.freq_hz[1]) * fi.amplitude;
-    for a in c.metric("force_injection:F_y1@F_Y") {
+    for a in c.metric(F_Y1_AT_F_Y) {
         let ratio = a / expected;
         println!("F_y1@F_Y: measured / analytic {ratio:.4}");
         assert!((ratio - 1.0).abs() < 0.15, "measured / analytic = {ratio}");
@@ -271,8 +283,11 @@ high = 4.0e-3
     }
     let run = Campaign::run(&dir, "crosstalk", &campaign, 6);
     let c = run.param("crosstalk.c_xz");
-    let tm2 = run.metric("crosstalk:tm2_at_30_mhz");
-    let tm1 = run.metric("crosstalk:tm1_max_10_100_mhz");
+    let tm2 = run.metric(Metric::Crosstalk(TestMass::Two, CrosstalkFigure::At30MHz));
+    let tm1 = run.metric(Metric::Crosstalk(
+        TestMass::One,
+        CrosstalkFigure::Max10To100MHz,
+    ));
     let per_unit: Vec<f64> = c.iter().zip(&tm2).map(|(c, r)| r / c).collect();
     println!("ratio at 30 mHz per unit C_xz: {per_unit:?}");
     let spread =
@@ -288,7 +303,7 @@ high = 4.0e-3
     let open = crosstalk::open_loop(&nominal, SchemeKind::Simple, &[crosstalk::PEAK_HZ]).unwrap();
     let c_xz = crosstalk::COEFFICIENTS
         .iter()
-        .position(|(name, _)| *name == "C_xz")
+        .position(|&c| c == crosstalk::Coefficient::C_xz)
         .unwrap();
     let e6 = open.contribution[1][c_xz][0]
         / nominal
@@ -353,7 +368,7 @@ segment_len = 512
             .position(|a| input.ends_with(a))
             .unwrap_or(2);
         let expected = simple_response(input, output, table.freq_hz[axis]) * table.amplitude;
-        for a in c.metric(&format!("{work}:{output}@{line}")) {
+        for a in c.metric(format!("{work}:{output}@{line}").parse().unwrap()) {
             let ratio = a / expected;
             println!("{work} {output}@{line}: measured / analytic {ratio:.4}");
             assert!(
@@ -398,7 +413,7 @@ high = 0.025
     );
     let amplitude = Scenario::nominal().experiments().force_injection.amplitude;
     let freqs = c.param("experiments.force_injection.freq_hz[1]");
-    let lines = c.metric("force_injection:F_y1@F_Y");
+    let lines = c.metric(F_Y1_AT_F_Y);
     for (f, a) in freqs.iter().zip(&lines) {
         assert!((0.015..0.025).contains(f) && (f - 0.02).abs() > 1e-6, "{f}");
         let ratio = a / (simple_response("inj_F_Y", "F_y1", *f) * amplitude);
@@ -444,7 +459,7 @@ batch = 2
             ("tracking_limit_hz", report.tracking_limit_hz),
             ("noise_over_requirement", report.noise_over_requirement),
         ] {
-            let campaign = c.metric(&format!("estimator:{tm}_{metric}"));
+            let campaign = c.metric(format!("estimator:{tm}_{metric}").parse().unwrap());
             assert_eq!(
                 campaign[0].to_bits(),
                 value.to_bits(),
@@ -454,7 +469,10 @@ batch = 2
             assert_ne!(campaign[1], campaign[0], "{tm} {metric}: same noise twice");
         }
     }
-    for r in c.metric("estimator:tm1_amplitude_ratio") {
+    for r in c.metric(Metric::Estimator(
+        TestMass::One,
+        EstimatorFigure::AmplitudeRatio,
+    )) {
         assert!((r - 1.0).abs() < 0.05, "TM1 amplitude ratio {r}");
     }
     let bands = std::fs::read_to_string(dir.path().join("estimator/asd_bands.csv")).unwrap();

@@ -21,8 +21,27 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Writes `bytes` to `path` via `path.partial`, `fsync` and a rename, so
-/// no half-written file ever carries the final name.
+/// Makes the entries of the folder `path` goes into durable (an `fsync` of
+/// the folder): once it returns, a rename into it or a file created there
+/// survives a power loss, so a list that names a file (`checksums.json`,
+/// `.dfacs.files`) is never ahead of the file on disk.
+pub fn sync_parent(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    std::fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(|source| OutputError::Io {
+            action: "sync the folder of",
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Writes `bytes` to `path` via `path.partial`, `fsync`, a rename and an
+/// `fsync` of the folder, so no half-written file ever carries the final
+/// name and the rename is on disk when it returns.
 pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     record_output(path)?;
     let partial = partial_path(path);
@@ -42,7 +61,8 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
         from: partial.clone(),
         to: path.to_path_buf(),
         source,
-    })
+    })?;
+    sync_parent(path)
 }
 
 /// The name of the lock file a run holds in its output folder.
@@ -97,13 +117,19 @@ fn write_list(dir: &Path, names: &BTreeSet<String>) -> Result<()> {
     let path = dir.join(FILES_LIST);
     let text: String = names.iter().map(|n| format!("{n}\n")).collect();
     let partial = partial_path(&path);
-    std::fs::write(&partial, text)
+    // Synced like every file the list names: the list is never behind them.
+    std::fs::File::create(&partial)
+        .and_then(|mut f| {
+            f.write_all(text.as_bytes())?;
+            f.sync_all()
+        })
         .and_then(|()| std::fs::rename(&partial, &path))
         .map_err(|source| OutputError::Io {
             action: "write",
-            path,
+            path: path.clone(),
             source,
-        })
+        })?;
+    sync_parent(&path)
 }
 
 /// Notes that `path` is about to be written: if its folder is held by a

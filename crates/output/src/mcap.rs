@@ -249,6 +249,47 @@ pub const TOPICS: [(&str, &str, &[&str]); 7] = [
     ("/dfacs/injections", "dfacs.Injections", &INJECTION_LABELS),
 ];
 
+/// The SI unit of `field` of `topic` (one of [`TOPICS`]): `N` or `N m`
+/// for commands and injected forces and torques, `m` or `rad` for
+/// positions, attitudes, sensor readings and control coordinates. Each
+/// channel's metadata carries it as `unit.<field>`, so a reader without
+/// this guide finds it. `None` for a field the topic does not have.
+pub fn field_unit(topic: &str, field: &str) -> Option<&'static str> {
+    let (_, _, fields) = TOPICS.iter().find(|(t, _, _)| *t == topic)?;
+    if !fields.contains(&field) {
+        return None;
+    }
+    let length_or_angle = |coordinate: &str| {
+        if ["x", "y", "z"].iter().any(|a| coordinate.starts_with(a)) {
+            "m"
+        } else {
+            "rad"
+        }
+    };
+    Some(match topic {
+        "/dfacs/commands" | "/dfacs/injections" => {
+            let name = field.strip_prefix("inj_").unwrap_or(field);
+            if name.starts_with("guidance_") {
+                "rad"
+            } else if name.starts_with("F_") {
+                "N"
+            } else {
+                "N m"
+            }
+        }
+        "/dfacs/control_errors" => {
+            if field.starts_with("ctrl_F_") {
+                "m"
+            } else {
+                "rad"
+            }
+        }
+        "/dfacs/spacecraft" => "rad",
+        "/dfacs/sensors" if field.ends_with("_ldws") => "rad",
+        _ => length_or_angle(field),
+    })
+}
+
 /// Run identification and sampling, stored in the `dfacs` metadata record
 /// (keys named as the fields; `sampling`'s fields as listed there).
 #[derive(Clone, Debug, PartialEq)]
@@ -471,13 +512,21 @@ impl McapLog {
 
         let no_metadata = BTreeMap::new();
         let mut channel_ids = [0u16; 7];
-        for (slot, (topic, schema, _)) in channel_ids.iter_mut().zip(TOPICS) {
+        for (slot, (topic, schema, fields)) in channel_ids.iter_mut().zip(TOPICS) {
             // add_schema deduplicates identical content: TestMass is stored once.
             let schema_id = writer
                 .add_schema(schema, "protobuf", DESCRIPTOR_SET)
                 .or_log(err)?;
+            // Each field's unit, where any MCAP reader finds it.
+            let units: BTreeMap<String, String> = fields
+                .iter()
+                .map(|f| {
+                    let unit = field_unit(topic, f).expect("a field of the topic");
+                    (format!("unit.{f}"), unit.to_owned())
+                })
+                .collect();
             *slot = writer
-                .add_channel(schema_id, topic, "protobuf", &no_metadata)
+                .add_channel(schema_id, topic, "protobuf", &units)
                 .or_log(err)?;
         }
         let events_schema = writer
@@ -684,6 +733,7 @@ impl McapLog {
         drop(file);
         std::fs::rename(&partial, &path)
             .or_log(|| format!("{}: cannot rename to {}", partial.display(), path.display()))?;
+        crate::files::sync_parent(&path)?;
         Ok(path)
     }
 }
@@ -1048,6 +1098,50 @@ mod tests {
             assert_eq!(s.data.as_ref(), DESCRIPTOR_SET);
             assert_eq!(stats.channel_message_counts[&channel.id], STEPS);
         }
+        // Every field's unit in its channel's metadata.
+        let unit = |topic: &str, field: &str| {
+            let channel = summary
+                .channels
+                .values()
+                .find(|c| c.topic == topic)
+                .unwrap();
+            assert_eq!(
+                channel.metadata.len(),
+                TOPICS.iter().find(|t| t.0 == topic).unwrap().2.len()
+            );
+            channel.metadata[&format!("unit.{field}")].clone()
+        };
+        for (topic, field, expected) in [
+            ("/dfacs/commands", "F_y1", "N"),
+            ("/dfacs/commands", "N_Z", "N m"),
+            ("/dfacs/tm2", "eta", "rad"),
+            ("/dfacs/tm1", "z", "m"),
+            ("/dfacs/spacecraft", "H", "rad"),
+            ("/dfacs/sensors", "x1_ifo", "m"),
+            ("/dfacs/sensors", "theta2_grs", "rad"),
+            ("/dfacs/sensors", "Phi_ldws", "rad"),
+            ("/dfacs/control_errors", "ctrl_F_y1", "m"),
+            ("/dfacs/control_errors", "ctrl_N_z2", "rad"),
+            ("/dfacs/injections", "inj_F_X", "N"),
+            ("/dfacs/injections", "inj_N_x1", "N m"),
+            ("/dfacs/injections", "guidance_Phi", "rad"),
+        ] {
+            assert_eq!(unit(topic, field), expected, "{topic} {field}");
+        }
+        assert_eq!(field_unit("/dfacs/commands", "nope"), None);
+        // The descriptor keeps the .proto's comments, which name the units.
+        let fds = prost_reflect::prost_types::FileDescriptorSet::decode(DESCRIPTOR_SET).unwrap();
+        let comments: String = fds
+            .file
+            .iter()
+            .filter_map(|f| f.source_code_info.as_ref())
+            .flat_map(|i| &i.location)
+            .filter_map(|l| l.leading_comments.as_deref())
+            .collect();
+        assert!(
+            comments.contains("Commanded forces (N) and torques (N m)"),
+            "{comments}"
+        );
 
         // CRCs are on: data section, summary section, every chunk.
         let footer = mcap::read::footer(&bytes).unwrap();

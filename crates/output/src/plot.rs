@@ -2,8 +2,16 @@
 //! linear time series and log-log heat maps ([`heatmap_plot`], the maps of
 //! `dfacs regime`).
 //!
-//! Every figure is 900 x 560 px, one Okabe-Ito colour per trace (colour-blind
-//! safe, cycling after seven), a grid and a legend. Text is emitted as SVG
+//! Every figure is 900 x 560 px with a grid and a legend. Trace `i` of a
+//! figure is drawn in [`line_style`]`(i)`: one of 12 colour-blind-safe
+//! colours (Okabe-Ito, then Paul Tol's muted set) and one of 5 dash
+//! patterns, both cycling, so no two of the first [`DISTINCT_STYLES`] (60)
+//! traces look alike; solid traces are the widest and later ones dashed
+//! and drawn over them, so two traces that coincide both stay visible (a
+//! budget and its time-domain ASD, two schemes that agree). Every SVG ends
+//! with a comment listing its legend entries and their styles
+//! (`<!-- dfacs legend: ... -->`), which the tests read to check that no
+//! two entries of any figure look alike. Text is emitted as SVG
 //! `<text>` elements (plotters' SVG backend without its `ttf` feature, so no
 //! system font libraries); the viewer picks the `sans-serif` face. Output is
 //! written to `<path>.partial` and renamed, so a half-written figure never
@@ -24,7 +32,6 @@
 //! # }
 //! ```
 
-use std::fs;
 use std::ops::Range;
 use std::path::Path;
 
@@ -50,16 +57,213 @@ pub struct Trace<'a> {
 const SIZE_PX: (u32, u32) = (900, 560);
 /// Font family of every text element; left to the SVG viewer.
 const FONT: &str = "sans-serif";
-/// Okabe-Ito palette, yellow last because it is faint on white.
-const PALETTE: [RGBColor; 7] = [
+/// Twelve colours told apart with the common colour-vision deficiencies:
+/// Okabe-Ito without its faint yellow, then Paul Tol's muted indigo, wine,
+/// olive, teal, sand and a mid grey. Black is the requirement curve's.
+pub const PALETTE: [RGBColor; 12] = [
     RGBColor(0x00, 0x72, 0xB2), // blue
     RGBColor(0xD5, 0x5E, 0x00), // vermillion
     RGBColor(0x00, 0x9E, 0x73), // bluish green
     RGBColor(0xCC, 0x79, 0xA7), // reddish purple
     RGBColor(0xE6, 0x9F, 0x00), // orange
     RGBColor(0x56, 0xB4, 0xE9), // sky blue
-    RGBColor(0xF0, 0xE4, 0x42), // yellow
+    RGBColor(0x33, 0x22, 0x88), // indigo
+    RGBColor(0x88, 0x22, 0x55), // wine
+    RGBColor(0x99, 0x99, 0x33), // olive
+    RGBColor(0x44, 0xAA, 0x99), // teal
+    RGBColor(0xDD, 0xCC, 0x77), // sand
+    RGBColor(0x77, 0x77, 0x77), // grey
 ];
+
+/// A line's dash pattern.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Dash {
+    /// Unbroken.
+    Solid,
+    /// 14 px dashes, 6 px gaps.
+    Long,
+    /// 7 px dashes, 5 px gaps.
+    Medium,
+    /// 3 px dashes, 4 px gaps.
+    Short,
+    /// 12 px dashes, 4 px gaps (denser than `Long`).
+    Dense,
+}
+
+impl Dash {
+    /// In the order traces take them.
+    pub const ALL: [Dash; 5] = [
+        Dash::Solid,
+        Dash::Long,
+        Dash::Medium,
+        Dash::Short,
+        Dash::Dense,
+    ];
+
+    /// Dash and gap lengths, px (`None`: solid).
+    pub fn pattern_px(self) -> Option<(u32, u32)> {
+        match self {
+            Dash::Solid => None,
+            Dash::Long => Some((14, 6)),
+            Dash::Medium => Some((7, 5)),
+            Dash::Short => Some((3, 4)),
+            Dash::Dense => Some((12, 4)),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Dash::Solid => "solid",
+            Dash::Long => "long-dash",
+            Dash::Medium => "dash",
+            Dash::Short => "short-dash",
+            Dash::Dense => "dense-dash",
+        }
+    }
+}
+
+/// How one trace is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LineStyle {
+    /// Its colour.
+    pub colour: RGBColor,
+    /// Its dash pattern.
+    pub dash: Dash,
+    /// Stroke width, px: solid lines 3, dashed ones 2 (drawn over them).
+    pub width_px: u32,
+}
+
+/// The style of contour `k` over a heat map: white, orange, black and sky
+/// blue (each clear of the dark-to-yellow ramp somewhere), with the dash
+/// patterns cycling, 3 px solid and 2 px dashed.
+pub fn contour_style(k: usize) -> LineStyle {
+    const COLOURS: [RGBColor; 4] = [
+        RGBColor(0xFF, 0xFF, 0xFF),
+        RGBColor(0xE6, 0x9F, 0x00),
+        RGBColor(0x00, 0x00, 0x00),
+        RGBColor(0x56, 0xB4, 0xE9),
+    ];
+    let dash = Dash::ALL[k % Dash::ALL.len()];
+    LineStyle {
+        colour: COLOURS[k % COLOURS.len()],
+        dash,
+        width_px: if dash == Dash::Solid { 3 } else { 2 },
+    }
+}
+
+/// The number of traces one figure can hold with no two alike: 12
+/// colours times 5 patterns, cycled together (12 and 5 are coprime).
+pub const DISTINCT_STYLES: usize = PALETTE.len() * Dash::ALL.len();
+
+/// The style of trace `i` of a figure: colour `i mod 12`, dash `i mod 5`.
+pub fn line_style(i: usize) -> LineStyle {
+    let dash = Dash::ALL[i % Dash::ALL.len()];
+    LineStyle {
+        colour: PALETTE[i % PALETTE.len()],
+        dash,
+        width_px: if dash == Dash::Solid { 3 } else { 2 },
+    }
+}
+
+impl LineStyle {
+    /// `#0072B2 solid 3px`, as the SVG's legend comment lists it.
+    fn describe(&self) -> String {
+        let c = self.colour;
+        format!(
+            "#{:02X}{:02X}{:02X} {} {}px",
+            c.0,
+            c.1,
+            c.2,
+            self.dash.name(),
+            self.width_px
+        )
+    }
+
+    /// Draws `points` in this style onto `chart`, with a legend sample
+    /// when `label` is given.
+    fn draw_series<'c, DB, X, Y>(
+        self,
+        chart: &mut ChartContext<'c, DB, Cartesian2d<X, Y>>,
+        label: Option<&str>,
+        points: &[(f64, f64)],
+    ) -> Result<()>
+    where
+        DB: DrawingBackend + 'c,
+        X: Ranged<ValueType = f64>,
+        Y: Ranged<ValueType = f64>,
+        OutputError: From<DrawingAreaErrorKind<DB::ErrorType>>,
+    {
+        let shape = self.colour.stroke_width(self.width_px);
+        // One polyline, its pattern set by the marker before it (see
+        // `apply_dash_markers`): a dashed trace costs no more bytes than a
+        // solid one.
+        if let (Some(marker), Some(&first)) = (self.marker(), points.first()) {
+            chart.draw_series(std::iter::once(Text::new(marker, first, (FONT, 1))))?;
+        }
+        let anno = chart.draw_series(LineSeries::new(points.iter().copied(), shape))?;
+        // The sample: the pattern over the 22 px plotters leaves it.
+        if let Some(label) = label {
+            let marker = self.marker().unwrap_or_default();
+            anno.label(label).legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + Text::new(marker.clone(), (0, 0), (FONT, 1))
+                    + PathElement::new(vec![(0, 0), (22, 0)], shape)
+            });
+        }
+        Ok(())
+    }
+
+    /// The text of the marker that dashes the next polyline (`None`: solid).
+    fn marker(self) -> Option<String> {
+        self.dash
+            .pattern_px()
+            .map(|(dash, gap)| format!("{DASH_MARKER}{dash} {gap}"))
+    }
+
+    /// Draws a legend sample `width` px long at `(x, y)` of `area`.
+    fn draw_sample(
+        self,
+        area: &DrawingArea<SVGBackend, Shift>,
+        (x, y): (i32, i32),
+        width: i32,
+    ) -> Result<()> {
+        if let Some(marker) = self.marker() {
+            area.draw(&Text::new(marker, (x, y), (FONT, 1)))?;
+        }
+        let shape = self.colour.stroke_width(self.width_px);
+        area.draw(&PathElement::new(vec![(x, y), (x + width, y)], shape))?;
+        Ok(())
+    }
+}
+
+/// The start of the text of a marker element: the polyline drawn next is
+/// dashed with the pattern that follows (`<dash> <gap>` px). plotters'
+/// SVG backend has no dash style: [`apply_dash_markers`] removes each
+/// marker and sets `stroke-dasharray` on its polyline.
+const DASH_MARKER: &str = "dfacs-dash:";
+
+/// Removes every dash marker from `svg` and gives the polyline that
+/// follows it the marker's `stroke-dasharray` (a marker not followed by a
+/// polyline is dropped).
+fn apply_dash_markers(svg: &str) -> String {
+    let mut out = String::with_capacity(svg.len());
+    let mut rest = svg;
+    while let Some(at) = rest.find(DASH_MARKER) {
+        let open = rest[..at]
+            .rfind("<text")
+            .expect("a marker is a text element");
+        let close = at + rest[at..].find("</text>").expect("a closed text element") + 7;
+        let pattern = rest[at + DASH_MARKER.len()..close - 7].trim();
+        out.push_str(&rest[..open]);
+        rest = rest[close..].trim_start();
+        if let Some(tail) = rest.strip_prefix("<polyline") {
+            out.push_str(&format!("<polyline stroke-dasharray=\"{pattern}\""));
+            rest = tail;
+        }
+    }
+    out.push_str(rest);
+    out
+}
 /// Colour of the dashed requirement curve.
 const REFERENCE_COLOUR: RGBColor = RGBColor(0x00, 0x00, 0x00);
 /// Legend text size and its distance from the plot-area edges.
@@ -98,9 +302,9 @@ pub fn asd_plot_with_reference(
         on_log_axis(x) && on_log_axis(y)
     })?;
     let (x_span, y_span) = series.spans();
-    let x_axis = log_axis(x_span, MAX_DECADE_LABELS_X, 0.0);
+    let x_axis = || log_axis(x_span, MAX_DECADE_LABELS_X, 0.0);
     // A flat line on a whole decade would hide in the frame: keep it clear.
-    let y_axis = log_axis(y_span, MAX_DECADE_LABELS_Y, 0.05);
+    let y_axis = || log_axis(y_span, MAX_DECADE_LABELS_Y, 0.05);
     let axes = Axes {
         x_label: "Frequency (Hz)",
         y_label,
@@ -118,8 +322,8 @@ pub fn time_plot(path: &Path, title: &str, y_label: &str, traces: &[Trace]) -> R
     let (x_span, y_span) = series.spans();
     let (x_range, x_step) = linear_axis(x_span, 0.0, LINEAR_TICKS_X);
     let (y_range, y_step) = linear_axis(y_span, 0.05, LINEAR_TICKS_Y);
-    let x_axis = linear_coord(x_range, x_step);
-    let y_axis = linear_coord(y_range, y_step);
+    let x_axis = || linear_coord(x_range.clone(), x_step);
+    let y_axis = || linear_coord(y_range.clone(), y_step);
     let x_ticks = move |v: &f64| linear_label(*v, x_step);
     let y_ticks = move |v: &f64| linear_label(*v, y_step);
     let axes = Axes {
@@ -206,29 +410,83 @@ struct Axes<'a, FX, FY> {
     y_ticks: FY,
 }
 
-/// Draws title, grid, axes, lines and legend onto `root`.
+/// The chart of every line plot on `area`: title, margins, axis areas.
+fn chart_on<'a, 'b, X, Y>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+    x_axis: X,
+    y_axis: Y,
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    Ok(ChartBuilder::on(area)
+        .caption(title, (FONT, 24))
+        .margin(16)
+        .margin_right(28)
+        .x_label_area_size(52)
+        .y_label_area_size(84)
+        .build_cartesian_2d(x_axis, y_axis)?)
+}
+
+/// Draws title, grid, axes, lines and legend onto `root`. The legend goes
+/// into the plot-area corner where it covers no line; where every corner
+/// would cover one, below the plot area (which shortens to make room), so
+/// it never hides data. Returns the legend entries with their styles.
 fn draw<X, Y, FX, FY>(
     root: &DrawingArea<SVGBackend, Shift>,
     title: &str,
     axes: &Axes<FX, FY>,
-    x_axis: X,
-    y_axis: Y,
+    x_axis: impl Fn() -> X,
+    y_axis: impl Fn() -> Y,
     series: &Series,
-) -> Result<()>
+) -> Result<Vec<String>>
 where
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     FX: Fn(&f64) -> String,
     FY: Fn(&f64) -> String,
 {
+    if series.lines.len() > DISTINCT_STYLES {
+        return Err(OutputError::plot(format!(
+            "{} traces: a figure holds at most {DISTINCT_STYLES} distinct ones",
+            series.lines.len()
+        )));
+    }
+    // Where a legend in a corner would go, measured on a scratch canvas of
+    // the same size.
+    let (corner, covered) = {
+        let mut scratch = String::new();
+        let area = SVGBackend::with_string(&mut scratch, SIZE_PX).into_drawing_area();
+        let chart = chart_on(&area, title, x_axis(), y_axis())?;
+        legend_position(
+            chart.plotting_area().get_pixel_range(),
+            |p| chart.backend_coord(p),
+            series,
+        )
+    };
+    let entries: Vec<(&str, Option<LineStyle>)> = series
+        .lines
+        .iter()
+        .enumerate()
+        .map(|(i, (label, _))| (*label, Some(line_style(i))))
+        .chain(series.reference.iter().map(|(label, _)| (*label, None)))
+        .collect();
     root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 24))
-        .margin(16)
-        .margin_right(28)
-        .x_label_area_size(52)
-        .y_label_area_size(84)
-        .build_cartesian_2d(x_axis, y_axis)?;
+    // Below the plot: columns as wide as the longest entry, as many as fit.
+    let longest = entries.iter().map(|(l, _)| l.len()).max().unwrap_or(0) as i32;
+    let column_px = 52 + (longest * LEGEND_FONT_PX * 7 + 14) / 15;
+    let columns = ((SIZE_PX.0 as i32 - 2 * LEGEND_MARGIN_PX) / column_px).clamp(1, 4);
+    let rows = (entries.len() as i32 + columns - 1) / columns;
+    let (plot_area, legend_area) = if covered > 0 {
+        let height = (20 * rows + 2 * LEGEND_MARGIN_PX) as u32;
+        let (plot, legend) = root.split_vertically(SIZE_PX.1 - height.min(SIZE_PX.1 / 2));
+        (plot, Some(legend))
+    } else {
+        (root.clone(), None)
+    };
+    let mut chart = chart_on(&plot_area, title, x_axis(), y_axis())?;
     chart
         .configure_mesh()
         .x_desc(axes.x_label)
@@ -240,17 +498,14 @@ where
         .bold_line_style(BLACK.mix(0.25))
         .light_line_style(BLACK.mix(0.08))
         .draw()?;
+    let mut legend = Vec::new();
     for (i, (label, points)) in series.lines.iter().enumerate() {
-        let colour = PALETTE[i % PALETTE.len()];
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied(),
-                colour.stroke_width(2),
-            ))?
-            .label(*label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 1), (x + 22, y + 1)], colour.filled()));
+        let style = line_style(i);
+        style.draw_series(&mut chart, Some(label), points)?;
+        legend.push(format!("{label}\t{}", style.describe()));
     }
     if let Some((label, points)) = &series.reference {
+        legend.push(format!("{label}\t#000000 reference-dash 2px"));
         let style = REFERENCE_COLOUR.stroke_width(2);
         chart
             .draw_series(DashedLineSeries::new(points.iter().copied(), 9, 5, style))?
@@ -261,31 +516,55 @@ where
                 EmptyElement::at((x, y)) + dash(0) + dash(8) + dash(16)
             });
     }
-    let position = legend_position(
-        chart.plotting_area().get_pixel_range(),
-        |p| chart.backend_coord(p),
-        series,
-    );
-    chart
-        .configure_series_labels()
-        .position(position)
-        .margin(LEGEND_MARGIN_PX)
-        .label_font((FONT, LEGEND_FONT_PX))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()?;
+    match legend_area {
+        None => {
+            chart
+                .configure_series_labels()
+                .position(corner)
+                .margin(LEGEND_MARGIN_PX)
+                .label_font((FONT, LEGEND_FONT_PX))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.4))
+                .draw()?;
+        }
+        Some(area) => {
+            // Column by column under the plot area, from its left edge.
+            let left = chart.plotting_area().get_pixel_range().0.start;
+            for (k, (label, style)) in entries.iter().enumerate() {
+                let (row, column) = (k as i32 % rows, k as i32 / rows);
+                let y = LEGEND_MARGIN_PX + 10 + 20 * row;
+                let x = left + column * column_px;
+                match style {
+                    Some(style) => style.draw_sample(&area, (x, y), 28)?,
+                    None => {
+                        for x0 in [0, 8, 16, 24] {
+                            area.draw(&Rectangle::new(
+                                [(x + x0, y - 1), (x + x0 + 5, y + 1)],
+                                REFERENCE_COLOUR.filled(),
+                            ))?;
+                        }
+                    }
+                }
+                area.draw(&Text::new(
+                    label.to_string(),
+                    (x + 36, y - LEGEND_FONT_PX / 2),
+                    (FONT, LEGEND_FONT_PX),
+                ))?;
+            }
+        }
+    }
     root.present()?;
-    Ok(())
+    Ok(legend)
 }
 
 /// The plot-area corner whose legend box covers the fewest line pixels
-/// (upper right on a tie). The box size is estimated the way plotters'
+/// (upper right on a tie), and how many it covers. The box size is estimated the way plotters'
 /// naive font metrics do, plus slack.
 fn legend_position(
     (px, py): (Range<i32>, Range<i32>),
     to_pixel: impl Fn(&(f64, f64)) -> (i32, i32),
     series: &Series,
-) -> SeriesLabelPosition {
+) -> (SeriesLabelPosition, usize) {
     let entries: Vec<&(&str, Vec<(f64, f64)>)> =
         series.lines.iter().chain(&series.reference).collect();
     let longest = entries.iter().map(|(l, _)| l.len()).max().unwrap_or(0) as i32;
@@ -320,43 +599,34 @@ fn legend_position(
         }
     }
     let best = (0..boxes.len()).min_by_key(|&i| covered[i]).unwrap_or(0);
-    boxes[best].0.clone()
+    (boxes[best].0.clone(), covered[best])
 }
 
-/// Renders into memory, writes `<path>.partial`, renames it to `path`.
+/// Renders into memory, then writes it whole ([`crate::files::write_whole`]:
+/// `<path>.partial`, synced, renamed to `path`, the folder synced).
 fn write_svg(
     path: &Path,
-    render: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<()>,
+    render: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<Vec<String>>,
 ) -> Result<()> {
     let mut svg = String::new();
-    {
+    let legend = {
         let root = SVGBackend::with_string(&mut svg, SIZE_PX).into_drawing_area();
-        render(&root).or_plot(|| format!("plot {}: drawing failed", path.display()))?;
+        render(&root).or_plot(|| format!("plot {}: drawing failed", path.display()))?
+    };
+    let mut svg = apply_dash_markers(&svg);
+    // The legend entries and their styles, for readers and tests.
+    if let Some(end) = svg.rfind("</svg>") {
+        let mut comment = String::from("<!-- dfacs legend:\n");
+        for entry in &legend {
+            comment.push_str(&entry.replace("--", "- -"));
+            comment.push('\n');
+        }
+        comment.push_str("-->\n");
+        svg.insert_str(end, &comment);
     }
-    crate::files::record_output(path)?;
-    let partial = crate::files::partial_path(path);
-    let written = fs::write(&partial, svg.as_bytes())
-        .or_plot(|| {
-            format!(
-                "plot {}: cannot write {}",
-                path.display(),
-                partial.display()
-            )
-        })
-        .and_then(|()| {
-            fs::rename(&partial, path).or_plot(|| {
-                format!(
-                    "plot {}: cannot rename {} to it",
-                    path.display(),
-                    partial.display()
-                )
-            })
-        });
-    if written.is_err() {
-        // Best effort: a stale partial file is harmless but untidy.
-        let _ = fs::remove_file(&partial);
-    }
-    written
+    // Synced, renamed, then its folder synced, as every file of a run.
+    crate::files::write_whole(path, svg.as_bytes())
+        .or_plot(|| format!("plot {}: cannot write it", path.display()))
 }
 
 /// Whole decades covering `(lo, hi)` (both positive) with at least
@@ -490,12 +760,33 @@ fn linear_label(v: f64, step: f64) -> String {
 }
 
 /// A histogram of `values` (sorted ascending; 20 bins over their range) as
-/// SVG; nothing if `values` is empty.
-pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Result<()> {
+/// SVG, the median drawn as a solid black line and each of `marks` (a
+/// threshold, a paper's figure: label and value) dashed, in the legend
+/// with its value; nothing if `values` is empty. The value axis is ticked
+/// 1-2-5 with as many significant digits as its step needs, so a narrow
+/// distribution (1.05412e-12 to 1.05417e-12) still reads.
+pub fn histogram(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    values: &[f64],
+    marks: &[(&str, f64)],
+) -> Result<()> {
     if values.is_empty() {
         return Ok(());
     }
-    let (lo, hi) = (values[0], values[values.len() - 1]);
+    let median = if values.len() % 2 == 1 {
+        values[values.len() / 2]
+    } else {
+        0.5 * (values[values.len() / 2 - 1] + values[values.len() / 2])
+    };
+    // The range: the values and the finite marks.
+    let mut lo = values[0];
+    let mut hi = values[values.len() - 1];
+    for &(_, m) in marks.iter().filter(|(_, m)| m.is_finite()) {
+        lo = lo.min(m);
+        hi = hi.max(m);
+    }
     let (lo, hi) = if hi > lo {
         (lo, hi)
     } else {
@@ -513,44 +804,117 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, values: &[f64]) -> Res
     let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.1)
         .ceil()
         .max(2.0) as u32;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| OutputError::plot(format!("{e}")))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(lo..hi, 0u32..top)
-            .map_err(|e| OutputError::plot(format!("{e}")))?;
+    let (x_range, x_step) = linear_axis((lo, hi), 0.02, 6.0);
+    let digits = significant_digits(x_range.start.abs().max(x_range.end.abs()), x_step);
+    let bar_colour = RGBColor(0x56, 0xB4, 0xE9);
+    // Whole realisations: a 1-2-5 step of at least one, about 8 ticks.
+    let y_step = [1u32, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000]
+        .into_iter()
+        .find(|s| top / s <= 8)
+        .unwrap_or(top.div_ceil(8).max(1));
+    let y_step = f64::from(y_step);
+    write_svg(path, |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (FONT, 22))
+            .margin(16)
+            .margin_right(28)
+            .x_label_area_size(52)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                linear_coord(x_range.clone(), x_step),
+                linear_coord(0.0..f64::from(top), y_step),
+            )?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc("Realisations")
-            .x_labels(6)
-            .y_labels(top.min(10) as usize)
-            .x_label_formatter(&|v| format!("{v:.3e}"))
-            .y_label_formatter(&|c| format!("{c}"))
-            .draw()
-            .map_err(|e| OutputError::plot(format!("{e}")))?;
-        let colour = RGBColor(0x00, 0x72, 0xB2);
+            .x_label_formatter(&|v| format_significant(*v, x_step, digits))
+            .y_label_formatter(&|c| format!("{}", c.round() as i64))
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 17))
+            .bold_line_style(BLACK.mix(0.25))
+            .light_line_style(BLACK.mix(0.08))
+            .draw()?;
+        chart.draw_series(counts.iter().enumerate().map(|(k, &c)| {
+            let x0 = lo + k as f64 * width;
+            Rectangle::new([(x0, 0.0), (x0 + width, f64::from(c))], bar_colour.filled())
+        }))?;
+        let mut legend = Vec::new();
+        let mut vertical = |label: String, x: f64, style: LineStyle| -> Result<()> {
+            legend.push(format!("{label}\t{}", style.describe()));
+            style.draw_series(&mut chart, Some(&label), &[(x, 0.0), (x, f64::from(top))])
+        };
+        let median_style = LineStyle {
+            colour: REFERENCE_COLOUR,
+            dash: Dash::Solid,
+            width_px: 3,
+        };
+        vertical(
+            format!(
+                "median {}",
+                format_significant(median, x_step / 10.0, digits + 1)
+            ),
+            median,
+            median_style,
+        )?;
+        for (k, &(label, value)) in marks.iter().enumerate().filter(|(_, (_, v))| v.is_finite()) {
+            let style = LineStyle {
+                colour: PALETTE[(k + 1) % PALETTE.len()],
+                dash: Dash::Medium,
+                width_px: 2,
+            };
+            vertical(
+                format!(
+                    "{label} {}",
+                    format_significant(value, x_step / 10.0, digits + 1)
+                ),
+                value,
+                style,
+            )?;
+        }
         chart
-            .draw_series(counts.iter().enumerate().map(|(k, &c)| {
-                let x0 = lo + k as f64 * width;
-                Rectangle::new([(x0, 0), (x0 + width, c)], colour.filled())
-            }))
-            .map_err(|e| OutputError::plot(format!("{e}")))?;
-        root.present()
-            .map_err(|e| OutputError::plot(format!("{e}")))?;
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .margin(LEGEND_MARGIN_PX)
+            .label_font((FONT, LEGEND_FONT_PX))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .draw()?;
+        root.present()?;
+        Ok(legend)
+    })
+}
+
+/// The significant digits a tick label of magnitude up to `max_abs` needs
+/// to tell ticks `step` apart (1 to 15).
+fn significant_digits(max_abs: f64, step: f64) -> usize {
+    if !(max_abs > 0.0 && step > 0.0) {
+        return 1;
     }
-    crate::files::write_whole(path, svg.as_bytes())
+    ((max_abs / step).log10().floor() as i64 + 1).clamp(1, 15) as usize
+}
+
+/// `v` with `digits` significant digits: plain below 1e4 and above 1e-3
+/// (`0.25`, `1500`), else in exponent form (`1.05413e-12`); a multiple of
+/// `step` within rounding of 0 is `0`.
+fn format_significant(v: f64, step: f64, digits: usize) -> String {
+    if v.abs() < 1e-9 * step.abs() || v == 0.0 {
+        return "0".to_string();
+    }
+    let magnitude = v.abs().log10().floor() as i32;
+    if (-3..4).contains(&magnitude) {
+        let decimals = (digits as i32 - 1 - magnitude).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{:.*e}", digits.saturating_sub(1), v)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs;
 
     /// A fresh directory under the system temp dir, unique per test.
     fn temp_dir(name: &str) -> std::path::PathBuf {
@@ -576,6 +940,116 @@ mod tests {
             .skip(1)
             .filter(|p| p[..p.find("/>").unwrap()].contains(&stroke))
             .count()
+    }
+
+    /// The legend entries the SVG's closing comment lists: (label, style).
+    fn legend_entries(svg: &str) -> Vec<(String, String)> {
+        let start = svg.find("<!-- dfacs legend:\n").expect("a legend comment");
+        let body = &svg[start + "<!-- dfacs legend:\n".len()..];
+        body[..body.find("-->").unwrap()]
+            .lines()
+            .map(|l| {
+                let (label, style) = l.split_once('\t').unwrap();
+                (label.to_string(), style.to_string())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_narrow_histogram_has_distinct_ticks_its_median_and_marks() {
+        let dir = temp_dir("hist");
+        // Relative width 5e-5, as a campaign's exact-budget RMS spreads.
+        let values: Vec<f64> = (0..40)
+            .map(|i| 1.0541e-12 * (1.0 + 1.25e-6 * i as f64))
+            .collect();
+        let path = dir.join("hist.svg");
+        histogram(
+            &path,
+            "narrow",
+            "budget_rms:F_y1 (N)",
+            &values,
+            &[("threshold", 1.05415e-12)],
+        )
+        .unwrap();
+        let svg = fs::read_to_string(&path).unwrap();
+        assert_xmlish(&svg);
+        let ticks: Vec<&str> = texts(&svg)
+            .into_iter()
+            .filter(|t| t.starts_with("1.054"))
+            .collect();
+        let mut distinct = ticks.clone();
+        distinct.dedup();
+        assert!(
+            ticks.len() >= 4 && distinct.len() == ticks.len(),
+            "{ticks:?}"
+        );
+        let legend = legend_entries(&svg);
+        assert_eq!(legend.len(), 2, "{legend:?}");
+        assert!(legend[0].0.starts_with("median 1.05412"), "{legend:?}");
+        assert!(legend[1].0.starts_with("threshold 1.05415"), "{legend:?}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tick_labels_carry_the_digits_their_step_needs() {
+        assert_eq!(significant_digits(1.0542e-12, 1e-17), 6);
+        assert_eq!(format_significant(1.05415e-12, 1e-17, 6), "1.05415e-12");
+        assert_eq!(format_significant(0.25, 0.05, 2), "0.25");
+        assert_eq!(format_significant(1500.0, 500.0, 2), "1500");
+        assert_eq!(format_significant(1e-20, 0.1, 1), "0");
+        assert_eq!(significant_digits(0.0, 1.0), 1);
+    }
+
+    #[test]
+    fn no_two_of_the_first_sixty_traces_look_alike() {
+        let styles: Vec<LineStyle> = (0..DISTINCT_STYLES).map(line_style).collect();
+        for (i, a) in styles.iter().enumerate() {
+            for b in &styles[i + 1..] {
+                assert!(a.colour != b.colour || a.dash != b.dash, "{a:?} twice");
+            }
+            // Solid lines are drawn widest, so a dashed one on top leaves them visible.
+            assert_eq!(a.width_px > 2, a.dash == Dash::Solid);
+        }
+        assert_eq!(line_style(DISTINCT_STYLES), line_style(0));
+        // The requirement's black is no trace's.
+        assert!(PALETTE.iter().all(|&c| c != REFERENCE_COLOUR));
+        let contours: Vec<LineStyle> = (0..20).map(contour_style).collect();
+        for (i, a) in contours.iter().enumerate() {
+            assert!(contours[i + 1..]
+                .iter()
+                .all(|b| a.colour != b.colour || a.dash != b.dash));
+        }
+    }
+
+    #[test]
+    fn a_figure_of_too_many_traces_is_refused() {
+        let dir = temp_dir("many");
+        let f = [1e-3, 1e-2];
+        let y = [1.0, 2.0];
+        let labels: Vec<String> = (0..=DISTINCT_STYLES).map(|i| format!("t{i}")).collect();
+        let traces: Vec<Trace> = labels
+            .iter()
+            .map(|label| Trace {
+                label,
+                x: &f,
+                y: &y,
+            })
+            .collect();
+        let err = asd_plot(&dir.join("many.svg"), "many", "ASD", &traces).unwrap_err();
+        assert!(
+            crate::error::full_message(&err).contains("at most 60"),
+            "{err}"
+        );
+        asd_plot(
+            &dir.join("sixty.svg"),
+            "sixty",
+            "ASD",
+            &traces[..DISTINCT_STYLES],
+        )
+        .unwrap();
+        let entries = legend_entries(&fs::read_to_string(dir.join("sixty.svg")).unwrap());
+        assert_eq!(entries.len(), DISTINCT_STYLES);
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     /// The trimmed contents of every `<text>` element, in document order.
@@ -646,11 +1120,32 @@ mod tests {
         for tick in ["1e-5", "1e-1", "1e-13"] {
             assert!(texts(&svg).contains(&tick), "missing tick {tick}");
         }
-        assert_eq!(polylines_with(&svg, PALETTE[0]), 1);
-        assert_eq!(polylines_with(&svg, PALETTE[1]), 1);
+        // Trace 0 solid (its line and its legend sample), trace 1 dashed.
+        assert_eq!(polylines_with(&svg, PALETTE[0]), 2);
+        assert_eq!(polylines_with(&svg, PALETTE[1]), 2);
+        // Trace 1 and its sample dashed by stroke-dasharray, no marker left.
+        assert_eq!(
+            svg.matches("<polyline stroke-dasharray=\"14 6\"").count(),
+            2
+        );
+        assert!(!svg.contains(DASH_MARKER));
         assert!(
             polylines_with(&svg, REFERENCE_COLOUR) > 1,
             "reference should be dashed"
+        );
+        assert_eq!(
+            legend_entries(&svg),
+            [
+                ("x1_ifo".to_string(), "#0072B2 solid 3px".to_string()),
+                (
+                    "theta2_grs".to_string(),
+                    "#D55E00 long-dash 2px".to_string()
+                ),
+                (
+                    "requirement".to_string(),
+                    "#000000 reference-dash 2px".to_string()
+                ),
+            ]
         );
 
         asd_plot_with_reference(&path, title, y_label, &traces, Some(req)).unwrap();
@@ -719,7 +1214,8 @@ mod tests {
         let svg = fs::read_to_string(&path).unwrap();
         assert!(texts(&svg).contains(&"partly"));
         assert!(!svg.contains("nothing_plottable"));
-        assert_eq!(polylines_with(&svg, PALETTE[0]), 1);
+        // The line and its legend sample.
+        assert_eq!(polylines_with(&svg, PALETTE[0]), 2);
 
         let err = asd_plot(&path, "t", "y", &traces[1..]).unwrap_err();
         assert!(
@@ -747,7 +1243,7 @@ mod tests {
         for text in ["Sine", "x (m)", "Time (s)", "x1_ifo", "2e-9", "0"] {
             assert!(texts(&svg).contains(&text), "missing {text}");
         }
-        assert_eq!(polylines_with(&svg, PALETTE[0]), 1);
+        assert_eq!(polylines_with(&svg, PALETTE[0]), 2);
         time_plot(&path, "Sine", "x (m)", &traces).unwrap();
         assert_eq!(fs::read_to_string(&path).unwrap(), svg, "not deterministic");
         fs::remove_dir_all(&dir).unwrap();
@@ -838,6 +1334,24 @@ pub struct Heatmap<'a> {
     pub marks: &'a [(&'a str, f64, f64)],
 }
 
+/// A log axis over `range` ticked at 1, 2 and 5 times every power of ten
+/// inside it (a map over 200-5000 kg and 0.02-1 Hz is labelled over its
+/// whole range, not only its upper decade).
+fn one_two_five(range: Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
+    let (lo, hi) = (range.start, range.end);
+    let ticks: Vec<f64> = (lo.log10().floor() as i32..=hi.log10().ceil() as i32)
+        .flat_map(|k| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(k)))
+        .filter(|t| (lo..=hi).contains(t))
+        .collect();
+    range.log_scale().with_key_points(ticks)
+}
+
+/// A 1-2-5 tick as a plain number: `0.02`, `0.5`, `1`, `200`, `5000`.
+fn plain_label(v: f64) -> String {
+    let decimals = (-v.log10().floor()).max(0.0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// Colour of `t` in 0..1: a dark-blue to yellow ramp (viridis-like stops,
 /// monotonic in lightness, readable in grey).
 fn ramp(t: f64) -> RGBColor {
@@ -910,23 +1424,24 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
     let (xe, ye) = (log_edges(map.x), log_edges(map.y));
     write_svg(path, |root| {
         root.fill(&WHITE)?;
-        let (main, bar) = root.split_horizontally(SIZE_PX.0 - 110);
+        // The title over the whole width (the map's area is narrower).
+        let body = root.titled(map.title, (FONT, 20))?;
+        let (main, bar) = body.split_horizontally(SIZE_PX.0 - 110);
         let mut chart = ChartBuilder::on(&main)
-            .caption(map.title, (FONT, 22))
             .margin(16)
             .x_label_area_size(52)
             .y_label_area_size(84)
             .build_cartesian_2d(
-                (xe[0]..xe[xe.len() - 1]).log_scale(),
-                (ye[0]..ye[ye.len() - 1]).log_scale(),
+                one_two_five(xe[0]..xe[xe.len() - 1]),
+                one_two_five(ye[0]..ye[ye.len() - 1]),
             )?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc(map.x_label)
             .y_desc(map.y_label)
-            .x_label_formatter(&|v| linear_label(*v, *v / 10.0))
-            .y_label_formatter(&|v| linear_label(*v, *v / 10.0))
+            .x_label_formatter(&|v| plain_label(*v))
+            .y_label_formatter(&|v| plain_label(*v))
             .label_style((FONT, 15))
             .axis_desc_style((FONT, 17))
             .draw()?;
@@ -943,8 +1458,10 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
                 Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], colour.filled())
             })
         }))?;
+        let mut legend = Vec::new();
         for (k, line) in map.lines.iter().enumerate() {
-            let colour = [WHITE, RGBColor(0xD5, 0x5E, 0x00), BLACK][k % 3];
+            let style = contour_style(k);
+            legend.push(format!("{}\t{}", line.label, style.describe()));
             // A non-finite point breaks the line: each finite run is drawn alone.
             let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
             for (&x, &y) in line.x.iter().zip(line.y) {
@@ -954,13 +1471,8 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
                     runs.push(Vec::new());
                 }
             }
-            for (r, run) in runs.into_iter().enumerate() {
-                let series = chart.draw_series(LineSeries::new(run, colour.stroke_width(3)))?;
-                if r == 0 {
-                    series.label(line.label).legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 2), (x + 22, y + 2)], colour.filled())
-                    });
-                }
+            for (r, run) in runs.iter().enumerate() {
+                style.draw_series(&mut chart, (r == 0).then_some(line.label), run)?;
             }
         }
         for &(label, x, y) in map.marks {
@@ -979,12 +1491,13 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
                 .position(SeriesLabelPosition::LowerRight)
                 .margin(LEGEND_MARGIN_PX)
                 .label_font((FONT, LEGEND_FONT_PX))
-                .background_style(WHITE.mix(0.85))
+                // Mid grey: the white contour's sample shows on it.
+                .background_style(RGBColor(0x9A, 0x9A, 0x9A).mix(0.9))
                 .border_style(BLACK.mix(0.4))
                 .draw()?;
         }
         // Colour bar: the scale from lo (bottom) to hi (top), its label.
-        let (top, bottom, left, right) = (80, SIZE_PX.1 as i32 - 80, 20, 44);
+        let (top, bottom, left, right) = (80, SIZE_PX.1 as i32 - 110, 30, 54);
         let steps = 100;
         for s in 0..steps {
             let y0 = bottom - (bottom - top) * s / steps;
@@ -993,22 +1506,28 @@ pub fn heatmap_plot(path: &Path, map: &Heatmap) -> Result<()> {
             bar.draw(&Rectangle::new([(left, y1), (right, y0)], colour.filled()))?;
         }
         let style = (FONT, 14).into_font();
-        bar.draw(&Text::new(
-            format!("{hi:.3}"),
-            (left, top - 20),
-            style.clone(),
-        ))?;
-        bar.draw(&Text::new(
-            format!("{lo:.3}"),
-            (left, bottom + 6),
-            style.clone(),
-        ))?;
+        // Ticks at 1-2-5 multiples inside the scale, labelled to the right.
+        let (_, step) = linear_axis((lo, hi), 0.0, 4.0);
+        let digits = significant_digits(lo.abs().max(hi.abs()), step);
+        let first = (lo / step - 1e-9).ceil() as i64;
+        let last = (hi / step + 1e-9).floor() as i64;
+        for k in first..=last {
+            let value = k as f64 * step;
+            let y = bottom - ((f64::from(bottom - top)) * (value - lo) / (hi - lo)).round() as i32;
+            bar.draw(&PathElement::new(vec![(right, y), (right + 5, y)], BLACK))?;
+            bar.draw(&Text::new(
+                format_significant(value, step, digits),
+                (right + 7, y - 7),
+                style.clone(),
+            ))?;
+        }
+        // Its label, along the bar on its left.
         bar.draw(&Text::new(
             map.value_label.to_string(),
-            (right + 14, top),
-            style.transform(FontTransform::Rotate90),
+            (8, bottom),
+            style.transform(FontTransform::Rotate270),
         ))?;
         root.present()?;
-        Ok(())
+        Ok(legend)
     })
 }

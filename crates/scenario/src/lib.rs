@@ -66,9 +66,11 @@ pub mod file;
 pub mod keys;
 mod locate;
 pub mod montecarlo;
+mod sources;
 mod validate;
 
 pub use edit::Override;
+pub use sources::{NoiseSource, SourceKind};
 
 use std::fmt;
 use std::path::Path;
@@ -360,88 +362,77 @@ pub struct Noise {
     pub tm_acceleration: AccelerationShape,
 }
 
-/// One noise input of the closed loop: its name (the dynamics input is
-/// `noise_<name>`), its shape and the unit of its floor.
+/// One noise input of the closed loop: its source (the dynamics input is
+/// `noise_<source>`), its shape and the unit of its floor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NoiseChannel {
-    /// Channel name: `x1_ifo`, `eta2_ldws`, `thrust_F_X`, `sus_N_z2`, `acc_x1`, ...
-    pub name: String,
+    /// The source: `x1_ifo`, `eta2_ldws`, `thrust_F_X`, `sus_N_z2`, `acc_x1`, ...
+    pub source: NoiseSource,
     /// Its ASD shape.
     pub shape: NoiseShape,
     /// Unit of the ASD: `m`, `rad`, `N`, `N m` or `m/s^2`, per sqrt(Hz).
     pub unit: &'static str,
 }
 
+impl NoiseChannel {
+    /// The channel's name, its source's label (`x1_ifo`, `thrust_F_X`).
+    pub fn name(&self) -> &'static str {
+        self.source.label()
+    }
+}
+
 impl Noise {
-    /// Every noise input of the closed loop, in the dynamics' input order:
-    /// the 18 TM sensor channels (IFO x, eta, phi then GRS x..phi, per TM,
-    /// in scheme column order), the 4 raw LDWS angles, the 6 thrust channels,
-    /// the 10 suspension actuation channels (y, z, theta, eta, phi per TM)
-    /// and the 6 TM stray accelerations (x, y, z per TM).
+    /// Every noise input of the closed loop, in the dynamics' input order
+    /// ([`NoiseSource::ALL`]): the 18 TM sensor channels (IFO x, eta, phi
+    /// then GRS x..phi, per TM, in scheme column order), the 4 raw LDWS
+    /// angles, the 6 thrust channels, the 10 suspension actuation channels
+    /// (y, z, theta, eta, phi per TM) and the 6 TM stray accelerations
+    /// (x, y, z per TM).
     ///
     /// The stray acceleration realises `floor * sqrt(1 + (low_corner/f)^2)`:
     /// the `(f/high_corner)^4` relaxation of the LISA requirement is an
     /// allocation for other noise, not a force, and is not realised.
     pub fn channels(&self, degraded: bool) -> Vec<NoiseChannel> {
-        let mut out = Vec::new();
-        let mut push = |name: String, shape: NoiseShape, unit: &'static str| {
-            out.push(NoiseChannel { name, shape, unit })
-        };
-        let axes = ["x", "y", "z", "theta", "eta", "phi"];
-        for k in 1..=2 {
-            push(format!("x{k}_ifo"), self.ifo_x, "m");
-            push(format!("eta{k}_ifo"), self.ifo_angle, "rad");
-            push(format!("phi{k}_ifo"), self.ifo_angle, "rad");
-        }
-        for k in 1..=2 {
-            for (i, axis) in axes.iter().enumerate() {
-                push(
-                    format!("{axis}{k}_grs"),
-                    self.grs[i],
-                    if i < 3 { "m" } else { "rad" },
-                );
-            }
-        }
-        for name in ["eta1_ldws", "phi1_ldws", "eta2_ldws", "phi2_ldws"] {
-            push(name.to_string(), self.ldws, "rad");
-        }
+        NoiseSource::ALL
+            .into_iter()
+            .map(|source| NoiseChannel {
+                source,
+                shape: self.shape(source, degraded),
+                unit: source.unit(),
+            })
+            .collect()
+    }
+
+    /// The ASD shape of `source` (thrust channels scaled by the
+    /// "degraded stability" factors when `degraded`).
+    pub fn shape(&self, source: NoiseSource, degraded: bool) -> NoiseShape {
+        // Its position among the sources of its kind, in [`NoiseSource::ALL`]
+        // order (per TM where the kind has both: x1..phi1 then x2..phi2).
+        let kind = source.kind();
+        let k = NoiseSource::ALL[..source.index()]
+            .iter()
+            .filter(|s| s.kind() == kind)
+            .count();
         let (kf, kt) = if degraded {
             (self.degraded_force_factor, self.degraded_torque_factor)
         } else {
             (1.0, 1.0)
         };
-        for (i, axis) in ["X", "Y", "Z"].iter().enumerate() {
-            push(
-                format!("thrust_F_{axis}"),
-                self.thrust_force[i].scaled(kf),
-                "N",
-            );
+        match kind {
+            SourceKind::Ifo if k.is_multiple_of(3) => self.ifo_x,
+            SourceKind::Ifo => self.ifo_angle,
+            SourceKind::Grs => self.grs[k % 6],
+            SourceKind::Ldws => self.ldws,
+            SourceKind::ThrustForce => self.thrust_force[k].scaled(kf),
+            SourceKind::ThrustTorque => self.thrust_torque[k].scaled(kt),
+            SourceKind::SuspensionForce => self.suspension_force[k % 2],
+            SourceKind::SuspensionTorque => self.suspension_torque[k % 3],
+            SourceKind::Acceleration => NoiseShape {
+                floor: self.tm_acceleration.floor_m_per_s2_per_sqrt_hz,
+                corner_hz: self.tm_acceleration.low_corner_hz,
+                slope: 1.0,
+            },
         }
-        for (i, axis) in ["X", "Y", "Z"].iter().enumerate() {
-            push(
-                format!("thrust_N_{axis}"),
-                self.thrust_torque[i].scaled(kt),
-                "N m",
-            );
-        }
-        for k in 1..=2 {
-            push(format!("sus_F_y{k}"), self.suspension_force[0], "N");
-            push(format!("sus_F_z{k}"), self.suspension_force[1], "N");
-            for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-                push(format!("sus_N_{axis}{k}"), self.suspension_torque[i], "N m");
-            }
-        }
-        let acc = NoiseShape {
-            floor: self.tm_acceleration.floor_m_per_s2_per_sqrt_hz,
-            corner_hz: self.tm_acceleration.low_corner_hz,
-            slope: 1.0,
-        };
-        for k in 1..=2 {
-            for axis in ["x", "y", "z"] {
-                push(format!("acc_{axis}{k}"), acc, "m/s^2");
-            }
-        }
-        out
     }
 }
 

@@ -162,8 +162,11 @@ impl Distribution {
     }
 }
 
-/// One validated dispersed parameter.
+/// One validated dispersed parameter. Made only by the validation of a
+/// scenario's `[montecarlo]` section (`non_exhaustive`: no other crate
+/// can build one), so a campaign's dispersions are the checked ones.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Dispersion {
     /// Key path as written (`geometry.opening_angle_deg`).
     pub path: String,
@@ -174,8 +177,23 @@ pub struct Dispersion {
     pub integer: bool,
 }
 
-/// A validated `[montecarlo]` section and the file's value tree to patch.
+/// A validated `[montecarlo]` section and the file's value tree to patch,
+/// read from a scenario ([`Scenario::montecarlo`](crate::Scenario::montecarlo)).
+/// Made only by that validation (`non_exhaustive`: no other crate can
+/// build one); to change a campaign, edit the scenario's `montecarlo`
+/// keys with [`Scenario::with_overrides`](crate::Scenario::with_overrides).
+/// This does not compile:
+///
+/// ```compile_fail,E0639
+/// let text = std::fs::read_to_string("scenarios/montecarlo.toml").unwrap();
+/// let s = dfacs_scenario::Scenario::from_toml("montecarlo.toml", &text).unwrap();
+/// let c = dfacs_scenario::montecarlo::Campaign {
+///     seed: 1,
+///     ..s.montecarlo().unwrap().clone()
+/// };
+/// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Campaign {
     /// Campaign seed.
     pub seed: u64,

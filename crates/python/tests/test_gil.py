@@ -1,0 +1,102 @@
+"""Long calls release the GIL: a Python thread keeps running during them."""
+
+import threading
+import time
+
+import numpy as np
+
+import dfacs
+
+
+def ticks_during(call):
+    """Runs `call` in a thread while this thread ticks; returns the call's
+    duration and the longest gap between two ticks."""
+    started, done = threading.Event(), threading.Event()
+
+    def work():
+        started.set()
+        try:
+            call()
+        finally:
+            done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    started.wait()
+    begin = last = time.perf_counter()
+    longest = 0.0
+    while not done.is_set():
+        now = time.perf_counter()
+        longest = max(longest, now - last)
+        last = now
+    t.join()
+    return time.perf_counter() - begin, longest
+
+
+def test_a_budget_runs_with_the_gil_released():
+    s = dfacs.Scenario.nominal()
+    duration, gap = ticks_during(lambda: dfacs.budget(s, "F_y1", points=6000, threads=1))
+    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    # Holding the GIL, the call would stop this thread for all of it.
+    assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
+
+
+def test_a_frequency_response_runs_with_the_gil_released():
+    cl = dfacs.ClosedLoop(dfacs.Scenario.nominal())
+    f = np.logspace(-4, -1, 4000)
+    duration, gap = ticks_during(lambda: cl.frequency_response(cl.inputs, ["F_y1"], f, threads=1))
+    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
+
+
+def test_ctrl_c_stops_a_long_campaign_within_two_seconds():
+    import os
+    import signal
+
+    import pytest
+
+    campaign = dfacs.Scenario.nominal().with_overrides(
+        {"montecarlo": {"seed": 7, "work": ["isolation_residual"], "dispersion": [
+            {"path": "geometry.opening_angle_deg", "distribution": "uniform", "low": 59.0, "high": 61.0}]}}
+    )
+    sent = []
+
+    def interrupt():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    # 5000 realisations: over a minute on one thread; interrupted after 0.5 s.
+    timer = threading.Timer(0.5, interrupt)
+    timer.start()
+    begin = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        dfacs.montecarlo(campaign, 5000, threads=1)
+    stopped = time.perf_counter()
+    timer.join()
+    assert sent, "the campaign ended before the signal"
+    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
+    assert stopped - begin < 10.0
+
+
+def test_ctrl_c_stops_a_long_run_within_two_seconds():
+    import os
+    import signal
+
+    import pytest
+
+    cl = dfacs.ClosedLoop(dfacs.Scenario.nominal())
+    sent = []
+
+    def interrupt():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    # 16 realisations x 1e6 steps: several seconds; interrupted after 0.5 s.
+    timer = threading.Timer(0.5, interrupt)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        cl.simulate("F_y1", 1_000_000, realizations=16)
+    stopped = time.perf_counter()
+    timer.join()
+    assert sent, "the run ended before the signal"
+    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
