@@ -4,7 +4,7 @@
 //!
 //! - [`mcap`]: the MCAP step log (seven protobuf topics per step, the
 //!   scenario attached, a `dfacs` metadata record) and its generic reader
-//!   ([`mcap::read_field`], [`mcap::read_metadata`]);
+//!   ([`mcap::read_field`], [`mcap::read_topic`], [`mcap::read_metadata`]);
 //! - [`foxglove`]: the Foxglove layout written next to the logs;
 //! - [`plot`]: SVG figures (log-log ASDs, linear time series, heat maps), the same
 //!   bytes for the same input;

@@ -782,6 +782,31 @@ fn read_summary(path: &Path, file: &mut File) -> Result<mcap::Summary> {
 /// the summary, then streams the chunks one at a time through the indexes,
 /// so memory stays at about one chunk plus the result.
 pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Vec<f64>)> {
+    let mut read = read_numeric(path, topic, Some(field))?;
+    let values = read.fields.pop().map(|(_, v)| v).unwrap_or_default();
+    Ok((read.times_ns, values))
+}
+
+/// Every numeric field of one topic of a log ([`read_topic`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TopicData {
+    /// Log times, ns, in log-time order.
+    pub times_ns: Vec<u64>,
+    /// `(field, values)` of every numeric field, in the schema's order.
+    pub fields: Vec<(String, Vec<f64>)>,
+    /// The channel's metadata (`unit.<field>` = the field's SI unit).
+    pub channel_metadata: BTreeMap<String, String>,
+}
+
+/// Log times (ns) and values of every numeric field on `topic`, in
+/// log-time order, with the channel's metadata: one pass over the chunks
+/// ([`read_field`] for one field).
+pub fn read_topic(path: &Path, topic: &str) -> Result<TopicData> {
+    read_numeric(path, topic, None)
+}
+
+/// [`read_field`] (`Some(field)`) or [`read_topic`] (`None`: every numeric field).
+fn read_numeric(path: &Path, topic: &str, only: Option<&str>) -> Result<TopicData> {
     let mut file = open(path)?;
     let summary = read_summary(path, &mut file)?;
     let mut channels: Vec<_> = summary.channels.values().collect();
@@ -823,22 +848,25 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
     let numeric = |f: &prost_reflect::FieldDescriptor| {
         !f.is_list() && !f.is_map() && matches!(f.kind(), Kind::Double | Kind::Float)
     };
-    let fd = descriptor
-        .get_field_by_name(field)
-        .filter(numeric)
-        .ok_or_else(|| {
-            let fields: Vec<String> = descriptor
-                .fields()
-                .filter(numeric)
-                .map(|f| f.name().to_owned())
-                .collect();
-            OutputError::log(format!(
-                "{}: topic `{topic}` ({}) has no numeric field `{field}`; fields: {}",
-                path.display(),
-                schema.name,
-                fields.join(", ")
-            ))
-        })?;
+    let fds: Vec<prost_reflect::FieldDescriptor> = match only {
+        Some(field) => vec![descriptor
+            .get_field_by_name(field)
+            .filter(numeric)
+            .ok_or_else(|| {
+                let fields: Vec<String> = descriptor
+                    .fields()
+                    .filter(numeric)
+                    .map(|f| f.name().to_owned())
+                    .collect();
+                OutputError::log(format!(
+                    "{}: topic `{topic}` ({}) has no numeric field `{field}`; fields: {}",
+                    path.display(),
+                    schema.name,
+                    fields.join(", ")
+                ))
+            })?],
+        None => descriptor.fields().filter(numeric).collect(),
+    };
 
     let corrupt = || format!("{}: corrupt MCAP data on `{topic}`", path.display());
     let count = summary
@@ -847,7 +875,7 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
         .and_then(|s| s.channel_message_counts.get(&channel.id))
         .map_or(0, |&n| n as usize);
     let mut times = Vec::with_capacity(count);
-    let mut values = Vec::with_capacity(count);
+    let mut values: Vec<Vec<f64>> = fds.iter().map(|_| Vec::with_capacity(count)).collect();
     let options = IndexedReaderOptions::new().include_topics([topic]);
     let mut reader = IndexedReader::new_with_options(&summary, options).or_log(corrupt)?;
     let mut chunk = Vec::new();
@@ -873,17 +901,27 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
                         schema.name
                     )
                 })?;
-                let value = decoded.get_field(&fd);
-                let value = value
-                    .as_f64()
-                    .or_else(|| value.as_f32().map(f64::from))
-                    .unwrap_or_default();
+                for (fd, column) in fds.iter().zip(&mut values) {
+                    let value = decoded.get_field(fd);
+                    let value = value
+                        .as_f64()
+                        .or_else(|| value.as_f32().map(f64::from))
+                        .unwrap_or_default();
+                    column.push(value);
+                }
                 times.push(header.log_time);
-                values.push(value);
             }
         }
     }
-    Ok((times, values))
+    Ok(TopicData {
+        times_ns: times,
+        fields: fds
+            .iter()
+            .map(|fd| fd.name().to_owned())
+            .zip(values)
+            .collect(),
+        channel_metadata: channel.metadata.clone(),
+    })
 }
 
 /// Reads the whole file once and checks its integrity: every chunk's CRC
@@ -1222,6 +1260,27 @@ mod tests {
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
         assert_eq!(metadata, expect);
+    }
+
+    #[test]
+    fn a_topic_reads_whole_as_its_fields_read_one_by_one() {
+        let dir = TempDir::new("topic");
+        let path = write(&dir.0.join("run.mcap"), 300).finish().unwrap();
+        for (topic, _, labels) in TOPICS {
+            let data = read_topic(&path, topic).unwrap();
+            let names: Vec<&str> = data.fields.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(names, labels.to_vec(), "{topic}");
+            for (field, values) in &data.fields {
+                let (times, one) = read_field(&path, topic, field).unwrap();
+                assert_eq!(times, data.times_ns, "{topic} {field}");
+                assert_eq!(&one, values, "{topic} {field}");
+                assert_eq!(
+                    data.channel_metadata[&format!("unit.{field}")],
+                    field_unit(topic, field).unwrap()
+                );
+            }
+        }
+        assert!(read_topic(&path, "/dfacs/nope").is_err());
     }
 
     #[test]
