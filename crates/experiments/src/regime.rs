@@ -26,7 +26,7 @@
 use std::path::PathBuf;
 
 use crate::error::{ExperimentError, Result};
-use dfacs_dynamics::ClosedLoop;
+use dfacs_dynamics::{Cancel, ClosedLoop};
 use dfacs_geometry::SchemeKind;
 use dfacs_output::plot::{heatmap_plot, Heatmap, Trace};
 use dfacs_output::write_whole;
@@ -69,6 +69,8 @@ pub struct RegimeConfig {
     pub threads: Option<usize>,
     /// Write into a folder that holds another run's results.
     pub overwrite: bool,
+    /// Stops the map between points (nothing is written then).
+    pub cancel: Cancel,
 }
 
 impl Default for RegimeConfig {
@@ -82,6 +84,7 @@ impl Default for RegimeConfig {
             marks: Vec::new(),
             threads: None,
             overwrite: false,
+            cancel: Cancel::new(),
         }
     }
 }
@@ -367,9 +370,10 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
         .flat_map(|&m| crossovers.iter().map(move |&x| (m, x)))
         .collect();
     let (points, marks) = crate::run::pool(c.threads)?.install(|| {
-        let points: Vec<RegimePoint> = grid
+        // A cancelled map skips the points not yet started.
+        let points: Vec<Option<RegimePoint>> = grid
             .par_iter()
-            .map(|&(m, x)| point_at(scenario, m, x))
+            .map(|&(m, x)| (!c.cancel.is_cancelled()).then(|| point_at(scenario, m, x)))
             .collect();
         let marks: Vec<RegimeMark> = std::iter::once(scenario)
             .chain(&c.marks)
@@ -382,6 +386,12 @@ pub fn run(scenario: &Scenario, config: &RegimeConfig) -> Result<RegimeReport> {
             .collect();
         (points, marks)
     });
+    if c.cancel.is_cancelled() {
+        return Err(ExperimentError::Interrupted(
+            "the regime map was interrupted: nothing written".into(),
+        ));
+    }
+    let points: Vec<RegimePoint> = points.into_iter().flatten().collect();
     let at = |i: usize, j: usize| &points[i * n + j];
     let jitter_contour_hz =
         std::array::from_fn(|k| contour(n, &crossovers, |i, j| at(i, j).jitter_share[k]));
