@@ -7,6 +7,8 @@
 //! Python any other way.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use dfacs::dynamics::DynamicsError;
 use dfacs::experiments::ExperimentError;
@@ -99,16 +101,85 @@ pub fn run_interruptible<T: Send>(
     cancel: &dfacs::experiments::Cancel,
     work: impl FnOnce() -> Result<T, Failure> + Send,
 ) -> PyResult<T> {
+    run_watched(py, cancel, None, work)
+}
+
+/// Progress of a long call: its observer (on the library's worker threads)
+/// counts units (steps, realisations) per task; the waiting Python thread
+/// reads the sums ([`run_watched`]).
+#[derive(Default)]
+pub struct Progress {
+    /// `(task, done, total)`, in the order the tasks started.
+    tasks: Mutex<Vec<(String, u64, u64)>>,
+}
+
+impl Progress {
+    /// Units done and in all over the tasks started so far.
+    pub fn counts(&self) -> (u64, u64) {
+        let tasks = self.tasks.lock().unwrap_or_else(|e| e.into_inner());
+        tasks
+            .iter()
+            .fold((0, 0), |(d, t), (_, done, total)| (d + done, t + total))
+    }
+}
+
+impl dfacs::experiments::Observer for Progress {
+    fn started(&self, task: &str, total: u64) {
+        let mut tasks = self.tasks.lock().unwrap_or_else(|e| e.into_inner());
+        tasks.push((task.to_string(), 0, total));
+    }
+
+    fn advanced(&self, task: &str, done: u64) {
+        let mut tasks = self.tasks.lock().unwrap_or_else(|e| e.into_inner());
+        // The latest task of that name (a name may run twice in turn).
+        if let Some(t) = tasks.iter_mut().rev().find(|t| t.0 == task) {
+            t.1 = done.min(t.2);
+        }
+    }
+}
+
+/// Least time between two calls of a progress callback.
+const PROGRESS_EVERY: Duration = Duration::from_millis(250);
+
+/// As [`run_interruptible`], and with `watch = (callback, progress)` the
+/// callback `callback(done, total)` is called from this (the Python)
+/// thread when the counts changed, at most every [`PROGRESS_EVERY`], and
+/// once at the end of a work that succeeded; an exception it raises stops
+/// the work as Ctrl-C does and is raised.
+pub fn run_watched<T: Send>(
+    py: Python<'_>,
+    cancel: &dfacs::experiments::Cancel,
+    watch: Option<(&Bound<'_, PyAny>, &Progress)>,
+    work: impl FnOnce() -> Result<T, Failure> + Send,
+) -> PyResult<T> {
     let mut interrupted: Option<PyErr> = None;
+    let mut reported: Option<(u64, u64)> = None;
+    let mut last_call = Instant::now();
+    let mut report = |interrupted: &mut Option<PyErr>, last: bool| {
+        let Some((callback, progress)) = watch else {
+            return;
+        };
+        let counts = progress.counts();
+        if interrupted.is_some()
+            || reported == Some(counts)
+            || (!last && last_call.elapsed() < PROGRESS_EVERY)
+        {
+            return;
+        }
+        reported = Some(counts);
+        last_call = Instant::now();
+        if let Err(e) = callback.call1(counts) {
+            cancel.cancel();
+            *interrupted = Some(e);
+        }
+    };
     let outcome = std::thread::scope(|scope| {
         let worker = scope.spawn(|| catch_unwind(AssertUnwindSafe(work)));
         loop {
             py.detach(|| {
-                let start = std::time::Instant::now();
-                while !worker.is_finished()
-                    && start.elapsed() < std::time::Duration::from_millis(50)
-                {
-                    std::thread::sleep(std::time::Duration::from_millis(2));
+                let start = Instant::now();
+                while !worker.is_finished() && start.elapsed() < Duration::from_millis(50) {
+                    std::thread::sleep(Duration::from_millis(2));
                 }
             });
             if worker.is_finished() {
@@ -120,9 +191,13 @@ pub fn run_interruptible<T: Send>(
                     interrupted = Some(e);
                 }
             }
+            report(&mut interrupted, false);
         }
         py.detach(|| worker.join())
     });
+    if interrupted.is_none() && matches!(outcome, Ok(Ok(Ok(_)))) {
+        report(&mut interrupted, true);
+    }
     if let Some(e) = interrupted {
         return Err(e);
     }

@@ -13,13 +13,14 @@
 
 mod convert;
 mod errors;
+mod experiments;
+mod logs;
 mod simulate;
 
 use std::path::PathBuf;
 
 use dfacs::dynamics::{loop_margins, ClosedLoop as RustLoop, ResponseMap};
 use dfacs::experiments::budget::{self as budgets, BudgetConfig, BudgetReport};
-use dfacs::experiments::Silent;
 use dfacs::geometry::{Command, Scheme as RustScheme, SchemeKind, SensorChannel};
 use dfacs::montecarlo::{self as campaigns, CampaignConfig, Outcome};
 use dfacs::scenario::{
@@ -1099,6 +1100,41 @@ impl Campaign {
         }
     }
 
+    /// The records as a pandas DataFrame, the columns of
+    /// `realizations.csv` in its order: `index`, `status` (`ok` or
+    /// `failed`), `param__<path>`..., `metric__<name>`... (float64, NaN
+    /// where missing), `reason` (None where it succeeded). Needs pandas.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|_| {
+            pyo3::exceptions::PyImportError::new_err(
+                "Campaign.to_pandas needs pandas, which is not installed (pip install pandas)",
+            )
+        })?;
+        let columns = self.columns(py)?;
+        let table = PyDict::new(py);
+        table.set_item("index", columns.get_item("index")?)?;
+        let status: Vec<&str> = self
+            .outcome
+            .records
+            .values()
+            .map(|r| if r.failure.is_none() { "ok" } else { "failed" })
+            .collect();
+        table.set_item("status", status)?;
+        for (name, values) in columns.iter() {
+            if name.extract::<String>()? != "index" {
+                table.set_item(name, values)?;
+            }
+        }
+        let reasons: Vec<Option<String>> = self
+            .outcome
+            .records
+            .values()
+            .map(|r| r.failure.as_ref().map(|f| f.to_string()))
+            .collect();
+        table.set_item("reason", reasons)?;
+        pandas.call_method1("DataFrame", (table,))
+    }
+
     fn __len__(&self) -> usize {
         self.outcome.records.len()
     }
@@ -1119,8 +1155,10 @@ impl Campaign {
 /// overrides the campaign's; `shard=(k, m)` runs the indices i with
 /// i % m == k; on `threads` workers (None: one per core). Ctrl-C stops it
 /// at the realisations in flight and raises KeyboardInterrupt.
+/// `progress(done, total)` (realisations) is called from this thread a few
+/// times a second at most, and once at the end.
 #[pyfunction]
-#[pyo3(signature = (scenario, realizations, seed = None, shard = None, threads = None))]
+#[pyo3(signature = (scenario, realizations, seed = None, shard = None, threads = None, progress = None))]
 fn montecarlo(
     py: Python<'_>,
     scenario: &Scenario,
@@ -1128,7 +1166,20 @@ fn montecarlo(
     seed: Option<u64>,
     shard: Option<(u64, u64)>,
     threads: Option<usize>,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Campaign> {
+    if let Some(p) = progress {
+        if !p.is_callable() {
+            return fail(
+                py,
+                Failure::setting(
+                    "progress",
+                    p.repr().map_or("?".into(), |r| r.to_string()),
+                    "expected a callable progress(done, total)",
+                ),
+            );
+        }
+    }
     let config = CampaignConfig {
         seed,
         shard,
@@ -1136,8 +1187,12 @@ fn montecarlo(
         ..CampaignConfig::of(scenario.inner.clone(), realizations)
     };
     let cancel = config.cancel.clone();
-    errors::run_interruptible(py, &cancel, || Ok(campaigns::run(&config, &Silent)?))
-        .map(|outcome| Campaign { outcome })
+    let observer = errors::Progress::default();
+    let watch = progress.map(|p| (p, &observer));
+    errors::run_watched(py, &cancel, watch, || {
+        Ok(campaigns::run(&config, &observer)?)
+    })
+    .map(|outcome| Campaign { outcome })
 }
 
 /// The extension module `dfacs._native`.
@@ -1155,5 +1210,17 @@ fn dfacs_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add_function(wrap_pyfunction!(scheme, m)?)?;
     m.add_function(wrap_pyfunction!(budget, m)?)?;
+    m.add_class::<experiments::SourceShare>()?;
+    m.add_function(wrap_pyfunction!(experiments::run_experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::run_regime, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::thrust_share, m)?)?;
+    m.add_function(wrap_pyfunction!(experiments::premises, m)?)?;
+    m.add_class::<logs::Log>()?;
+    m.add_class::<logs::Spectrum>()?;
+    m.add_class::<logs::FieldAsdResult>()?;
+    m.add_function(wrap_pyfunction!(logs::read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(logs::log_asd, m)?)?;
+    m.add_function(wrap_pyfunction!(logs::welch, m)?)?;
+    m.add_function(wrap_pyfunction!(logs::lpsd, m)?)?;
     Ok(())
 }

@@ -1,13 +1,15 @@
 """Type stubs of dfacs._native, the Rust extension of dfacs (units in the names)."""
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 _Names = Union[str, Sequence[str]]
 _Floats = Union[float, Sequence[float], npt.NDArray[np.float64]]
+_Path = Union[str, "PathLike[str]"]
+_Progress = Optional[Callable[[int, int], object]]
 
 class Scenario:
     """A validated scenario: every physical parameter of a run, in SI units. Immutable."""
@@ -206,6 +208,8 @@ class Campaign:
         """`index`, `param__<path>`, `metric__<name>`: realizations.csv's numeric columns."""
     def summary(self) -> Optional[Dict[str, Any]]:
         """What summary.json holds (quantiles per metric, the dispersions)."""
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame of realizations.csv's columns, in its order (needs pandas)."""
     def __len__(self) -> int: ...
 
 def montecarlo(
@@ -214,6 +218,148 @@ def montecarlo(
     seed: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
     threads: Optional[int] = None,
+    progress: _Progress = None,
 ) -> Campaign:
-    """The campaign of the scenario's [montecarlo] section, in memory (what `dfacs montecarlo` runs)."""
+    """The campaign of the scenario's [montecarlo] section, in memory (what `dfacs montecarlo` runs).
+
+    `progress(done, total)` (realisations) is called from the calling thread,
+    at most four times a second, and once at the end."""
+
+def run_experiment(
+    name: str,
+    scenario: Scenario,
+    out: Optional[_Path] = None,
+    schemes: Optional[_Names] = None,
+    threads: Optional[int] = None,
+    log_rate_hz: Optional[float] = None,
+    log_compression: str = "zstd",
+    overwrite: bool = False,
+    points: Optional[int] = None,
+    progress: _Progress = None,
+) -> Dict[str, Any]:
+    """The experiment `name` (`force-injection`, ..., `opening-angle`): its report's fields.
+
+    What `dfacs <name>` runs; with `out` (a folder) its files. `log_rate_hz`:
+    Hz; `progress(done, total)`: loop steps. dfacs.force_injection etc. wrap it
+    in a dfacs.Report."""
+
+def run_regime(
+    scenario: Scenario,
+    points: int = 20,
+    mass_kg: Tuple[float, float] = (200.0, 5000.0),
+    crossover_hz: Tuple[float, float] = (0.02, 1.0),
+    marks: Sequence[Scenario] = (),
+    threads: Optional[int] = None,
+    out: Optional[_Path] = None,
+    overwrite: bool = False,
+) -> Dict[str, Any]:
+    """The regime map's fields (what `dfacs regime` computes): mass in kg, crossover in Hz."""
+
+class SourceShare:
+    """Who sets a closed-loop output's power in a band (a premise figure)."""
+
+    output: str
+    band_hz: Tuple[float, float]
+    power: float
+    """Band power, unit^2 (at one frequency: PSD, unit^2/Hz)."""
+    thrust: float
+    """Fraction from the thrust channels (0..1)."""
+    own_loop: float
+    """Fraction from the output's own suspension loop (NaN for no suspension command)."""
+    jitter: float
+    """S/C-jitter share, 1 - own_loop."""
+    dominant: Optional[str]
+    dominant_share: float
+    def describe(self) -> str:
+        """`F_y1 jitter 0.10, thrust 0.10 (y1_grs 0.90)`."""
+
+def thrust_share(
+    scenario: Scenario,
+    outputs: _Names,
+    band_hz: Tuple[float, float],
+    scheme: str = "simple",
+    degraded: bool = True,
+) -> List[SourceShare]:
+    """The premise figures of `outputs` over `band_hz` (Hz) under `scheme`."""
+
+def premises(scenario: Scenario) -> Dict[str, List[SourceShare]]:
+    """`dfacs reproduce`'s premises: `e1_floor` (F_y1, F_z2, 1-100 mHz), `e2_floor` (N_y2, N_z1, 15-25 mHz)."""
+
+class Log:
+    """One topic of a dfacs MCAP log in numpy (every CRC checked on reading)."""
+
+    path: str
+    topic: str
+    metadata: Dict[str, str]
+    """The `dfacs` metadata record (experiment, scheme, seed, status, settling_s, ...)."""
+    channel_metadata: Dict[str, str]
+    """The channel's metadata (`unit.<field>`)."""
+    @property
+    def time_s(self) -> npt.NDArray[np.float64]:
+        """Simulation time of each sample, s."""
+    @property
+    def time_ns(self) -> npt.NDArray[np.uint64]:
+        """Log time of each sample, ns (exact)."""
+    @property
+    def fields(self) -> Dict[str, npt.NDArray[np.float64]]:
+        """Every numeric field, in its unit (`units`)."""
+    @property
+    def field_names(self) -> List[str]: ...
+    @property
+    def units(self) -> Dict[str, str]:
+        """Each field's SI unit (`N`, `N m`, `m`, `rad`), from the channel metadata."""
+    @property
+    def settling_s(self) -> Optional[float]:
+        """The start transient left out of the run's spectra, s."""
+    @property
+    def settling(self) -> npt.NDArray[np.bool_]:
+        """True for each sample before settling_s."""
+    @property
+    def status(self) -> str:
+        """`complete`, `interrupted` or `unknown`."""
+    def __getitem__(self, field: str) -> npt.NDArray[np.float64]: ...
+    def __len__(self) -> int: ...
+
+def read_log(path: _Path, topic: str) -> Log:
+    """Every numeric field of `topic` (`/dfacs/commands`, ...) of a dfacs MCAP log."""
+
+class FieldAsd:
+    """The ASD of one field of a log, as `dfacs asd` writes it."""
+
+    freq_hz: npt.NDArray[np.float64]
+    """Frequencies, Hz (no zero bin)."""
+    asd: npt.NDArray[np.float64]
+    """One-sided ASD, the field's unit/sqrt(Hz)."""
+    samples: int
+    rate_hz: float
+    start_s: float
+    settling_skipped_s: Optional[float]
+    status: str
+
+def log_asd(
+    path: _Path,
+    topic: str,
+    field: str,
+    method: str = "welch",
+    include_settling: bool = False,
+) -> FieldAsd:
+    """What `dfacs asd` computes (`method` welch or lpsd; settling left out unless asked)."""
+
+class Spectrum:
+    """A one-sided spectral estimate."""
+
+    freq_hz: npt.NDArray[np.float64]
+    """Hz, from 0."""
+    asd: npt.NDArray[np.float64]
+    """unit/sqrt(Hz)."""
+    psd: npt.NDArray[np.float64]
+    """unit^2/Hz."""
+    dof: npt.NDArray[np.float64]
+    method: str
+
+def welch(x: npt.ArrayLike, fs_hz: float, segment_len: int, window: str = "hann") -> Spectrum:
+    """Welch estimate, `segment_len`-sample segments, the window's overlap, mean detrend; fs_hz in Hz."""
+
+def lpsd(x: npt.ArrayLike, fs_hz: float, window: str = "hann") -> Spectrum:
+    """LPSD estimate (log-spaced frequencies), the library's defaults; fs_hz in Hz."""
 
