@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the dfacs Python package (crates/python) into a virtual
-# environment under the cargo target directory and runs its pytest suite
-# against the dfacs binary of the same build.
+# environment under the cargo target directory, runs its pytest suite
+# against the dfacs binary of the same build, then executes the notebook
+# examples/first_study.ipynb (nbclient): the executed notebook and its
+# figures go to $CARGO_TARGET_DIR/python-venv/notebook-out.
 #
 #   scripts/python_check.sh [PYTEST_ARGS...]
 #
@@ -10,7 +12,7 @@
 # DFACS_BIN (default: $CARGO_TARGET_DIR/release/dfacs, built if missing),
 # CI (true: nothing may be skipped).
 #
-# Exit status: 0 when pytest passed; 77 when the check cannot run here (no
+# Exit status: 0 when pytest and the notebook passed; 77 when the check cannot run here (no
 # python3 >= 3.9 with venv, or the Python package index unreachable),
 # never under CI=true, where that is a failure; anything else is a failure
 # (pytest collecting no test, its exit status 5, among them).
@@ -78,4 +80,35 @@ if [ "$status" -eq 5 ]; then
     echo "python check: pytest collected no test" >&2
     exit 1
 fi
-exit "$status"
+[ "$status" -eq 0 ] || exit "$status"
+
+# The notebook, top to bottom, on a fresh kernel of the venv; any cell
+# that raises fails the check.
+notebook=$root/examples/first_study.ipynb
+out=$venv/notebook-out
+rm -rf "$out"
+mkdir -p "$out"
+start=$(date +%s%N)
+DFACS_NOTEBOOK_OUT=$out DFACS_ROOT=$root "$venv/bin/python" - "$notebook" "$out" <<'PY'
+import os
+import sys
+
+import nbclient
+import nbformat
+
+path, out = sys.argv[1], sys.argv[2]
+nb = nbformat.read(path, as_version=4)
+client = nbclient.NotebookClient(
+    nb, timeout=600, kernel_name="python3",
+    resources={"metadata": {"path": os.path.dirname(path)}})
+try:
+    client.execute()
+finally:
+    nbformat.write(nb, os.path.join(out, os.path.basename(path)))
+figures = sorted(f for f in os.listdir(out) if f.endswith(".png"))
+if not figures:
+    sys.exit("python check: the notebook saved no figure")
+print(f"python check: {os.path.basename(path)} ran; figures in {out}: {', '.join(figures)}",
+      file=sys.stderr)
+PY
+echo "python check: the notebook took $((($(date +%s%N) - start) / 1000000)) ms" >&2
