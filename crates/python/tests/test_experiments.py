@@ -243,3 +243,17 @@ def test_ctrl_c_stops_the_regime_map_within_two_seconds(tmp_path):
     assert sent, "the map ended before the signal"
     assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
     assert not os.path.exists(tmp_path / "map" / "summary.json")
+
+
+def test_e7_writes_the_cli_files_and_its_estimator_recovers_the_sine(cli, tmp_path):
+    cli("estimator-run", "--duration-s", "40000", "--quiet", "--out", str(tmp_path / "cli"))
+    r = dfacs.estimator_run(dfacs.Scenario.nominal(), duration_s=40000, out=tmp_path / "py")
+    assert_same_files(tmp_path / "cli", tmp_path / "py")
+    assert r.type == "EstimatorReport" and r.scheme == "optimal"
+    same_numbers(r, summary(tmp_path / "cli"))
+    # The 0.1 pN force on TM1 is the acceleration F / m the estimator
+    # recovers (to a few percent over 40 000 s of noise).
+    assert r.injection.amplitude_n == 1e-13
+    assert r.injection.acceleration_m_per_s2 == pytest.approx(
+        1e-13 / dfacs.Scenario.nominal().get("test_masses.mass_kg"), rel=1e-12)
+    assert r.tm1.amplitude_ratio == pytest.approx(1.0, abs=0.1)

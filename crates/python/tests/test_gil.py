@@ -100,3 +100,10 @@ def test_ctrl_c_stops_a_long_run_within_two_seconds():
     timer.join()
     assert sent, "the run ended before the signal"
     assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
+
+
+def test_an_experiment_runs_with_the_gil_released():
+    s = dfacs.Scenario.nominal()
+    duration, gap = ticks_during(lambda: dfacs.force_injection(s, duration_s=5000, threads=1))
+    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
