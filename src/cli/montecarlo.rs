@@ -166,6 +166,7 @@ pub fn run(args: &Args) -> Result<()> {
         stop_after: args.stop_after,
         cancel: cancel_token(),
         overwrite: args.overwrite,
+        marks: Vec::new(),
     };
     let outcome = dfacs::montecarlo::run(&config, &Bars::new(args.quiet))?;
     if let Some(row) = &outcome.row {
@@ -211,6 +212,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let options = MergeOptions {
         overwrite: args.overwrite,
         allow_partial: args.allow_partial,
+        marks: Vec::new(),
     };
     let merged = dfacs::montecarlo::merge(&args.dirs, &args.out, &options)?;
     for overlap in &merged.overlaps {

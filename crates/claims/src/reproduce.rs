@@ -18,9 +18,10 @@ use dfacs_experiments::{
     control_performance, crosstalk, estimator_run, force_injection, guidance, jitter_requirement,
     opening_angle, torque_injection, Cancel, Experiment, Observer, Output, RunConfig, SineReport,
 };
-use dfacs_geometry::SchemeKind;
+use dfacs_geometry::{SchemeKind, TestMass};
+use dfacs_montecarlo::metric::{CrosstalkFigure, EstimatorFigure};
 use dfacs_montecarlo::records::CampaignSummary;
-use dfacs_montecarlo::CampaignConfig;
+use dfacs_montecarlo::{CampaignConfig, HistogramMark, Metric};
 use dfacs_output::write_whole;
 use dfacs_scenario::{Override, Scenario};
 
@@ -158,6 +159,60 @@ fn e7_campaign_toml(duration_s: f64) -> String {
 /// Realisations of the E7 campaign.
 const E7_CAMPAIGN_REALIZATIONS: u64 = 16;
 
+/// The paper's figures and the checks' thresholds on the campaigns'
+/// histograms, in the metrics' units.
+fn histogram_marks() -> Vec<HistogramMark> {
+    use crate::thresholds as t;
+    let mark = |metric: Metric, label: &str, value: f64| HistogramMark {
+        metric,
+        label: label.to_string(),
+        value,
+    };
+    let mut marks = vec![mark(
+        Metric::IsolationResidual,
+        "check: at most",
+        t::E8_RESIDUAL,
+    )];
+    for tm in TestMass::BOTH {
+        for figure in CrosstalkFigure::ALL {
+            marks.push(mark(Metric::Crosstalk(tm, figure), "paper: ~", 0.1));
+        }
+        let (lo, hi) = t::E6_AT_30_MHZ;
+        for (label, value) in [("check: from", lo), ("check: to", hi)] {
+            marks.push(mark(
+                Metric::Crosstalk(tm, CrosstalkFigure::At30MHz),
+                label,
+                value,
+            ));
+        }
+        let estimator = |f| Metric::Estimator(tm, f);
+        for (label, bound) in [("check: from", -1.0), ("check: to", 1.0)] {
+            marks.push(mark(
+                estimator(EstimatorFigure::AmplitudeRatio),
+                label,
+                1.0 + bound * t::E7_AMPLITUDE_TOLERANCE,
+            ));
+        }
+        marks.push(mark(
+            estimator(EstimatorFigure::TrackingLimitHz),
+            "paper:",
+            t::E7_TRACKING_LIMIT_HZ,
+        ));
+        let (lo, hi) = t::E7_NOISE_OVER_REQUIREMENT;
+        marks.push(mark(
+            estimator(EstimatorFigure::NoiseOverRequirement),
+            "check: from",
+            lo,
+        ));
+        marks.push(mark(
+            estimator(EstimatorFigure::NoiseOverRequirement),
+            "check: to",
+            hi,
+        ));
+    }
+    marks
+}
+
 /// Runs one of the report's campaigns: `toml` appended to the report's
 /// scenario, into `out/<name>` (scenario file `out/<name>.toml`).
 fn run_campaign(
@@ -178,6 +233,7 @@ fn run_campaign(
         threads: args.threads,
         cancel: args.cancel.clone(),
         overwrite: true,
+        marks: histogram_marks(),
         ..CampaignConfig::new(path, realizations, dir)
     };
     dfacs_montecarlo::run(&config, observer)?

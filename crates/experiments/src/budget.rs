@@ -469,10 +469,15 @@ pub fn write(scenario: &Scenario, report: &BudgetReport, dir: &std::path::Path) 
     asd_plot(
         &dir.join("budget.svg"),
         &format!(
-            "{} budget of {} ({})",
+            "{} budget of {} ({}{})",
             scenario.name(),
             report.output,
-            report.scheme
+            report.scheme,
+            if report.degraded {
+                ", degraded thrust noise"
+            } else {
+                ""
+            }
         ),
         &format!("ASD of {} [{unit}/sqrt(Hz)]", report.output),
         &traces,

@@ -47,7 +47,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-use dfacs_output::plot::{asd_plot_with_reference, Trace};
+use dfacs_output::plot::{asd_figure, asd_plot_with_reference, AsdFigure, Trace};
 use dfacs_output::write_whole;
 
 use crate::budget::Sources;
@@ -652,30 +652,46 @@ pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<Cro
         x: &freqs,
         y: &requirement,
     };
+    // The open loop as fractions of the requirement, the ratios the claim
+    // is about; the y axis fits them over the claim's band and reaches
+    // four decades down (a scheme at rounding level is listed "below the
+    // axis").
+    let one: Vec<f64> = vec![1.0; freqs.len()];
     for tm in TestMass::BOTH {
         let k = tm.index();
         let mut labels = Vec::new();
-        let mut curves: Vec<&[f64]> = Vec::new();
+        let mut ratios: Vec<Vec<f64>> = Vec::new();
+        let of_requirement =
+            |c: &[f64]| -> Vec<f64> { c.iter().zip(&requirement).map(|(c, r)| c / r).collect() };
         for (i, kind) in kinds.iter().enumerate() {
             if *kind == SchemeKind::Simple {
                 for (ci, name) in COEFFICIENTS.iter().enumerate() {
                     labels.push(format!("{} {name}", kind.name()));
-                    curves.push(&open[i].contribution[k][ci]);
+                    ratios.push(of_requirement(&open[i].contribution[k][ci]));
                 }
             }
             labels.push(format!("{} total", kind.name()));
-            curves.push(&open[i].total[k]);
+            ratios.push(of_requirement(&open[i].total[k]));
         }
+        let curves: Vec<&[f64]> = ratios.iter().map(Vec::as_slice).collect();
         let plotted = traces(&labels, &curves, &freqs);
-        asd_plot_with_reference(
+        asd_figure(
             &out.join(format!("tm{}.svg", tm.number())),
-            &format!(
-                "TM{}: jitter-induced cross-talk (S/C jitter at requirement)",
-                tm.number()
-            ),
-            "ASD (m/s^2/sqrt(Hz))",
-            &plotted,
-            Some(req_trace),
+            &AsdFigure {
+                title: &format!(
+                    "TM{}: jitter-induced cross-talk over the requirement (S/C jitter at requirement)",
+                    tm.number()
+                ),
+                y_label: "ASD / TM acceleration requirement",
+                traces: &plotted,
+                reference: Some(Trace {
+                    label: "requirement (1)",
+                    x: &freqs,
+                    y: &one,
+                }),
+                y_fit_hz: Some(BAND_HZ),
+                y_decades: Some(4.0),
+            },
         )?;
 
         let mut labels = Vec::new();

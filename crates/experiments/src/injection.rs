@@ -33,7 +33,9 @@ use dfacs_noise::{fit_sinusoid, median, Welch, WelchConfig, Window};
 use dfacs_output::plot::{asd_plot, time_plot, Trace};
 use dfacs_output::write_whole;
 use dfacs_scenario::Scenario;
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix};
+
+type Complex64 = Complex<f64>;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -242,7 +244,10 @@ impl SineReport {
 struct SchemeRun {
     kind: SchemeKind,
     series: Vec<Vec<f64>>,
-    analytic: Vec<Vec<f64>>,
+    /// `H(f)` of each (output, injection), the exact frequency response:
+    /// the steady-state line is `|H| A sin(2 pi f t + arg H)`, t from the
+    /// start of the run.
+    response: Vec<Vec<Complex64>>,
     interrupted: bool,
 }
 
@@ -479,7 +484,7 @@ fn run_scheme(
         .iter()
         .map(|o| cl.output(&o.closed_loop_output()))
         .collect::<Result<_, _>>()?;
-    let analytic = spec
+    let response = spec
         .outputs
         .iter()
         .enumerate()
@@ -489,7 +494,7 @@ fn run_scheme(
                 .enumerate()
                 .map(|(j, inj)| {
                     let h = cl.frequency_response(&[inputs[j]], &[outputs[o]], inj.freq_hz);
-                    h[(0, 0)].norm() * inj.amplitude
+                    h[(0, 0)]
                 })
                 .collect()
         })
@@ -497,7 +502,7 @@ fn run_scheme(
     Ok(SchemeRun {
         kind,
         series: sink.series,
-        analytic,
+        response,
         interrupted: was_interrupted,
     })
 }
@@ -536,19 +541,6 @@ fn floor_bins(asd: &[f64], k: usize, lines: &[usize]) -> Vec<f64> {
         }
     }
     out
-}
-
-/// Block means of `block` samples: a low-pass (first null at 1/block) and
-/// thinning for time plots.
-/// Whole blocks only; the series' mean is removed.
-fn thin_series(x: &[f64], y: &[f64], block: usize) -> (Vec<f64>, Vec<f64>) {
-    let block = block.max(1);
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let offset = mean(y);
-    (
-        x.chunks_exact(block).map(mean).collect(),
-        y.chunks_exact(block).map(|c| mean(c) - offset).collect(),
-    )
 }
 
 /// A spectrum for plotting: every bin up to `keep`, then power means over
@@ -669,7 +661,7 @@ fn analyse(
                     input: inj.input.clone(),
                     injected_amplitude: inj.amplitude,
                     amplitude: fit.amplitude,
-                    analytic_amplitude: run.analytic[o][j],
+                    analytic_amplitude: run.response[o][j].norm() * inj.amplitude,
                     asd_at_line: at_line,
                     floor_asd: floor,
                     peak_to_floor: at_line / floor,
@@ -736,6 +728,102 @@ fn analyse(
     Ok(report)
 }
 
+/// Bins kept each side of a line in the time figures' band-pass: the
+/// line's leakage (it need not fit a whole number of periods) stays, the
+/// noise of all but a few bins goes.
+const TIME_FIGURE_HALF_BAND_BINS: f64 = 3.0;
+
+/// The time figure of analysed output `o`: per scheme the series
+/// band-passed to the injected lines ([`dfacs_noise::band_pass`],
+/// +-[`TIME_FIGURE_HALF_BAND_BINS`] bins around each), so a line far below
+/// the broadband noise shows by eye, and dashed over it the exact
+/// steady-state response `sum |H| A sin(2 pi f t + arg H)` the frequency
+/// response predicts.
+fn time_figure(
+    spec: &Spec,
+    (report, fs): (&SineReport, f64),
+    runs: &[SchemeRun],
+    o: usize,
+    path: &Path,
+) -> Result<()> {
+    let output = spec.outputs[o];
+    let (label, unit) = (output.label(), output.unit());
+    let samples = report.samples_analysed;
+    if samples == 0 {
+        return Ok(());
+    }
+    let bin_hz = fs / samples as f64;
+    let half = TIME_FIGURE_HALF_BAND_BINS * bin_hz;
+    let bands: Vec<(f64, f64)> = spec
+        .injections
+        .iter()
+        .map(|i| ((i.freq_hz - half).max(0.0), i.freq_hz + half))
+        .collect();
+    // Band-limited: every step-th sample draws it (at most 4000 points).
+    let step = samples.div_ceil(4000).max(1);
+    let t: Vec<f64> = (0..samples).step_by(step).map(|n| n as f64 / fs).collect();
+    let settle_s = report.settling_s;
+    let mut curves: Vec<(String, Vec<f64>)> = Vec::new();
+    // Schemes whose exact responses agree to a thousandth of the largest
+    // share one trace, drawn dashed over the band-passed series.
+    let mut exact_curves: Vec<(Vec<&str>, Vec<f64>)> = Vec::new();
+    for run in runs {
+        let kept = dfacs_noise::band_pass(&run.series[o][..samples], fs, &bands)?;
+        curves.push((
+            format!("{}, band-passed", run.kind.name()),
+            kept.into_iter().step_by(step).collect(),
+        ));
+        let exact: Vec<f64> = t
+            .iter()
+            .map(|&tn| {
+                spec.injections
+                    .iter()
+                    .zip(&run.response[o])
+                    .map(|(inj, h)| {
+                        let phase = std::f64::consts::TAU * inj.freq_hz * (tn + settle_s);
+                        h.norm() * inj.amplitude * (phase + h.arg()).sin()
+                    })
+                    .sum()
+            })
+            .collect();
+        let peak = |v: &[f64]| v.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+        let same = exact_curves.iter_mut().find(|(_, e)| {
+            let tolerance = 1e-3 * peak(e).max(peak(&exact));
+            e.iter()
+                .zip(&exact)
+                .all(|(a, b)| (a - b).abs() <= tolerance)
+        });
+        match same {
+            Some((names, _)) => names.push(run.kind.name()),
+            None => exact_curves.push((vec![run.kind.name()], exact)),
+        }
+    }
+    for (names, exact) in exact_curves {
+        curves.push((format!("exact response ({})", names.join(", ")), exact));
+    }
+    let traces: Vec<Trace> = curves
+        .iter()
+        .map(|(label, y)| Trace { label, x: &t, y })
+        .collect();
+    let lines: Vec<String> = spec
+        .injections
+        .iter()
+        .map(|i| format!("{}", i.freq_hz * 1e3))
+        .collect();
+    time_plot(
+        path,
+        &format!(
+            "{}: {label} within {:.0} bins of the {} mHz lines (t from the end of settling)",
+            spec.name,
+            2.0 * TIME_FIGURE_HALF_BAND_BINS + 1.0,
+            lines.join(", ")
+        ),
+        &format!("{label} [{unit}]"),
+        &traces,
+    )?;
+    Ok(())
+}
+
 /// Writes a run's files into `out`: `asd.csv`, one ASD figure per output
 /// (and time series where the spec asks), `summary.json` last.
 fn write_results(
@@ -744,7 +832,6 @@ fn write_results(
     runs: &[SchemeRun],
     out: &Path,
 ) -> Result<()> {
-    let samples = report.samples_analysed;
     let freqs = &report.asd.freq_hz;
     let columns: Vec<&Vec<f64>> = report.asd.columns.iter().map(|(_, c)| c).collect();
     let mut csv = String::from("freq_hz");
@@ -780,31 +867,12 @@ fn write_results(
             &traces,
         )?;
         if spec.time_series.contains(output) {
-            // Block means over a tenth of the fastest line's period (at most
-            // 4000 points): the lines pass, the broadband noise is averaged down.
-            let highest = spec
-                .injections
-                .iter()
-                .map(|i| i.freq_hz)
-                .fold(0.0, f64::max);
-            let block = samples
-                .div_ceil(4000)
-                .max((fs / (10.0 * highest)).round() as usize);
-            let t: Vec<f64> = (0..samples).map(|n| n as f64 / fs).collect();
-            let thinned: Vec<(Vec<f64>, Vec<f64>)> = runs
-                .iter()
-                .map(|run| thin_series(&t, &run.series[o][..samples], block))
-                .collect();
-            let traces = scheme_traces(runs, &thinned);
-            time_plot(
+            time_figure(
+                spec,
+                (report, fs),
+                runs,
+                o,
                 &out.join(format!("time_{label}.svg")),
-                &format!(
-                    "{}: {label} minus its mean, means over {:.0} s (t from the end of settling)",
-                    spec.name,
-                    block as f64 / fs
-                ),
-                &format!("{label} [{unit}]"),
-                &traces,
             )?;
         }
     }

@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-use dfacs_output::plot::{asd_plot_with_reference, Trace};
+use dfacs_output::plot::{asd_figure, AsdFigure, Trace};
 use dfacs_output::write_whole;
 use dfacs_scenario::{Scenario, SourceKind};
 
@@ -26,6 +26,9 @@ use crate::run::{step_in_chunks, Observer, RunConfig};
 
 /// The calibration frequency.
 const CALIBRATION_HZ: f64 = 0.02;
+/// The band the jitter figures' y axis is fitted to, Hz: the LISA band up
+/// to 0.1 Hz, where the stand-in requirement is compared.
+const REQUIREMENT_BAND_HZ: (f64, f64) = (1e-4, 0.1);
 
 /// Which TM1-to-S/C jitter E5 reads: along Z (`tm1_z`) or about Z
 /// (`tm1_phi`). Serialised as its label; ordered as its label (`Phi`
@@ -412,16 +415,24 @@ fn run_on_pool(
                     y: &td[1][1..],
                 },
             ];
-            asd_plot_with_reference(
+            // The y axis fits 0.1-100 mHz, where the requirement applies:
+            // the zero-order hold's notch at Nyquist is cut at the frame.
+            asd_figure(
                 &out.join(format!("jitter_{axis}.svg")),
-                &format!("TM1-to-S/C jitter {output} ({kind}), requirement stand-in dashed"),
-                &format!("ASD of {output} [{unit}/sqrt(Hz)]"),
-                &traces,
-                Some(Trace {
-                    label: "requirement (stand-in)",
-                    x: &freqs,
-                    y: &req,
-                }),
+                &AsdFigure {
+                    title: &format!(
+                        "TM1-to-S/C jitter {output} ({kind}), requirement stand-in dashed"
+                    ),
+                    y_label: &format!("ASD of {output} [{unit}/sqrt(Hz)]"),
+                    traces: &traces,
+                    reference: Some(Trace {
+                        label: "requirement (stand-in)",
+                        x: &freqs,
+                        y: &req,
+                    }),
+                    y_fit_hz: Some(REQUIREMENT_BAND_HZ),
+                    y_decades: None,
+                },
             )?;
         }
     }

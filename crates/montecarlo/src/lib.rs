@@ -91,7 +91,7 @@ pub mod records;
 pub mod work;
 
 pub use error::{MonteCarloError, Result};
-pub use metric::Metric;
+pub use metric::{HistogramMark, Metric};
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -182,6 +182,9 @@ pub struct CampaignConfig {
     pub cancel: Cancel,
     /// Write into a folder that holds another campaign's or experiment's results.
     pub overwrite: bool,
+    /// Values to mark on the metrics' histograms (a paper's figure, a
+    /// threshold); they change no record.
+    pub marks: Vec<HistogramMark>,
 }
 
 impl Default for CampaignConfig {
@@ -204,6 +207,7 @@ impl Default for CampaignConfig {
             stop_after: None,
             cancel: Cancel::new(),
             overwrite: false,
+            marks: Vec::new(),
         }
     }
 }
@@ -328,6 +332,8 @@ struct Plan {
     header: Header,
     time: Option<TimeSettings>,
     cache: work::GeneratorCache,
+    /// Values marked on the metrics' histograms.
+    marks: Vec<HistogramMark>,
     /// A realisation that panics (the guard's test).
     #[cfg(test)]
     panic_at: Option<u64>,
@@ -500,6 +506,7 @@ impl Plan {
             header,
             time,
             cache: work::GeneratorCache::default(),
+            marks: Vec::new(),
             #[cfg(test)]
             panic_at: None,
             #[cfg(test)]
@@ -941,7 +948,8 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         &format!("realizations {n}: the records of {local} realisations"),
     )?;
     dfacs_experiments::run::check_threads(args.threads)?;
-    let plan = Plan::new(scenario, seed, n, shard)?;
+    let mut plan = Plan::new(scenario, seed, n, shard)?;
+    plan.marks = args.marks.clone();
     if args.log_realizations.is_empty() && args.log_rate_hz.is_some() {
         return Err(MonteCarloError::Setting(Setting::field(
             "log_rate_hz",
@@ -1135,7 +1143,13 @@ fn write_dir(
     plan: &Plan,
     records: &BTreeMap<u64, Record>,
 ) -> Result<records::CampaignSummary> {
-    records::write_outputs(dir, &plan.header, plan.base.text().as_bytes(), records)
+    records::write_outputs(
+        dir,
+        &plan.header,
+        plan.base.text().as_bytes(),
+        records,
+        &plan.marks,
+    )
 }
 
 /// How [`merge`] treats its inputs and its `out`.
@@ -1148,6 +1162,8 @@ pub struct MergeOptions {
     /// missing; without it a merge that lacks any is refused
     /// ([`MonteCarloError::Incomplete`]) and writes nothing.
     pub allow_partial: bool,
+    /// Values marked on the merged histograms ([`CampaignConfig::marks`]).
+    pub marks: Vec<HistogramMark>,
 }
 
 /// What [`merge`] wrote.
@@ -1416,6 +1432,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, options: &MergeOptions) -> Result<Mer
         &header,
         &scenario_text.expect("at least one directory"),
         &all,
+        &options.marks,
     )?;
     Ok(Merged {
         recorded: all.len() as u64,

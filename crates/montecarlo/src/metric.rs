@@ -152,7 +152,27 @@ const LINES: [[&str; 3]; 3] = [
     ["Theta", "H", "Phi"],
 ];
 
+/// A value drawn on a metric's histogram as a dashed line, with its label
+/// and value in the legend: a paper's figure or a threshold, in the
+/// metric's unit (a fraction for the metrics [`Metric::in_percent`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HistogramMark {
+    /// The metric whose histogram carries it.
+    pub metric: Metric,
+    /// Legend text (`paper: at most 2 %`).
+    pub label: String,
+    /// The value, in the metric's unit.
+    pub value: f64,
+}
+
 impl Metric {
+    /// Whether it is a fraction the reports quote in per cent (the
+    /// isolation residual, cross-talk over the requirement): its histogram
+    /// is drawn in %, so figures and report read alike.
+    pub fn in_percent(self) -> bool {
+        matches!(self, Metric::IsolationResidual | Metric::Crosstalk(..))
+    }
+
     /// Its name: the records' column without `metric__`, summary.json's key.
     pub fn label(self) -> String {
         match self {

@@ -654,12 +654,14 @@ pub fn summarize(h: &Header, records: &BTreeMap<u64, Record>) -> CampaignSummary
 }
 
 /// Writes every output file of a campaign directory from its header, its
-/// scenario's text and its records; returns the summary.
+/// scenario's text and its records, `marks` drawn on the histograms;
+/// returns the summary.
 pub fn write_outputs(
     dir: &Path,
     h: &Header,
     scenario_text: &[u8],
     records: &BTreeMap<u64, Record>,
+    marks: &[crate::HistogramMark],
 ) -> Result<CampaignSummary> {
     let header = serde_json::to_string_pretty(h)? + "\n";
     let rows = realizations_csv(h, records);
@@ -676,18 +678,33 @@ pub fn write_outputs(
     let summary = summarize(h, records);
     for (m, name) in h.metrics.iter().enumerate() {
         let unit = h.metric_units.get(m).map_or("", String::as_str);
-        let v = sorted_values(records, m);
-        let what = crate::Metric::from_label(name).map_or(name.clone(), |m| m.describe());
+        let metric = crate::Metric::from_label(name);
+        let what = metric.map_or(name.clone(), |m| m.describe());
+        // Fractions the reports quote in % are drawn in %.
+        let percent = metric.is_some_and(crate::Metric::in_percent);
+        let scale = if percent { 100.0 } else { 1.0 };
+        let v: Vec<f64> = sorted_values(records, m)
+            .into_iter()
+            .map(|x| x * scale)
+            .collect();
+        let marked: Vec<(&str, f64)> = marks
+            .iter()
+            .filter(|k| Some(k.metric) == metric)
+            .map(|k| (k.label.as_str(), k.value * scale))
+            .collect();
+        let x_label = if percent {
+            format!("{name} (%)")
+        } else if unit.is_empty() || unit == "1" {
+            name.clone()
+        } else {
+            format!("{name} ({unit})")
+        };
         histogram(
             &dir.join(format!("hist_{}.svg", file_safe(name))),
             &format!("{what}, {} realisations", v.len()),
-            &if unit.is_empty() || unit == "1" {
-                name.clone()
-            } else {
-                format!("{name} ({unit})")
-            },
+            &x_label,
             &v,
-            &[],
+            &marked,
         )?;
     }
     write_whole(
@@ -835,12 +852,12 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let h = header();
         let first: BTreeMap<u64, Record> = [record(0, 1.25e-9)].into();
-        write_outputs(&dir, &h, b"# scenario\n", &first).unwrap();
+        write_outputs(&dir, &h, b"# scenario\n", &first, &[]).unwrap();
         verify(&dir).unwrap();
         let old_rows = std::fs::read(dir.join("realizations.csv")).unwrap();
         let old_sums = read_checksums(&dir).unwrap();
         let both: BTreeMap<u64, Record> = [record(0, 1.25e-9), record(1, 2.5e-9)].into();
-        write_outputs(&dir, &h, b"# scenario\n", &both).unwrap();
+        write_outputs(&dir, &h, b"# scenario\n", &both, &[]).unwrap();
         let sums = read_checksums(&dir).unwrap();
         assert!(sums.files.values().all(|c| c.len() == 1), "{sums:?}");
         assert_eq!(

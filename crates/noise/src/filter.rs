@@ -7,10 +7,14 @@
 //! * [`cascaded_mean_taps`]: the FIR taps of cascaded block means (an
 //!   anti-alias filter before decimating by the block).
 //! * [`remove_linear_trend`]: a series minus its least-squares line.
+//! * [`band_pass`]: a series with only the Fourier bins in given bands
+//!   kept (to show a weak line by eye under broadband noise).
 
 use std::f64::consts::{PI, TAU};
 
 use crate::error::{positive, NoiseError};
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
 
 /// Third-order Butterworth low-pass with corner `corner_hz` at sample rate
 /// `fs_hz`: a first-order section `1/(s+1)` and a biquad `1/(s^2+s+1)`
@@ -152,4 +156,89 @@ pub fn remove_linear_trend(x: &[f64]) -> Vec<f64> {
         .enumerate()
         .map(|(i, v)| v - mean_x - slope * (i as f64 - mean_t))
         .collect()
+}
+
+/// `x` (sampled at `fs_hz`) with every discrete Fourier component outside
+/// the `bands_hz` (inclusive `(low, high)` pairs) set to zero, the mean
+/// included: an ideal, zero-phase band-pass over the whole series (so
+/// circular: a line that does not fit a whole number of periods leaks into
+/// its neighbouring bins, which a band a few bins wide keeps). The bin
+/// width is `fs_hz / x.len()`.
+pub fn band_pass(x: &[f64], fs_hz: f64, bands_hz: &[(f64, f64)]) -> Result<Vec<f64>, NoiseError> {
+    let fs_hz = positive("fs_hz", fs_hz)?;
+    for &(lo, hi) in bands_hz {
+        if !(lo.is_finite() && 0.0 <= lo) {
+            return Err(NoiseError::OutOfRange {
+                name: "band low edge (Hz)",
+                value: lo,
+                expected: "finite and >= 0",
+            });
+        }
+        if !(hi.is_finite() && lo <= hi) {
+            return Err(NoiseError::OutOfRange {
+                name: "band high edge (Hz)",
+                value: hi,
+                expected: "finite and >= the low edge",
+            });
+        }
+    }
+    let n = x.len();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let mut spectrum: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+    let mut planner = FftPlanner::new();
+    planner.plan_fft_forward(n).process(&mut spectrum);
+    let df = fs_hz / n as f64;
+    for (k, c) in spectrum.iter_mut().enumerate() {
+        // Bin k and its mirror n - k stand for the same frequency.
+        let f = df * k.min(n - k) as f64;
+        if !bands_hz.iter().any(|&(lo, hi)| (lo..=hi).contains(&f)) {
+            *c = Complex64::new(0.0, 0.0);
+        }
+    }
+    planner.plan_fft_inverse(n).process(&mut spectrum);
+    Ok(spectrum.iter().map(|c| c.re / n as f64).collect())
+}
+
+#[cfg(test)]
+mod band_pass_tests {
+    use super::*;
+    use crate::{fill_standard_normal, stream_rng};
+
+    #[test]
+    fn a_line_under_noise_comes_back_and_the_noise_goes() {
+        // A 1 mHz sine 20x below unit white noise, 2^16 samples at 1 Hz.
+        let (fs, n, f0, a) = (1.0, 1 << 16, 1e-3, 0.05);
+        let mut noise = vec![0.0; n];
+        fill_standard_normal(&mut stream_rng(3, 0, "band_pass"), &mut noise);
+        let sine: Vec<f64> = (0..n)
+            .map(|i| a * (TAU * f0 * i as f64 / fs).sin())
+            .collect();
+        let x: Vec<f64> = noise.iter().zip(&sine).map(|(w, s)| w + s).collect();
+        let df = fs / n as f64;
+        let kept = band_pass(&x, fs, &[(f0 - 3.0 * df, f0 + 3.0 * df)]).unwrap();
+        // Seven of the n/2 bins of white noise stay: rms sqrt(7 * 2 / n).
+        let residual: f64 = kept
+            .iter()
+            .zip(&sine)
+            .map(|(k, s)| (k - s).powi(2))
+            .sum::<f64>();
+        let rms = (residual / n as f64).sqrt();
+        let expected = (14.0 / n as f64).sqrt();
+        assert!(
+            rms < 2.0 * expected,
+            "residual rms {rms:e}, expected about {expected:e}"
+        );
+        assert!(rms < 0.1 * a / 2f64.sqrt());
+        // Nothing kept: all zero; the whole band: the series itself.
+        assert!(band_pass(&x, fs, &[]).unwrap().iter().all(|v| *v == 0.0));
+        let all = band_pass(&x, fs, &[(0.0, fs)]).unwrap();
+        let worst = all
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12, "{worst:e}");
+    }
 }

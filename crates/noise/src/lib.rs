@@ -15,7 +15,7 @@
 //!   per-bin confidence intervals, injection amplitudes, Monte Carlo bands.
 //! * [`StreamingWelch`], [`LockIn`]: the Welch PSD and line amplitudes of
 //!   series fed a sample at a time, none kept.
-//! * [`Butterworth3`], [`cascaded_mean_taps`], [`remove_linear_trend`],
+//! * [`Butterworth3`], [`cascaded_mean_taps`], [`remove_linear_trend`], [`band_pass`],
 //!   [`fit_sinusoid_with_quadratic_trend`]: low-pass and anti-alias
 //!   filters, detrending, a line's amplitude under a drifting trend.
 //! * [`Decimator`]: anti-alias decimation of many channels (a cascade of
@@ -53,7 +53,7 @@ pub mod window;
 pub use bank::NoiseBank;
 pub use decimate::Decimator;
 pub use error::NoiseError;
-pub use filter::{cascaded_mean_taps, remove_linear_trend, Butterworth3};
+pub use filter::{band_pass, cascaded_mean_taps, remove_linear_trend, Butterworth3};
 pub use lpsd::{lpsd, lpsd_plan, LpsdBin, LpsdConfig, LpsdSpectrum};
 pub use sine::{fit_sinusoid, fit_sinusoid_with_quadratic_trend, SineFit, SineTrendFit};
 pub use source::{CornerNoise, Slope, StateSpace};

@@ -296,23 +296,77 @@ pub fn asd_plot_with_reference(
     traces: &[Trace],
     reference: Option<Trace>,
 ) -> Result<()> {
+    asd_figure(
+        path,
+        &AsdFigure {
+            title,
+            y_label,
+            traces,
+            reference,
+            y_fit_hz: None,
+            y_decades: None,
+        },
+    )
+}
+
+/// A log-log ASD figure whose y axis can be fitted to the band a claim is
+/// about, so an artefact elsewhere (the zero-order hold's notch at
+/// Nyquist, a trace at rounding level) does not squeeze the comparison
+/// into a sliver.
+#[derive(Clone, Copy, Debug)]
+pub struct AsdFigure<'a> {
+    /// Title, drawn above the plot area.
+    pub title: &'a str,
+    /// The y axis title with its unit, e.g. `ASD (m/s^2/sqrt(Hz))`.
+    pub y_label: &'a str,
+    /// The lines, styled by their index ([`line_style`]).
+    pub traces: &'a [Trace<'a>],
+    /// A requirement curve, dashed black.
+    pub reference: Option<Trace<'a>>,
+    /// The y axis spans the points (of every trace and the reference)
+    /// with a frequency in this band, Hz; lines leaving that range
+    /// elsewhere are cut at the frame. `None`: every point.
+    pub y_fit_hz: Option<(f64, f64)>,
+    /// The y axis reaches at most this many decades below its highest
+    /// point; a trace wholly below it stays in the legend, marked
+    /// "(below the axis)". `None`: no limit.
+    pub y_decades: Option<f64>,
+}
+
+/// Writes an [`AsdFigure`] (see [`asd_plot_with_reference`] for which
+/// points can be drawn).
+pub fn asd_figure(path: &Path, fig: &AsdFigure) -> Result<()> {
     // Beyond 1e+-300 a decade boundary is no longer a normal f64.
     let on_log_axis = |v: f64| (1e-300..=1e300).contains(&v);
-    let series = plottable(path, traces, reference, |x, y| {
+    let mut series = plottable(path, fig.traces, fig.reference, |x, y| {
         on_log_axis(x) && on_log_axis(y)
     })?;
-    let (x_span, y_span) = series.spans();
+    let (x_span, mut y_span) = series.spans();
+    if let Some((lo_hz, hi_hz)) = fig.y_fit_hz {
+        if let Some(span) = series.y_span_where(|x| (lo_hz..=hi_hz).contains(&x)) {
+            y_span = span;
+        }
+    }
+    if let Some(decades) = fig.y_decades {
+        y_span.0 = y_span.0.max(y_span.1 / 10f64.powf(decades));
+    }
     let x_axis = || log_axis(x_span, MAX_DECADE_LABELS_X, 0.0);
     // A flat line on a whole decade would hide in the frame: keep it clear.
     let y_axis = || log_axis(y_span, MAX_DECADE_LABELS_Y, 0.05);
+    let y_range = y_axis().range();
+    let exp10 = |v: f64| 10f64.powf(v);
+    series.clip_y(
+        (y_range.start.log10(), y_range.end.log10()),
+        (f64::log10, exp10),
+    );
     let axes = Axes {
         x_label: "Frequency (Hz)",
-        y_label,
+        y_label: fig.y_label,
         x_ticks: decade_label,
         y_ticks: decade_label,
     };
     write_svg(path, |root| {
-        draw(root, title, &axes, x_axis, y_axis, &series)
+        draw(root, fig.title, &axes, x_axis, y_axis, &series)
     })
 }
 
@@ -324,8 +378,10 @@ pub fn time_plot(path: &Path, title: &str, y_label: &str, traces: &[Trace]) -> R
     let (y_range, y_step) = linear_axis(y_span, 0.05, LINEAR_TICKS_Y);
     let x_axis = || linear_coord(x_range.clone(), x_step);
     let y_axis = || linear_coord(y_range.clone(), y_step);
-    let x_ticks = move |v: &f64| linear_label(*v, x_step);
-    let y_ticks = move |v: &f64| linear_label(*v, y_step);
+    let largest = |r: &Range<f64>| r.start.abs().max(r.end.abs());
+    let (x_max, y_max) = (largest(&x_range), largest(&y_range));
+    let x_ticks = move |v: &f64| linear_label(*v, x_step, x_max);
+    let y_ticks = move |v: &f64| linear_label(*v, y_step, y_max);
     let axes = Axes {
         x_label: "Time (s)",
         y_label,
@@ -337,28 +393,140 @@ pub fn time_plot(path: &Path, title: &str, y_label: &str, traces: &[Trace]) -> R
     })
 }
 
+/// A data-to-axis coordinate map and its inverse (log10 and 10^v).
+type AxisMap = (fn(f64) -> f64, fn(f64) -> f64);
+
 /// The plottable points of each trace, in input order.
 struct Series<'a> {
-    lines: Vec<(&'a str, Vec<(f64, f64)>)>,
-    reference: Option<(&'a str, Vec<(f64, f64)>)>,
+    lines: Vec<Line<'a>>,
+    reference: Option<Line<'a>>,
+}
+
+/// One trace's legend text and its points, as runs of connected points
+/// (one run unless the trace was cut at the frame).
+struct Line<'a> {
+    label: std::borrow::Cow<'a, str>,
+    runs: Vec<Vec<(f64, f64)>>,
+}
+
+impl Line<'_> {
+    fn points(&self) -> impl Iterator<Item = &(f64, f64)> {
+        self.runs.iter().flatten()
+    }
 }
 
 impl Series<'_> {
+    fn all_lines(&self) -> impl Iterator<Item = &Line<'_>> {
+        self.lines.iter().chain(&self.reference)
+    }
+
     /// Smallest and largest x and y over all points (there is at least one).
     fn spans(&self) -> ((f64, f64), (f64, f64)) {
-        let all = self
-            .lines
-            .iter()
-            .chain(&self.reference)
-            .flat_map(|(_, p)| p);
         let mut x = (f64::INFINITY, f64::NEG_INFINITY);
         let mut y = (f64::INFINITY, f64::NEG_INFINITY);
-        for &(px, py) in all {
+        for &(px, py) in self.all_lines().flat_map(Line::points) {
             x = (x.0.min(px), x.1.max(px));
             y = (y.0.min(py), y.1.max(py));
         }
         (x, y)
     }
+
+    /// Smallest and largest y of the points whose x `keep` accepts, if any.
+    fn y_span_where(&self, keep: impl Fn(f64) -> bool) -> Option<(f64, f64)> {
+        let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+        for &(px, py) in self.all_lines().flat_map(Line::points) {
+            if keep(px) {
+                y = (y.0.min(py), y.1.max(py));
+            }
+        }
+        (y.0 <= y.1).then_some(y)
+    }
+
+    /// Cuts every line where it leaves `lo..=hi` in the coordinate `to_axis`
+    /// maps y to (log10 on a log axis), interpolating the crossing linearly
+    /// in that coordinate; a trace with no point left keeps its legend
+    /// entry, marked "(below the axis)" or "(above the axis)".
+    fn clip_y(&mut self, (lo, hi): (f64, f64), axis: AxisMap) {
+        let to_axis = axis.0;
+        for line in self.lines.iter_mut().chain(self.reference.as_mut()) {
+            let points: Vec<(f64, f64)> = line.points().copied().collect();
+            line.runs = clip_runs(&points, (lo, hi), axis);
+            if line.runs.is_empty() {
+                let above = points.iter().any(|&(_, y)| to_axis(y) > hi);
+                let side = if above { "above" } else { "below" };
+                line.label = format!("{} ({side} the axis)", line.label).into();
+            }
+        }
+    }
+}
+
+/// The runs of `points` inside `lo..=hi` in the coordinate `to_axis` maps
+/// y to (`from_axis` its inverse), each ended where the line crosses a
+/// limit, at the crossing.
+fn clip_runs(
+    points: &[(f64, f64)],
+    (lo, hi): (f64, f64),
+    (to_axis, from_axis): AxisMap,
+) -> Vec<Vec<(f64, f64)>> {
+    let inside = |v: f64| (lo..=hi).contains(&v);
+    // The point where the segment a-b (axis coordinates in y, data in x)
+    // meets the limit `edge`, back in data coordinates: x interpolated
+    // linearly in the same fraction (exact for a log axis when the x axis
+    // is log too, to within a pixel otherwise).
+    let crossing = |a: (f64, f64), ya: f64, b: (f64, f64), yb: f64, edge: f64| {
+        let t = (edge - ya) / (yb - ya);
+        let x = if a.0 > 0.0 && b.0 > 0.0 {
+            (a.0.ln() + t * (b.0.ln() - a.0.ln())).exp()
+        } else {
+            a.0 + t * (b.0 - a.0)
+        };
+        (x, from_axis(edge))
+    };
+    let mut runs = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    for (k, &p) in points.iter().enumerate() {
+        let yp = to_axis(p.1);
+        let prev = k.checked_sub(1).map(|j| points[j]);
+        match (prev, inside(yp)) {
+            (None, true) => run.push(p),
+            (None, false) => {}
+            (Some(q), now_in) => {
+                let yq = to_axis(q.1);
+                let was_in = inside(yq);
+                // The limits the segment crosses, in the order it meets them.
+                let mut edges: Vec<f64> = [lo, hi]
+                    .into_iter()
+                    .filter(|&e| (yq - e) * (yp - e) < 0.0)
+                    .collect();
+                if yp < yq {
+                    edges.reverse();
+                }
+                if !was_in && now_in {
+                    if let Some(&e) = edges.first() {
+                        run.push(crossing(q, yq, p, yp, e));
+                    }
+                    run.push(p);
+                } else if was_in && now_in {
+                    run.push(p);
+                } else if was_in && !now_in {
+                    if let Some(&e) = edges.first() {
+                        run.push(crossing(q, yq, p, yp, e));
+                    }
+                    runs.push(std::mem::take(&mut run));
+                } else if edges.len() == 2 {
+                    // Through the whole range between two points.
+                    runs.push(vec![
+                        crossing(q, yq, p, yp, edges[0]),
+                        crossing(q, yq, p, yp, edges[1]),
+                    ]);
+                }
+            }
+        }
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs
 }
 
 /// Keeps the points `keep` accepts; drops traces left empty.
@@ -368,7 +536,7 @@ fn plottable<'a>(
     reference: Option<Trace<'a>>,
     keep: impl Fn(f64, f64) -> bool,
 ) -> Result<Series<'a>> {
-    let points = |t: &Trace<'a>| -> Result<(&'a str, Vec<(f64, f64)>)> {
+    let points = |t: &Trace<'a>| -> Result<Line<'a>> {
         if t.x.len() != t.y.len() {
             return Err(OutputError::plot(format!(
                 "plot {}: trace {:?} has {} x values but {} y values",
@@ -379,12 +547,16 @@ fn plottable<'a>(
             )));
         }
         let p = t.x.iter().zip(t.y).map(|(&x, &y)| (x, y));
-        Ok((t.label, p.filter(|&(x, y)| keep(x, y)).collect()))
+        let run: Vec<(f64, f64)> = p.filter(|&(x, y)| keep(x, y)).collect();
+        Ok(Line {
+            label: t.label.into(),
+            runs: if run.is_empty() { vec![] } else { vec![run] },
+        })
     };
     let mut lines = Vec::with_capacity(traces.len());
     for t in traces {
         let line = points(t)?;
-        if !line.1.is_empty() {
+        if !line.runs.is_empty() {
             lines.push(line);
         }
     }
@@ -396,7 +568,7 @@ fn plottable<'a>(
         )));
     }
     let reference = match reference {
-        Some(t) => Some(points(&t)?).filter(|r| !r.1.is_empty()),
+        Some(t) => Some(points(&t)?).filter(|r| !r.runs.is_empty()),
         None => None,
     };
     Ok(Series { lines, reference })
@@ -470,8 +642,8 @@ where
         .lines
         .iter()
         .enumerate()
-        .map(|(i, (label, _))| (*label, Some(line_style(i))))
-        .chain(series.reference.iter().map(|(label, _)| (*label, None)))
+        .map(|(i, line)| (&*line.label, Some(line_style(i))))
+        .chain(series.reference.iter().map(|line| (&*line.label, None)))
         .collect();
     root.fill(&WHITE)?;
     // Below the plot: columns as wide as the longest entry, as many as fit.
@@ -499,17 +671,29 @@ where
         .light_line_style(BLACK.mix(0.08))
         .draw()?;
     let mut legend = Vec::new();
-    for (i, (label, points)) in series.lines.iter().enumerate() {
+    for (i, line) in series.lines.iter().enumerate() {
         let style = line_style(i);
-        style.draw_series(&mut chart, Some(label), points)?;
+        let label = &*line.label;
+        // The legend sample with the first run (or alone, for a line
+        // wholly off the axis).
+        let first = line.runs.first().map_or(&[][..], Vec::as_slice);
+        style.draw_series(&mut chart, Some(label), first)?;
+        for run in line.runs.iter().skip(1) {
+            style.draw_series(&mut chart, None, run)?;
+        }
         legend.push(format!("{label}\t{}", style.describe()));
     }
-    if let Some((label, points)) = &series.reference {
+    if let Some(line) = &series.reference {
+        let label = &*line.label;
         legend.push(format!("{label}\t#000000 reference-dash 2px"));
         let style = REFERENCE_COLOUR.stroke_width(2);
+        for run in line.runs.iter().skip(1) {
+            chart.draw_series(DashedLineSeries::new(run.iter().copied(), 9, 5, style))?;
+        }
+        let first = line.runs.first().map_or(&[][..], Vec::as_slice);
         chart
-            .draw_series(DashedLineSeries::new(points.iter().copied(), 9, 5, style))?
-            .label(*label)
+            .draw_series(DashedLineSeries::new(first.iter().copied(), 9, 5, style))?
+            .label(label)
             .legend(|(x, y)| {
                 let dash =
                     |x0: i32| Rectangle::new([(x0, -1), (x0 + 6, 1)], REFERENCE_COLOUR.filled());
@@ -565,9 +749,8 @@ fn legend_position(
     to_pixel: impl Fn(&(f64, f64)) -> (i32, i32),
     series: &Series,
 ) -> (SeriesLabelPosition, usize) {
-    let entries: Vec<&(&str, Vec<(f64, f64)>)> =
-        series.lines.iter().chain(&series.reference).collect();
-    let longest = entries.iter().map(|(l, _)| l.len()).max().unwrap_or(0) as i32;
+    let entries: Vec<&Line> = series.all_lines().collect();
+    let longest = entries.iter().map(|l| l.label.len()).max().unwrap_or(0) as i32;
     let w = 2 * LEGEND_MARGIN_PX + 48 + (longest * LEGEND_FONT_PX * 7 + 14) / 15;
     let h = 2 * LEGEND_MARGIN_PX + 12 + 20 * entries.len() as i32;
     let boxes = [
@@ -577,7 +760,7 @@ fn legend_position(
         (SeriesLabelPosition::LowerRight, px.end - w, py.end - h),
     ];
     let mut covered = [0usize; 4];
-    for (_, points) in &entries {
+    for points in entries.iter().flat_map(|l| &l.runs) {
         let pixels: Vec<(i32, i32)> = points.iter().map(&to_pixel).collect();
         // Walk each segment in steps of at most 4 px so sparse lines count.
         let mut visit = |(x, y): (i32, i32)| {
@@ -741,21 +924,24 @@ fn linear_coord(range: Range<f64>, step: f64) -> LinearTicks {
     }
 }
 
-/// Tick label with as many digits as `step` needs: fixed-point for
-/// moderate magnitudes, scientific (`2.5e-9`) otherwise.
-fn linear_label(v: f64, step: f64) -> String {
+/// Tick label with as many digits as `step` needs, every label of an axis
+/// in one notation: fixed-point when the axis' largest magnitude
+/// `max_abs` is moderate (1e-3 to below 1e6), else scientific with the
+/// exponent of `max_abs` (`-1.0e-14`, `-0.5e-14`, `0`).
+fn linear_label(v: f64, step: f64, max_abs: f64) -> String {
     if v.abs() < 1e-9 * step {
         return "0".to_owned();
     }
     // The 1-2-5 steps have one significant digit (2.5 does not occur).
     let step_exp = step.log10().floor() as i32;
-    let v_exp = v.abs().log10().floor() as i32;
-    if (-3..5).contains(&v_exp) && step_exp >= -6 {
+    let axis_exp = max_abs.max(step).log10().floor() as i32;
+    if (-3..6).contains(&axis_exp) && step_exp >= -6 {
         let decimals = (-step_exp).max(0) as usize;
         format!("{v:.decimals$}")
     } else {
-        let digits = (v_exp - step_exp).max(0) as usize;
-        format!("{v:.digits$e}")
+        let decimals = (axis_exp - step_exp).max(0) as usize;
+        let mantissa = v / 10f64.powi(axis_exp);
+        format!("{mantissa:.decimals$}e{axis_exp}")
     }
 }
 
@@ -780,19 +966,19 @@ pub fn histogram(
     } else {
         0.5 * (values[values.len() / 2 - 1] + values[values.len() / 2])
     };
-    // The range: the values and the finite marks.
-    let mut lo = values[0];
-    let mut hi = values[values.len() - 1];
-    for &(_, m) in marks.iter().filter(|(_, m)| m.is_finite()) {
-        lo = lo.min(m);
-        hi = hi.max(m);
-    }
+    // The bins span the values; the axis the values and the finite marks.
+    let (lo, hi) = (values[0], values[values.len() - 1]);
     let (lo, hi) = if hi > lo {
         (lo, hi)
     } else {
         let pad = if lo == 0.0 { 1.0 } else { lo.abs() * 1e-3 };
         (lo - pad, hi + pad)
     };
+    let (mut axis_lo, mut axis_hi) = (lo, hi);
+    for &(_, m) in marks.iter().filter(|(_, m)| m.is_finite()) {
+        axis_lo = axis_lo.min(m);
+        axis_hi = axis_hi.max(m);
+    }
     let bins = 20usize;
     let width = (hi - lo) / bins as f64;
     let mut counts = vec![0u32; bins];
@@ -804,7 +990,7 @@ pub fn histogram(
     let top = (*counts.iter().max().unwrap_or(&1) as f64 * 1.1)
         .ceil()
         .max(2.0) as u32;
-    let (x_range, x_step) = linear_axis((lo, hi), 0.02, 6.0);
+    let (x_range, x_step) = linear_axis((axis_lo, axis_hi), 0.02, 6.0);
     let digits = significant_digits(x_range.start.abs().max(x_range.end.abs()), x_step);
     let bar_colour = RGBColor(0x56, 0xB4, 0xE9);
     // Whole realisations: a 1-2-5 step of at least one, about 8 ticks.
@@ -987,6 +1173,36 @@ mod tests {
         assert_eq!(legend.len(), 2, "{legend:?}");
         assert!(legend[0].0.starts_with("median 1.05412"), "{legend:?}");
         assert!(legend[1].0.starts_with("threshold 1.05415"), "{legend:?}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_far_mark_widens_the_axis_not_the_bins() {
+        let dir = temp_dir("hist-far");
+        let values: Vec<f64> = (0..64).map(|i| 1.0 + i as f64 / 63.0).collect();
+        let path = dir.join("hist.svg");
+        histogram(&path, "far", "x (%)", &values, &[("paper", 20.0)]).unwrap();
+        let svg = fs::read_to_string(&path).unwrap();
+        // Twenty bins over the values' 1-2: each a twentieth of the 19
+        // units the axis spans to the mark, some 2 px on 750.
+        let widths: Vec<f64> = svg
+            .split("<rect")
+            .skip(1)
+            .filter(|r| r[..r.find("/>").unwrap()].contains("#56B4E9"))
+            .map(|r| {
+                r.split("width=\"")
+                    .nth(1)
+                    .unwrap()
+                    .split('"')
+                    .next()
+                    .unwrap()
+                    .parse()
+                    .unwrap()
+            })
+            .collect();
+        assert_eq!(widths.len(), 20, "{widths:?}");
+        assert!(widths.iter().all(|w| *w <= 4.0), "{widths:?}");
+        assert!(legend_entries(&svg)[1].0.starts_with("paper 20"));
         fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -1300,11 +1516,147 @@ mod tests {
     fn plot_tick_labels() {
         assert_eq!(decade_label(&1e-12), "1e-12");
         assert_eq!(decade_label(&1.0), "1e0");
-        assert_eq!(linear_label(150.0, 50.0), "150");
-        assert_eq!(linear_label(0.25, 0.05), "0.25");
-        assert_eq!(linear_label(-2e-9, 1e-9), "-2e-9");
-        assert_eq!(linear_label(1.5e-9, 5e-10), "1.5e-9");
-        assert_eq!(linear_label(1e-25, 1.0), "0");
+        assert_eq!(linear_label(150.0, 50.0, 200.0), "150");
+        assert_eq!(linear_label(0.25, 0.05, 0.3), "0.25");
+        assert_eq!(linear_label(-2e-9, 1e-9, 2.4e-9), "-2e-9");
+        assert_eq!(linear_label(1.5e-9, 5e-10, 2.1e-9), "1.5e-9");
+        assert_eq!(linear_label(1e-25, 1.0, 5.0), "0");
+        // One notation per axis: 5e-15 beside -1e-14 reads 0.5e-14, and a
+        // time axis to 1.05e5 s stays fixed-point.
+        assert_eq!(linear_label(5e-15, 5e-15, 1.1e-14), "0.5e-14");
+        assert_eq!(linear_label(-1e-14, 5e-15, 1.1e-14), "-1.0e-14");
+        assert_eq!(linear_label(80000.0, 20000.0, 1.05e5), "80000");
+        assert_eq!(linear_label(1e5, 20000.0, 1.05e5), "100000");
+    }
+
+    /// Every text element's content and its y attribute.
+    fn texts_at(svg: &str) -> Vec<(String, f64)> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let y: f64 = t.split("y=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                let body = &t[t.find('>')? + 1..t.find("</text>")?];
+                Some((body.trim().to_string(), y))
+            })
+            .collect()
+    }
+
+    /// The points of every polyline stroked in `c`.
+    fn polyline_points(svg: &str, c: RGBColor) -> Vec<(f64, f64)> {
+        let stroke = format!("stroke=\"{}\"", colour_hex(c));
+        svg.split("<polyline")
+            .skip(1)
+            .map(|p| &p[..p.find("/>").unwrap()])
+            .filter(|p| p.contains(&stroke))
+            .flat_map(|p| {
+                let points = p
+                    .split("points=\"")
+                    .nth(1)
+                    .unwrap()
+                    .split('"')
+                    .next()
+                    .unwrap();
+                points
+                    .split_whitespace()
+                    .map(|xy| {
+                        let (x, y) = xy.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_fitted_y_axis_cuts_lines_at_the_frame_and_lists_the_ones_below_it() {
+        let dir = temp_dir("fitted");
+        let f = log_freqs_hz();
+        // 1e-9 up to 10 mHz, then a notch to 1e-15 (a zero-order hold's
+        // at Nyquist), and a trace at rounding level.
+        let notched: Vec<f64> = f
+            .iter()
+            .map(|&f| if f > 1e-2 { 1e-15 } else { 1e-9 })
+            .collect();
+        let rounding = vec![1e-30; f.len()];
+        let traces = [
+            Trace {
+                label: "notched",
+                x: &f,
+                y: &notched,
+            },
+            Trace {
+                label: "rounding",
+                x: &f,
+                y: &rounding,
+            },
+        ];
+        let path = dir.join("fitted.svg");
+        let figure = AsdFigure {
+            title: "fitted",
+            y_label: "ASD",
+            traces: &traces,
+            reference: None,
+            y_fit_hz: Some((1e-5, 1e-3)),
+            y_decades: Some(4.0),
+        };
+        asd_figure(&path, &figure).unwrap();
+        let svg = fs::read_to_string(&path).unwrap();
+        let labels: Vec<String> = legend_entries(&svg).into_iter().map(|(l, _)| l).collect();
+        assert_eq!(labels, ["notched", "rounding (below the axis)"]);
+        // In the band the traces span 1e-30 to 1e-9; four decades down
+        // from the top, with the axis' clearance: 1e-14 to 1e-8.
+        let ticks: Vec<(String, f64)> = texts_at(&svg)
+            .into_iter()
+            .filter(|(t, _)| t.starts_with("1e-") && t.len() <= 5)
+            .collect();
+        let names: Vec<&str> = ticks.iter().map(|(t, _)| t.as_str()).collect();
+        // (The y axis' labels first, then the x axis' from 1e-5 Hz.)
+        assert_eq!(
+            names[..8],
+            ["1e-14", "1e-13", "1e-12", "1e-11", "1e-10", "1e-9", "1e-8", "1e-5"]
+        );
+        // The notch to 1e-15 is cut at the frame.
+        let bottom = ticks[0].1;
+        let points = polyline_points(&svg, PALETTE[0]);
+        assert!(points.len() > 100);
+        let lowest = points.iter().map(|p| p.1).fold(0.0, f64::max);
+        assert!(
+            lowest <= bottom + 12.0,
+            "a point at y {lowest} px, the frame at {bottom} px"
+        );
+        // Nothing of the rounding-level trace is drawn but its legend sample.
+        assert_eq!(polyline_points(&svg, PALETTE[1]).len(), 2);
+        // Without the fit, the same traces span every decade.
+        let path = dir.join("unfitted.svg");
+        asd_plot(&path, "unfitted", "ASD", &traces).unwrap();
+        let svg = fs::read_to_string(&path).unwrap();
+        assert_eq!(legend_entries(&svg)[1].0, "rounding");
+    }
+
+    #[test]
+    fn clipped_runs_end_at_the_crossings() {
+        // In log10: 0 -> 2 -> 0 -> -2 against limits -1..1.
+        let points = [(1.0, 1.0), (2.0, 100.0), (3.0, 1.0), (4.0, 0.01)];
+        let log = (
+            f64::log10 as fn(f64) -> f64,
+            (|v| 10f64.powf(v)) as fn(f64) -> f64,
+        );
+        let runs = clip_runs(&points, (-1.0, 1.0), log);
+        assert_eq!(runs.len(), 2);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b.abs().max(1.0);
+        // Up through 10 half way (in log x) from 1 to 2, back down at 10,
+        // and out through 0.1.
+        assert!(close(runs[0][0].1, 1.0));
+        assert!(close(runs[0][1].1, 10.0) && close(runs[0][1].0, 2f64.sqrt()));
+        assert!(close(runs[1][0].1, 10.0));
+        assert!(close(runs[1][2].1, 0.1), "{:?}", runs[1]);
+        // A segment through the whole range in one step.
+        let runs = clip_runs(&[(1.0, 1e-3), (10.0, 1e3)], (-1.0, 1.0), log);
+        assert_eq!(runs.len(), 1);
+        assert!(
+            close(runs[0][0].1, 0.1) && close(runs[0][1].1, 10.0),
+            "{runs:?}"
+        );
     }
 }
 
