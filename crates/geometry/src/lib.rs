@@ -95,6 +95,7 @@ pub mod estimator;
 pub mod frames;
 pub mod scheme;
 pub mod sensors;
+pub mod shown;
 
 pub use channels::{
     Command, LdwsAngle, SensorChannel, TestMass, TmAxis, N_COMMANDS, N_LDWS_ANGLES, N_SENSORS,
@@ -103,6 +104,7 @@ pub use estimator::AccelerationEstimator;
 pub use frames::{skew, Geometry, Kinematics};
 pub use scheme::{isolation_residuals, RowResidual, Scheme, SchemeKind, SchemeMatrix};
 pub use sensors::{attitude_determination, ldws_from_attitude, Sensitivity};
+pub use shown::{echoed, shown};
 
 /// Invalid geometry or estimator input.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -8,6 +8,8 @@
 
 use std::path::PathBuf;
 
+pub use dfacs_geometry::{echoed, shown};
+
 /// Any error's source, boxed (an `std::io::Error`, the mcap crate's,
 /// plotters').
 pub type Source = Box<dyn std::error::Error + Send + Sync + 'static>;
