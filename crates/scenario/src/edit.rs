@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::keys;
 use crate::locate::{base_key, parse_path};
-use crate::{ErrorKind, Scenario, ScenarioError};
+use crate::{echoed, ErrorKind, Scenario, ScenarioError};
 
 /// One edit: the key at `path` (dotted, with array indices, as in the
 /// file: `geometry.opening_angle_deg`, `noise.grs.corner_hz`,
@@ -185,7 +185,10 @@ impl std::str::FromStr for Override {
                 ErrorKind::InvalidPath,
                 "command line",
                 None,
-                format!("`{assignment}`: expected key=value, e.g. spacecraft.mass_kg=600"),
+                format!(
+                    "`{}`: expected key=value, e.g. spacecraft.mass_kg=600",
+                    echoed(assignment)
+                ),
             ));
         };
         let (path, text) = (path.trim(), text.trim());
@@ -267,7 +270,7 @@ pub(crate) fn set(
     path: &str,
     value: &toml::Value,
 ) -> Result<(), String> {
-    let path = parse_path(path).ok_or_else(|| format!("`{path}` is not a key path"))?;
+    let path = parse_path(path).ok_or_else(|| format!("`{}` is not a key path", echoed(path)))?;
     let (last, parents) = path.split_last().expect("a parsed path is not empty");
     let mut table: &mut dyn toml_edit::TableLike = doc.as_table_mut();
     for (name, indices) in parents {
@@ -282,7 +285,7 @@ pub(crate) fn set(
         table = table
             .get_mut(name)
             .and_then(toml_edit::Item::as_table_like_mut)
-            .ok_or_else(|| format!("`{name}` is not a table"))?;
+            .ok_or_else(|| format!("`{}` is not a table", echoed(name)))?;
     }
     let (name, indices) = last;
     if indices.is_empty() {
@@ -298,11 +301,11 @@ pub(crate) fn set(
     let mut v = table
         .get_mut(name)
         .and_then(toml_edit::Item::as_value_mut)
-        .ok_or_else(|| format!("no array `{name}` to index"))?;
+        .ok_or_else(|| format!("no array `{}` to index", echoed(name)))?;
     for &i in indices {
         v = match v {
             toml_edit::Value::Array(a) if i < a.len() => a.get_mut(i).expect("index checked"),
-            _ => return Err(format!("index {i} is outside `{name}`")),
+            _ => return Err(format!("index {i} is outside `{}`", echoed(name))),
         };
     }
     replace_value(v, value);

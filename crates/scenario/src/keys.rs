@@ -23,7 +23,7 @@ use dfacs_geometry::TestMass;
 use toml::Value;
 
 use crate::locate::base_key;
-use crate::{file::AngularCrosstalk, LoopDesign, NoiseShape, Scenario};
+use crate::{file::AngularCrosstalk, shown, LoopDesign, NoiseShape, Scenario};
 
 /// The type of a key's value in the file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,20 +165,23 @@ impl Allowed {
             Allowed::Range { lo, hi, expected } => (within(lo, hi), expected.to_string()),
             Allowed::Duration => (
                 within(b.dt_s, 1e9),
-                format!("a duration between one sample ({} s) and 1e9 s", b.dt_s),
+                format!(
+                    "a duration between one sample ({} s) and 1e9 s",
+                    shown(b.dt_s)
+                ),
             ),
             Allowed::LowFrequencyLimit => (
                 within(1e-9, 0.5 * b.nyquist_hz),
                 format!(
                     "a frequency between 1e-9 Hz and half the Nyquist frequency, {} Hz",
-                    0.5 * b.nyquist_hz
+                    shown(0.5 * b.nyquist_hz)
                 ),
             ),
             Allowed::Bandwidth => (
                 within(1e-6, b.nyquist_hz),
                 format!(
                     "a bandwidth between 1e-6 Hz and the Nyquist frequency, {} Hz",
-                    b.nyquist_hz
+                    shown(b.nyquist_hz)
                 ),
             ),
             Allowed::Floor => (within(0.0, 1.0), format!("a floor between 0 and 1 {unit}")),
@@ -187,7 +190,8 @@ impl Allowed {
                 format!(
                     "a corner in Hz above simulation.noise_low_freq_limit_hz = {} Hz and below \
                      the Nyquist frequency {} Hz",
-                    b.noise_low_freq_limit_hz, b.nyquist_hz
+                    shown(b.noise_low_freq_limit_hz),
+                    shown(b.nyquist_hz)
                 ),
             ),
             Allowed::Slope => (
@@ -206,7 +210,7 @@ impl Allowed {
                 value.is_finite() && value > 0.0 && value < b.nyquist_hz,
                 format!(
                     "a frequency in Hz between 0 and the Nyquist frequency {} Hz",
-                    b.nyquist_hz
+                    shown(b.nyquist_hz)
                 ),
             ),
             Allowed::NonEmpty | Allowed::OneOf(_) | Allowed::Any | Allowed::Checked(_) => {

@@ -83,7 +83,11 @@ pub use file::{AngularCrosstalk, ScenarioFile};
 /// The TOML crate of [`Override`]'s values and [`keys::Key::read`]'s, so a
 /// program builds them without a `toml` dependency of its own
 /// (`dfacs_scenario::toml::Value`).
+pub use dfacs_geometry::{echoed, shown};
 pub use toml;
+
+/// What a seed key (`simulation.seed`, `montecarlo.seed`) accepts.
+pub const SEED_RANGE: &str = "expected an integer from 0 to 2^63-1 = 9223372036854775807";
 
 /// Most frequencies of a frequency-domain grid (`montecarlo.frequency_points`,
 /// the subcommands' `--points`): more is no finer a picture, and a grid is
@@ -159,9 +163,9 @@ impl ScenarioError {
 fn describe(e: &ScenarioError) -> String {
     let mut out = String::new();
     if let Some(k) = &e.key {
-        out.push_str(k);
+        out.push_str(&echoed(k));
         if let Some(v) = &e.value {
-            out.push_str(&format!(" = {v}"));
+            out.push_str(&format!(" = {}", echoed(v)));
         }
     }
     let mut notes = Vec::new();
@@ -169,7 +173,7 @@ fn describe(e: &ScenarioError) -> String {
         notes.push(format!("line {l}"));
     }
     if let Some(o) = &e.origin {
-        notes.push(format!("set by {o}"));
+        notes.push(format!("set by {}", echoed(o)));
     }
     match (out.is_empty(), notes.is_empty()) {
         (true, true) => {}

@@ -31,7 +31,7 @@
 
 use crate::file::MonteCarloFile;
 use crate::locate::{dispersion_line, find_line, parse_path, KeyPath};
-use crate::{ErrorKind, Override, Scenario, ScenarioError};
+use crate::{shown, ErrorKind, Override, Scenario, ScenarioError, SEED_RANGE};
 
 /// A validated distribution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -351,12 +351,17 @@ impl Campaign {
                 ..error(ErrorKind::OutOfRange, key.to_string(), None, expected)
             })
         };
-        let mut table: toml::Table = text.parse().map_err(|e| {
+        // First: a seed TOML cannot hold fails the table's parse below.
+        let seed = raw.seed.unwrap_or(base.simulation.seed);
+        if i64::try_from(seed).is_err() {
+            return refuse("montecarlo.seed", seed.to_string(), SEED_RANGE.into());
+        }
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
             error(
                 ErrorKind::Syntax,
                 "montecarlo".into(),
                 None,
-                format!("invalid TOML: {e}"),
+                crate::validate::syntax_message(text, e.message(), e.span()),
             )
         })?;
         table.remove("montecarlo");
@@ -373,8 +378,8 @@ impl Campaign {
         if !(band_hz[0] > 0.0 && band_hz[1] > band_hz[0] && band_hz[1] < nyquist) {
             return refuse(
                 "montecarlo.band_hz",
-                format!("[{}, {}]", band_hz[0], band_hz[1]),
-                format!("expected 0 < low < high < {nyquist} Hz (Nyquist)"),
+                format!("[{}, {}]", shown(band_hz[0]), shown(band_hz[1])),
+                format!("expected 0 < low < high < {} Hz (Nyquist)", shown(nyquist)),
             );
         }
         let frequency_points = raw.frequency_points.unwrap_or(200);
@@ -398,15 +403,15 @@ impl Campaign {
         if !(duration_s.is_finite() && duration_s >= min_s) {
             return refuse(
                 "montecarlo.duration_s",
-                duration_s.to_string(),
-                format!("expected at least one Welch segment, {min_s} s"),
+                shown(duration_s),
+                format!("expected at least one Welch segment, {} s", shown(min_s)),
             );
         }
         if let Some(settle) = raw.settle_s {
             if !(settle.is_finite() && settle >= 0.0) {
                 return refuse(
                     "montecarlo.settle_s",
-                    settle.to_string(),
+                    shown(settle),
                     "expected a non-negative time in s".into(),
                 );
             }
@@ -537,7 +542,7 @@ impl Campaign {
                         return Err(fail(
                             ErrorKind::OutOfRange,
                             name,
-                            Some(x.to_string()),
+                            Some(shown(x)),
                             "expected a finite number".to_string(),
                         ))
                     }
@@ -551,8 +556,8 @@ impl Campaign {
                     return Err(fail(
                         ErrorKind::OutOfRange,
                         "high",
-                        Some(high.to_string()),
-                        format!("expected above low = {low} ({what})"),
+                        Some(shown(high)),
+                        format!("expected above low = {} ({what})", shown(low)),
                     ));
                 }
                 Ok((low, high))
@@ -563,7 +568,7 @@ impl Campaign {
                     return Err(fail(
                         ErrorKind::OutOfRange,
                         "sigma",
-                        Some(sigma.to_string()),
+                        Some(shown(sigma)),
                         "expected a positive standard deviation".to_string(),
                     ));
                 }
@@ -583,7 +588,7 @@ impl Campaign {
                         return Err(fail(
                             ErrorKind::OutOfRange,
                             "low",
-                            Some(low.to_string()),
+                            Some(shown(low)),
                             "expected a positive lower bound for log_uniform".to_string(),
                         ));
                     }
@@ -611,7 +616,7 @@ impl Campaign {
             });
         }
         let campaign = Campaign {
-            seed: raw.seed.unwrap_or(base.simulation.seed),
+            seed,
             work: raw.work.clone(),
             scheme,
             outputs: raw.outputs.clone(),
@@ -673,8 +678,12 @@ impl Campaign {
                 let mass = normal_cdf((high - mean) / sigma) - normal_cdf((low - mean) / sigma);
                 if mass.is_nan() || mass < 10.0 / TRUNCATED_NORMAL_TRIES as f64 {
                     return Err(refuse(format!(
-                        "the interval [{low}, {high}] holds a fraction {mass:.1e} of N({mean}, \
-                         {sigma}): expected an interval where the normal has mass"
+                        "the interval [{}, {}] holds a fraction {mass:.1e} of N({}, {}): expected an \
+                         interval where the normal has mass",
+                        shown(low),
+                        shown(high),
+                        shown(mean),
+                        shown(sigma)
                     )));
                 }
             }
@@ -693,9 +702,10 @@ impl Campaign {
             }
             if let (false, Some((v, e))) = (any_valid, last_error) {
                 return Err(refuse(format!(
-                    "no draw of this {} distribution is a valid {}: at its 95 % quantile {v}, {}",
+                    "no draw of this {} distribution is a valid {}: at its 95 % quantile {}, {}",
                     d.distribution.name(),
                     d.path,
+                    shown(v),
                     e.to_string()
                         .split_once(": ")
                         .map_or(e.to_string(), |(_, rest)| rest.to_string())

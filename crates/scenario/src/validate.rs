@@ -19,7 +19,7 @@ pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioEr
             ErrorKind::Syntax,
             source,
             None,
-            format!("invalid TOML: {}", first_line(e.message())),
+            syntax_message(text, e.message(), e.span()),
         )
     })?;
     serde_path_to_error::deserialize(deserializer).map_err(|e| {
@@ -43,7 +43,7 @@ pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioEr
             }
             format!("unknown key{expected}")
         } else {
-            message
+            echoed_words(&message)
         };
         let line = inner
             .span()
@@ -59,6 +59,31 @@ pub(crate) fn parse(source: &str, text: &str) -> Result<ScenarioFile, ScenarioEr
             message,
         }
     })
+}
+
+/// `invalid TOML: ...`, naming the key of a duplicate key or table (the
+/// parser's message does not; its span does).
+pub(crate) fn syntax_message(
+    text: &str,
+    message: &str,
+    span: Option<std::ops::Range<usize>>,
+) -> String {
+    let message = first_line(message);
+    let named = span
+        .filter(|_| message.starts_with("duplicate key") && !message.contains('`'))
+        .and_then(|s| text.get(s))
+        .map(|k| k.trim().trim_matches(['[', ']']).trim())
+        .filter(|k| !k.is_empty());
+    match named {
+        Some(k) => format!("invalid TOML: duplicate key `{}`", echoed(k)),
+        None => format!("invalid TOML: {}", echoed_words(message)),
+    }
+}
+
+/// `message` with every word longer than an echo cut ([`echoed`]): what
+/// was expected stays, a pasted megabyte goes.
+fn echoed_words(message: &str) -> String {
+    message.split(' ').map(echoed).collect::<Vec<_>>().join(" ")
 }
 
 fn first_line(message: &str) -> &str {
@@ -100,8 +125,20 @@ impl Checker<'_> {
     /// `value` of `key` refused: `key = value: expected ...`.
     fn fail<T>(&self, key: &str, value: f64, expected: &str) -> Check<T> {
         Err(ScenarioError {
-            value: Some(value.to_string()),
+            value: Some(shown(value)),
             ..self.error(ErrorKind::OutOfRange, key, format!("expected {expected}"))
+        })
+    }
+
+    /// A seed `key` within 0..=2^63-1, what TOML and the canonical form
+    /// can write.
+    pub(crate) fn seed(&self, key: &str, seed: u64) -> Check<u64> {
+        if i64::try_from(seed).is_ok() {
+            return Ok(seed);
+        }
+        Err(ScenarioError {
+            value: Some(seed.to_string()),
+            ..self.error(ErrorKind::OutOfRange, key, SEED_RANGE.to_string())
         })
     }
 
@@ -164,7 +201,7 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         dfacs_rate_hz: rate,
         dt_s: 1.0 / rate,
         duration_s: c.check("simulation.duration_s", sim.duration_s)?,
-        seed: sim.seed,
+        seed: c.seed("simulation.seed", sim.seed)?,
         noise_low_freq_limit_hz: c.check(
             "simulation.noise_low_freq_limit_hz",
             sim.noise_low_freq_limit_hz,
@@ -516,7 +553,7 @@ fn acceleration_shape(
         return c.fail(
             &format!("{prefix}.high_corner_hz"),
             high,
-            &format!("a corner above low_corner_hz = {low} Hz"),
+            &format!("a corner above low_corner_hz = {} Hz", shown(low)),
         );
     }
     Ok(AccelerationShape {
@@ -617,7 +654,7 @@ fn roll_off(
     let Some(corner_hz) = corner_hz else {
         return match order {
             Some(v) => Err(ScenarioError {
-                value: Some(v.to_string()),
+                value: Some(shown(v)),
                 ..c.error(
                     ErrorKind::Inconsistent,
                     &format!("control.{group}.roll_off_order"),
@@ -635,8 +672,10 @@ fn roll_off(
             &key,
             corner_hz,
             &format!(
-                "a roll-off corner above the group's crossover, {crossover_hz} Hz, and below the \
-                 Nyquist frequency, {nyquist} Hz"
+                "a roll-off corner above the group's crossover, {} Hz, and below the Nyquist \
+                 frequency, {} Hz",
+                shown(crossover_hz),
+                shown(nyquist)
             ),
         );
     }

@@ -118,7 +118,7 @@ fn wrong_array_element_names_its_index() {
         "[1.8e-9, 1.8e-9, -3.0e-9]",
     ));
     assert!(
-        m.contains("noise.grs.position_floor_m_per_sqrt_hz[2] = -0.000000003"),
+        m.contains("noise.grs.position_floor_m_per_sqrt_hz[2] = -3e-9"),
         "{m}"
     );
     let m = message(nominal_with("[1.8e-9, 1.8e-9, 3.0e-9]", "[1.8e-9, 1.8e-9]"));
@@ -253,7 +253,7 @@ fn physical_ranges_refuse_absurd_values_by_key() {
         (
             "mass_kg = 2000.0",
             "mass_kg = 1.0e12",
-            "spacecraft.mass_kg = 1000000000000",
+            "spacecraft.mass_kg = 1e12",
             "between 10 and 100 000 kg",
         ),
         (
@@ -374,4 +374,76 @@ fn dispersions_without_valid_draws_are_refused() {
         "path = \"geometry.opening_angle_deg\"\ndistribution = \"uniform\"\nlow = 60.0\nhigh = 76.0",
     )
     .unwrap();
+}
+
+#[test]
+fn a_seed_outside_0_to_2_pow_63_minus_1_is_refused_at_load() {
+    let too_big = nominal_with("seed = 1 ", "seed = 9223372036854775808 ").unwrap_err();
+    assert_eq!(too_big.kind, dfacs_scenario::ErrorKind::OutOfRange);
+    assert_eq!(too_big.key.as_deref(), Some("simulation.seed"));
+    let text = too_big.to_string();
+    assert!(
+        text.starts_with("bad.toml: simulation.seed = 9223372036854775808 (line 16): expected")
+            && text.contains("0 to 2^63-1"),
+        "{text}"
+    );
+    let s = nominal_with("seed = 1 ", "seed = 9223372036854775807 ").unwrap();
+    assert_eq!(s.simulation().seed, i64::MAX as u64);
+
+    let campaign = std::fs::read_to_string(scenarios_dir().join("montecarlo.toml")).unwrap();
+    let text = campaign.replacen("seed = 2026", "seed = 18446744073709551615", 1);
+    let e = Scenario::from_toml("mc.toml", &text).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("montecarlo.seed"));
+    assert!(e.to_string().contains("0 to 2^63-1"), "{e}");
+}
+
+#[test]
+fn a_duplicate_key_or_table_is_named() {
+    let e = nominal_with("seed = 1 ", "seed = 1\nseed = 2 ").unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("line 17") && text.contains("duplicate key `seed`"),
+        "{text}"
+    );
+    let e = nominal_with("[spacecraft]", "[spacecraft]\n[spacecraft]").unwrap_err();
+    assert!(e.to_string().contains("duplicate key `spacecraft`"), "{e}");
+}
+
+#[test]
+fn echoed_keys_and_values_are_cut_to_a_readable_length() {
+    let key = "k".repeat(1 << 20);
+    let e = nominal_with("[spacecraft]", &format!("[spacecraft]\n{key} = 1.0")).unwrap_err();
+    assert_eq!(e.kind, dfacs_scenario::ErrorKind::UnknownKey);
+    let text = e.to_string();
+    assert!(text.len() < 2000, "{} bytes", text.len());
+    assert!(
+        text.contains(&format!("spacecraft.{}...", "k".repeat(69))),
+        "{text}"
+    );
+    // A megabyte string where a number goes.
+    let e = nominal_with("mass_kg = 2000.0", &format!("mass_kg = \"{key}\"")).unwrap_err();
+    assert!(e.to_string().len() < 2000);
+    // An edit's value and origin too.
+    let edit = format!("spacecraft.mass_kg=\"{key}\"").parse().unwrap();
+    let e = Scenario::nominal().with_overrides(&[edit]).unwrap_err();
+    assert!(e.to_string().len() < 2000);
+}
+
+#[test]
+fn tiny_and_huge_refused_values_are_shown_in_exponent_form() {
+    for (value, shown) in [("1e-300", "1e-300"), ("1e300", "1e300")] {
+        let e = nominal_with("mass_kg = 2000.0", &format!("mass_kg = {value}")).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("spacecraft.mass_kg = {shown} ")),
+            "{text}"
+        );
+        assert!(!text.contains("0.0000"), "{text}");
+    }
+    let e = nominal_with(
+        "noise_low_freq_limit_hz = 5.0e-7",
+        "noise_low_freq_limit_hz = 1e-12",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("= 1e-12 "), "{e}");
 }
