@@ -79,6 +79,7 @@ use crate::error::{Context, OutputError, Result};
 use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::sans_io::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader,
+    SummaryReaderOptions,
 };
 use mcap::{Attachment, Compression, WriteOptions};
 use prost_reflect::prost_types::Timestamp;
@@ -754,10 +755,34 @@ fn open(path: &Path) -> Result<File> {
     File::open(path).or_log(|| format!("{}: cannot open MCAP file", path.display()))
 }
 
+/// The largest uncompressed chunk a reader accepts in a file smaller than
+/// it: dfacs writes chunks of about [`CHUNK_SIZE_BYTES`], so this leaves
+/// room for other writers while a crafted size cannot exhaust memory.
+const MAX_UNCOMPRESSED_CHUNK_BYTES: u64 = 64 << 20;
+
+/// The file's size, and the longest record (or uncompressed chunk) the
+/// readers allocate for: no record is longer than the file, and an
+/// uncompressed chunk longer than the file is at most
+/// [`MAX_UNCOMPRESSED_CHUNK_BYTES`].
+fn length_limit(path: &Path, file: &File) -> Result<(u64, usize)> {
+    let size = file
+        .metadata()
+        .or_log(|| format!("{}: cannot read the file's size", path.display()))?
+        .len();
+    let limit = size.max(MAX_UNCOMPRESSED_CHUNK_BYTES);
+    Ok((size, usize::try_from(limit).unwrap_or(usize::MAX)))
+}
+
 /// The summary section, read by seeking to the footer (not the whole file).
 fn read_summary(path: &Path, file: &mut File) -> Result<mcap::Summary> {
     let unreadable = || format!("{}: not a readable, finished MCAP file", path.display());
-    let mut reader = SummaryReader::new();
+    let (size, _) = length_limit(path, file)?;
+    let size_limit = usize::try_from(size).unwrap_or(usize::MAX);
+    let mut reader = SummaryReader::new_with_options(
+        SummaryReaderOptions::default()
+            .with_file_size(size)
+            .with_record_length_limit(size_limit),
+    );
     while let Some(event) = reader.next_event() {
         match event.or_log(unreadable)? {
             SummaryReadEvent::ReadRequest(need) => {
@@ -846,14 +871,26 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
         .as_ref()
         .and_then(|s| s.channel_message_counts.get(&channel.id))
         .map_or(0, |&n| n as usize);
+    let (size, limit) = length_limit(path, &file)?;
+    // Each message takes more than 16 bytes of the file: a larger count
+    // in the statistics is a corrupt one, not a reason to allocate.
+    let count = count.min((size / 16) as usize);
     let mut times = Vec::with_capacity(count);
     let mut values = Vec::with_capacity(count);
-    let options = IndexedReaderOptions::new().include_topics([topic]);
+    let options = IndexedReaderOptions::new()
+        .include_topics([topic])
+        .with_record_length_limit(limit);
     let mut reader = IndexedReader::new_with_options(&summary, options).or_log(corrupt)?;
     let mut chunk = Vec::new();
     while let Some(event) = reader.next_event() {
         match event.or_log(corrupt)? {
             IndexedReadEvent::ReadChunkRequest { offset, length } => {
+                if offset.saturating_add(length as u64) > size {
+                    return Err(OutputError::log(format!(
+                        "{}: a chunk of {length} bytes at byte {offset} in a file of {size}",
+                        corrupt()
+                    )));
+                }
                 file.seek(SeekFrom::Start(offset)).or_log(corrupt)?;
                 chunk.resize(length, 0);
                 file.read_exact(&mut chunk).or_log(corrupt)?;
@@ -893,8 +930,10 @@ pub fn read_field(path: &Path, topic: &str, field: &str) -> Result<(Vec<u64>, Ve
 pub fn verify(path: &Path) -> Result<()> {
     use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
     let mut file = open(path)?;
+    let (_, limit) = length_limit(path, &file)?;
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
+            .with_record_length_limit(limit)
             .with_validate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true),
@@ -935,6 +974,15 @@ pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>> {
             ))
         })?;
     let corrupt = || format!("{}: corrupt `{METADATA_NAME}` metadata", path.display());
+    let (size, _) = length_limit(path, &file)?;
+    if index.offset.saturating_add(index.length) > size {
+        return Err(OutputError::log(format!(
+            "{}: {} bytes at byte {} in a file of {size}",
+            corrupt(),
+            index.length,
+            index.offset
+        )));
+    }
     // The index spans the whole record: opcode (1), length (8), body.
     let mut record = vec![0; usize::try_from(index.length).or_log(corrupt)?];
     file.seek(SeekFrom::Start(index.offset)).or_log(corrupt)?;
@@ -1405,5 +1453,89 @@ mod tests {
         let e = format!("{:#}", read_field(&path, "/dfacs/tm1", "x").unwrap_err());
         assert!(e.contains(&path.display().to_string()), "{e}");
         assert!(read_metadata(&path).is_err());
+    }
+
+    /// xorshift64*: the fuzz's seeded, platform-independent bytes.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+    }
+
+    /// Every reader on `path`: each an error or a value, never a panic, and
+    /// (the process surviving) never an allocation abort. Whether verify
+    /// refused.
+    fn read_all(path: &Path, case: &str) -> bool {
+        let run = std::panic::catch_unwind(|| {
+            let verified = verify(path).is_ok();
+            let _ = read_field(path, "/dfacs/commands", "F_y1");
+            let _ = read_metadata(path);
+            verified
+        });
+        run.unwrap_or_else(|_| panic!("{case}: a reader panicked"))
+    }
+
+    #[test]
+    fn crafted_and_mutated_files_are_errors_never_aborts() {
+        let dir = TempDir::new("fuzz");
+        let good_path = write(&dir.0.join("good.mcap"), 200).finish().unwrap();
+        let good = std::fs::read(&good_path).unwrap();
+        assert!(read_all(&good_path, "the valid file"));
+        let path = dir.0.join("case.mcap");
+        let mut rng = Rng(0x00d1_face_5eed_0031);
+        // The magic, random bytes, the magic (the file among them).
+        for case in 0..100 {
+            let n = [0, 1, 8, 30, 100, 5000, 20_000][case % 7] + rng.below(64);
+            let mut bytes = mcap::MAGIC.to_vec();
+            bytes.extend((0..n).map(|_| rng.next() as u8));
+            bytes.extend_from_slice(mcap::MAGIC);
+            std::fs::write(&path, &bytes).unwrap();
+            let case = format!("random case {case} ({n} bytes)");
+            assert!(!read_all(&path, &case), "{case}: verify accepted it");
+            assert!(
+                read_field(&path, "/dfacs/commands", "F_y1").is_err(),
+                "{case}"
+            );
+        }
+        // A valid file mutated: bytes flipped, a length-like u64 or u32
+        // overwritten with a huge value, or the file cut.
+        for case in 0..300 {
+            let mut bytes = good.clone();
+            let at = rng.below(bytes.len());
+            match case % 4 {
+                0 => {
+                    for _ in 0..1 + rng.below(4) {
+                        let k = rng.below(bytes.len());
+                        bytes[k] ^= 1 + rng.below(255) as u8;
+                    }
+                }
+                1 => {
+                    let at = at.min(bytes.len() - 8);
+                    let huge = rng.next() | 1 << 62;
+                    bytes[at..at + 8].copy_from_slice(&huge.to_le_bytes());
+                }
+                2 => {
+                    let at = at.min(bytes.len() - 4);
+                    let huge = rng.next() as u32 | 1 << 31;
+                    bytes[at..at + 4].copy_from_slice(&huge.to_le_bytes());
+                }
+                _ => bytes.truncate(at),
+            }
+            if bytes == good {
+                continue;
+            }
+            std::fs::write(&path, &bytes).unwrap();
+            let case = format!("mutated case {case} (at byte {at})");
+            assert!(!read_all(&path, &case), "{case}: verify accepted it");
+        }
     }
 }
