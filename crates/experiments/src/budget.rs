@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, LoopOutput};
-use dfacs_geometry::{Command, SchemeKind};
+use dfacs_geometry::{shown, Command, SchemeKind};
 use dfacs_output::plot::{asd_plot, Trace};
 use dfacs_output::write_whole;
 use dfacs_scenario::{NoiseSource, Scenario};
@@ -275,20 +275,58 @@ pub fn contributions_to(
 }
 
 /// The band and grid of `config` on `scenario`, checked before
-/// anything is computed: the lowest and highest frequency, Hz.
+/// anything is computed: the lowest and highest frequency, Hz. Each end
+/// within [`MIN_GRID_FREQ_HZ`](crate::run::MIN_GRID_FREQ_HZ) to Nyquist,
+/// and the band not empty: the highest above the lowest by more than
+/// rounding (a band of one frequency has no RMS).
 fn band(scenario: &Scenario, config: &BudgetConfig) -> Result<(f64, f64)> {
     let fs = scenario.simulation().dfacs_rate_hz;
     let f_low = scenario.simulation().noise_low_freq_limit_hz;
     let f_min = config.freq_min_hz.unwrap_or(10.0 * f_low);
     let f_max = config.freq_max_hz.unwrap_or(0.45 * fs);
-    let min_hz = crate::run::MIN_GRID_FREQ_HZ;
-    if !(f_min >= min_hz && f_max > f_min && f_max < 0.5 * fs) {
+    let (min_hz, nyquist) = (crate::run::MIN_GRID_FREQ_HZ, 0.5 * fs);
+    // How a message names an end: its value, and where a default comes from.
+    let end = |value: f64, given: Option<f64>, default: &str| {
+        let origin = if given.is_some() { "" } else { default };
+        format!("{} Hz{origin}", shown(value))
+    };
+    let min_text = end(
+        f_min,
+        config.freq_min_hz,
+        " (the default: ten times simulation.noise_low_freq_limit_hz)",
+    );
+    let max_text = end(
+        f_max,
+        config.freq_max_hz,
+        " (the default: 0.45 times the loop rate)",
+    );
+    let range = format!("{} Hz to {} Hz (Nyquist)", shown(min_hz), shown(nyquist));
+    for (field, value, text) in [
+        ("freq_min_hz", f_min, &min_text),
+        ("freq_max_hz", f_max, &max_text),
+    ] {
+        if !(value.is_finite() && value >= min_hz && value < nyquist) {
+            return Err(ExperimentError::setting(
+                field,
+                text,
+                format!("expected a frequency from {range}"),
+            ));
+        }
+    }
+    if f_max <= f_min * (1.0 + 1e-9) {
+        // Blame the end that was given (the upper one if both or neither).
+        let (field, value, other, other_text) =
+            if config.freq_min_hz.is_some() && config.freq_max_hz.is_none() {
+                ("freq_min_hz", &min_text, "freq_max_hz", &max_text)
+            } else {
+                ("freq_max_hz", &max_text, "freq_min_hz", &min_text)
+            };
         return Err(ExperimentError::setting(
-            "freq_min_hz",
-            f_min,
+            field,
+            value,
             format!(
-                "with `freq_max_hz` {f_max}: expected {min_hz} Hz <= min < max < {} Hz (Nyquist)",
-                0.5 * fs
+                "with `{other}` {other_text} the band is empty or inverted: expected \
+                 `freq_min_hz` < `freq_max_hz`, both from {range}"
             ),
         ));
     }

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{InputSource, OutputSink, Stepper};
-use dfacs_geometry::SchemeKind;
+use dfacs_geometry::{shown, SchemeKind};
 pub use dfacs_output::mcap::LogCompression;
 
 /// Steps between two progress reports and cancellation checks.
@@ -207,18 +207,22 @@ pub fn log_decimation(log_rate_hz: Option<f64>, fs_hz: f64) -> Result<u64> {
     if !(rate.is_finite() && rate >= 1e-6 && ratio >= 1.0 - 1e-9) {
         return Err(ExperimentError::setting(
             "log_rate_hz",
-            rate,
-            format!("expected a rate of at least 1e-6 Hz and at most the loop rate, {fs_hz} Hz"),
+            shown(rate),
+            format!(
+                "expected a rate of at least 1e-6 Hz and at most the loop rate, {} Hz",
+                shown(fs_hz)
+            ),
         ));
     }
     if (ratio - ratio.round()).abs() > 1e-9 * ratio {
         return Err(ExperimentError::setting(
             "log_rate_hz",
-            rate,
+            shown(rate),
             format!(
-                "expected a rate that divides the loop rate {fs_hz} Hz (e.g. {fs_hz}, {}, {} Hz)",
-                fs_hz / 10.0,
-                fs_hz / 100.0
+                "expected a rate that divides the loop rate {0} Hz (e.g. {0}, {1}, {2} Hz)",
+                shown(fs_hz),
+                shown(fs_hz / 10.0),
+                shown(fs_hz / 100.0)
             ),
         ));
     }
