@@ -500,19 +500,19 @@ fn tm_summary(
 pub fn run(scenario: &Scenario, config: &RunConfig, points: usize) -> Result<CrosstalkReport> {
     let c = config;
     crate::run::check_points(points)?;
-    let _out = c.open_out("crosstalk")?;
     let kinds = c.schemes_or(&[
         SchemeKind::Simple,
         SchemeKind::Optimal,
         SchemeKind::OptimalNoLever,
     ])?;
+    let pool = c.pool()?;
+    let _out = c.open_out("crosstalk")?;
     let fs = scenario.simulation().dfacs_rate_hz;
     let freqs = grid(1e-4, 0.45 * fs, points);
     let requirement: Vec<f64> = freqs
         .iter()
         .map(|&f| scenario.requirements().tm_acceleration.asd(f))
         .collect();
-    let pool = c.pool()?;
     let (open, closed): (Vec<OpenLoop>, Vec<Vec<ClosedLoopPart>>) = pool.install(|| {
         let open = kinds
             .par_iter()

@@ -723,10 +723,7 @@ pub fn run(
         8.0 * 12.0 * duration / BLOCK_S,
         &format!("estimator-run: a {duration} s run"),
     )?;
-    let _out = c.open_out("estimator-run")?;
-    if let Some(dir) = &c.out {
-        crate::log::write_layout(dir)?;
-    }
+    // The loop and its drive are checked before the folder is opened.
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation().dt_s;
     let settle = settle_steps(scenario);
@@ -734,6 +731,10 @@ pub fn run(
     let mut drive = ScenarioDrive::new(&cl, scenario, seed, 0, 1, false)?;
     let amplitude = ex.estimator_force_amplitude_n;
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
+    let _out = c.open_out("estimator-run")?;
+    if let Some(dir) = &c.out {
+        crate::log::write_layout(dir)?;
+    }
 
     let path = c.where_to() + &format!("/{}.mcap", kind.name());
     let log = match &c.out {

@@ -28,7 +28,7 @@ use std::path::Path;
 
 use crate::error::{Context, ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, OutputSink, ScenarioDrive, SinkError, Stepper};
-use dfacs_geometry::SchemeKind;
+use dfacs_geometry::{echoed, shown, SchemeKind};
 use dfacs_noise::{fit_sinusoid, median, Welch, WelchConfig, Window};
 use dfacs_output::plot::{asd_plot, time_plot, Trace};
 use dfacs_output::write_whole;
@@ -315,7 +315,86 @@ impl Experiment {
         config: &RunConfig,
         observer: &dyn Observer,
     ) -> Result<SineReport> {
+        self.check(scenario)?;
         run_spec(scenario, &self.spec(scenario), config, observer)
+    }
+
+    /// Refuses, naming the key, a run too short for the analysis of its
+    /// lowest line (`<table>.duration_s`, or `<table>.freq_hz` when only the
+    /// lines were edited), as [`run`](Self::run) does before anything.
+    pub fn check(&self, scenario: &Scenario) -> Result<()> {
+        let spec = self.spec(scenario);
+        let fs = scenario.simulation().dfacs_rate_hz;
+        let samples = analysed_samples(scenario, spec.duration_s);
+        let needed = needed_samples(&spec, fs);
+        if samples >= needed {
+            return Ok(());
+        }
+        let duration_key = format!("{}.duration_s", self.table);
+        let freq_key = format!("{}.freq_hz", self.table);
+        // The last edit of `key` (or of one of its elements), if any.
+        let edit = |key: &str| {
+            scenario
+                .overrides()
+                .iter()
+                .rev()
+                .find(|o| o.path == key || o.path.starts_with(&format!("{key}[")))
+        };
+        let edited = |key: &str| edit(key).is_some();
+        let freq_origin = match edit(&freq_key).and_then(|o| o.origin.as_deref()) {
+            Some(origin) => format!("{freq_key}, set by {}", echoed(origin)),
+            None => freq_key.clone(),
+        };
+        let lowest = lowest_line_hz(&spec);
+        let freqs: Vec<String> = (self.sines)(scenario).freq_hz.map(shown).to_vec();
+        let err = if edited(&freq_key) && !edited(&duration_key) && samples >= 64 {
+            scenario.refuse(
+                &freq_key,
+                format!("[{}]", freqs.join(", ")),
+                format!(
+                    "expected lines of at least {} Hz for a {} s run ({duration_key}): the \
+                     analysis needs four Welch segments of two periods of the lowest line",
+                    shown(2.0 * fs / (samples / 4) as f64),
+                    shown(spec.duration_s)
+                ),
+            )
+        } else {
+            scenario.refuse(
+                &duration_key,
+                shown(spec.duration_s),
+                format!(
+                    "expected at least {} s: the analysis needs four Welch segments of two \
+                     periods of the lowest line, {} Hz ({freq_origin}), and 64 samples",
+                    shown(needed as f64 / fs),
+                    shown(lowest)
+                ),
+            )
+        };
+        Err(err.into())
+    }
+}
+
+/// Analysed samples of a run of `duration_s` (the settling not counted).
+fn analysed_samples(scenario: &Scenario, duration_s: f64) -> usize {
+    (duration_s / scenario.simulation().dt_s).round() as usize
+}
+
+/// The lowest injected line of `spec`, Hz.
+fn lowest_line_hz(spec: &Spec) -> f64 {
+    spec.injections
+        .iter()
+        .map(|i| i.freq_hz)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The fewest analysed samples the analysis of `spec` at `fs_hz` takes:
+/// 64, and four segments of two periods of the lowest line ([`segment_len`]).
+fn needed_samples(spec: &Spec, fs_hz: f64) -> usize {
+    let segment = (2.0 * fs_hz / lowest_line_hz(spec)).ceil();
+    if segment.is_finite() {
+        (4.0 * segment).max(64.0) as usize
+    } else {
+        64
     }
 }
 
@@ -353,16 +432,23 @@ pub fn run_spec(
         8.0 * analysed_steps as f64 * (spec.outputs.len() * schemes.len()) as f64,
         &format!("{}: a {duration} s run", spec.name),
     )?;
-    let _out = config.open_out(spec.name)?;
-    if let Some(dir) = &config.out {
-        crate::log::write_layout(dir)?;
+    // What the analysis would refuse, and every loop, checked before the
+    // folder is opened: a refused run leaves it as it was.
+    let samples = analysed_steps as usize;
+    if samples < 64 {
+        return Err(ExperimentError::Analysis(format!(
+            "the run is too short for spectra: {samples} samples"
+        )));
     }
-
-    // Build and check every loop before simulating anything.
+    segment_len(samples, lowest_line_hz(spec), fs)?;
     let loops: Vec<(SchemeKind, ClosedLoop)> = schemes
         .iter()
         .map(|&k| Ok((k, ClosedLoop::new(scenario, k)?)))
         .collect::<Result<_>>()?;
+    let _out = config.open_out(spec.name)?;
+    if let Some(dir) = &config.out {
+        crate::log::write_layout(dir)?;
+    }
 
     let pool = config.pool()?;
     let runs: Vec<SchemeRun> = pool.install(|| {
@@ -512,8 +598,9 @@ fn segment_len(samples: usize, lowest_freq_hz: f64, fs_hz: f64) -> Result<usize>
     let needed = 2.0 * fs_hz / lowest_freq_hz;
     if (len as f64) < needed {
         return Err(ExperimentError::Analysis(format!(
-            "the run holds {samples} samples: too short to resolve the {lowest_freq_hz} Hz line \
-             (four segments of two periods need {:.0} s)",
+            "the run holds {samples} samples: too short to resolve the {} Hz line (four segments \
+             of two periods need {:.0} s)",
+            shown(lowest_freq_hz),
             4.0 * needed / fs_hz
         )));
     }

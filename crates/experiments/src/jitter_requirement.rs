@@ -9,7 +9,7 @@
 
 use crate::error::{ExperimentError, Result};
 use dfacs_dynamics::{ClosedLoop, LoopOutput, OutputSink, ScenarioDrive, SinkError, Stepper};
-use dfacs_geometry::{SchemeKind, TestMass, TmAxis};
+use dfacs_geometry::{shown, SchemeKind, TestMass, TmAxis};
 use dfacs_noise::{Welch, WelchConfig, Window};
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -191,6 +191,69 @@ impl OutputSink for Keep {
     }
 }
 
+/// Bins each side of 20 mHz the time-domain PSD is averaged over.
+const HALF_WINDOW_BINS: usize = 5;
+
+/// The Welch segment of a run of `steps` analysed samples (an eighth of
+/// the run, at least 64) and the bin of 20 mHz, if the segment fits in the
+/// run and the bins around 20 mHz fit in the spectrum.
+fn calibration_bins(steps: u64, fs_hz: f64) -> Option<(usize, usize)> {
+    let segment = (steps as usize / 8).max(64);
+    let k20 = (CALIBRATION_HZ / (fs_hz / segment as f64)).round() as usize;
+    let fits = steps as usize >= segment
+        && k20 >= HALF_WINDOW_BINS
+        && k20 + HALF_WINDOW_BINS <= segment / 2;
+    fits.then_some((segment, k20))
+}
+
+/// Refuses, naming the key, a run that cannot resolve the 11 bins around
+/// 20 mHz: a loop rate whose Nyquist frequency is too close to 20 mHz
+/// (`simulation.dfacs_rate_hz`), or a run too short
+/// (`simulation.duration_s`). The segment and the bin of 20 mHz otherwise.
+fn check_run(scenario: &Scenario, steps: u64) -> Result<(usize, usize)> {
+    let sim = scenario.simulation();
+    let fs = sim.dfacs_rate_hz;
+    if let Some(bins) = calibration_bins(steps, fs) {
+        return Ok(bins);
+    }
+    // The shortest run that resolves them, if any does at this rate (the
+    // bin of 20 mHz grows with the segment, so a longer run only helps).
+    let shortest = (6..=60)
+        .map(|e| 1u64 << e)
+        .find(|&n| calibration_bins(n, fs).is_some())
+        .map(|mut hi| {
+            let mut lo = hi / 2;
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if calibration_bins(mid, fs).is_some() {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            hi
+        });
+    let why = "jitter-requirement averages the time-domain PSD over the 11 Welch bins around \
+               20 mHz (segments of an eighth of the run)";
+    let err = match shortest {
+        Some(n) if n > steps => scenario.refuse(
+            "simulation.duration_s",
+            shown(sim.duration_s),
+            format!("expected at least {} s: {why}", shown(n as f64 * sim.dt_s)),
+        ),
+        _ => scenario.refuse(
+            "simulation.dfacs_rate_hz",
+            shown(fs),
+            format!(
+                "expected a loop rate whose Nyquist frequency is well above 20 mHz (at least \
+                 {} Hz): {why}",
+                shown(4.0 * CALIBRATION_HZ)
+            ),
+        ),
+    };
+    Err(err.into())
+}
+
 /// Runs the experiment on `config.threads` worker threads (the exact
 /// budgets' frequencies in parallel; the same bytes for any count).
 pub fn run(
@@ -227,8 +290,11 @@ fn run_on_pool(
         &format!("jitter-requirement: a {duration} s run"),
     )?;
     let seed = scenario.simulation().seed;
-    let _out = c.open_out("jitter-requirement")?;
+    let steps = (duration / scenario.simulation().dt_s).round() as u64;
+    let fs = scenario.simulation().dfacs_rate_hz;
+    let (segment, k20) = check_run(scenario, steps)?;
     let cl = ClosedLoop::new(scenario, kind)?;
+    let _out = c.open_out("jitter-requirement")?;
     let rq = scenario.requirements();
     // Each jitter's closed-loop output (`tm1_z`) and unit, from its axis.
     let outputs: [(JitterAxis, String, &str); 2] =
@@ -237,7 +303,6 @@ fn run_on_pool(
         JitterAxis::Z => rq.jitter_longitudinal_m_per_sqrt_hz,
         JitterAxis::Phi => rq.jitter_angular_asd(f),
     };
-    let fs = scenario.simulation().dfacs_rate_hz;
     let (f_lo, f_hi) = (1e-4, 0.45 * fs);
     let n_freq = 300;
     let freqs = crate::run::log_grid(f_lo, f_hi, n_freq);
@@ -312,12 +377,8 @@ fn run_on_pool(
 
     // Time domain, nominal and degraded, same noise streams.
     let settle = settle_steps(scenario);
-    let steps = (duration / scenario.simulation().dt_s).round() as u64;
     let names: Vec<&str> = outputs.iter().map(|o| o.1.as_str()).collect();
-    let welch = Welch::new(
-        WelchConfig::new(Window::Hann, (steps as usize / 8).max(64)),
-        fs,
-    )?;
+    let welch = Welch::new(WelchConfig::new(Window::Hann, segment), fs)?;
     let mut measured = Vec::new();
     for degraded in [false, true] {
         let mut drive = ScenarioDrive::new(&cl, scenario, seed, 0, 1, degraded)?;
@@ -349,12 +410,12 @@ fn run_on_pool(
     }
 
     let wf = welch.freq_hz();
-    let k20 = (CALIBRATION_HZ / (wf[1] - wf[0])).round() as usize;
     for (i, (axis, _, _)) in outputs.iter().enumerate() {
         for (case, degraded) in [false, true].into_iter().enumerate() {
             // Mean PSD over the 11 bins around 20 mHz (a smoother estimate).
             let psd = &measured[case * 2 + i].psd;
-            let mean = psd[k20 - 5..=k20 + 5].iter().sum::<f64>() / 11.0;
+            let window = k20 - HALF_WINDOW_BINS..=k20 + HALF_WINDOW_BINS;
+            let mean = psd[window].iter().sum::<f64>() / 11.0;
             let axis = *axis;
             if let Some(entry) = at_20.get_mut(&JitterCase { axis, degraded }) {
                 entry.time_domain_asd = mean.sqrt();

@@ -121,7 +121,6 @@ pub fn residual(
 /// Runs the experiment.
 pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport> {
     let c = config;
-    let _out = c.open_out("opening-angle")?;
     let ex = scenario.experiments();
     if ex.plant_angles_deg.is_empty() {
         return Err(scenario
@@ -132,6 +131,8 @@ pub fn run(scenario: &Scenario, config: &RunConfig) -> Result<OpeningAngleReport
             )
             .into());
     }
+    // The folder's old files go at the first write, after every check.
+    let _out = c.open_out("opening-angle")?;
     let injections = residual_injections(scenario);
     // The model the schemes are built from, and each true plant: the
     // scenario at the scheme's and at the plant's opening angle (edits of
