@@ -1018,3 +1018,65 @@ fn every_file_of_a_campaign_is_synced_then_renamed_then_its_folder_synced() {
     assert!(renames >= 10, "{renames} renames traced into {folder}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn requested_logs_are_written_or_their_absence_said() {
+    let dir = temp_dir("logs");
+    let s = campaign_file(&dir, "batched.toml", BATCHED);
+    let full = dir.join("full");
+    ok(run_campaign(&s, 3, &full, &["--log-realizations", "0,1"]));
+    let log0 = std::fs::read(full.join("realization-0.mcap")).unwrap();
+
+    // Interrupted once every realisation is recorded, before the logs.
+    let cut = dir.join("cut");
+    let stopped = run_campaign(
+        &s,
+        3,
+        &cut,
+        &["--log-realizations", "0,1", "--stop-after", "3"],
+    );
+    let said = stderr(&stopped);
+    assert_eq!(stopped.status.code(), Some(75), "{said}");
+    assert!(
+        said.contains("every realisation recorded")
+            && said.contains("the logs of realisations 0, 1 (`--log-realizations`) not written")
+            && said.contains("`--resume`"),
+        "{said}"
+    );
+    assert!(!cut.join("realization-0.mcap").exists());
+    // A resume writes the missing log, the same bytes as the full run's.
+    let resume = |logs: &str| {
+        dfacs(&[
+            "montecarlo",
+            "--resume",
+            cut.to_str().unwrap(),
+            "--log-realizations",
+            logs,
+        ])
+    };
+    ok(resume("0"));
+    assert_eq!(std::fs::read(cut.join("realization-0.mcap")).unwrap(), log0);
+    assert!(!cut.join("realization-1.mcap").exists());
+    // A log of another shard's realisation is not written, and said so.
+    let shard = dir.join("shard");
+    let out = ok(dfacs(&[
+        "montecarlo",
+        "--scenario",
+        s.to_str().unwrap(),
+        "--realizations",
+        "3",
+        "--out",
+        shard.to_str().unwrap(),
+        "--shard",
+        "0/2",
+        "--log-realizations",
+        "0,1",
+    ]));
+    assert!(shard.join("realization-0.mcap").exists());
+    assert!(!shard.join("realization-1.mcap").exists());
+    let said = stderr(&out);
+    assert!(
+        said.contains("no log of realisation 1 (`--log-realizations`)"),
+        "{said}"
+    );
+}

@@ -156,7 +156,7 @@ impl Observer for Bars {
 
     fn note(&self, message: &str) {
         if !self.quiet {
-            eprintln!("{message}");
+            eprintln!("{}", flags_in(message));
         }
     }
 }
@@ -195,6 +195,49 @@ pub fn print_done(out: &std::path::Path, headline: &[String], quiet: bool) {
     );
 }
 
+/// `--field-name` of a config field.
+fn flag(field: &str) -> String {
+    format!("--{}", field.replace('_', "-"))
+}
+
+/// A library message with the settings it names (in backticks:
+/// `` `overwrite` ``) as their flags (`` `--overwrite` ``).
+pub fn flags_in(message: &str) -> String {
+    let mut out = String::new();
+    let mut parts = message.split('`');
+    if let Some(first) = parts.next() {
+        out.push_str(first);
+    }
+    for (k, part) in parts.enumerate() {
+        out.push('`');
+        // The settings the library's messages name (a scheme's name,
+        // `simple`, stays as it is).
+        const FIELDS: [&str; 14] = [
+            "allow_partial",
+            "array",
+            "freq_max_hz",
+            "freq_min_hz",
+            "include_settling",
+            "log_realizations",
+            "log_rate_hz",
+            "only",
+            "out",
+            "overwrite",
+            "points",
+            "realizations",
+            "resume",
+            "shard",
+        ];
+        let is_field = k % 2 == 0 && FIELDS.contains(&part);
+        out.push_str(&if is_field {
+            flag(part)
+        } else {
+            part.to_string()
+        });
+    }
+    out
+}
+
 /// A library error as the command line reports it: a refused setting
 /// names its flag (`--points 1: ...` for the `points` field), the output
 /// folder is `--out`; every other error reads as the library says it.
@@ -204,47 +247,6 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
     use dfacs::output::OutputError;
     use dfacs::reproduce::ClaimsError;
 
-    /// `--field-name`, and the other fields a message names as flags.
-    fn flag(field: &str) -> String {
-        format!("--{}", field.replace('_', "-"))
-    }
-    /// The settings a message names (in backticks: `` `overwrite` ``) as
-    /// flags.
-    fn flags_in(message: &str) -> String {
-        let mut out = String::new();
-        let mut parts = message.split('`');
-        if let Some(first) = parts.next() {
-            out.push_str(first);
-        }
-        for (k, part) in parts.enumerate() {
-            out.push('`');
-            // The settings the library's messages name (a scheme's name,
-            // `simple`, stays as it is).
-            const FIELDS: [&str; 14] = [
-                "allow_partial",
-                "array",
-                "freq_max_hz",
-                "freq_min_hz",
-                "include_settling",
-                "log_realizations",
-                "log_rate_hz",
-                "only",
-                "out",
-                "overwrite",
-                "points",
-                "realizations",
-                "resume",
-                "shard",
-            ];
-            let is_field = k % 2 == 0 && FIELDS.contains(&part);
-            out.push_str(&if is_field {
-                flag(part)
-            } else {
-                part.to_string()
-            });
-        }
-        out
-    }
     fn setting(field: &str, value: &Option<String>, message: &str) -> String {
         let value = value.as_ref().map(|v| format!(" {v}")).unwrap_or_default();
         format!("{}{value}: {}", flag(field), flags_in(message))
@@ -291,7 +293,7 @@ pub fn describe(err: &(dyn std::error::Error + 'static)) -> String {
             MonteCarloError::Setting(s) => Some(setting(s.field, &s.value, &s.message)),
             MonteCarloError::Experiment(x) => experiment(x),
             MonteCarloError::Output(o) => output(o),
-            MonteCarloError::Incomplete(m) => Some(flags_in(m)),
+            MonteCarloError::Incomplete(m) | MonteCarloError::Interrupted(m) => Some(flags_in(m)),
             _ => None,
         }
     }

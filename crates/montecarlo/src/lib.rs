@@ -991,7 +991,8 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         let mut summary = None;
         if let Some(dir) = &out {
             summary = Some(write_dir(dir, &plan, &one)?);
-            write_logs(dir, &plan, args, &[i], &one)?;
+            let unlogged = write_logs(dir, &plan, args, &[i], &one)?;
+            tell_unlogged(dir, &unlogged, observer)?;
         }
         return Ok(Outcome {
             row: Some(row),
@@ -1064,13 +1065,12 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         });
     }
     let all = state.into_inner().expect("records lock").0;
-    let summary = match &dir {
+    let (summary, unlogged) = match &dir {
         Some(dir) => {
             let summary = write_dir(dir, &plan, &all)?;
-            write_logs(dir, &plan, args, &todo, &all)?;
-            summary
+            (summary, write_logs(dir, &plan, args, &todo, &all)?)
         }
-        None => records::summarize(&plan.header, &all),
+        None => (records::summarize(&plan.header, &all), Vec::new()),
     };
     let expected = match shard {
         None => n,
@@ -1081,10 +1081,11 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
         match &dir {
             Some(dir) => {
                 return Err(MonteCarloError::Interrupted(format!(
-                    "interrupted: {} of {expected} realisations recorded in {} (partial); \
+                    "interrupted: {} of {expected} realisations recorded in {} (partial){}; \
                  continue with --resume {}",
                     all.len(),
                     dir.display(),
+                    unlogged_text(&unlogged),
                     dir.display()
                 )))
             }
@@ -1096,6 +1097,9 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
             }
         }
     }
+    if let Some(dir) = &dir {
+        tell_unlogged(dir, &unlogged, observer)?;
+    }
     Ok(Outcome {
         row: None,
         summary: Some(summary),
@@ -1104,28 +1108,99 @@ pub fn run(config: &CampaignConfig, observer: &dyn Observer) -> Result<Outcome> 
     })
 }
 
-/// MCAP logs of the `--log-realizations` among `ran` that succeeded.
+/// Why a requested log (`log_realizations`) was not written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Unlogged {
+    /// The campaign was cancelled before it was written.
+    Interrupted,
+    /// The realisation failed (its row says why).
+    Failed,
+    /// Not among this run's realisations (another shard's, or not `only`).
+    NotHere,
+}
+
+/// MCAP logs of the `log_realizations` that succeeded: those run now, and
+/// the recorded ones whose log is missing (a resumed campaign's). The
+/// requested logs not written, and why.
 fn write_logs(
     dir: &Path,
     plan: &Plan,
     args: &CampaignConfig,
     ran: &[u64],
     recorded: &BTreeMap<u64, Record>,
-) -> Result<()> {
+) -> Result<Vec<(u64, Unlogged)>> {
     let Some(time) = &plan.time else {
-        return Ok(());
+        return Ok(Vec::new());
     };
+    let mut unlogged = Vec::new();
     for &i in &args.log_realizations {
-        let succeeded = recorded.get(&i).is_some_and(|r| r.failure.is_none());
-        if !succeeded || !ran.contains(&i) || args.cancel.is_cancelled() {
+        let Some(record) = recorded.get(&i) else {
+            unlogged.push((i, Unlogged::NotHere));
+            continue;
+        };
+        if record.failure.is_some() {
+            unlogged.push((i, Unlogged::Failed));
             continue;
         }
-        if let (record, Some((scenario, cl))) = plan.prepare(i) {
-            if record.failure.is_none() {
+        let written = dir.join(format!("realization-{i}.mcap")).is_file();
+        if written && !ran.contains(&i) {
+            continue;
+        }
+        if args.cancel.is_cancelled() {
+            unlogged.push((i, Unlogged::Interrupted));
+            continue;
+        }
+        match plan.prepare(i) {
+            (record, Some((scenario, cl))) if record.failure.is_none() => {
                 let format = (args.log_rate_hz, args.log_compression);
                 log::write_log(dir, i, &scenario, &cl, time, &plan.cache, format)?;
             }
+            _ => unlogged.push((i, Unlogged::Failed)),
         }
+    }
+    Ok(unlogged)
+}
+
+/// `, the logs of realisations 0, 5 not written` for the interrupted ones.
+fn unlogged_text(unlogged: &[(u64, Unlogged)]) -> String {
+    let cut: Vec<u64> = unlogged
+        .iter()
+        .filter(|(_, why)| *why == Unlogged::Interrupted)
+        .map(|(i, _)| *i)
+        .collect();
+    if cut.is_empty() {
+        return String::new();
+    }
+    format!(
+        ", the log{} of realisation{} {} (`log_realizations`) not written",
+        if cut.len() == 1 { "" } else { "s" },
+        if cut.len() == 1 { "" } else { "s" },
+        index_runs(&cut, 1)
+    )
+}
+
+/// A campaign whose records are complete but whose requested logs were
+/// cut short is interrupted (`resume` writes them); a log not written for
+/// another reason is a note.
+fn tell_unlogged(dir: &Path, unlogged: &[(u64, Unlogged)], observer: &dyn Observer) -> Result<()> {
+    let text = unlogged_text(unlogged);
+    if !text.is_empty() {
+        return Err(MonteCarloError::Interrupted(format!(
+            "interrupted: every realisation recorded in {}{text}; `resume` {} with the same \
+             `log_realizations` writes them",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    for (i, why) in unlogged {
+        let why = match why {
+            Unlogged::Failed => "the realisation failed (realizations.csv says why)",
+            Unlogged::NotHere => "it is not one of this run's realisations",
+            Unlogged::Interrupted => continue,
+        };
+        observer.note(&format!(
+            "montecarlo: no log of realisation {i} (`log_realizations`): {why}"
+        ));
     }
     Ok(())
 }
