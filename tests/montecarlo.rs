@@ -1080,3 +1080,104 @@ fn requested_logs_are_written_or_their_absence_said() {
         "{said}"
     );
 }
+
+#[test]
+fn crafted_campaign_counts_are_refused_before_anything_is_sized_by_them() {
+    use dfacs::montecarlo::records::Checksum;
+    use serde_json::{json, Value};
+    let dir = temp_dir("crafted");
+    let s = campaign_file(&dir, "batched.toml", BATCHED);
+    let good = dir.join("good");
+    ok(run_campaign(&s, 3, &good, &[]));
+    // A copy of `good` whose campaign.json is edited, its checksum updated
+    // (a crafted folder, not a damaged one).
+    let crafted = |name: &str, key: &str, value: Value| -> PathBuf {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        for e in std::fs::read_dir(&good).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, d.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+        let mut header: Value = serde_json::from_str(&read(&d, "campaign.json")).unwrap();
+        header[key] = value;
+        let bytes = serde_json::to_vec_pretty(&header).unwrap();
+        std::fs::write(d.join("campaign.json"), &bytes).unwrap();
+        let mut sums: Value = serde_json::from_str(&read(&d, "checksums.json")).unwrap();
+        sums["files"]["campaign.json"] = json!([Checksum::of(&bytes)]);
+        std::fs::write(d.join("checksums.json"), sums.to_string()).unwrap();
+        d
+    };
+    for (name, key, value, said) in [
+        (
+            "huge",
+            "n_realizations",
+            json!(1_000_000_000_000_000_000u64),
+            "n_realizations = 1000000000000000000: expected 1 to 100000000",
+        ),
+        (
+            "none",
+            "n_realizations",
+            json!(0),
+            "n_realizations = 0: expected 1",
+        ),
+        (
+            "shard",
+            "shard",
+            json!(format!("0/{}", "9".repeat(500))),
+            "shard = `0/99999999",
+        ),
+    ] {
+        let d = crafted(name, key, value);
+        let merged = dfacs(&[
+            "merge",
+            d.to_str().unwrap(),
+            "--out",
+            dir.join(format!("{name}-merged")).to_str().unwrap(),
+        ]);
+        let resumed = dfacs(&["montecarlo", "--resume", d.to_str().unwrap(), "--quiet"]);
+        for out in [merged, resumed] {
+            let text = stderr(&out);
+            assert_eq!(out.status.code(), Some(1), "{name}: {text}");
+            assert!(
+                text.contains("campaign.json") && text.contains(said) && text.len() < 1000,
+                "{name}: {text}"
+            );
+        }
+    }
+    // An array's plan of 2^64 - 1 shards: merged from the shards that exist.
+    let array = dir.join("array");
+    std::fs::create_dir_all(&array).unwrap();
+    let header: Value = serde_json::from_str(&read(&good, "campaign.json")).unwrap();
+    let plan = json!({
+        "scenario_name": header["scenario_name"],
+        "scenario_hash": header["scenario_hash"],
+        "n_realizations": 3,
+        "seed": header["seed"],
+        "shards": u64::MAX,
+    });
+    std::fs::write(array.join("plan.json"), plan.to_string()).unwrap();
+    let out = dfacs(&[
+        "merge",
+        array.to_str().unwrap(),
+        "--out",
+        dir.join("array-merged").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no shard of the array has started yet"));
+    let plan = json!({ "n_realizations": 0, "shards": 1, "seed": 1, "scenario_name": "x", "scenario_hash": "y" });
+    std::fs::write(array.join("plan.json"), plan.to_string()).unwrap();
+    let out = dfacs(&[
+        "merge",
+        array.to_str().unwrap(),
+        "--out",
+        dir.join("m").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("plan.json: 0 realisations"),
+        "{}",
+        stderr(&out)
+    );
+}

@@ -70,12 +70,47 @@ pub fn read_plan(dir: &Path) -> Result<Option<ArrayPlan>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
     };
-    serde_json::from_str(&text).map(Some).map_err(|e| {
+    let plan: ArrayPlan = serde_json::from_str(&text).map_err(|e| {
         MonteCarloError::Records(format!(
             "{}: not an array plan ({e}): expected the file the first task of the array wrote",
             path.display()
         ))
-    })
+    })?;
+    let n = plan.n_realizations;
+    if !(1..=crate::MAX_REALIZATIONS).contains(&n) || plan.shards == 0 {
+        return Err(MonteCarloError::Records(format!(
+            "{}: {n} realisations in {} shards: expected 1 to {} realisations in at least one \
+             shard (the file is damaged)",
+            path.display(),
+            plan.shards,
+            crate::MAX_REALIZATIONS
+        )));
+    }
+    Ok(Some(plan))
+}
+
+/// The shard directories of `plan` in the array's folder `dir` that hold
+/// a campaign, by shard index: found by listing the folder, not by trying
+/// every index of the plan's count (which its file states).
+pub fn started_shards(dir: &Path, plan: &ArrayPlan) -> Result<Vec<PathBuf>> {
+    let suffix = format!("-of-{}", plan.shards);
+    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|entry| {
+            let name = entry.ok()?.file_name().into_string().ok()?;
+            let k: u64 = name
+                .strip_prefix("shard-")?
+                .strip_suffix(&suffix)?
+                .parse()
+                .ok()?;
+            let shard = plan.shard_dir(dir, k);
+            let canonical = shard.file_name()? == name.as_str();
+            (canonical && k < plan.shards && shard.join("campaign.json").exists())
+                .then_some((k, shard))
+        })
+        .collect();
+    found.sort();
+    Ok(found.into_iter().map(|(_, d)| d).collect())
 }
 
 /// Writes `plan` into `dir` unless a plan is there already; returns the

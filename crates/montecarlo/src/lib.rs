@@ -784,12 +784,34 @@ fn open_campaign_dir(
     Ok(held)
 }
 
+/// Reads `dir/campaign.json`, its counts bounded as a run bounds them:
+/// a damaged or crafted count is refused before anything is sized by it.
 fn load_header(dir: &Path) -> Result<Header> {
     let path = dir.join("campaign.json");
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a campaign header", path.display()))
+    let header: Header = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a campaign header", path.display()))?;
+    let n = header.n_realizations;
+    if !(1..=MAX_REALIZATIONS).contains(&n) {
+        return Err(MonteCarloError::Records(format!(
+            "{}: n_realizations = {n}: expected 1 to {MAX_REALIZATIONS} (the file is damaged)",
+            path.display()
+        )));
+    }
+    if let Some(shard) = &header.shard {
+        match parse_shard(shard) {
+            Ok(_) => {}
+            Err(e) => {
+                return Err(MonteCarloError::Records(format!(
+                    "{}: shard = {} (the file is damaged)",
+                    path.display(),
+                    dfacs_output::error::echoed(&e)
+                )))
+            }
+        }
+    }
+    Ok(header)
 }
 
 /// What [`check`] found a valid campaign to be.
@@ -1284,7 +1306,8 @@ fn missing_report(
     let mut total = 0;
     let mut parts = Vec::new();
     let mut tasks = Vec::new();
-    for k in 0..shards {
+    // Shards from the n-th on hold no realisation.
+    for k in 0..shards.min(n) {
         let expected: Vec<u64> = (k..n).step_by(shards as usize).collect();
         let missing: Vec<u64> = expected
             .iter()
@@ -1339,11 +1362,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, options: &MergeOptions) -> Result<Mer
     for dir in dirs {
         match array::read_plan(dir)? {
             Some(p) if !dir.join("campaign.json").exists() => {
-                inputs.extend(
-                    (0..p.shards)
-                        .map(|k| p.shard_dir(dir, k))
-                        .filter(|d| d.join("campaign.json").exists()),
-                );
+                inputs.extend(array::started_shards(dir, &p)?);
                 plan.get_or_insert((dir.clone(), p));
             }
             _ => inputs.push(dir.clone()),
