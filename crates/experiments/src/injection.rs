@@ -327,7 +327,7 @@ impl Experiment {
         let fs = scenario.simulation().dfacs_rate_hz;
         let samples = analysed_samples(scenario, spec.duration_s);
         let needed = needed_samples(&spec, fs);
-        if samples >= needed {
+        if samples as f64 >= needed {
             return Ok(());
         }
         let duration_key = format!("{}.duration_s", self.table);
@@ -365,7 +365,7 @@ impl Experiment {
                 format!(
                     "expected at least {} s: the analysis needs four Welch segments of two \
                      periods of the lowest line, {} Hz ({freq_origin}), and 64 samples",
-                    shown(needed as f64 / fs),
+                    shown(needed / fs),
                     shown(lowest)
                 ),
             )
@@ -389,13 +389,9 @@ fn lowest_line_hz(spec: &Spec) -> f64 {
 
 /// The fewest analysed samples the analysis of `spec` at `fs_hz` takes:
 /// 64, and four segments of two periods of the lowest line ([`segment_len`]).
-fn needed_samples(spec: &Spec, fs_hz: f64) -> usize {
-    let segment = (2.0 * fs_hz / lowest_line_hz(spec)).ceil();
-    if segment.is_finite() {
-        (4.0 * segment).max(64.0) as usize
-    } else {
-        64
-    }
+/// (An `f64`: a line of 1e-300 Hz needs more samples than a `usize` counts.)
+fn needed_samples(spec: &Spec, fs_hz: f64) -> f64 {
+    (4.0 * (2.0 * fs_hz / lowest_line_hz(spec)).ceil()).max(64.0)
 }
 
 /// The ten suspension commands.
