@@ -82,6 +82,23 @@ def check_log(ns, printed):
         fail(f"the log snippet printed {printed!r}")
 
 
+def made_before(guide, block_start):
+    """The `--out` targets of the commands in the ```sh blocks before `block_start`."""
+    made = []
+    for sh in re.finditer(r"^```sh\n(.*?)^```", guide[:block_start], flags=re.S | re.M):
+        made += re.findall(r"--out (\S+)", sh.group(1))
+    return made
+
+
+def check_order(guide):
+    """Every file a python block reads is made by a command shown before it."""
+    for k, block in enumerate(re.finditer(r"^```python\n(.*?)^```", guide, flags=re.S | re.M)):
+        made = made_before(guide, block.start())
+        for path in re.findall(r'"((?:out/)?[\w./-]+\.(?:csv|mcap|json))"', block.group(1)):
+            if not any(path == m or path.startswith(m.rstrip("/") + "/") for m in made):
+                fail(f"python block {k + 1} reads {path}, which no command before it makes")
+
+
 def main():
     if len(sys.argv) < 2:
         fail(__doc__)
@@ -101,6 +118,7 @@ def main():
     # The blocks of "Using dfacs from Python" need the package itself:
     # crates/python/tests runs them (test_guide.py).
     guide = re.sub(r"^## Using dfacs from Python\n.*?(?=^## )", "", guide, flags=re.S | re.M)
+    check_order(guide)
     blocks = re.findall(r"^```python\n(.*?)^```", guide, flags=re.S | re.M)
     checks = [
         lambda ns, out: check_first(ns),

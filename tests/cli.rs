@@ -453,6 +453,8 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
             "reproduce",
             "--quick",
             "--quiet",
+            "--logs",
+            "none",
             "--out",
             dir.to_str().unwrap(),
         ])
@@ -593,6 +595,26 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
     assert!(svgs > 20);
     assert_eq!(html.matches("<figure><svg").count(), svgs);
     assert!(!html.contains("<?xml"));
+    // --logs none: every experiment's files but no MCAP log and no layout
+    // (the flag walk of tests/flags.rs counts on this check).
+    let mut names = Vec::new();
+    let mut stack = vec![dir.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.path().is_dir() {
+                stack.push(e.path());
+            } else {
+                names.push(e.file_name().to_string_lossy().into_owned());
+            }
+        }
+    }
+    assert!(names.iter().filter(|n| *n == "summary.json").count() >= 9);
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.ends_with(".mcap") || n == "foxglove-layout.json"),
+        "{names:?}"
+    );
 }
 
 /// A flag that changes the physics is a scenario edit: the log's attached
@@ -914,7 +936,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
         "K/M",
         "LIST",
     ];
-    const OTHER: [&str; 14] = [
+    const OTHER: [&str; 15] = [
         "FILE",
         "DIR",
         "FORMAT",
@@ -927,6 +949,7 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
         "FILE.csv",
         "OUTPUT",
         "zstd|none",
+        "full|light|none",
         "KIND",
         "KEY=VALUE",
     ];

@@ -213,11 +213,14 @@ fn logs_read_back_with_every_topic_and_schema() {
         7
     );
     // The Foxglove layout next to the log plots fields the log has.
-    let layout: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("foxglove-layout.json")).unwrap())
-            .unwrap();
+    // It is the layout of a run of the three torque sines: their inputs'
+    // panels and no other injection's.
+    let text = std::fs::read_to_string(dir.join("foxglove-layout.json")).unwrap();
+    let layout: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(layout["layout"], "Tab!dfacs");
-    for (topic, field) in dfacs::output::foxglove::layout_paths() {
+    let torques = ["inj_N_X", "inj_N_Y", "inj_N_Z"];
+    assert_eq!(text, dfacs::output::foxglove::layout_text(&torques));
+    for (topic, field) in dfacs::output::foxglove::layout_paths(&torques) {
         let (t, v) = dfacs::output::mcap::read_field(&path, topic, field).unwrap();
         assert_eq!((t.len() as u64, v.len() as u64), (samples, samples));
     }

@@ -247,6 +247,10 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
             "the full run: quoted_reproduce_figures_are_the_measured_ones (tests/guide.rs); \
              the quick one: reproduce_quick_writes_both_reports_with_every_claim (tests/cli.rs)",
         ),
+        ("reproduce", "--logs") => Effect::Elsewhere(
+            "reproduce_quick_writes_both_reports_with_every_claim (tests/cli.rs): --logs none \
+             writes no MCAP log",
+        ),
         ("reproduce", "--scenario") => Effect::Elsewhere(
             "quoted_reproduce_figures_are_the_measured_ones (tests/guide.rs): the lpf run's \
              claim lines differ from the nominal's",
@@ -309,7 +313,9 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
         (_, "--format") => output("json"),
         ("noise", "--channel") => output("y1_grs"),
         ("noise", "--realization") => output("1"),
-        (_, "--degraded" | "--model-asd" | "--include-settling" | "--quick") => output(""),
+        (_, "--degraded" | "--model-asd" | "--include-settling" | "--quick" | "--no-logs") => {
+            output("")
+        }
         ("asd", "--topic") => output("/dfacs/tm2"),
         ("asd", "--field") => output("y"),
         ("asd", "--method") => output("lpsd"),

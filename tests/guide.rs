@@ -36,7 +36,7 @@
 //! environment under the target directory.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use dfacs_scenario::ScenarioFile;
@@ -747,9 +747,49 @@ fn reproduce_both() -> ([Reproduced; 2], Cleanup) {
 /// the `reproduce` section and its premise table): verdicts, line and floor
 /// figures, the E7 medians, recomputed and formatted as the guide prints
 /// them. About a minute: the two runs go side by side.
+/// FNV-1a, 64 bits: the gallery manifest's fingerprint of a figure.
+fn fnv1a64(data: &[u8]) -> u64 {
+    data.iter().fold(0xCBF2_9CE4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01B3)
+    })
+}
+
+/// The guide's figure gallery is the figures of this code: each source SVG
+/// of `docs/gallery/manifest.tsv` in the reproduce folder `dir` hashes to
+/// its recorded value, each PNG exists, and the guide shows each one.
+fn assert_gallery_current(dir: &Path) {
+    let manifest = std::fs::read_to_string(root().join("docs/gallery/manifest.tsv")).unwrap();
+    let guide = guide();
+    let mut stale = Vec::new();
+    let mut entries = 0;
+    for line in manifest.lines().filter(|l| !l.starts_with('#')) {
+        let fields: Vec<&str> = line.split('\t').collect();
+        let [png, source, hash] = fields[..] else {
+            panic!("manifest.tsv: {line:?}");
+        };
+        entries += 1;
+        assert!(root().join("docs/gallery").join(png).is_file(), "{png}");
+        assert!(
+            guide.contains(&format!("](docs/gallery/{png})")),
+            "GUIDE.md's gallery lacks {png}"
+        );
+        let svg = std::fs::read(dir.join(source)).unwrap_or_else(|e| panic!("{source}: {e}"));
+        if format!("{:016x}", fnv1a64(&svg)) != hash {
+            stale.push(source);
+        }
+    }
+    assert!(entries >= 10, "{entries} gallery figures");
+    assert!(
+        stale.is_empty(),
+        "the gallery is stale for {stale:?}: run `python3 scripts/gallery.py DIR` on a full \
+         `dfacs reproduce --out DIR`"
+    );
+}
+
 #[test]
 fn quoted_reproduce_figures_are_the_measured_ones() {
     let ([nominal, lpf], _cleanup) = reproduce_both();
+    assert_gallery_current(&nominal.dir);
     // Every figure of both runs: no two legend entries drawn alike.
     for run in [&nominal, &lpf] {
         assert!(

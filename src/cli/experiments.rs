@@ -50,6 +50,10 @@ pub struct LogArgs {
     /// (the fastest to write, about 1.45x larger).
     #[arg(long, value_name = "zstd|none")]
     pub log_compression: Option<LogCompression>,
+    /// Write no MCAP log (nor its Foxglove layout): the CSVs, figures and
+    /// summary.json only.
+    #[arg(long)]
+    pub no_logs: bool,
 }
 
 /// `--schemes` of the experiments that compare schemes.
@@ -116,6 +120,7 @@ fn config(
         log_compression: logs.and_then(|l| l.log_compression).unwrap_or_default(),
         cancel: cancel_token(),
         overwrite: out.overwrite,
+        skip_logs: logs.is_some_and(|l| l.no_logs),
     }
 }
 

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use dfacs::reproduce::ReproduceConfig;
+use dfacs::reproduce::{Logs, ReproduceConfig};
 
 use super::{cancel_token, Bars};
 
@@ -34,6 +34,14 @@ pub struct Args {
     /// wrote there are removed first).
     #[arg(long)]
     pub overwrite: bool,
+    /// MCAP logs of the time-domain experiments: full (default; about 480
+    /// of the report's 690 MB), light (0.01 Hz) or none.
+    #[arg(long, value_name = "full|light|none", value_parser = parse_logs)]
+    pub logs: Option<Logs>,
+}
+
+fn parse_logs(name: &str) -> Result<Logs, String> {
+    Logs::from_name(name).ok_or_else(|| format!("{name:?}: expected full, light or none"))
 }
 
 /// `dfacs reproduce`.
@@ -50,6 +58,7 @@ pub fn run(args: &Args) -> Result<()> {
         cancel: cancel_token(),
         scenario,
         overwrite: args.overwrite,
+        logs: args.logs.unwrap_or_default(),
     };
     let claims = dfacs::reproduce::run(&config, &Bars::new(args.quiet))?;
     for c in &claims {

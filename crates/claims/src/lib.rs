@@ -10,7 +10,7 @@
 //! | [`Claim`], [`Premise`], [`Verdict`] | a claim's figures, checks, premises and verdict |
 //! | [`Check`], [`Threshold`], [`State`] | one check: its text, the figure compared, the threshold, pass / fail / undecided |
 //! | [`VISIBLE`], [`GONE`], [`SIGNIFICANT`], ... | every threshold, named once (the physics tests assert with them too) |
-//! | [`run`], [`ReproduceConfig`], [`Reports`], [`Premises`], [`claims`] | the reproduce run: experiments, campaigns, premises, then the claims and the folder's files |
+//! | [`run`], [`ReproduceConfig`], [`Logs`], [`Reports`], [`Premises`], [`claims`] | the reproduce run: experiments, campaigns, premises, then the claims and the folder's files |
 //!
 //! A check fails on a NaN figure (missing data never passes). A verdict is
 //! [`Verdict::Holds`] when every decided check passes, [`Verdict::Partly`]
@@ -62,5 +62,5 @@ pub use check::{Check, State, Threshold};
 pub use claim::{Claim, Premise, Verdict};
 pub use error::ClaimsError;
 pub use paper::{e1, e2, e3, e4, e5, e6, e7, e8};
-pub use reproduce::{claims, default_out, run, Premises, Reports, ReproduceConfig};
+pub use reproduce::{claims, default_out, run, Logs, Premises, Reports, ReproduceConfig};
 pub use thresholds::*;

@@ -47,6 +47,41 @@ pub struct ReproduceConfig {
     /// Write into a folder that holds another run's results (their files
     /// are removed first).
     pub overwrite: bool,
+    /// How much of the experiments' MCAP logs to write.
+    pub logs: Logs,
+}
+
+/// How much of the experiments' MCAP logs a report writes: the logs are
+/// most of its size (some 480 of the 690 MB of the nominal report, the rest
+/// its CSVs), and no claim reads them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Logs {
+    /// Every time-domain experiment's logs at the experiment's rate (1 Hz;
+    /// 0.01 Hz in quick mode).
+    #[default]
+    Full,
+    /// The logs at 0.01 Hz: the slow dynamics, a hundredth of the size.
+    Light,
+    /// No MCAP log (nor Foxglove layout).
+    None,
+}
+
+impl Logs {
+    /// `full`, `light` or `none`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Logs::Full => "full",
+            Logs::Light => "light",
+            Logs::None => "none",
+        }
+    }
+
+    /// The choice named `name` ([`Logs::name`]).
+    pub fn from_name(name: &str) -> Option<Logs> {
+        [Logs::Full, Logs::Light, Logs::None]
+            .into_iter()
+            .find(|l| l.name() == name)
+    }
 }
 
 /// One experiment of the report.
@@ -253,6 +288,9 @@ fn sine_experiment(name: &str) -> Option<&'static Experiment> {
     .find(|e| e.name == name)
 }
 
+/// The log rate of quick runs and of [`Logs::Light`].
+const LIGHT_LOG_RATE_HZ: f64 = 0.01;
+
 /// Runs one step on the report's scenario; in quick mode its run length
 /// is a scenario edit (recorded in its files) and its logs are thinned.
 fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Result<StepReport> {
@@ -260,10 +298,11 @@ fn run_step(args: &ReproduceConfig, step: &Step, observer: &dyn Observer) -> Res
         out: Some(args.out.join(step.name)),
         schemes: None,
         threads: args.threads,
-        log_rate_hz: args.quick.then_some(0.01),
+        log_rate_hz: (args.quick || args.logs == Logs::Light).then_some(LIGHT_LOG_RATE_HZ),
         log_compression: Default::default(),
         cancel: args.cancel.clone(),
         overwrite: false,
+        skip_logs: args.logs == Logs::None,
     };
     let sines = sine_experiment(step.name);
     let duration_key = match (sines, step.name) {

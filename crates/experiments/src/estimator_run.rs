@@ -724,8 +724,8 @@ pub fn run(
         &format!("estimator-run: a {duration} s run"),
     )?;
     let _out = c.open_out("estimator-run")?;
-    if let Some(dir) = &c.out {
-        crate::log::write_layout(dir)?;
+    if let Some(dir) = c.log_dir() {
+        crate::log::write_layout(dir, &[INJECTION_INPUT])?;
     }
     let cl = ClosedLoop::new(scenario, kind)?;
     let dt = scenario.simulation().dt_s;
@@ -736,7 +736,7 @@ pub fn run(
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
 
     let path = c.where_to() + &format!("/{}.mcap", kind.name());
-    let log = match &c.out {
+    let log = match c.log_dir() {
         Some(dir) => Some(StepLog::for_run(
             dir,
             "estimator-run",

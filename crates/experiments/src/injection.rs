@@ -359,8 +359,9 @@ pub fn run_spec(
         &format!("{}: a {duration} s run", spec.name),
     )?;
     let _out = config.open_out(spec.name)?;
-    if let Some(dir) = &config.out {
-        crate::log::write_layout(dir)?;
+    if let Some(dir) = config.log_dir() {
+        let injected: Vec<&str> = spec.injections.iter().map(|i| i.input.as_str()).collect();
+        crate::log::write_layout(dir, &injected)?;
     }
 
     // Build and check every loop before simulating anything.
@@ -438,7 +439,7 @@ fn run_scheme(
             }
         }
     }
-    let log = match &config.out {
+    let log = match config.log_dir() {
         Some(dir) => Some(StepLog::for_run(
             dir,
             spec.name,

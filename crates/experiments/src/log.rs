@@ -103,13 +103,14 @@ fn sampling(dt_s: f64, decimator: &Decimator) -> LogSampling {
 }
 
 /// Writes `dir/foxglove-layout.json`, the Foxglove layout that opens any log
-/// of the folder ([`dfacs_output::foxglove`]); once per run, before its
-/// logs (schemes run in parallel).
-pub fn write_layout(dir: &Path) -> Result<()> {
+/// of the folder ([`dfacs_output::foxglove`]) of a run injecting sines on
+/// the inputs `injected`; once per run, before its logs (schemes run in
+/// parallel).
+pub fn write_layout(dir: &Path, injected: &[&str]) -> Result<()> {
     let layout = dir.join(dfacs_output::foxglove::LAYOUT_FILE);
     Ok(dfacs_output::write_whole(
         &layout,
-        dfacs_output::foxglove::layout_text().as_bytes(),
+        dfacs_output::foxglove::layout_text(injected).as_bytes(),
     )?)
 }
 

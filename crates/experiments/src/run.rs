@@ -70,9 +70,19 @@ pub struct RunConfig {
     pub cancel: Cancel,
     /// Write into a folder that holds another experiment's results.
     pub overwrite: bool,
+    /// Leave out the MCAP logs and their Foxglove layout, the largest
+    /// files of a run (a 100 000 s run's logs are tens of MB per scheme);
+    /// the CSVs, figures and summary.json are written as always.
+    pub skip_logs: bool,
 }
 
 impl RunConfig {
+    /// The folder the run's MCAP logs go into: `out`, unless there is
+    /// none or the logs are skipped.
+    pub fn log_dir(&self) -> Option<&std::path::Path> {
+        self.out.as_deref().filter(|_| !self.skip_logs)
+    }
+
     /// The scenario's defaults, 1 Hz logs, into `out`.
     pub fn new(out: impl Into<PathBuf>) -> RunConfig {
         RunConfig {

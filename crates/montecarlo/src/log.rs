@@ -52,7 +52,8 @@ pub fn write_log(
         (settle as f64 / fs, settings.steps as f64 / fs),
         (decimation, compression),
     )?;
-    write_layout(dir)?;
+    let injected: Vec<&str> = applied.iter().map(|(input, _, _)| input.as_ref()).collect();
+    write_layout(dir, &injected)?;
     let path = dir.join(format!("realization-{index}.mcap"));
     let sines = applied
         .iter()

@@ -181,6 +181,7 @@ pub fn run_experiment<'py>(
             log_compression,
             cancel: Cancel::new(),
             overwrite,
+            skip_logs: false,
         })
     })();
     let config = match checked {
