@@ -732,12 +732,12 @@ pub fn run(
     let amplitude = ex.estimator_force_amplitude_n;
     drive.add_sine(&cl, INJECTION_INPUT, amplitude, freq_hz)?;
     let _out = c.open_out("estimator-run")?;
-    if let Some(dir) = &c.out {
-        crate::log::write_layout(dir)?;
+    if let Some(dir) = c.log_dir() {
+        crate::log::write_layout(dir, &[INJECTION_INPUT])?;
     }
 
     let path = c.where_to() + &format!("/{}.mcap", kind.name());
-    let log = match &c.out {
+    let log = match c.log_dir() {
         Some(dir) => Some(StepLog::for_run(
             dir,
             "estimator-run",

@@ -447,8 +447,9 @@ pub fn run_spec(
         .map(|&k| Ok((k, ClosedLoop::new(scenario, k)?)))
         .collect::<Result<_>>()?;
     let _out = config.open_out(spec.name)?;
-    if let Some(dir) = &config.out {
-        crate::log::write_layout(dir)?;
+    if let Some(dir) = config.log_dir() {
+        let injected: Vec<&str> = spec.injections.iter().map(|i| i.input.as_str()).collect();
+        crate::log::write_layout(dir, &injected)?;
     }
 
     let pool = config.pool()?;
@@ -520,7 +521,7 @@ fn run_scheme(
             }
         }
     }
-    let log = match &config.out {
+    let log = match config.log_dir() {
         Some(dir) => Some(StepLog::for_run(
             dir,
             spec.name,
