@@ -2,7 +2,10 @@
 CLI the package must agree with), run on the same scenarios."""
 
 import os
+import signal
 import subprocess
+import threading
+import time
 
 import pytest
 
@@ -31,5 +34,32 @@ def cli():
         if check and done.returncode != 0:
             pytest.fail(f"dfacs {' '.join(args)} exited {done.returncode}: {done.stderr}")
         return done
+
+    return run
+
+
+@pytest.fixture
+def ctrl_c():
+    """`ctrl_c(after_s, call)` runs `call` with a SIGINT (Ctrl-C) sent to
+    this process `after_s` seconds in; `call` must raise KeyboardInterrupt,
+    and after the signal. Returns (seconds from the signal to the raise,
+    seconds the whole call took)."""
+
+    def run(after_s, call):
+        sent = []
+
+        def interrupt():
+            sent.append(time.perf_counter())
+            os.kill(os.getpid(), signal.SIGINT)
+
+        timer = threading.Timer(after_s, interrupt)
+        begin = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        stopped = time.perf_counter()
+        timer.join()
+        assert sent, "the call ended before the signal"
+        return stopped - sent[0], stopped - begin
 
     return run

@@ -5,8 +5,6 @@ summary.json's numbers, and they show the physics the paper claims."""
 import filecmp
 import json
 import os
-import signal
-import threading
 import time
 
 import numpy as np
@@ -202,23 +200,14 @@ def test_experiment_arguments_are_checked():
     assert caught.value.field == "points"
 
 
-def test_ctrl_c_stops_an_experiment_within_two_seconds_and_finishes_its_logs(tmp_path):
-    sent = []
-
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
-
+def test_ctrl_c_stops_an_experiment_within_two_seconds_and_finishes_its_logs(tmp_path, ctrl_c):
     # E1 of 20 000 s on three schemes, one after the other, logged at
     # 10 Hz: tens of seconds, far longer than the 1 s before the signal.
-    timer = threading.Timer(1.0, interrupt)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        dfacs.force_injection(dfacs.Scenario.nominal(), out=tmp_path / "e1", threads=1, log_rate_hz=10.0)
-    stopped = time.perf_counter()
-    timer.join()
-    assert sent, "the run ended before the signal"
-    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
+    latency, _ = ctrl_c(
+        1.0,
+        lambda: dfacs.force_injection(dfacs.Scenario.nominal(), out=tmp_path / "e1", threads=1, log_rate_hz=10.0),
+    )
+    assert latency < 2.0, f"stopped {latency:.2f} s after Ctrl-C"
     logs = sorted(p for p in os.listdir(tmp_path / "e1") if p.endswith(".mcap"))
     assert logs, os.listdir(tmp_path / "e1")
     for name in logs:
@@ -226,22 +215,12 @@ def test_ctrl_c_stops_an_experiment_within_two_seconds_and_finishes_its_logs(tmp
         assert log.status == "interrupted", name
 
 
-def test_ctrl_c_stops_the_regime_map_within_two_seconds(tmp_path):
-    sent = []
-
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
-
+def test_ctrl_c_stops_the_regime_map_within_two_seconds(tmp_path, ctrl_c):
     # 30 x 30 points on one thread: about a minute.
-    timer = threading.Timer(0.5, interrupt)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        dfacs.regime(dfacs.Scenario.nominal(), points=30, threads=1, out=tmp_path / "map")
-    stopped = time.perf_counter()
-    timer.join()
-    assert sent, "the map ended before the signal"
-    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
+    latency, _ = ctrl_c(
+        0.5, lambda: dfacs.regime(dfacs.Scenario.nominal(), points=30, threads=1, out=tmp_path / "map")
+    )
+    assert latency < 2.0, f"stopped {latency:.2f} s after Ctrl-C"
     assert not os.path.exists(tmp_path / "map" / "summary.json")
 
 

@@ -49,57 +49,22 @@ def test_a_frequency_response_runs_with_the_gil_released():
     assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
 
 
-def test_ctrl_c_stops_a_long_campaign_within_two_seconds():
-    import os
-    import signal
-
-    import pytest
-
+def test_ctrl_c_stops_a_long_campaign_within_two_seconds(ctrl_c):
     campaign = dfacs.Scenario.nominal().with_overrides(
         {"montecarlo": {"seed": 7, "work": ["isolation_residual"], "dispersion": [
             {"path": "geometry.opening_angle_deg", "distribution": "uniform", "low": 59.0, "high": 61.0}]}}
     )
-    sent = []
-
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
-
     # 5000 realisations: over a minute on one thread; interrupted after 0.5 s.
-    timer = threading.Timer(0.5, interrupt)
-    timer.start()
-    begin = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        dfacs.montecarlo(campaign, 5000, threads=1)
-    stopped = time.perf_counter()
-    timer.join()
-    assert sent, "the campaign ended before the signal"
-    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
-    assert stopped - begin < 10.0
+    latency, took = ctrl_c(0.5, lambda: dfacs.montecarlo(campaign, 5000, threads=1))
+    assert latency < 2.0, f"stopped {latency:.2f} s after Ctrl-C"
+    assert took < 10.0
 
 
-def test_ctrl_c_stops_a_long_run_within_two_seconds():
-    import os
-    import signal
-
-    import pytest
-
+def test_ctrl_c_stops_a_long_run_within_two_seconds(ctrl_c):
     cl = dfacs.ClosedLoop(dfacs.Scenario.nominal())
-    sent = []
-
-    def interrupt():
-        sent.append(time.perf_counter())
-        os.kill(os.getpid(), signal.SIGINT)
-
     # 16 realisations x 1e6 steps: several seconds; interrupted after 0.5 s.
-    timer = threading.Timer(0.5, interrupt)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        cl.simulate("F_y1", 1_000_000, realizations=16)
-    stopped = time.perf_counter()
-    timer.join()
-    assert sent, "the run ended before the signal"
-    assert stopped - sent[0] < 2.0, f"stopped {stopped - sent[0]:.2f} s after Ctrl-C"
+    latency, _ = ctrl_c(0.5, lambda: cl.simulate("F_y1", 1_000_000, realizations=16))
+    assert latency < 2.0, f"stopped {latency:.2f} s after Ctrl-C"
 
 
 def test_an_experiment_runs_with_the_gil_released():
