@@ -34,7 +34,7 @@ pub struct Args {
     /// wrote there are removed first).
     #[arg(long)]
     pub overwrite: bool,
-    /// MCAP logs of the time-domain experiments: full (default; about 480
+    /// MCAP logs of the time-domain experiments: full (default; about 490
     /// of the report's 690 MB), light (0.01 Hz) or none.
     #[arg(long, value_name = "full|light|none", value_parser = parse_logs)]
     pub logs: Option<Logs>,

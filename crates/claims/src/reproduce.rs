@@ -52,7 +52,7 @@ pub struct ReproduceConfig {
 }
 
 /// How much of the experiments' MCAP logs a report writes: the logs are
-/// most of its size (some 480 of the 690 MB of the nominal report, the rest
+/// most of its size (some 490 of the 690 MB of the nominal report, the rest
 /// its CSVs), and no claim reads them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Logs {
