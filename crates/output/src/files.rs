@@ -50,13 +50,17 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
         path: partial.clone(),
         source,
     })?;
-    file.write_all(bytes)
-        .and_then(|_| file.sync_all())
-        .map_err(|source| OutputError::Io {
+    if let Err(source) = file.write_all(bytes).and_then(|_| file.sync_all()) {
+        // A half-written `.partial` (a full disk) would only keep the
+        // space: it goes, and the file keeps its previous version if any.
+        drop(file);
+        std::fs::remove_file(&partial).ok();
+        return Err(OutputError::Io {
             action: "write",
-            path: partial.clone(),
+            path: partial,
             source,
-        })?;
+        });
+    }
     std::fs::rename(&partial, path).map_err(|source| OutputError::Rename {
         from: partial.clone(),
         to: path.to_path_buf(),
@@ -244,11 +248,14 @@ pub fn prepare_out_dir(dir: &Path) -> Result<RunDir> {
             return Err(folder(&format!("cannot lock {}", lock.display()), e))
         }
     }
-    file.set_len(0)
-        .and_then(|_| {
-            file.write_all(format!("process {} on {}", std::process::id(), host()).as_bytes())
-        })
-        .map_err(|e| folder("the directory is not writable", e))?;
+    if let Err(e) = file.set_len(0).and_then(|_| {
+        file.write_all(format!("process {} on {}", std::process::id(), host()).as_bytes())
+    }) {
+        // Held, but its owner cannot be written (a full disk): the lock
+        // file goes with the refusal instead of staying behind.
+        std::fs::remove_file(&lock).ok();
+        return Err(folder("the directory is not writable", e));
+    }
     let canonical = dir
         .canonicalize()
         .map_err(|e| folder("cannot resolve the directory", e))?;
@@ -327,6 +334,32 @@ mod tests {
         let e =
             crate::error::full_message(&write_whole(&dir.join("no/such/b.csv"), b"").unwrap_err());
         assert!(e.contains("b.csv.partial"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A full disk, without root: the `.partial` (or the lock file) is a
+    /// link to `/dev/full`, where every write fails with ENOSPC.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_leaves_neither_a_half_written_file_nor_the_lock() {
+        let dir = std::env::temp_dir().join(format!("dfacs-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let held = prepare_out_dir(&dir).unwrap();
+        let path = dir.join("budget.csv");
+        write_whole(&path, b"old\n").unwrap();
+        std::os::unix::fs::symlink("/dev/full", partial_path(&path)).unwrap();
+        let e = crate::error::full_message(&write_whole(&path, b"new\n").unwrap_err());
+        assert!(e.contains("No space left"), "{e}");
+        assert!(std::fs::symlink_metadata(partial_path(&path)).is_err());
+        // The previous version stays whole.
+        assert_eq!(std::fs::read(&path).unwrap(), b"old\n");
+        drop(held);
+        // The owner cannot be written into the lock file: refused, and no
+        // lock file is left behind.
+        std::os::unix::fs::symlink("/dev/full", dir.join(LOCK_FILE)).unwrap();
+        let e = prepare_out_dir(&dir).unwrap_err().to_string();
+        assert!(e.contains("not writable"), "{e}");
+        assert!(std::fs::symlink_metadata(dir.join(LOCK_FILE)).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
