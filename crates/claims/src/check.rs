@@ -68,7 +68,7 @@ impl Threshold {
     /// What a figure must be, as the report's check tables print it:
     /// `>= 3`, `< 2`, `<= 1e-9 x 4.2e-12`, `0.015 .. 0.025`, `4.5 / 1.5 .. x 1.5`.
     pub fn describe(&self) -> String {
-        let n = |v: f64| format!("{v}");
+        let n = dfacs_geometry::shown;
         match *self {
             Threshold::AtLeast(v) => format!(">= {}", n(v)),
             Threshold::Above(v) => format!("> {}", n(v)),
@@ -313,6 +313,21 @@ mod tests {
             assert_eq!((ok.figure(), ok.threshold()), (Some(pass), threshold));
             assert_eq!((ok.outcome(), not.outcome()), (Some(true), Some(false)));
         }
+    }
+
+    #[test]
+    fn thresholds_print_tiny_and_huge_numbers_in_exponent_form() {
+        assert_eq!(Threshold::AtMost(1e-9).describe(), "<= 1e-9");
+        assert_eq!(Threshold::AtLeast(3.0).describe(), ">= 3");
+        assert_eq!(
+            Threshold::Between {
+                low: 0.015,
+                high: 0.025
+            }
+            .describe(),
+            "0.015 ..= 0.025"
+        );
+        assert_eq!(Threshold::Below(2e6).describe(), "< 2e6");
     }
 
     #[test]
