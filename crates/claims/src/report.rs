@@ -169,10 +169,25 @@ impl<'a> ClaimRow<'a> {
 }
 
 /// The measured figures of a claim, one item per `; `-separated part
-/// (its premises are listed on their own).
+/// outside parentheses (its premises are listed on their own).
 fn split_figures(c: &Claim) -> Vec<&str> {
-    c.measured
-        .split("; ")
+    let text = c.measured.as_str();
+    let mut parts = Vec::new();
+    let (mut depth, mut start) = (0i32, 0);
+    for (i, ch) in text.char_indices() {
+        match ch {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            ';' if depth == 0 && text[i + 1..].starts_with(' ') => {
+                parts.push(&text[start..i]);
+                start = i + 2;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&text[start..]);
+    parts
+        .into_iter()
         .map(str::trim)
         .filter(|f| !f.is_empty())
         .collect()
@@ -398,6 +413,22 @@ mod tests {
     }
 
     #[test]
+    fn figures_split_at_top_level_semicolons_only() {
+        let mut c = claim("E1", vec![], vec![]);
+        c.measured =
+            "peak 5.5; floor 3.5e-13 -> 3.3e-13 N (simple -> optimal; no-lever 3.3e-13 N); x"
+                .into();
+        assert_eq!(
+            split_figures(&c),
+            [
+                "peak 5.5",
+                "floor 3.5e-13 -> 3.3e-13 N (simple -> optimal; no-lever 3.3e-13 N)",
+                "x"
+            ]
+        );
+    }
+
+    #[test]
     fn reports_render_every_claim_check_premise_and_figure() {
         let out = std::env::temp_dir().join(format!("dfacs-claims-report-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
@@ -424,7 +455,15 @@ mod tests {
                 vec![premise(true)],
             ),
             claim("E2", vec![Check::undecided("u <1>", 1.0, positive)], vec![]),
-            claim("E3", vec![], vec![premise(false)]),
+            // A premise that excuses no check: no "(check ...)".
+            claim(
+                "E3",
+                vec![],
+                vec![Premise {
+                    checks: vec![],
+                    ..premise(false)
+                }],
+            ),
         ];
         let timings = [("E1 x".to_string(), 1.26), ("total".to_string(), 2.0)];
         let folders = [
@@ -459,7 +498,7 @@ mod tests {
              | 1 | u <1> | 1.0000 | > 0 | inconclusive |\n\nMeasured here:\n\n- a | b\n\n\
              ## E3\n\nx & y: **inconclusive** (no checks).\n\nPaper: p\n\n\
              | # | check | measured | needed | verdict |\n| --- | --- | --- | --- | --- |\n\n\
-             Premises:\n\n- **not met** (check 2): r\n\nMeasured here:\n\n- a | b\n\n\
+             Premises:\n\n- **not met**: r\n\nMeasured here:\n\n- a | b\n\n\
              ## Campaigns (`campaign/`, `campaign-e7/`, scenarios `campaign.toml`, `campaign-e7.toml`)\n\n\
              - `m`: 1\n\n\
              ## Run times\n\n- E1 x: 1.3 s\n- total: 2.0 s\n\n\
@@ -490,7 +529,7 @@ mod tests {
              <tr><td>1</td><td>? u &lt;1&gt;</td><td>1.0000</td><td>&gt; 0</td><td>inconclusive</td></tr>\n\
              </table>\n<p>Measured here:</p>\n<ul>\n<li>a | b</li>\n</ul>\n\
              <h2 id=\"e3\">E3: inconclusive</h2>\n<p>x &amp; y (no checks).</p>\n<p>Paper: p</p>\n{table}\
-             </table>\n<p>Premises:</p>\n<ul>\n<li><b>not met</b> (check 2): r</li>\n</ul>\n\
+             </table>\n<p>Premises:</p>\n<ul>\n<li><b>not met</b>: r</li>\n</ul>\n\
              <p>Measured here:</p>\n<ul>\n<li>a | b</li>\n</ul>\n\
              <h2>Campaigns</h2>\n<ul>\n<li>m: 1</li>\n</ul>\n\
              <h2>Figures</h2>\n<h3>E1 x</h3>\n\
