@@ -557,8 +557,21 @@ fn reproduce_quick_writes_both_reports_with_every_claim() {
             } else {
                 "**not met**"
             };
+            // The checks it excuses when not met, numbered from 1; none: no
+            // parenthesis.
+            let checks: Vec<String> = premise["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|i| (i.as_u64().unwrap() + 1).to_string())
+                .collect();
+            let which = if checks.is_empty() {
+                String::new()
+            } else {
+                format!(" (check {})", checks.join(", "))
+            };
             assert!(
-                section.contains(&format!("- {met} (check ")) && section.contains(text),
+                section.contains(&format!("- {met}{which}: {text}")),
                 "{label}: {text}"
             );
             assert!(premise["met"].is_boolean() && premise["checks"].is_array());
