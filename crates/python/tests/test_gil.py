@@ -33,19 +33,30 @@ def ticks_during(call):
     return time.perf_counter() - begin, longest
 
 
+def long_enough(call_of_size, size):
+    """`ticks_during` of `call_of_size(size)`, the size quadrupled (at most
+    four times) until the call lasts over 0.2 s, long enough to tell a
+    released GIL from a held one on a fast machine as on a loaded one."""
+    for _ in range(5):
+        duration, gap = ticks_during(lambda: call_of_size(size))
+        if duration > 0.2:
+            return duration, gap
+        size *= 4
+    raise AssertionError(f"the call took {duration} s at size {size // 4}: too short to tell")
+
+
 def test_a_budget_runs_with_the_gil_released():
     s = dfacs.Scenario.nominal()
-    duration, gap = ticks_during(lambda: dfacs.budget(s, "F_y1", points=6000, threads=1))
-    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    duration, gap = long_enough(lambda n: dfacs.budget(s, "F_y1", points=n, threads=1), 6000)
     # Holding the GIL, the call would stop this thread for all of it.
     assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
 
 
 def test_a_frequency_response_runs_with_the_gil_released():
     cl = dfacs.ClosedLoop(dfacs.Scenario.nominal())
-    f = np.logspace(-4, -1, 4000)
-    duration, gap = ticks_during(lambda: cl.frequency_response(cl.inputs, ["F_y1"], f, threads=1))
-    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    duration, gap = long_enough(
+        lambda n: cl.frequency_response(cl.inputs, ["F_y1"], np.logspace(-4, -1, n), threads=1), 4000
+    )
     assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
 
 
@@ -69,6 +80,5 @@ def test_ctrl_c_stops_a_long_run_within_two_seconds(ctrl_c):
 
 def test_an_experiment_runs_with_the_gil_released():
     s = dfacs.Scenario.nominal()
-    duration, gap = ticks_during(lambda: dfacs.force_injection(s, duration_s=5000, threads=1))
-    assert duration > 0.2, f"the call took {duration} s: too short to tell"
+    duration, gap = long_enough(lambda n: dfacs.force_injection(s, duration_s=n, threads=1), 5000)
     assert gap < 0.5 * duration, f"this thread stood still {gap:.3f} s of {duration:.3f} s"
