@@ -126,6 +126,16 @@ impl Lin {
             w: &self.w + &other.w,
         }
     }
+    /// `k` times the signal (the signal itself, bit for bit, for `k = 1`).
+    fn scaled(&self, k: f64) -> Lin {
+        if k == 1.0 {
+            return self.clone();
+        }
+        Lin {
+            x: &self.x * k,
+            w: &self.w * k,
+        }
+    }
     fn rows(&self, start: usize, n: usize) -> Lin {
         Lin {
             x: self.x.rows(start, n).into_owned(),
@@ -378,7 +388,11 @@ impl ClosedLoop {
     /// properties, couplings and noise: everything physical) controlled as
     /// the `model` scenario believes it is: `kind` built for the model's
     /// geometry (E8 runs a 60-deg model on 59-61 deg plants). The loops'
-    /// settings are the plant scenario's.
+    /// settings are the plant scenario's. The controller's model of the
+    /// actuation and sensing is ideal whichever scenario it comes from
+    /// (unit `[actuation]` gains, no `[crosstalk]`, no `[sensing]`
+    /// cross-talk, no stiffness): the plant's gains and cross-talk act on
+    /// the physics alone, and the model's are not used.
     pub fn with_model(
         plant: &Scenario,
         model: &Scenario,
@@ -417,14 +431,14 @@ impl ClosedLoop {
             let mut b = DMatrix::zeros(N_PLANT_STATES, 2 * N_COMMANDS + N_STRAY);
             b.columns_mut(0, N_COMMANDS).copy_from(&plant.b_command);
             b.columns_mut(N_COMMANDS, N_COMMANDS)
-                .copy_from(&plant.b_ideal);
+                .copy_from(&plant.b_injection);
             b.columns_mut(2 * N_COMMANDS, N_STRAY)
                 .copy_from(&plant.b_stray);
             b
         };
         let (ad, bd) = zoh(&plant.a, &b_all, dt);
         let bd_command = bd.columns(0, N_COMMANDS).into_owned();
-        let bd_ideal = bd.columns(N_COMMANDS, N_COMMANDS).into_owned();
+        let bd_injection = bd.columns(N_COMMANDS, N_COMMANDS).into_owned();
         let bd_stray = bd.columns(2 * N_COMMANDS, N_STRAY).into_owned();
 
         // Sensors from plant positions.
@@ -437,6 +451,17 @@ impl ClosedLoop {
         cy_pos
             .view_mut((0, SC_ATTITUDE_OFFSET), (N_SENSORS, 3))
             .copy_from(&sens.sc_attitude_error);
+        // What the sensors read: the sensing cross-talk x1 -> x12 adds
+        // `c x1` (TM1's true x) to x12 = x2 - x1, so to x2_ifo. The
+        // controller's model (`sb` below) reads without it.
+        let mut cy_read = cy_pos.clone();
+        let x1_to_x12 = scenario.sensing().ifo_x1_to_x12;
+        if x1_to_x12 != 0.0 {
+            cy_read[(
+                SensorChannel::X2Ifo.index(),
+                tm_offset(TestMass::One) + TmAxis::X.index(),
+            )] += x1_to_x12;
+        }
 
         // Inputs.
         let mut inputs: Vec<String> = sensor_noise_channels()
@@ -585,7 +610,7 @@ impl ClosedLoop {
 
         // y = C_pos p + noise + guidance.
         let positions = select(0, N_POSITIONS);
-        let mut y = positions.map(&cy_pos);
+        let mut y = positions.map(&cy_read);
         for (i, ch) in SensorChannel::ALL[3..].iter().enumerate() {
             y.w[(ch.index(), i)] = 1.0;
         }
@@ -637,7 +662,7 @@ impl ClosedLoop {
         let xp_next = select(0, N_PLANT_STATES)
             .map(&ad)
             .add(&actuated.map(&bd_command))
-            .add(&injections.map(&bd_ideal))
+            .add(&injections.map(&bd_injection))
             .add(&stray.map(&bd_stray));
         let xc_next = select(o_c, nc).map(&ac).add(&e.map(&bc_e));
         let mut next = vec![xp_next, xc_next];
@@ -677,10 +702,12 @@ impl ClosedLoop {
         for tm in TestMass::BOTH {
             let k = tm.index();
             let stiffness = positions.map(&plant.x_force_from_positions.rows(k, 1).into_owned());
-            let force = crosstalk
-                .rows(k, 1)
-                .add(&stiffness)
-                .add(&injections.rows(Command::suspension(tm, TmAxis::X).index(), 1));
+            let fx = Command::suspension(tm, TmAxis::X);
+            let force = crosstalk.rows(k, 1).add(&stiffness).add(
+                &injections
+                    .rows(fx.index(), 1)
+                    .scaled(scenario.actuation().gain(fx)),
+            );
             let mut acc = force.map(&DMatrix::from_element(1, 1, 1.0 / m));
             acc.w[(0, i_stray + 3 * k)] += 1.0;
             out.push((format!("tm{}_acc_x", tm.number()), acc));
@@ -692,10 +719,12 @@ impl ClosedLoop {
             let k = tm.index();
             let fy = Command::suspension(tm, TmAxis::Y).index();
             let stiffness = positions.map(&plant.y_force_from_positions.rows(k, 1).into_owned());
+            let gain = scenario.actuation().gain(Command::ALL[fy]);
             let force = actuated
                 .rows(fy, 1)
+                .scaled(gain)
                 .add(&stiffness)
-                .add(&injections.rows(fy, 1));
+                .add(&injections.rows(fy, 1).scaled(gain));
             let mut acc = force.map(&DMatrix::from_element(1, 1, 1.0 / m));
             acc.w[(0, i_stray + 3 * k + 1)] += 1.0;
             out.push((format!("tm{}_acc_y", tm.number()), acc));
@@ -743,7 +772,7 @@ impl ClosedLoop {
             let o_y = ch.stage(
                 "sensors",
                 N_SENSORS,
-                vec![(0, cy_pos.clone()), (w0, y.w.clone())],
+                vec![(0, cy_read.clone()), (w0, y.w.clone())],
             );
             let o_e = ch.stage("ctrl", N_LOOPS, vec![(o_y, s_rows.clone())]);
             let o_v = ch.stage(
@@ -778,7 +807,10 @@ impl ClosedLoop {
                 ),
                 (
                     w0 + i_inj,
-                    vstack(&[&bd_ideal, &DMatrix::zeros(nx - N_PLANT_STATES, N_COMMANDS)]),
+                    vstack(&[
+                        &bd_injection,
+                        &DMatrix::zeros(nx - N_PLANT_STATES, N_COMMANDS),
+                    ]),
                 ),
                 (
                     w0 + i_stray,
@@ -822,7 +854,14 @@ impl ClosedLoop {
                     (0, plant.x_force_from_positions.rows(k, 1) * inv_m),
                     (
                         w0 + i_inj + Command::suspension(tm, TmAxis::X).index(),
-                        DMatrix::from_element(1, 1, inv_m),
+                        DMatrix::from_element(
+                            1,
+                            1,
+                            inv_m
+                                * scenario
+                                    .actuation()
+                                    .gain(Command::suspension(tm, TmAxis::X)),
+                        ),
                     ),
                     (w0 + i_stray + 3 * k, DMatrix::from_element(1, 1, 1.0)),
                 ]);
@@ -831,10 +870,11 @@ impl ClosedLoop {
                 let k = tm.index();
                 let fy = Command::suspension(tm, TmAxis::Y).index();
                 let inv_m = 1.0 / m;
+                let gain = scenario.actuation().gain(Command::ALL[fy]);
                 outs.push(vec![
-                    (o_actuated, unit_row(N_COMMANDS, fy, inv_m)),
+                    (o_actuated, unit_row(N_COMMANDS, fy, inv_m * gain)),
                     (0, plant.y_force_from_positions.rows(k, 1) * inv_m),
-                    (w0 + i_inj + fy, DMatrix::from_element(1, 1, inv_m)),
+                    (w0 + i_inj + fy, DMatrix::from_element(1, 1, inv_m * gain)),
                     (w0 + i_stray + 3 * k + 1, DMatrix::from_element(1, 1, 1.0)),
                 ]);
             }

@@ -25,7 +25,10 @@
 //! `[F_k; N_k] += -diag(m, m, m, J) Omega_k [r_k; att_k]`; actuation
 //! cross-talk adds to `F_k,x` the fraction `C_xj` of the actually applied
 //! (commanded plus noise) suspension force or torque `j` (torques as the
-//! scenario's `crosstalk.angular_convention` says).
+//! scenario's `crosstalk.angular_convention` says). Each actuator applies
+//! its gain (`[actuation]`) times what it is told, its command, its noise
+//! and any injection on its channel (cross-talk follows the applied force);
+//! the controller's model ([`Plant::b_ideal`]) has unit gains.
 
 use dfacs_geometry::{skew, Command, Geometry, TestMass, N_COMMANDS};
 use dfacs_scenario::Scenario;
@@ -58,13 +61,18 @@ pub struct Plant {
     /// Input matrix of the actuated commands (30 x 18), cross-talk included.
     pub b_command: DMatrix<f64>,
     /// Input matrix of ideal forces and torques in the command layout
-    /// (30 x 18), cross-talk excluded: injections and the controller's model.
+    /// (30 x 18), unit gains, cross-talk excluded: the controller's model.
     pub b_ideal: DMatrix<f64>,
+    /// Input matrix of the injections on the actuators (30 x 18): the
+    /// actuators' gains applied, cross-talk excluded ([`Plant::b_ideal`]
+    /// at unit gains).
+    pub b_injection: DMatrix<f64>,
     /// Input matrix of the TM stray accelerations (30 x 6).
     pub b_stray: DMatrix<f64>,
     /// Positions' accelerations from generalised forces (15 x 24).
     accel_from_generalised: DMatrix<f64>,
-    /// TM x force from cross-talk per unit applied command (2 x 18).
+    /// TM x force from cross-talk per unit command, the actuators' gains
+    /// applied (2 x 18).
     pub crosstalk: DMatrix<f64>,
     /// TM x force from stiffness per unit position (2 x 15).
     pub x_force_from_positions: DMatrix<f64>,
@@ -165,6 +173,18 @@ impl Plant {
                 g_command[(fx, c)] += crosstalk[(tm.index(), c)];
             }
         }
+        // Each actuator applies its gain times what it is told (a unit gain
+        // leaves the column untouched, bit for bit).
+        let mut g_injection = g_ideal.clone();
+        for cmd in Command::ALL {
+            let gain = scenario.actuation().gain(cmd);
+            if gain != 1.0 {
+                let c = cmd.index();
+                g_command.column_mut(c).scale_mut(gain);
+                g_injection.column_mut(c).scale_mut(gain);
+                crosstalk.column_mut(c).scale_mut(gain);
+            }
+        }
         let mut g_stiffness = DMatrix::<f64>::zeros(N_GENERALISED, N_POSITIONS);
         if scenario.stiffness().enabled {
             let mut mass = nalgebra::Matrix6::<f64>::zeros();
@@ -207,6 +227,7 @@ impl Plant {
             y_force_from_positions,
             b_command: lift(&g_command),
             b_ideal: lift(&g_ideal),
+            b_injection: lift(&g_injection),
             b_stray: lift(&g_stray),
             a,
             accel_from_generalised: acc,

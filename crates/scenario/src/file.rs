@@ -30,6 +30,12 @@ pub struct ScenarioFile {
     pub stiffness: StiffnessFile,
     /// Actuation cross-talk into the sensitive axes.
     pub crosstalk: CrosstalkFile,
+    /// Actuation gain errors of the plant (optional: unit gains).
+    #[serde(default)]
+    pub actuation: ActuationFile,
+    /// Sensing cross-talk of the plant (optional: none).
+    #[serde(default)]
+    pub sensing: SensingFile,
     /// Requirement curves the results are compared against.
     pub requirements: RequirementsFile,
     /// Parameters of the paper's experiments.
@@ -312,6 +318,51 @@ pub struct CrosstalkFile {
     pub c_xeta_m_per_rad: f64,
     /// From N_z (phi).
     pub c_xphi_m_per_rad: f64,
+}
+
+/// `[actuation]`: what each actuator applies per unit command (command,
+/// its noise and injections alike); the controller commands as if every
+/// gain were 1.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuationFile {
+    /// Micro-thrust force gains along X, Y, Z.
+    #[serde(default = "unit_gains", deserialize_with = "exact::array")]
+    pub thrust_force_gain: [f64; 3],
+    /// Micro-thrust torque gains about X, Y, Z.
+    #[serde(default = "unit_gains", deserialize_with = "exact::array")]
+    pub thrust_torque_gain: [f64; 3],
+    /// Electrostatic gains of TM1 (x, y, z, theta, eta, phi).
+    #[serde(default = "unit_gains", deserialize_with = "exact::array")]
+    pub tm1_gain: [f64; 6],
+    /// Electrostatic gains of TM2.
+    #[serde(default = "unit_gains", deserialize_with = "exact::array")]
+    pub tm2_gain: [f64; 6],
+}
+
+fn unit_gains<const N: usize>() -> [f64; N] {
+    [1.0; N]
+}
+
+impl Default for ActuationFile {
+    fn default() -> Self {
+        ActuationFile {
+            thrust_force_gain: unit_gains(),
+            thrust_torque_gain: unit_gains(),
+            tm1_gain: unit_gains(),
+            tm2_gain: unit_gains(),
+        }
+    }
+}
+
+/// `[sensing]`: cross-talk between the sensor channels.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensingFile {
+    /// Fraction of TM1's true x displacement read by the differential IFO
+    /// channel `x12 = x2 - x1` (so by `x2_ifo`).
+    #[serde(default)]
+    pub ifo_x1_to_x12: f64,
 }
 
 /// `[requirements]`.

@@ -238,6 +238,10 @@ pub struct Key {
     /// Part of the scenario's canonical form (not for the second spelling
     /// of a value: a stiffness diagonal is its matrix's).
     pub canonical: bool,
+    /// A value the canonical form leaves the key out at (every element
+    /// equal to it): the default of a key added after scenario hashes were
+    /// published, so that older scenarios keep theirs.
+    pub omitted_at: Option<f64>,
     read: fn(&Scenario) -> Option<Value>,
 }
 
@@ -256,8 +260,30 @@ impl Key {
             required: true,
             allowed,
             canonical: true,
+            omitted_at: None,
             read,
         }
+    }
+
+    /// An optional key added after scenario hashes were published, with
+    /// the default `default` the canonical form omits it at.
+    const fn added(mut self, default: f64) -> Key {
+        self.required = false;
+        self.omitted_at = Some(default);
+        self
+    }
+
+    /// Whether the canonical form leaves out `value` of this key (see
+    /// [`Key::omitted_at`]).
+    pub fn omitted_at_default(&self, value: &Value) -> bool {
+        fn all(v: &Value, d: f64) -> bool {
+            match v {
+                Value::Float(f) => *f == d,
+                Value::Array(a) => a.iter().all(|v| all(v, d)),
+                _ => false,
+            }
+        }
+        self.omitted_at.is_some_and(|d| all(value, d))
     }
 
     const fn optional(mut self) -> Key {
@@ -350,6 +376,16 @@ const COEFFICIENT: Allowed = Allowed::Range {
     lo: -1.0,
     hi: 1.0,
     expected: "a coefficient between -1 and 1",
+};
+const GAIN: Allowed = Allowed::Range {
+    lo: 0.5,
+    hi: 1.5,
+    expected: "a gain between 0.5 and 1.5",
+};
+const SENSING_CROSSTALK: Allowed = Allowed::Range {
+    lo: -0.1,
+    hi: 0.1,
+    expected: "a coefficient between -0.1 and 0.1",
 };
 const COORDINATE: Allowed = Allowed::Range {
     lo: -10.0,
@@ -819,6 +855,38 @@ pub static KEYS: &[Key] = &[
         COEFFICIENT,
         |s| float(s.crosstalk.c_xphi_m_per_rad),
     ),
+    Key::new(
+        "actuation.thrust_force_gain",
+        T::FloatArray(3),
+        "1",
+        GAIN,
+        |s| floats(s.actuation.thrust_force_gain),
+    )
+    .added(1.0),
+    Key::new(
+        "actuation.thrust_torque_gain",
+        T::FloatArray(3),
+        "1",
+        GAIN,
+        |s| floats(s.actuation.thrust_torque_gain),
+    )
+    .added(1.0),
+    Key::new("actuation.tm1_gain", T::FloatArray(6), "1", GAIN, |s| {
+        floats(s.actuation.tm_gain[0])
+    })
+    .added(1.0),
+    Key::new("actuation.tm2_gain", T::FloatArray(6), "1", GAIN, |s| {
+        floats(s.actuation.tm_gain[1])
+    })
+    .added(1.0),
+    Key::new(
+        "sensing.ifo_x1_to_x12",
+        T::Float,
+        "1",
+        SENSING_CROSSTALK,
+        |s| float(s.sensing.ifo_x1_to_x12),
+    )
+    .added(0.0),
     Key::new(
         "requirements.jitter_longitudinal_m_per_sqrt_hz",
         T::Float,

@@ -496,6 +496,45 @@ impl Crosstalk {
     }
 }
 
+/// Actuation gain errors: an actuator applies `gain` times what it is told
+/// (its command, its noise and any injection on its channel); the
+/// controller commands as if every gain were 1.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Actuation {
+    /// Micro-thrust force gains along X, Y, Z.
+    pub thrust_force_gain: [f64; 3],
+    /// Micro-thrust torque gains about X, Y, Z.
+    pub thrust_torque_gain: [f64; 3],
+    /// Electrostatic gains per TM over (x, y, z, theta, eta, phi).
+    pub tm_gain: [[f64; 6]; 2],
+}
+
+impl Actuation {
+    /// The gain of the actuator of `command`.
+    pub fn gain(&self, command: dfacs_geometry::Command) -> f64 {
+        use dfacs_geometry::Command as C;
+        match command.tm_axis() {
+            Some((tm, axis)) => self.tm_gain[tm.index()][axis.index()],
+            None => match command {
+                C::FX => self.thrust_force_gain[0],
+                C::FY => self.thrust_force_gain[1],
+                C::FZ => self.thrust_force_gain[2],
+                C::NX => self.thrust_torque_gain[0],
+                C::NY => self.thrust_torque_gain[1],
+                _ => self.thrust_torque_gain[2],
+            },
+        }
+    }
+}
+
+/// Cross-talk between sensor channels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensing {
+    /// `x12 = x2 - x1` reads `x2 - x1 + c x1` with `x1` TM1's true x
+    /// displacement in its housing: `x2_ifo` reads `x2 + c x1`.
+    pub ifo_x1_to_x12: f64,
+}
+
 /// Requirement curves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Requirements {
@@ -570,6 +609,8 @@ pub struct Scenario {
     pub(crate) noise: Noise,
     pub(crate) stiffness: Stiffness,
     pub(crate) crosstalk: Crosstalk,
+    pub(crate) actuation: Actuation,
+    pub(crate) sensing: Sensing,
     pub(crate) requirements: Requirements,
     pub(crate) experiments: Experiments,
     pub(crate) montecarlo: Option<montecarlo::Campaign>,
@@ -678,6 +719,16 @@ impl Scenario {
         &self.crosstalk
     }
 
+    /// Actuation gain errors.
+    pub fn actuation(&self) -> &Actuation {
+        &self.actuation
+    }
+
+    /// Sensing cross-talk.
+    pub fn sensing(&self) -> &Sensing {
+        &self.sensing
+    }
+
     /// Requirement curves.
     pub fn requirements(&self) -> &Requirements {
         &self.requirements
@@ -712,14 +763,19 @@ impl Scenario {
     /// The scenario's canonical form: one `key = value` line per key of
     /// the registry, in its order, with the validated value (the key
     /// registry's read-back, [`keys::Key::read`]; a stiffness given as its
-    /// diagonal is its matrix), then the campaign's validated settings in a
-    /// fixed order. Written by this crate alone (floats as their shortest
+    /// diagonal is its matrix; a key added after hashes were published,
+    /// such as the actuation gains, is left out at its default, so a
+    /// scenario that does not use it keeps its hash), then the campaign's
+    /// validated settings in a fixed order. Written by this crate alone (floats as their shortest
     /// round-trip form), so it depends on no map type's order or
     /// serialiser: the same scenario gives the same text in every build.
     pub fn canonical_toml(&self) -> String {
         let mut out = String::new();
         for key in keys::KEYS.iter().filter(|k| k.canonical) {
             if let Some(value) = key.read(self) {
+                if key.omitted_at_default(&value) {
+                    continue;
+                }
                 out.push_str(&format!("{} = {}\n", key.path, canonical_value(&value)));
             }
         }

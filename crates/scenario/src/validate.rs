@@ -386,6 +386,19 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         c_xphi_m_per_rad: c.check("crosstalk.c_xphi_m_per_rad", ct.c_xphi_m_per_rad)?,
     };
 
+    let ac = &raw.actuation;
+    let actuation = Actuation {
+        thrust_force_gain: c.each("actuation.thrust_force_gain", &ac.thrust_force_gain)?,
+        thrust_torque_gain: c.each("actuation.thrust_torque_gain", &ac.thrust_torque_gain)?,
+        tm_gain: [
+            c.each("actuation.tm1_gain", &ac.tm1_gain)?,
+            c.each("actuation.tm2_gain", &ac.tm2_gain)?,
+        ],
+    };
+    let sensing = Sensing {
+        ifo_x1_to_x12: c.check("sensing.ifo_x1_to_x12", raw.sensing.ifo_x1_to_x12)?,
+    };
+
     let rq = &raw.requirements;
     let requirements = Requirements {
         tm_acceleration,
@@ -483,6 +496,8 @@ pub(crate) fn validate(source: &str, text: &str, raw: ScenarioFile) -> Check<Sce
         noise,
         stiffness,
         crosstalk,
+        actuation,
+        sensing,
         requirements,
         experiments,
         montecarlo: None,
