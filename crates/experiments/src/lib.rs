@@ -13,6 +13,7 @@
 //! | | [`budget`] | the exact noise budget of any closed-loop output |
 //! | | [`premise`] | the regime a claim rests on: the thrust share of an output in a band |
 //! | | [`regime`] | where isolation pays: a map over S/C mass and loop crossover |
+//! | | [`identify`] | system identification: the Cramer-Rao bounds of an injection design |
 //!
 //! Every experiment takes a validated [`Scenario`](dfacs_scenario::Scenario)
 //! (the run length, seed, sines and geometry are the scenario's: change
@@ -75,6 +76,7 @@ pub mod error;
 pub mod estimator_run;
 pub mod force_injection;
 pub mod guidance;
+pub mod identify;
 pub mod ids;
 pub mod injection;
 pub mod jitter_requirement;
