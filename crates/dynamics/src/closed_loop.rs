@@ -421,6 +421,32 @@ impl ClosedLoop {
         scheme: &Scheme,
         plant_geometry: &Geometry,
     ) -> Result<ClosedLoop, DynamicsError> {
+        ClosedLoop::build(scenario, scheme, plant_geometry, None)
+    }
+
+    /// The true plant `plant` under a controller built wholly from the
+    /// `model` scenario, without the stability check: `scheme` (built for
+    /// the model's geometry, as in [`ClosedLoop::with_model`]) and the
+    /// decoupling `[S B]^-1` of the model's plant (its geometry and mass
+    /// properties), where [`ClosedLoop::with_model`] decouples with the true
+    /// plant's. The controller is then the same whatever the true plant
+    /// (what an identification differentiates the loop against); the
+    /// loops' settings and on-board attitude determination are as in
+    /// `with_model`.
+    pub fn assemble_with_model(
+        plant: &Scenario,
+        model: &Scenario,
+        scheme: &Scheme,
+    ) -> Result<ClosedLoop, DynamicsError> {
+        ClosedLoop::build(plant, scheme, plant.geometry(), Some(model))
+    }
+
+    fn build(
+        scenario: &Scenario,
+        scheme: &Scheme,
+        plant_geometry: &Geometry,
+        controller_model: Option<&Scenario>,
+    ) -> Result<ClosedLoop, DynamicsError> {
         let dt = scenario.simulation().dt_s;
         let plant = Plant::new(scenario, plant_geometry);
         let sens = Sensitivity::new(plant_geometry, scheme.design());
@@ -520,7 +546,25 @@ impl ClosedLoop {
             let iz = LOOPS.iter().position(|(c, _)| *c == Command::Fz2).unwrap();
             a_act[(Command::Fz1.index(), iz)] = ratio;
         }
-        let sb = &s_rows * &cy_pos * plant.position_accel_per_command() * &a_act;
+        // The controller's model of the plant: the true plant's unless a
+        // model scenario is given.
+        let sb = match controller_model {
+            None => &s_rows * &cy_pos * plant.position_accel_per_command() * &a_act,
+            Some(model) => {
+                let model_plant = Plant::new(model, model.geometry());
+                let model_sens = Sensitivity::new(model.geometry(), scheme.design());
+                let mut model_cy = DMatrix::<f64>::zeros(N_SENSORS, N_POSITIONS);
+                for tm in TestMass::BOTH {
+                    model_cy
+                        .view_mut((0, tm_offset(tm)), (N_SENSORS, 6))
+                        .copy_from(&model_sens.tm_in_housing[tm.index()]);
+                }
+                model_cy
+                    .view_mut((0, SC_ATTITUDE_OFFSET), (N_SENSORS, 3))
+                    .copy_from(&model_sens.sc_attitude_error);
+                &s_rows * &model_cy * model_plant.position_accel_per_command() * &a_act
+            }
+        };
         let mut decouple = DMatrix::<f64>::zeros(N_LOOPS, N_LOOPS);
         for group in [
             LoopGroup::Attitude,

@@ -179,3 +179,29 @@ fn a_gain_out_of_range_is_refused_naming_the_key() {
         .unwrap_err();
     assert_eq!(e.key.as_deref(), Some("sensing.ifo_x1_to_x12"));
 }
+
+#[test]
+fn a_controller_built_from_the_model_does_not_move_with_the_truth() {
+    // with_model decouples with the true plant's B (E8's loops); the
+    // identification's loop keeps the model's whole controller.
+    let nominal = Scenario::nominal();
+    let truth = edited(&[
+        Override::new("geometry.opening_angle_deg", 61.0),
+        Override::new("test_masses.mass_kg", 2.0),
+    ]);
+    let scheme = dfacs_geometry::Scheme::build(SchemeKind::Optimal, nominal.geometry());
+    let fixed = ClosedLoop::assemble_with_model(&truth, &nominal, &scheme).unwrap();
+    let cl0 = ClosedLoop::new(&nominal, SchemeKind::Optimal).unwrap();
+    assert_eq!(fixed.controller.decouple, cl0.controller.decouple);
+    let e8 = ClosedLoop::with_model(&truth, &nominal, SchemeKind::Optimal).unwrap();
+    assert!(rel(&e8.controller.decouple, &cl0.controller.decouple) > 1e-6);
+    // The physics is the truth's either way.
+    assert_eq!(fixed.plant_geometry, e8.plant_geometry);
+    fixed.check_stability().unwrap();
+    // With the model as the truth, it is the plant's own loop, bit for bit.
+    let same = ClosedLoop::assemble_with_model(&nominal, &nominal, &scheme).unwrap();
+    assert_eq!(
+        (&same.a, &same.b, &same.c, &same.d),
+        (&cl0.a, &cl0.b, &cl0.c, &cl0.d)
+    );
+}

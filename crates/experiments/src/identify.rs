@@ -4,7 +4,9 @@
 //!
 //! The data model is dfacs's exact closed loop: the true plant (a
 //! scenario, parameters `theta`) controlled by a controller and scheme
-//! built from a fixed model scenario ([`ClosedLoop::with_model`]). A design
+//! built wholly from a fixed model scenario
+//! ([`ClosedLoop::assemble_with_model`]: its decoupling too, so the
+//! controller does not move with the truth). A design
 //! injects sines `u_l(t) = A_l cos(2 pi f_l t)` on named inputs for
 //! `duration_s` seconds; the outputs carry the steady-state response
 //! `Re(sum_l A_l H(f_l; theta)[:, l] e^{j 2 pi f_l t})` in the loop's
@@ -452,7 +454,8 @@ fn response_derivative(nominal: &Selected, point: &Point, d: &Selected) -> DMatr
 
 /// The Fisher matrix, Cramer-Rao bounds and unidentifiable directions of
 /// `config`'s design on the true plant `truth` controlled as the `model`
-/// scenario believes ([`ClosedLoop::with_model`]); the noise is `truth`'s.
+/// scenario believes ([`ClosedLoop::assemble_with_model`]); the noise is
+/// `truth`'s.
 ///
 /// Errors name the config field (`lines`, `duration_s`, `outputs`,
 /// `parameters`) or the scenario key a step refuses.
@@ -467,7 +470,8 @@ pub fn design(truth: &Scenario, model: &Scenario, config: &DesignConfig) -> Resu
         ));
     }
     let scheme = Scheme::build(config.scheme, model.geometry());
-    let cl0 = ClosedLoop::with_scheme(truth, &scheme, truth.geometry())?;
+    let cl0 = ClosedLoop::assemble_with_model(truth, model, &scheme)?;
+    cl0.check_stability()?;
     let mut line_inputs = Vec::with_capacity(config.lines.len());
     for (i, l) in config.lines.iter().enumerate() {
         line_inputs.push(line_input(&cl0, i, l)?);
@@ -547,7 +551,7 @@ pub fn design(truth: &Scenario, model: &Scenario, config: &DesignConfig) -> Resu
         units.push(unit);
         let side = |value: f64| -> Result<Selected> {
             let s = with_value(truth, p, value)?;
-            let cl = ClosedLoop::assemble(&s, &scheme, s.geometry())?;
+            let cl = ClosedLoop::assemble_with_model(&s, model, &scheme)?;
             if cl.a.shape() != cl0.a.shape() {
                 return Err(ExperimentError::Analysis(format!(
                     "parameter {}: the loop's states change with it; expected a parameter of \
