@@ -15,7 +15,10 @@ use clap::{Parser, Subcommand};
 mod cli;
 
 use cli::experiments as ex;
-use cli::{asd, estimator, margins, model, montecarlo, noise, regime, reproduce, scenario, scheme};
+use cli::{
+    asd, estimator, identify, margins, model, montecarlo, noise, regime, reproduce, scenario,
+    scheme,
+};
 use dfacs::experiments::{control_performance, force_injection, guidance, torque_injection};
 
 /// Simulate and analyse the LISA DFACS closed loop from a scenario file.
@@ -64,6 +67,8 @@ enum Command {
     Budget(ex::BudgetArgs),
     /// Where isolation pays: optimal/simple floors and their premise over S/C mass and crossover.
     Regime(regime::Args),
+    /// System identification: the Cramer-Rao bounds of an injection design (`--design`).
+    Identify(identify::Args),
     /// Monte Carlo campaign over the scenario's `[montecarlo]` dispersions.
     Montecarlo(montecarlo::Args),
     /// Merge `dfacs montecarlo --shard` directories into one campaign.
@@ -90,6 +95,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Asd(args) => asd::run(&args),
         Command::Budget(args) => ex::run_budget(&args),
         Command::Regime(args) => regime::run(&args),
+        Command::Identify(args) => identify::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Merge(args) => montecarlo::merge(&args),
     }

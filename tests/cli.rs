@@ -914,7 +914,9 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
         "K/M",
         "LIST",
     ];
-    const OTHER: [&str; 14] = [
+    const OTHER: [&str; 16] = [
+        "LINE",
+        "PARAMETER",
         "FILE",
         "DIR",
         "FORMAT",
@@ -968,6 +970,13 @@ fn every_numeric_flag_refuses_non_physical_values_without_panicking() {
                     vec!["--out", &out, "--scheme", "simple"]
                 }
                 "opening-angle" => vec!["--out", &out],
+                "identify" => vec![
+                    "--design",
+                    "--lines",
+                    "setpoint_x1:1e-9:0.005",
+                    "--parameters",
+                    "g=actuation.thrust_force_gain[0]:1e-4",
+                ],
                 _ => vec!["--out", &out, "--schemes", "simple"],
             }
             .into_iter()
@@ -1146,4 +1155,57 @@ fn reproduce_keeps_another_scenarios_report() {
         std::fs::read_to_string(dir.join("summary.json")).unwrap(),
         summary
     );
+}
+
+#[test]
+fn identify_design_prints_the_library_bounds_and_refuses_bad_lines() {
+    let lines = "setpoint_x1:1e-8:0.005,setpoint_x12:1e-8:0.007,inj_F_x1:1e-9:0.003";
+    let params = "g=actuation.thrust_force_gain[0]:1e-4,c=sensing.ifo_x1_to_x12:1e-3";
+    let args = [
+        "identify",
+        "--design",
+        "--lines",
+        lines,
+        "--outputs",
+        "x1_ifo,x2_ifo,F_X",
+        "--parameters",
+        params,
+        "--duration-s",
+        "7200",
+    ];
+    let json = stdout(&dfacs(&[&args[..], &["--format", "json"]].concat()));
+    let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let config = dfacs::experiments::identify::DesignConfig {
+        lines: vec![
+            dfacs::experiments::identify::Line::new("setpoint_x1", 1e-8, 0.005),
+            dfacs::experiments::identify::Line::new("setpoint_x12", 1e-8, 0.007),
+            dfacs::experiments::identify::Line::new("inj_F_x1", 1e-9, 0.003),
+        ],
+        outputs: vec!["x1_ifo".into(), "x2_ifo".into(), "F_X".into()],
+        parameters: vec![
+            dfacs::experiments::identify::Parameter::new(
+                "g",
+                "actuation.thrust_force_gain[0]",
+                1e-4,
+            ),
+            dfacs::experiments::identify::Parameter::new("c", "sensing.ifo_x1_to_x12", 1e-3),
+        ],
+        ..dfacs::experiments::identify::DesignConfig::new(7200.0)
+    };
+    let nominal = Scenario::nominal();
+    let report = dfacs::experiments::identify::design(&nominal, &nominal, &config).unwrap();
+    for (i, p) in report.parameters.iter().enumerate() {
+        assert_eq!(doc["parameters"][i]["name"], p.name.as_str());
+        assert_eq!(doc["parameters"][i]["crb_sigma"].as_f64(), p.crb_sigma);
+    }
+    let table = stdout(&dfacs(&args));
+    assert!(
+        table.contains("CRB sigma") && table.contains("sensing.ifo_x1_to_x12"),
+        "{table}"
+    );
+    expect_failure(
+        &["identify", "--design", "--lines", "F_X:1e-9:0.01"],
+        &["--lines F_X", "lines[0].input", "setpoint_x1"],
+    );
+    expect_failure(&["identify", "--lines", lines], &["expected --design"]);
 }

@@ -213,6 +213,13 @@ fn base(sub: &str, s: &Setup) -> Vec<String> {
         }
         "budget" => strings(&["--output", "F_y1", "--points", "50", "--out", "@OUT"]),
         "regime" => strings(&["--out", "@OUT", "--points", "2"]),
+        "identify" => strings(&[
+            "--design",
+            "--lines",
+            "setpoint_x1:1e-9:0.005",
+            "--parameters",
+            "g=actuation.thrust_force_gain[0]:1e-4",
+        ]),
         "montecarlo" => {
             let mut a = strings(&["--scenario"]);
             a.push(path(&s.campaign));
@@ -301,7 +308,15 @@ fn effect(sub: &str, flag: &str, s: &Setup) -> Option<Effect> {
         ("guidance", "--amplitude") => output("2e-9"),
         ("guidance", "--freq-hz") => output("1.1e-4,2.1e-4,3.1e-4"),
         (_, "--freq-hz") => output("0.011,0.021,0.031"),
-        ("model" | "margins" | "budget", "--scheme") => output("simple"),
+        ("model" | "margins" | "budget" | "identify", "--scheme") => output("simple"),
+        ("identify", "--design") => Effect::Elsewhere(
+            "identify_design_prints_the_library_bounds_and_refuses_bad_lines (tests/cli.rs): \
+             refused without it",
+        ),
+        ("identify", "--lines") => output("setpoint_x1:2e-9:0.005"),
+        ("identify", "--outputs") => output("x1_ifo,F_X"),
+        ("identify", "--parameters") => output("c=sensing.ifo_x1_to_x12:1e-3"),
+        ("identify", "--model") => output(lpf),
         (_, "--scheme") => output("optimal"),
         ("crosstalk", "--points") => output("4"),
         ("regime", "--points") => output("3"),

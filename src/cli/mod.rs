@@ -5,6 +5,7 @@ pub mod asd;
 pub mod estimator;
 pub mod experiments;
 pub mod format;
+pub mod identify;
 pub mod margins;
 pub mod model;
 pub mod montecarlo;

@@ -70,6 +70,9 @@ use crate::error::{ExperimentError, Result};
 /// matrix below which its eigenvector is a direction the design cannot see.
 pub const NULL_RATIO: f64 = 1e-10;
 
+/// Longest observation time, s (32 years, as a scenario's durations).
+pub const MAX_DURATION_S: f64 = 1e9;
+
 /// Correlation beyond which two parameters are reported as not separated.
 pub const MAX_CORRELATION: f64 = 0.999;
 
@@ -292,11 +295,11 @@ fn line_input(cl: &ClosedLoop, i: usize, line: &Line) -> Result<(usize, f64)> {
 /// The distinct frequencies of the design and, per frequency, its lines.
 fn frequencies(config: &DesignConfig, nyquist_hz: f64) -> Result<Vec<(f64, Vec<usize>)>> {
     let t = config.duration_s;
-    if !(t.is_finite() && t > 0.0) {
+    if !(t.is_finite() && t > 0.0 && t <= MAX_DURATION_S) {
         return Err(ExperimentError::setting(
             "duration_s",
             t,
-            "expected an observation time above 0 s",
+            format!("expected an observation time above 0 s and at most {MAX_DURATION_S:e} s"),
         ));
     }
     if config.lines.is_empty() {
@@ -343,6 +346,17 @@ fn frequencies(config: &DesignConfig, nyquist_hz: f64) -> Result<Vec<(f64, Vec<u
                 out.push((l.freq_hz, vec![i]));
             }
         }
+    }
+    let slowest = out.iter().map(|(f, _)| *f).fold(f64::INFINITY, f64::min);
+    if t * slowest < 1.0 {
+        return Err(ExperimentError::setting(
+            "duration_s",
+            t,
+            format!(
+                "expected at least one period of the slowest line, {} s",
+                1.0 / slowest
+            ),
+        ));
     }
     Ok(out)
 }

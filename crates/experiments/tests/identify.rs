@@ -293,7 +293,7 @@ fn bad_designs_are_refused_naming_the_field() {
         vec![Line::new("F_X", 1e-9, 0.005)],
         vec!["x1_ifo"],
         gains(),
-        10.0,
+        1000.0,
     );
     assert_eq!(field, "lines");
     assert!(msg.contains("lines[0].input"), "{msg}");
@@ -301,7 +301,7 @@ fn bad_designs_are_refused_naming_the_field() {
         vec![Line::new("setpoint_x1", 1e-9, 5.0)],
         vec!["x1_ifo"],
         gains(),
-        10.0,
+        1000.0,
     );
     assert_eq!(field, "lines");
     assert!(msg.contains("lines[0].freq_hz"), "{msg}");
@@ -318,14 +318,20 @@ fn bad_designs_are_refused_naming_the_field() {
     assert!(msg.contains("2 / duration_s"), "{msg}");
     let (field, _) = try_config(ok(), vec!["x1_ifo"], gains(), 0.0);
     assert_eq!(field, "duration_s");
-    let (field, msg) = try_config(ok(), vec!["x3_ifo"], gains(), 10.0);
+    let (field, msg) = try_config(ok(), vec!["x1_ifo"], gains(), 100.0);
+    assert_eq!(field, "duration_s");
+    assert!(
+        msg.contains("one period of the slowest line, 200 s"),
+        "{msg}"
+    );
+    let (field, msg) = try_config(ok(), vec!["x3_ifo"], gains(), 1000.0);
     assert_eq!(field, "outputs");
     assert!(msg.contains("outputs[0]"), "{msg}");
     let (field, msg) = try_config(
         ok(),
         vec!["x1_ifo"],
         vec![Parameter::new("p", "spacecraft.mas_kg", 1.0)],
-        10.0,
+        1000.0,
     );
     assert_eq!(field, "parameters");
     assert!(msg.contains("parameters[0].key"), "{msg}");
@@ -335,7 +341,7 @@ fn bad_designs_are_refused_naming_the_field() {
         lines: ok(),
         outputs: vec!["x1_ifo".into()],
         parameters: far,
-        ..DesignConfig::new(10.0)
+        ..DesignConfig::new(1000.0)
     };
     match identify::design(&s, &s, &config) {
         Err(ExperimentError::Scenario(e)) => {
