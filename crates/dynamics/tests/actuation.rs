@@ -205,3 +205,24 @@ fn a_controller_built_from_the_model_does_not_move_with_the_truth() {
         (&cl0.a, &cl0.b, &cl0.c, &cl0.d)
     );
 }
+
+#[test]
+fn an_element_of_a_gain_the_file_leaves_out_can_be_edited() {
+    // The nominal file has no [actuation]: the element edit writes the
+    // whole array with its defaults first.
+    let s = edited(&[Override::new("actuation.thrust_force_gain[1]", 1.1)]);
+    assert_eq!(s.actuation().thrust_force_gain, [1.0, 1.1, 1.0]);
+    assert_eq!(
+        s.hash(),
+        edited(&[Override::new(
+            "actuation.thrust_force_gain",
+            vec![1.0, 1.1, 1.0]
+        )])
+        .hash()
+    );
+    // An index outside it is still refused, naming the key.
+    let e = Scenario::nominal()
+        .with_overrides(&[Override::new("actuation.tm1_gain[6]", 1.1)])
+        .unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("actuation.tm1_gain[6]"));
+}

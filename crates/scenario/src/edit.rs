@@ -359,6 +359,35 @@ pub(crate) fn edited(
 }
 
 impl Scenario {
+    /// An element edit (`actuation.tm1_gain[0]`) of an array key the file
+    /// leaves at its default: the whole array is first written with its
+    /// validated values, so the element can be set.
+    fn write_absent_array(&self, doc: &mut toml_edit::DocumentMut, path: &str) {
+        let Some(parsed) = parse_path(path) else {
+            return;
+        };
+        let Some((last, parents)) = parsed.split_last() else {
+            return;
+        };
+        if last.1.is_empty() {
+            return;
+        }
+        let mut table: Option<&dyn toml_edit::TableLike> = Some(doc.as_table());
+        for (name, _) in parents {
+            table = table
+                .and_then(|t| t.get(name))
+                .and_then(toml_edit::Item::as_table_like);
+        }
+        if table.is_some_and(|t| t.contains_key(&last.0)) {
+            return;
+        }
+        let base = base_key(path);
+        if let Some(value) = keys::key(base).and_then(|k| k.read(self)) {
+            // A registered key's own value: it has the key's type.
+            let _ = set(doc, base, &value);
+        }
+    }
+
     /// The scenario with `overrides` written into its file (in order; a
     /// missing table or key is created), parsed and validated again. The
     /// result's text is the edited file, its comments and layout kept
@@ -374,7 +403,11 @@ impl Scenario {
         if overrides.is_empty() {
             return Ok(self.clone());
         }
-        let mut edited = edited(&self.source, document(&self.source, &self.text)?, overrides)?;
+        let mut doc = document(&self.source, &self.text)?;
+        for o in overrides {
+            self.write_absent_array(&mut doc, &o.path);
+        }
+        let mut edited = edited(&self.source, doc, overrides)?;
         edited.overrides = self.overrides.iter().chain(overrides).cloned().collect();
         Ok(edited)
     }
