@@ -1,7 +1,8 @@
 //! Hostile scenario values, generated from the shipped files rather than
 //! listed by hand: every numeric leaf of `scenarios/nominal.toml`, of the
 //! `[montecarlo]` section of `scenarios/montecarlo.toml` and of the optional
-//! tables the shipped files leave out (loop design, stiffness matrices),
+//! tables the shipped files leave out (loop design, stiffness matrices,
+//! actuation gains, sensing cross-talk),
 //! arrays element by element, set to NaN, +-inf, -1, 0, 1e-300 and 1e300,
 //! and every array given one element too many. Every numeric key of the
 //! guide's scenario reference must be among them.
@@ -273,8 +274,9 @@ fn cases(source: &str) -> Vec<Case> {
 
 /// The nominal file with every optional table of the schema written out,
 /// so the fuzz reaches the keys the shipped files leave out: each group's
-/// loop design (the paper's shape, a roll-off, the drag-free z crossover)
-/// and full stiffness matrices in place of the diagonals.
+/// loop design (the paper's shape, a roll-off, the drag-free z crossover),
+/// full stiffness matrices in place of the diagonals, the `[actuation]`
+/// gains and the `[sensing]` cross-talk.
 fn with_optional_tables() -> String {
     let mut t: toml::Table = NOMINAL_TOML.parse().expect("the nominal file parses");
     let design = |roll_off_hz: f64, z: Option<f64>| {
@@ -316,6 +318,18 @@ fn with_optional_tables() -> String {
             .collect();
         tm.insert("matrix_per_s2".into(), toml::Value::Array(matrix));
     }
+    // The plant-only parameters of identification: actuation gains and
+    // the IFO x1 -> x12 cross-talk, at their defaults.
+    let ones = |n: usize| toml::Value::Array(vec![toml::Value::Float(1.0); n]);
+    let mut actuation = toml::Table::new();
+    actuation.insert("thrust_force_gain".into(), ones(3));
+    actuation.insert("thrust_torque_gain".into(), ones(3));
+    actuation.insert("tm1_gain".into(), ones(6));
+    actuation.insert("tm2_gain".into(), ones(6));
+    t.insert("actuation".into(), toml::Value::Table(actuation));
+    let mut sensing = toml::Table::new();
+    sensing.insert("ifo_x1_to_x12".into(), toml::Value::Float(0.0));
+    t.insert("sensing".into(), toml::Value::Table(sensing));
     toml::to_string(&t).expect("the table serialises")
 }
 
@@ -357,7 +371,8 @@ fn hostile_scenario_values_are_refused_by_key_or_run_cleanly() {
             .into_iter()
             .filter(|(name, _, _, _)| name.starts_with("montecarlo")),
     );
-    // The optional keys: the loop-design tables and the stiffness matrices.
+    // The optional keys: the loop-design tables, the stiffness matrices,
+    // the actuation gains and the sensing cross-talk.
     all.extend(
         cases(&with_optional_tables())
             .into_iter()
@@ -366,6 +381,8 @@ fn hostile_scenario_values_are_refused_by_key_or_run_cleanly() {
                     || name.starts_with("control.attitude.")
                     || name.starts_with("control.suspension.")
                     || name.contains("matrix_per_s2")
+                    || name.starts_with("actuation.")
+                    || name.starts_with("sensing.")
             }),
     );
     // Every numeric key of the schema (the guide's reference, which
