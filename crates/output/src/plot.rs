@@ -1,6 +1,8 @@
-//! SVG figures for experiment output: log-log amplitude spectral densities,
-//! linear time series and log-log heat maps ([`heatmap_plot`], the maps of
-//! `dfacs regime`).
+//! SVG figures for experiment output: log-log amplitude spectral densities
+//! ([`asd_plot`]; [`asd_figure`] with the y axis fitted to the band a claim
+//! is about, lines cut at the frame), linear time series, histograms with
+//! their median and marks, and log-log heat maps ([`heatmap_plot`], the
+//! maps of `dfacs regime`).
 //!
 //! Every figure is 900 x 560 px with a grid and a legend. Trace `i` of a
 //! figure is drawn in [`line_style`]`(i)`: one of 12 colour-blind-safe
