@@ -170,21 +170,22 @@ fn set_points_on_x1_and_x12_separate_what_one_alone_cannot() {
     let s = Scenario::nominal()
         .with_overrides(&[Override::new("stiffness.enabled", true)])
         .unwrap();
-    let params = vec![
-        Parameter::new("thrust_gain_F_X", "actuation.thrust_force_gain[0]", 1e-4),
-        Parameter::new("ifo_x1_to_x12", "sensing.ifo_x1_to_x12", 1e-3),
-        Parameter::new(
-            "stiffness_tm1_x_per_s2",
-            "stiffness.tm1.diagonal_per_s2[0]",
-            2e-10,
-        ),
-        Parameter::new(
-            "stiffness_tm2_x_per_s2",
-            "stiffness.tm2.diagonal_per_s2[0]",
-            2e-10,
-        ),
-        Parameter::new("tm_mass_kg", "test_masses.mass_kg", 1e-4),
-    ];
+    // The standard x-loop parameters (not TM1's electrostatic x gain: x1
+    // is never commanded) and the TM mass.
+    let mut params: Vec<Parameter> = Parameter::standard()
+        .into_iter()
+        .filter(|p| {
+            [
+                "thrust_gain_F_X",
+                "ifo_x1_to_x12",
+                "stiffness_tm1_x_per_s2",
+                "stiffness_tm2_x_per_s2",
+            ]
+            .contains(&p.name.as_str())
+        })
+        .collect();
+    assert_eq!(params.len(), 4);
+    params.push(Parameter::new("tm_mass_kg", "test_masses.mass_kg", 1e-4));
     let outs = ["x1_ifo", "x2_ifo"];
     // x1's set-point alone: four numbers for five parameters.
     let x1 = run(

@@ -355,12 +355,15 @@ pub fn asd_figure(path: &Path, fig: &AsdFigure) -> Result<()> {
     let x_axis = || log_axis(x_span, MAX_DECADE_LABELS_X, 0.0);
     // A flat line on a whole decade would hide in the frame: keep it clear.
     let y_axis = || log_axis(y_span, MAX_DECADE_LABELS_Y, 0.05);
-    let y_range = y_axis().range();
-    let exp10 = |v: f64| 10f64.powf(v);
-    series.clip_y(
-        (y_range.start.log10(), y_range.end.log10()),
-        (f64::log10, exp10),
-    );
+    // Without a fit the axis holds every point: nothing to cut.
+    if fig.y_fit_hz.is_some() || fig.y_decades.is_some() {
+        let y_range = y_axis().range();
+        let exp10 = |v: f64| 10f64.powf(v);
+        series.clip_y(
+            (y_range.start.log10(), y_range.end.log10()),
+            (f64::log10, exp10),
+        );
+    }
     let axes = Axes {
         x_label: "Frequency (Hz)",
         y_label: fig.y_label,
